@@ -1,0 +1,22 @@
+"""ament_python package tsquad_controller (also installable with plain pip)."""
+from setuptools import find_packages, setup
+
+package_name = "tsquad_controller"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="tsquad developers",
+    maintainer_email="tsquad@example.com",
+    description="Exact linearisation, Gaussian memberships, LQR gains and the PDC control law (thesis ch. 3-4).",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    entry_points={"console_scripts": []},
+)

@@ -1,0 +1,233 @@
+"""Reading the project's ``config/*.yaml`` files (ROS 2 params-file format).
+
+Every parameter file is a ROS 2 params file::
+
+    /**:
+      ros__parameters:
+        mass_kg: 0.486
+
+so the same file feeds ``ros2 run ... --ros-args --params-file`` and the offline
+simulator.  This module reads the ``ros__parameters`` of one node section
+(``/**`` by default), flattens nested mappings into dotted names the way ROS 2
+does, and validates values with errors that name the file and the field.
+No ROS import.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+import yaml
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed or holds a bad value.
+
+    The message always starts with ``<file>: <field>:`` so the user knows what
+    to fix.
+    """
+
+    def __init__(self, path: str | os.PathLike | None, field: str | None, problem: str):
+        self.path = str(path) if path is not None else "<config>"
+        self.field = field
+        where = f"{self.path}: {field}" if field else self.path
+        super().__init__(f"{where}: {problem}")
+
+
+def config_dir() -> Path:
+    """The directory holding ``quadrotor.yaml`` and the other config files.
+
+    Order: ``$TSQUAD_CONFIG_DIR``; the ``config/`` folder of the source tree
+    this package was imported from (editable and symlink installs); ``config/``
+    in the current directory or one of its parents.
+    """
+    env = os.environ.get("TSQUAD_CONFIG_DIR")
+    if env:
+        return Path(env)
+    starts = [Path(__file__).resolve().parent, Path.cwd().resolve()]
+    for start in starts:
+        for folder in (start, *start.parents):
+            candidate = folder / "config"
+            if (candidate / "quadrotor.yaml").is_file():
+                return candidate
+    raise ConfigError(None, None, "cannot find the config/ directory; set TSQUAD_CONFIG_DIR")
+
+
+def resolve(path_or_name: str | os.PathLike, subdir: str = "") -> Path:
+    """A config file given as a path, or as a bare name looked up in ``config_dir()/subdir``."""
+    p = Path(path_or_name)
+    if p.suffix in (".yaml", ".yml") and (p.is_file() or p.parent != Path(".")):
+        return p
+    base = config_dir() / subdir if subdir else config_dir()
+    return base / f"{p.name}.yaml"
+
+
+def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
+    else:
+        out[prefix] = value
+
+
+def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, Any]:
+    """Parameters of ``node`` in a ROS 2 params file, flattened to dotted names.
+
+    Sections ``/**`` and ``/*`` (wildcards) are merged first, then the section
+    named ``node`` (with or without its leading slash) overrides them.
+
+    Raises
+    ------
+    ConfigError
+        if the file is missing, not YAML, or has no ``ros__parameters``.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(path, None, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(path, None, f"not valid YAML: {exc}") from None
+    if not isinstance(doc, Mapping):
+        raise ConfigError(path, None, "expected a mapping of node names to {ros__parameters: ...}")
+    wanted = [k for k in ("/**", "/*") if k in doc]
+    for key in (node, node.lstrip("/"), "/" + node.lstrip("/")):
+        if key in doc and key not in wanted:
+            wanted.append(key)
+    if not wanted:
+        raise ConfigError(path, None, f"no section for node '{node}' (or '/**')")
+    params: dict[str, Any] = {}
+    for key in wanted:
+        section = doc[key]
+        if not isinstance(section, Mapping) or "ros__parameters" not in section:
+            raise ConfigError(path, key, "section has no 'ros__parameters' mapping")
+        body = section["ros__parameters"]
+        if not isinstance(body, Mapping):
+            raise ConfigError(path, f"{key}.ros__parameters", "must be a mapping")
+        _flatten("", body, params)
+    return params
+
+
+class Fields:
+    """Typed, validated access to one file's parameters; every error names file and field.
+
+    Tracks which keys were read so ``finish()`` can reject unknown keys.
+    """
+
+    def __init__(self, params: Mapping[str, Any], path: str | os.PathLike):
+        self.params = dict(params)
+        self.path = str(path)
+        self._used: set[str] = set()
+
+    def error(self, field: str, problem: str) -> ConfigError:
+        return ConfigError(self.path, field, problem)
+
+    def has(self, name: str) -> bool:
+        return name in self.params
+
+    def _get(self, name: str, default: Any) -> Any:
+        self._used.add(name)
+        if name not in self.params:
+            if default is _REQUIRED:
+                raise self.error(name, "missing required field")
+            return default
+        return self.params[name]
+
+    def float(self, name: str, default: Any = None, *, positive: bool = False,
+              nonnegative: bool = False, lo: float | None = None, hi: float | None = None) -> float:
+        if default is None:
+            default = _REQUIRED
+        v = self._get(name, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error(name, f"expected a number, got {v!r}")
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.error(name, f"must be finite, got {v}")
+        if positive and v <= 0:
+            raise self.error(name, f"must be > 0, got {v}")
+        if nonnegative and v < 0:
+            raise self.error(name, f"must be >= 0, got {v}")
+        if lo is not None and v < lo:
+            raise self.error(name, f"must be >= {lo}, got {v}")
+        if hi is not None and v > hi:
+            raise self.error(name, f"must be <= {hi}, got {v}")
+        return v
+
+    def int(self, name: str, default: Any = None, *, lo: int | None = None) -> int:
+        if default is None:
+            default = _REQUIRED
+        v = self._get(name, default)
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.error(name, f"expected an integer, got {v!r}")
+        if lo is not None and v < lo:
+            raise self.error(name, f"must be >= {lo}, got {v}")
+        return v
+
+    def str(self, name: str, default: Any = None, *, choices: Iterable[str] | None = None) -> str:
+        if default is None:
+            default = _REQUIRED
+        v = self._get(name, default)
+        if not isinstance(v, str):
+            raise self.error(name, f"expected a string, got {v!r}")
+        if choices is not None and v not in choices:
+            raise self.error(name, f"must be one of {sorted(choices)}, got {v!r}")
+        return v
+
+    def bool(self, name: str, default: Any = None) -> bool:
+        if default is None:
+            default = _REQUIRED
+        v = self._get(name, default)
+        if not isinstance(v, bool):
+            raise self.error(name, f"expected true/false, got {v!r}")
+        return v
+
+    def array(self, name: str, shape: tuple[int | None, ...] | None = None, default: Any = None, *,
+              positive: bool = False, nonnegative: bool = False) -> np.ndarray:
+        """A numeric array; ``shape`` entries of ``None`` accept any length.
+
+        Nested lists give 2-D arrays; a flat list of length rows*cols is reshaped
+        when ``shape`` is fully given (ROS 2 parameters are flat arrays).
+        """
+        if default is None:
+            default = _REQUIRED
+        v = self._get(name, default)
+        try:
+            arr = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise self.error(name, f"expected numbers, got {v!r}") from None
+        if shape is not None:
+            if (arr.ndim == 1 and len(shape) == 2 and None not in shape
+                    and arr.size == shape[0] * shape[1]):
+                arr = arr.reshape(shape)
+            ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape))
+            if not ok:
+                want = "x".join("n" if s is None else str(s) for s in shape)
+                raise self.error(name, f"expected shape {want}, got {'x'.join(map(str, arr.shape)) or 'scalar'}")
+        if not np.all(np.isfinite(arr)):
+            raise self.error(name, "must be finite (found NaN or inf)")
+        if positive and np.any(arr <= 0):
+            raise self.error(name, "all entries must be > 0")
+        if nonnegative and np.any(arr < 0):
+            raise self.error(name, "all entries must be >= 0")
+        return arr
+
+    def finish(self, allowed_extra: Iterable[str] = ()) -> None:
+        """Reject keys that were never read (typos would otherwise be ignored silently)."""
+        extra = set(allowed_extra)
+        unknown = sorted(k for k in self.params if k not in self._used and k not in extra)
+        if unknown:
+            raise self.error(unknown[0], f"unknown field (known: {', '.join(sorted(self._used))})")
+
+
+_REQUIRED = object()
+
+
+def load_fields(path_or_name: str | os.PathLike, subdir: str = "", node: str = "/**") -> Fields:
+    """``Fields`` over the params of ``node`` in a config file given by path or name."""
+    path = resolve(path_or_name, subdir)
+    return Fields(read_params_file(path, node), path)

@@ -1,0 +1,53 @@
+"""The ``tsquad`` command: one entry point, one subcommand module per job.
+
+Each subcommand lives next to the code it drives and exposes
+``register(subparsers)``, which adds its parser and sets ``func`` (a callable
+taking the parsed namespace and returning an exit code).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+#: (module, human description) of every subcommand provider, in help order.
+SUBCOMMAND_MODULES = (
+    "tsquad_controller.cli_experiments",  # validate, step, sine
+    "tsquad_formation.cli_formation",     # formation, compare
+    "tsquad_formation.cli_launch",        # launch (the node graph)
+    "tsquad_msgs_py.cli_topic",           # topic list/echo/hz
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tsquad",
+        description="T-S fuzzy PDC-LQR quadrotor formation: experiments, offline fleet "
+        "simulation, the node graph launcher and topic inspection.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            # A subcommand whose package is not installed is left out, not fatal.
+            if exc.name and name.startswith(exc.name.split(".")[0]):
+                continue
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
