@@ -1,0 +1,292 @@
+"""Fast XCDR1 (plain CDR) codecs generated from :mod:`defs`.
+
+cyclonedds-python's generic serializer costs ~60 us per Odometry; the codecs
+here precompile every run of fixed-size fields (nested fixed structs, fixed
+arrays) into one ``struct.Struct`` per possible start alignment, which brings
+an Odometry round trip to a few microseconds.  Layout rules (OMG XTypes 1.3,
+XCDR version 1, the encoding rmw_cyclonedds_cpp uses): primitives aligned to
+their size (max 8) relative to the start of the payload after the 4-byte
+encapsulation header; strings and sequences start with a uint32 length
+(strings count the terminating NUL); arrays have no length; structs add no
+padding of their own.  The tests check byte-equality against cyclonedds-python's
+own serializer for every message type.
+"""
+from __future__ import annotations
+
+import struct
+
+from . import defs
+from .fieldtype import FieldType, parse
+
+_FMT = {
+    "bool": ("?", 1), "byte": ("B", 1), "char": ("B", 1), "int8": ("b", 1), "uint8": ("B", 1),
+    "int16": ("h", 2), "uint16": ("H", 2), "int32": ("i", 4), "uint32": ("I", 4),
+    "int64": ("q", 8), "uint64": ("Q", 8), "float32": ("f", 4), "float64": ("d", 8),
+}
+HEADER_LE = b"\x00\x01\x00\x00"
+HEADER_BE = b"\x00\x00\x00\x00"
+
+
+def _is_fixed(type_name: str) -> bool:
+    for f in defs.MESSAGES[type_name]:
+        ft = parse(f[1])
+        if ft.is_string or ft.container in ("sequence", "bounded_sequence"):
+            return False
+        if ft.is_nested and not _is_fixed(ft.base):
+            return False
+    return True
+
+
+def _run_structs(items, endian):
+    """items: list of (fmt_char, size, count). One Struct per start offset mod 8."""
+    out = []
+    for start in range(8):
+        fmt, off = endian, start
+        for ch, size, count in items:
+            pad = (-off) % size
+            fmt += "x" * pad + f"{count}{ch}" if count != 1 else "x" * pad + ch
+            off += pad + size * count
+        out.append(struct.Struct(fmt))
+    return out
+
+
+class _Gen:
+    def __init__(self, endian: str):
+        self.e = endian
+        self.consts: dict[str, object] = {}
+        self.n = 0
+
+    def const(self, value, prefix="K"):
+        self.n += 1
+        name = f"{prefix}{self.n}"
+        self.consts[name] = value
+        return name
+
+    def var(self, prefix="v"):
+        self.n += 1
+        return f"{prefix}{self.n}"
+
+    # ---- flattening into ops -------------------------------------------------
+    def ser_ops(self, type_name, acc, ops):
+        for f in defs.MESSAGES[type_name]:
+            ft = parse(f[1])
+            a = f"{acc}.{f[0]}"
+            if ft.container == "" and ft.is_nested:
+                self.ser_ops(ft.base, a, ops)
+            elif ft.container == "array" and not ft.is_nested and not ft.is_string:
+                ch, size = _FMT[ft.base]
+                ops.append(("prim", (ch, size, ft.size), f"*{a}"))
+            elif ft.container == "" and not ft.is_string:
+                ch, size = _FMT[ft.base]
+                ops.append(("prim", (ch, size, 1), a))
+            else:
+                ops.append(("other", ft, a))
+
+    def emit_ser_ops(self, ops, lines, ind):
+        run = []
+
+        def flush():
+            if not run:
+                return
+            structs = self.const(_run_structs([r[1] for r in run], self.e), "S")
+            args = ", ".join(r[2] for r in run)
+            lines.append(f"{ind}buf += {structs}[(len(buf) - 4) & 7].pack({args})")
+            run.clear()
+
+        for op in ops:
+            if op[0] == "prim":
+                run.append(op)
+            else:
+                flush()
+                self.emit_ser_other(op[1], op[2], lines, ind)
+        flush()
+
+    def emit_align(self, lines, ind, size):
+        if size > 1:
+            lines.append(f"{ind}buf += ZEROS[(-(len(buf) - 4)) & {size - 1}]")
+
+    def emit_ser_scalar(self, ft: FieldType, a, lines, ind):
+        """one element (not container) of type ft held in expression a"""
+        if ft.is_string:
+            s = self.var("s")
+            lines.append(f"{ind}{s} = {a}.encode('utf-8')")
+            self.emit_align(lines, ind, 4)
+            lines.append(f"{ind}buf += {self.const(struct.Struct(self.e + 'I'))}.pack(len({s}) + 1)")
+            lines.append(f"{ind}buf += {s}")
+            lines.append(f"{ind}buf += b'\\x00'")
+        elif ft.is_nested:
+            lines.append(f"{ind}ser_{_ident(ft.base)}({a}, buf)")
+        else:
+            ops = [("prim", (*_FMT[ft.base], 1), a)]
+            self.emit_ser_ops(ops, lines, ind)
+
+    def emit_ser_other(self, ft: FieldType, a, lines, ind):
+        if ft.container == "":
+            self.emit_ser_scalar(ft, a, lines, ind)
+            return
+        seq = self.var("q")
+        lines.append(f"{ind}{seq} = {a}")
+        if ft.container != "array":
+            self.emit_align(lines, ind, 4)
+            lines.append(f"{ind}buf += {self.const(struct.Struct(self.e + 'I'))}.pack(len({seq}))")
+            if ft.container == "bounded_sequence":
+                lines.append(f"{ind}if len({seq}) > {ft.size}: raise ValueError('sequence longer than bound {ft.size}')")
+        else:
+            lines.append(f"{ind}if len({seq}) != {ft.size}: raise ValueError('array needs {ft.size} elements, got %d' % len({seq}))")
+        if not ft.is_nested and not ft.is_string:
+            ch, size = _FMT[ft.base]
+            self.emit_align(lines, ind, size)
+            if ch == "B":
+                lines.append(f"{ind}buf += bytes({seq})")
+            else:
+                lines.append(f"{ind}buf += struct.pack('{self.e}%d{ch}' % len({seq}), *{seq})")
+            return
+        el = self.var("e")
+        lines.append(f"{ind}for {el} in {seq}:")
+        self.emit_ser_scalar(FieldType(ft.base, ft.string_capacity), el, lines, ind + "    ")
+
+    # ---- deserialization -----------------------------------------------------
+    def de_ops(self, type_name, ops):
+        """Append ops; return the variable that will hold the object."""
+        fields = []
+        for f in defs.MESSAGES[type_name]:
+            ft = parse(f[1])
+            if ft.container == "" and ft.is_nested:
+                fields.append((f[0], self.de_ops(ft.base, ops)))
+                continue
+            v = self.var()
+            fields.append((f[0], v))
+            if ft.container == "array" and not ft.is_nested and not ft.is_string:
+                ch, size = _FMT[ft.base]
+                ops.append(("prim", (ch, size, ft.size), v))
+            elif ft.container == "" and not ft.is_string:
+                ch, size = _FMT[ft.base]
+                ops.append(("prim", (ch, size, 1), v))
+            else:
+                ops.append(("other", ft, v))
+        obj = self.var("o")
+        cls = self.const(None, "C")
+        self.consts[cls] = ("class", type_name)
+        body = ", ".join(f"'{name}': {v}" for name, v in fields)
+        ops.append(("build", f"{obj} = NEW({cls}); {obj}.__dict__.update({{{body}}})"))
+        return obj
+
+    def emit_de_ops(self, ops, lines, ind):
+        run, deferred = [], []
+
+        def flush():
+            if run:
+                structs = self.const(_run_structs([r[1] for r in run], self.e), "S")
+                st = self.var("st")
+                vals = self.var("t")
+                lines.append(f"{ind}{st} = {structs}[(pos - 4) & 7]")
+                lines.append(f"{ind}{vals} = {st}.unpack_from(d, pos); pos += {st}.size")
+                i = 0
+                for r in run:
+                    count = r[1][2]
+                    if count == 1:
+                        lines.append(f"{ind}{r[2]} = {vals}[{i}]")
+                    else:
+                        lines.append(f"{ind}{r[2]} = list({vals}[{i}:{i + count}])")
+                    i += count
+                run.clear()
+            for b in deferred:
+                lines.append(ind + b)
+            deferred.clear()
+
+        for op in ops:
+            if op[0] == "prim":
+                run.append(op)
+            elif op[0] == "build":
+                if run:
+                    deferred.append(op[1])
+                else:
+                    flush()
+                    lines.append(ind + op[1])
+            else:
+                flush()
+                self.emit_de_other(op[1], op[2], lines, ind)
+        flush()
+
+    def emit_de_align(self, lines, ind, size):
+        if size > 1:
+            lines.append(f"{ind}pos += (-(pos - 4)) & {size - 1}")
+
+    def emit_de_scalar(self, ft: FieldType, v, lines, ind):
+        if ft.is_string:
+            n = self.var("n")
+            self.emit_de_align(lines, ind, 4)
+            lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
+            lines.append(f"{ind}{v} = bytes(d[pos:pos + {n} - 1]).decode('utf-8'); pos += {n}")
+        elif ft.is_nested:
+            lines.append(f"{ind}{v}, pos = de_{_ident(ft.base)}(d, pos)")
+        else:
+            self.emit_de_ops([("prim", (*_FMT[ft.base], 1), v)], lines, ind)
+
+    def emit_de_other(self, ft: FieldType, v, lines, ind):
+        if ft.container == "":
+            self.emit_de_scalar(ft, v, lines, ind)
+            return
+        n = self.var("n")
+        if ft.container == "array":
+            lines.append(f"{ind}{n} = {ft.size}")
+        else:
+            self.emit_de_align(lines, ind, 4)
+            lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
+        if not ft.is_nested and not ft.is_string:
+            ch, size = _FMT[ft.base]
+            self.emit_de_align(lines, ind, size)
+            lines.append(f"{ind}{v} = list(struct.unpack_from('{self.e}%d{ch}' % {n}, d, pos)); pos += {n} * {size}")
+            return
+        lines.append(f"{ind}{v} = []")
+        el = self.var("e")
+        lines.append(f"{ind}for _ in range({n}):")
+        self.emit_de_scalar(FieldType(ft.base, ft.string_capacity), el, lines, ind + "    ")
+        lines.append(f"{ind}    {v}.append({el})")
+
+
+def _ident(type_name: str) -> str:
+    return type_name.replace("/", "__")
+
+
+def _build(endian: str, resolve_class):
+    gen = _Gen(endian)
+    src = ["import struct"]
+    for name in defs.MESSAGES:
+        ops: list = []
+        gen.ser_ops(name, "m", ops)
+        lines = [f"def ser_{_ident(name)}(m, buf):"]
+        gen.emit_ser_ops(ops, lines, "    ")
+        lines.append("    return buf")
+        src += lines
+        ops = []
+        obj = gen.de_ops(name, ops)
+        lines = [f"def de_{_ident(name)}(d, pos):"]
+        gen.emit_de_ops(ops, lines, "    ")
+        lines.append(f"    return {obj}, pos")
+        src += lines
+    ns: dict = {"ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__}
+    for k, v in gen.consts.items():
+        ns[k] = resolve_class(v[1]) if isinstance(v, tuple) and v and v[0] == "class" else v
+    exec(compile("\n".join(src), f"<tsquad_msgs_py.codec{endian}>", "exec"), ns)
+    return ns
+
+
+_CODECS: dict = {}
+
+
+def codecs(resolve_class):
+    """{'<': namespace, '>': namespace} of generated ser_*/de_* functions."""
+    if not _CODECS:
+        _CODECS["<"] = _build("<", resolve_class)
+        _CODECS[">"] = _build(">", resolve_class)
+    return _CODECS
+
+
+def serializer(type_name, resolve_class):
+    return codecs(resolve_class)["<"]["ser_" + _ident(type_name)]
+
+
+def deserializers(type_name, resolve_class):
+    c = codecs(resolve_class)
+    return c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
