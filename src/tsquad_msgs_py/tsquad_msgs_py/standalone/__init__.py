@@ -1,0 +1,53 @@
+"""The standalone runtime: rclpy's API on Cyclone DDS (PyPI), speaking the ROS 2 wire."""
+from __future__ import annotations
+
+_CONTEXT = None
+
+
+def init(ros_args, domain_id=None):
+    global _CONTEXT
+    from .context import Context
+    if _CONTEXT is not None and _CONTEXT.ok():
+        raise RuntimeError("rt.init() called twice without rt.shutdown()")
+    _CONTEXT = Context(ros_args, domain_id)
+    return _CONTEXT
+
+
+def _current_context():
+    if _CONTEXT is None or not _CONTEXT.ok():
+        raise RuntimeError("the standalone runtime is not initialized: call rt.init() first")
+    return _CONTEXT
+
+
+def ok() -> bool:
+    return _CONTEXT is not None and _CONTEXT.ok()
+
+
+def shutdown():
+    global _CONTEXT
+    ctx, _CONTEXT = _CONTEXT, None
+    if ctx is not None:
+        ctx.shutdown()
+        ctx.participant = None
+
+
+def make_node(facade, node_name, namespace, **kwargs):
+    from .node import Node
+    return Node(node_name, context=_current_context(), namespace=namespace, facade=facade, **kwargs)
+
+
+def executor_class(kind):
+    from .executor import MultiThreadedExecutor, SingleThreadedExecutor
+    return SingleThreadedExecutor if kind == "single" else MultiThreadedExecutor
+
+
+_GLOBAL_EXECUTOR = None
+
+
+def global_executor():
+    global _GLOBAL_EXECUTOR
+    ctx = _current_context()
+    if _GLOBAL_EXECUTOR is None or _GLOBAL_EXECUTOR._context is not ctx:
+        from .executor import SingleThreadedExecutor
+        _GLOBAL_EXECUTOR = SingleThreadedExecutor(context=ctx)
+    return _GLOBAL_EXECUTOR

@@ -1,0 +1,52 @@
+"""One DDS participant per process (as rmw_cyclonedds_cpp), shared by all nodes in it."""
+from __future__ import annotations
+
+import threading
+
+from .. import rosargs
+from .config import domain_id, ensure_cyclonedds_uri
+
+
+class Context:
+    def __init__(self, args: rosargs.RosArgs, domain: int | None = None):
+        ensure_cyclonedds_uri()
+        from cyclonedds.core import Policy, Qos
+        from cyclonedds.domain import DomainParticipant
+
+        self.args = args
+        self.domain_id = domain_id(domain)
+        enclave = args.enclave or "/"
+        self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(f"enclave={enclave};".encode())))
+        from .discovery import GraphAnnouncer
+        self.graph = GraphAnnouncer(self.participant)
+        self._topics: dict = {}
+        self._lock = threading.Lock()
+        self._ok = True
+        self.nodes: list = []
+        self.executors: list = []
+
+    def ok(self) -> bool:
+        return self._ok
+
+    def topic(self, dds_name: str, msg_type):
+        from cyclonedds.topic import Topic
+        key = (dds_name, msg_type)
+        with self._lock:
+            t = self._topics.get(key)
+            if t is None:
+                for (name, other) in self._topics:
+                    if name == dds_name and other is not msg_type:
+                        raise TypeError(f"topic {dds_name!r} already exists in this process with type "
+                                        f"{other.__name__}, cannot use it with {msg_type.__name__}")
+                t = self._topics[key] = Topic(self.participant, dds_name, msg_type)
+            return t
+
+    def shutdown(self):
+        self._ok = False
+        for ex in list(self.executors):
+            ex.wake()
+        for n in list(self.nodes):
+            try:
+                n.destroy_node()
+            except Exception:
+                pass

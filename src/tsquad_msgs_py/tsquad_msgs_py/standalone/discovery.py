@@ -1,0 +1,67 @@
+"""ROS 2 graph announcement: ``ros_discovery_info`` (rmw_dds_common/msg/ParticipantEntitiesInfo).
+
+Like rmw_cyclonedds_cpp: one writer per process (reliable, transient-local,
+keep-last 1, DDS topic without ``rt/`` prefix), republished whenever a node,
+publisher or subscription is created or destroyed; GIDs are the 16-byte DDS GUIDs.
+"""
+from __future__ import annotations
+
+import threading
+
+from .. import qos as _qos
+from .. import typehash
+from ..idl import message_class
+
+TOPIC = "ros_discovery_info"
+TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
+
+
+def gid(guid) -> object:
+    return message_class("rmw_dds_common/msg/Gid")(data=list(guid.bytes))
+
+
+class GraphAnnouncer:
+    def __init__(self, participant):
+        from cyclonedds.pub import DataWriter
+        from cyclonedds.sub import DataReader
+        from cyclonedds.topic import Topic
+
+        self._participant = participant
+        self._lock = threading.Lock()
+        self._nodes: dict[int, object] = {}
+        qos = _qos.to_dds(_qos.qos_profile_latched, typehash.user_data(TYPE))
+        self._topic = Topic(participant, TOPIC, message_class(TYPE), qos=qos)
+        self._writer = DataWriter(participant, self._topic, qos=qos)
+        self._reader = DataReader(participant, self._topic, qos=_qos.to_dds(
+            _qos.QoSProfile(depth=100, durability=_qos.DurabilityPolicy.TRANSIENT_LOCAL), typehash.user_data(TYPE)))
+        self._remote: dict[bytes, object] = {}
+
+    def register(self, node) -> None:
+        with self._lock:
+            self._nodes[id(node)] = node
+        self.publish()
+
+    def unregister(self, node) -> None:
+        with self._lock:
+            self._nodes.pop(id(node), None)
+        self.publish()
+
+    def publish(self) -> None:
+        Info = message_class(TYPE)
+        NodeInfo = message_class("rmw_dds_common/msg/NodeEntitiesInfo")
+        with self._lock:
+            nodes = [NodeInfo(node_namespace=n.get_namespace(), node_name=n.get_name(),
+                              reader_gid_seq=[gid(g) for g in n._reader_guids()],
+                              writer_gid_seq=[gid(g) for g in n._writer_guids()])
+                     for n in self._nodes.values()]
+            self._writer.write(Info(gid=gid(self._participant.guid), node_entities_info_seq=nodes))
+
+    def graph_nodes(self) -> list[tuple[str, str]]:
+        """(name, namespace) of every node announced on the domain (this process included)."""
+        for s in self._reader.take(256):
+            if getattr(s, "sample_info", None) is not None and s.sample_info.valid_data:
+                self._remote[bytes(s.gid.data)] = s
+        out = []
+        for info in self._remote.values():
+            out += [(n.node_name, n.node_namespace) for n in info.node_entities_info_seq]
+        return sorted(set(out))

@@ -1,0 +1,406 @@
+"""Standalone ``Node``: publishers, subscriptions, timers, parameters, clock, logger."""
+from __future__ import annotations
+
+import threading
+import time
+
+from .. import names, params as P, qos as Q, typehash
+from ..clock import Clock, ClockType
+from .logger import Logger
+
+
+def _ros_type(msg_type) -> str:
+    name = getattr(msg_type, "_ros_type_name", None)
+    if name is None:
+        raise TypeError(f"{msg_type!r} is not a tsquad_msgs_py.msg class for the standalone runtime "
+                        "(import messages from tsquad_msgs_py.msg, not from rclpy packages)")
+    return name
+
+
+class Publisher:
+    def __init__(self, node, msg_type, topic, qos_profile):
+        from cyclonedds.pub import DataWriter
+        self.msg_type = msg_type
+        self.topic_name = topic
+        self.qos_profile = qos_profile
+        ctx = node._context
+        t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
+        self._writer = DataWriter(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
+        self._write = self._writer.write
+
+    def publish(self, msg) -> None:
+        if type(msg) is not self.msg_type:
+            raise TypeError(f"publisher on {self.topic_name} expects {self.msg_type.__name__}, "
+                            f"got {type(msg).__name__}")
+        self._write(msg)
+
+    def get_subscription_count(self) -> int:
+        return self._writer.get_publication_matched_status().current_count
+
+    def wait_for_subscribers(self, count: int = 1, timeout_sec: float = 5.0) -> bool:
+        """tsquad extension: block until ``count`` subscriptions matched (event-driven)."""
+        return _wait_matched(self._writer, lambda: self.get_subscription_count() >= count, timeout_sec)
+
+    def destroy(self):
+        self._writer = None
+
+
+class Subscription:
+    def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False):
+        from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState
+        from cyclonedds.sub import DataReader
+        self.msg_type = msg_type
+        self.topic_name = topic
+        self.callback = callback
+        self.qos_profile = qos_profile
+        ctx = node._context
+        t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
+        self._reader = DataReader(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
+        self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
+
+    def get_publisher_count(self) -> int:
+        return self._reader.get_subscription_matched_status().current_count
+
+    def wait_for_publishers(self, count: int = 1, timeout_sec: float = 5.0) -> bool:
+        """tsquad extension: block until ``count`` publishers matched (event-driven)."""
+        return _wait_matched(self._reader, lambda: self.get_publisher_count() >= count, timeout_sec)
+
+    def take(self, n: int = 256) -> list:
+        out = []
+        for s in self._reader.take(n):
+            info = getattr(s, "sample_info", None)
+            if info is not None and info.valid_data:
+                out.append(s)
+        return out
+
+    def destroy(self):
+        self._reader = None
+
+
+class Timer:
+    def __init__(self, period_sec: float, callback, clock: Clock, autostart: bool = True):
+        if period_sec <= 0:
+            raise ValueError(f"timer period must be > 0, got {period_sec}")
+        self.timer_period_ns = int(round(period_sec * 1e9))
+        self.callback = callback
+        self.clock = clock
+        self._canceled = not autostart
+        self._next = clock.now_ns() + self.timer_period_ns
+
+    @property
+    def timer_period_sec(self):
+        return self.timer_period_ns / 1e9
+
+    def cancel(self):
+        self._canceled = True
+
+    def is_canceled(self) -> bool:
+        return self._canceled
+
+    def reset(self):
+        self._canceled = False
+        self._next = self.clock.now_ns() + self.timer_period_ns
+
+    def time_until_next_call(self) -> int | None:
+        if self._canceled:
+            return None
+        return self._next - self.clock.now_ns()
+
+    def is_ready(self) -> bool:
+        return not self._canceled and self.clock.now_ns() >= self._next
+
+    def _advance(self, now_ns: int):
+        # like rcl: keep the phase, skip the periods that were missed entirely
+        self._next += self.timer_period_ns
+        if now_ns >= self._next:
+            missed = (now_ns - self._next) // self.timer_period_ns + 1
+            self._next += missed * self.timer_period_ns
+        if now_ns < self._next - 2 * self.timer_period_ns:  # clock jumped back (sim time reset)
+            self._next = now_ns + self.timer_period_ns
+
+    def destroy(self):
+        self._canceled = True
+
+
+class Node:
+    def __init__(self, node_name: str, *, context, namespace: str | None = None, cli_args=None,
+                 use_global_arguments: bool = True, parameter_overrides=None,
+                 allow_undeclared_parameters: bool = False,
+                 automatically_declare_parameters_from_overrides: bool = False, facade=None, **_ignored):
+        from .. import rosargs
+        self._context = context
+        args = context.args if use_global_arguments else rosargs.RosArgs()
+        if cli_args:
+            local, _ = rosargs.parse(["--ros-args", *cli_args])
+            args = args.extend(local)
+        self._args = args
+        names.validate_node_name(node_name)
+        name = args.node_remap("__node", node_name) or node_name
+        ns = args.node_remap("__ns", node_name)
+        if ns is None:
+            ns = namespace
+        elif namespace and not ns.startswith("/"):
+            ns = names.normalize_namespace(namespace) + "/" + ns
+        self._name = names.validate_node_name(name)
+        self._original_name = node_name
+        self._ns = names.normalize_namespace(ns)
+        self._fqn = names.fully_qualified_node_name(self._ns, self._name)
+        self._remaps = [r for r in args.remaps]
+        self._facade = facade
+        self._logger = Logger(self._fqn.lstrip("/").replace("/", "."), args.log_level or "info")
+        self._lock = threading.RLock()
+        self.publishers: list = []
+        self.subscriptions: list = []
+        self.timers: list = []
+        self.generation = 0
+        self._executor = None
+        # parameters
+        self._params: dict = {}
+        self._descriptors: dict = {}
+        self._allow_undeclared = allow_undeclared_parameters
+        self._overrides = P.overrides_for(self._fqn, self._name, args.param_sources)
+        for p in parameter_overrides or []:
+            self._overrides[p.name] = (p.value, "parameter_overrides")
+        self._param_callbacks: list = []
+        # clock and time source
+        self._clock = Clock(clock_type=ClockType.ROS_TIME)
+        self._clock_sub = None
+        self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
+        if automatically_declare_parameters_from_overrides:
+            for k, (v, _) in self._overrides.items():
+                if k not in self._params:
+                    self.declare_parameter(k, v)
+        context.nodes.append(self)
+        context.graph.register(self)
+
+    # --- names -----------------------------------------------------------------------------
+    def get_name(self) -> str:
+        return self._name
+
+    def get_namespace(self) -> str:
+        return self._ns
+
+    def get_fully_qualified_name(self) -> str:
+        return self._fqn
+
+    def resolve_topic_name(self, topic: str, *, only_expand: bool = False) -> str:
+        expanded = names.expand_topic_name(topic, self._name, self._ns)
+        if only_expand:
+            return expanded
+        return names.remap_topic(expanded, self._original_name, self._ns, self._remaps) if self._remaps else expanded
+
+    def get_logger(self) -> Logger:
+        return self._logger
+
+    def get_clock(self) -> Clock:
+        return self._clock
+
+    @property
+    def context(self):
+        return self._context
+
+    # --- endpoints -------------------------------------------------------------------------
+    def _changed(self):
+        self.generation += 1
+        self._context.graph.publish()
+        ex = self._executor
+        if ex is not None:
+            ex.wake()
+
+    def create_publisher(self, msg_type, topic: str, qos_profile=10, *, callback_group=None, **_):
+        pub = Publisher(self, msg_type, self.resolve_topic_name(topic), Q.as_profile(qos_profile))
+        with self._lock:
+            self.publishers.append(pub)
+        self._changed()
+        return pub
+
+    def create_subscription(self, msg_type, topic: str, callback, qos_profile=10, *, callback_group=None,
+                            raw: bool = False, **_):
+        sub = Subscription(self, msg_type, self.resolve_topic_name(topic), callback, Q.as_profile(qos_profile), raw)
+        with self._lock:
+            self.subscriptions.append(sub)
+        self._changed()
+        return sub
+
+    def create_timer(self, timer_period_sec: float, callback, callback_group=None, clock=None, autostart=True):
+        t = Timer(timer_period_sec, callback, clock or self._clock, autostart)
+        with self._lock:
+            self.timers.append(t)
+        self.generation += 1
+        if self._executor is not None:
+            self._executor.wake()
+        return t
+
+    def destroy_publisher(self, pub) -> bool:
+        with self._lock:
+            if pub in self.publishers:
+                self.publishers.remove(pub)
+        pub.destroy()
+        self._changed()
+        return True
+
+    def destroy_subscription(self, sub) -> bool:
+        with self._lock:
+            if sub in self.subscriptions:
+                self.subscriptions.remove(sub)
+        sub.destroy()
+        self._changed()
+        return True
+
+    def destroy_timer(self, timer) -> bool:
+        with self._lock:
+            if timer in self.timers:
+                self.timers.remove(timer)
+        timer.destroy()
+        self.generation += 1
+        return True
+
+    def destroy_node(self) -> None:
+        if self._executor is not None:
+            self._executor.remove_node(self)
+        for p in list(self.publishers):
+            p.destroy()
+        for s in list(self.subscriptions):
+            s.destroy()
+        self.publishers.clear()
+        self.subscriptions.clear()
+        self.timers.clear()
+        if self in self._context.nodes:
+            self._context.nodes.remove(self)
+            self._context.graph.unregister(self)
+
+    def _reader_guids(self):
+        return [s._reader.guid for s in self.subscriptions if s._reader is not None]
+
+    def _writer_guids(self):
+        return [p._writer.guid for p in self.publishers if p._writer is not None]
+
+    def get_node_names_and_namespaces(self):
+        return self._context.graph.graph_nodes()
+
+    def get_node_names(self):
+        return [n for n, _ in self.get_node_names_and_namespaces()]
+
+    def count_publishers(self, topic: str) -> int:
+        return _count_endpoints(self._context.participant, "rt" + self.resolve_topic_name(topic), True)
+
+    def count_subscribers(self, topic: str) -> int:
+        return _count_endpoints(self._context.participant, "rt" + self.resolve_topic_name(topic), False)
+
+    # --- parameters ------------------------------------------------------------------------
+    def declare_parameter(self, name: str, value=None, descriptor=None, ignore_override: bool = False):
+        if name in self._params:
+            raise P.ParameterAlreadyDeclaredError(f"parameter '{name}' of node '{self._fqn}' is already declared")
+        if isinstance(descriptor, str):
+            descriptor = P.ParameterDescriptor(name=name, description=descriptor)
+        descriptor = descriptor or P.ParameterDescriptor(name=name)
+        if isinstance(value, P.Parameter.Type):  # declare_parameter(name, Parameter.Type.DOUBLE)
+            declared, value = value, None
+        else:
+            declared = P.type_of(value)
+        if descriptor.dynamic_typing:
+            declared = P.ParameterType.NOT_SET
+        origin = "default"
+        if not ignore_override and name in self._overrides:
+            value, origin = self._overrides[name]
+        value = P.coerce(name, declared, value, origin) if value is not None else None
+        if declared == P.ParameterType.NOT_SET and not descriptor.dynamic_typing and value is not None:
+            declared = P.type_of(value)
+        descriptor.type = int(declared)
+        self._descriptors[name] = descriptor
+        self._params[name] = P.Parameter(name, declared, value) if value is not None else P.Parameter(name, declared)
+        if name == "use_sim_time":
+            self._apply_sim_time(bool(value))
+        return self._params[name]
+
+    def declare_parameters(self, namespace: str, parameters):
+        out = []
+        for item in parameters:
+            name = f"{namespace}.{item[0]}" if namespace else item[0]
+            out.append(self.declare_parameter(name, *item[1:]))
+        return out
+
+    def has_parameter(self, name: str) -> bool:
+        return name in self._params
+
+    def get_parameter(self, name: str):
+        if name not in self._params:
+            if self._allow_undeclared:
+                return P.Parameter(name, P.ParameterType.NOT_SET)
+            raise P.ParameterNotDeclaredError(f"parameter '{name}' of node '{self._fqn}' is not declared")
+        return self._params[name]
+
+    def get_parameters(self, names_):
+        return [self.get_parameter(n) for n in names_]
+
+    def get_parameter_or(self, name: str, alternative_value=None):
+        return self._params.get(name, alternative_value)
+
+    def describe_parameter(self, name: str):
+        self.get_parameter(name)
+        return self._descriptors[name]
+
+    def add_on_set_parameters_callback(self, callback):
+        self._param_callbacks.append(callback)
+
+    def set_parameters(self, parameter_list):
+        results = []
+        for p in parameter_list:
+            if p.name not in self._params and not self._allow_undeclared:
+                raise P.ParameterNotDeclaredError(f"parameter '{p.name}' of node '{self._fqn}' is not declared")
+            desc = self._descriptors.get(p.name, P.ParameterDescriptor(name=p.name))
+            if desc.read_only:
+                raise P.ParameterError(f"parameter '{p.name}' of node '{self._fqn}' is read-only")
+            declared = P.ParameterType(desc.type) if not desc.dynamic_typing else P.ParameterType.NOT_SET
+            value = P.coerce(p.name, declared, p.value, "set_parameters")
+            new = P.Parameter(p.name, declared if declared else P.type_of(value), value)
+            for cb in self._param_callbacks:
+                res = cb([new])
+                if res is not None and not getattr(res, "successful", True):
+                    raise P.ParameterError(f"parameter '{p.name}' rejected: {getattr(res, 'reason', '')}")
+            self._params[p.name] = new
+            self._descriptors.setdefault(p.name, desc)
+            if p.name == "use_sim_time":
+                self._apply_sim_time(bool(value))
+            results.append(True)
+        return results
+
+    # --- sim time --------------------------------------------------------------------------
+    def _apply_sim_time(self, enabled: bool):
+        from ..msg import by_type_name
+        if enabled and self._clock_sub is None:
+            Clock_ = by_type_name("rosgraph_msgs/msg/Clock")
+            clock = self._clock
+
+            def on_clock(msg):
+                clock._set_sim_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+            self._clock_sub = self.create_subscription(Clock_, "/clock", on_clock, Q.qos_profile_clock)
+        elif not enabled and self._clock_sub is not None:
+            self.destroy_subscription(self._clock_sub)
+            self._clock_sub = None
+        self._clock._set_ros_time_override_active(enabled)
+
+
+def _count_endpoints(participant, dds_topic: str, publications: bool) -> int:
+    from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
+    r = BuiltinDataReader(participant, BuiltinTopicDcpsPublication if publications else BuiltinTopicDcpsSubscription)
+    return sum(1 for s in r.read(1000) if getattr(s, "topic_name", None) == dds_topic)
+
+
+def _wait_matched(entity, done, timeout_sec: float) -> bool:
+    from cyclonedds.core import DDSStatus, WaitSet
+    entity.set_status_mask(DDSStatus.PublicationMatched | DDSStatus.SubscriptionMatched)
+    ws = WaitSet(entity.participant)
+    ws.attach(entity)
+    deadline = time.monotonic() + timeout_sec
+    try:
+        while not done():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            ws.wait(int(left * 1e9))
+            entity.take_status()
+        return True
+    finally:
+        ws.detach(entity)
