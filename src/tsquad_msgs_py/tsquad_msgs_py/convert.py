@@ -1,0 +1,203 @@
+"""numpy <-> ROS messages, written once for both runtimes.
+
+State (SPEC §1): ``x = (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż)``, world frame ENU,
+attitude as ZYX Euler angles (R = Rz(ψ)·Ry(θ)·Rx(φ), body→world).
+
+* ``nav_msgs/Odometry`` follows REP-105: pose in ``header.frame_id`` (world),
+  twist in ``child_frame_id`` (body).  So the linear twist is ``Rᵀ·v_world`` and the
+  angular twist is the body rate ``(p, q, r)``, obtained from the Euler rates
+  with the ZYX kinematics (and inverted on the way back).
+* ``trajectory_msgs/MultiDOFJointTrajectory`` reference (one point):
+  ``transforms[0]`` = position + attitude quaternion (the yaw quaternion when
+  φ_ref = θ_ref = 0); ``velocities[0].linear`` = world velocity;
+  ``velocities[0].angular`` = the Euler-angle rates (φ̇, θ̇, ψ̇) of the reference;
+  ``accelerations[0].linear`` = optional world acceleration.
+* ``geometry_msgs/WrenchStamped`` command: ``u = (u1, u2, u3, u4)`` with u1 the
+  total thrust [N] in ``force.z`` and ``torque = (l·u2, l·u3, l·u4)`` [N·m].
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import msg as M
+
+IDX_PHI, IDX_THETA, IDX_PSI, IDX_X, IDX_Y, IDX_Z = 0, 2, 4, 6, 8, 10
+
+
+# --- time ---------------------------------------------------------------------------------
+def stamp_from_ns(ns: int, stamp=None):
+    """builtin_interfaces/Time from integer nanoseconds (fills ``stamp`` if given)."""
+    sec, nsec = divmod(int(ns), 1_000_000_000)
+    if stamp is None:
+        return M.Time(sec=int(sec), nanosec=int(nsec))
+    stamp.sec, stamp.nanosec = int(sec), int(nsec)
+    return stamp
+
+
+def ns_from_stamp(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+# --- attitude -----------------------------------------------------------------------------
+def euler_to_quaternion(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
+    """ZYX Euler angles (roll φ, pitch θ, yaw ψ) -> unit quaternion ``(x, y, z, w)``."""
+    cr, sr = math.cos(phi / 2), math.sin(phi / 2)
+    cp, sp = math.cos(theta / 2), math.sin(theta / 2)
+    cy, sy = math.cos(psi / 2), math.sin(psi / 2)
+    return (sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def quaternion_to_euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
+    """Quaternion ``(x, y, z, w)`` (normalized here) -> ZYX Euler ``(φ, θ, ψ)``, θ in [-π/2, π/2]."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        raise ValueError("zero quaternion")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    phi = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    theta = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    psi = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return phi, theta, psi
+
+
+def rotation_matrix(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Body -> world rotation R = Rz(ψ)·Ry(θ)·Rx(φ)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array([
+        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+        [-st, ct * sf, ct * cf],
+    ])
+
+
+def euler_rates_to_body_rates(phi, theta, dphi, dtheta, dpsi) -> tuple[float, float, float]:
+    """(φ̇, θ̇, ψ̇) -> body angular velocity (p, q, r) for ZYX angles."""
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    return (dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi)
+
+
+def body_rates_to_euler_rates(phi, theta, p, q, r) -> tuple[float, float, float]:
+    """Body (p, q, r) -> (φ̇, θ̇, ψ̇); singular at θ = ±π/2."""
+    cf, sf, ct = math.cos(phi), math.sin(phi), math.cos(theta)
+    if abs(ct) < 1e-12:
+        raise ValueError("Euler rates undefined at theta = +-pi/2 (gimbal lock)")
+    tt = math.sin(theta) / ct
+    return (p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct)
+
+
+def _state(x) -> np.ndarray:
+    x = np.asarray(x, dtype=float).reshape(-1)
+    if x.shape != (12,):
+        raise ValueError(f"state must have 12 elements (SPEC §1), got shape {np.shape(x)}")
+    return x
+
+
+def _set_xyz(v, a, b, c):
+    v.x, v.y, v.z = float(a), float(b), float(c)
+
+
+def _set_quat(q, phi, theta, psi):
+    q.x, q.y, q.z, q.w = euler_to_quaternion(phi, theta, psi)
+
+
+# --- odometry / pose ----------------------------------------------------------------------
+def state_to_odometry(x, stamp_ns: int, frame_id: str = "odom", child_frame_id: str = "base_link", msg=None):
+    """12-state -> nav_msgs/Odometry (pose in world, twist in body frame, REP-105)."""
+    s = _state(x)
+    m = msg if msg is not None else M.Odometry()
+    stamp_from_ns(stamp_ns, m.header.stamp)
+    m.header.frame_id = frame_id
+    m.child_frame_id = child_frame_id
+    phi, dphi, theta, dtheta, psi, dpsi = s[0:6]
+    _set_xyz(m.pose.pose.position, s[6], s[8], s[10])
+    _set_quat(m.pose.pose.orientation, phi, theta, psi)
+    v_body = rotation_matrix(phi, theta, psi).T @ s[[7, 9, 11]]
+    _set_xyz(m.twist.twist.linear, *v_body)
+    _set_xyz(m.twist.twist.angular, *euler_rates_to_body_rates(phi, theta, dphi, dtheta, dpsi))
+    return m
+
+
+def odometry_to_state(msg) -> np.ndarray:
+    """nav_msgs/Odometry -> 12-state (inverse of :func:`state_to_odometry`)."""
+    p, o = msg.pose.pose.position, msg.pose.pose.orientation
+    phi, theta, psi = quaternion_to_euler(o.x, o.y, o.z, o.w)
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    v_world = rotation_matrix(phi, theta, psi) @ np.array([lin.x, lin.y, lin.z])
+    dphi, dtheta, dpsi = body_rates_to_euler_rates(phi, theta, ang.x, ang.y, ang.z)
+    return np.array([phi, dphi, theta, dtheta, psi, dpsi,
+                     p.x, v_world[0], p.y, v_world[1], p.z, v_world[2]])
+
+
+def state_to_pose_stamped(x, stamp_ns: int, frame_id: str = "odom", msg=None):
+    s = _state(x)
+    m = msg if msg is not None else M.PoseStamped()
+    stamp_from_ns(stamp_ns, m.header.stamp)
+    m.header.frame_id = frame_id
+    _set_xyz(m.pose.position, s[6], s[8], s[10])
+    _set_quat(m.pose.orientation, s[0], s[2], s[4])
+    return m
+
+
+def pose_stamped_to_position_euler(msg) -> np.ndarray:
+    """PoseStamped -> (x, y, z, φ, θ, ψ)."""
+    p, o = msg.pose.position, msg.pose.orientation
+    return np.array([p.x, p.y, p.z, *quaternion_to_euler(o.x, o.y, o.z, o.w)])
+
+
+# --- reference trajectory -----------------------------------------------------------------
+def reference_to_trajectory(x_ref, stamp_ns: int, frame_id: str = "odom", accel=None, msg=None):
+    """12-state reference -> MultiDOFJointTrajectory with one point (see module doc)."""
+    s = _state(x_ref)
+    m = msg if msg is not None else M.MultiDOFJointTrajectory()
+    stamp_from_ns(stamp_ns, m.header.stamp)
+    m.header.frame_id = frame_id
+    tf, vel, acc = M.Transform(), M.Twist(), M.Twist()
+    _set_xyz(tf.translation, s[6], s[8], s[10])
+    _set_quat(tf.rotation, s[0], s[2], s[4])
+    _set_xyz(vel.linear, s[7], s[9], s[11])
+    _set_xyz(vel.angular, s[1], s[3], s[5])
+    if accel is not None:
+        _set_xyz(acc.linear, *np.asarray(accel, dtype=float).reshape(3))
+    m.points = [M.MultiDOFJointTrajectoryPoint(transforms=[tf], velocities=[vel], accelerations=[acc])]
+    return m
+
+
+def trajectory_to_reference(msg) -> np.ndarray:
+    """First point of a MultiDOFJointTrajectory -> 12-state reference."""
+    if not msg.points or not msg.points[0].transforms:
+        raise ValueError("MultiDOFJointTrajectory has no point/transform")
+    pt = msg.points[0]
+    tf = pt.transforms[0]
+    phi, theta, psi = quaternion_to_euler(tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w)
+    v = pt.velocities[0] if pt.velocities else M.Twist()
+    t = tf.translation
+    return np.array([phi, v.angular.x, theta, v.angular.y, psi, v.angular.z,
+                     t.x, v.linear.x, t.y, v.linear.y, t.z, v.linear.z])
+
+
+# --- command ------------------------------------------------------------------------------
+def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", msg=None):
+    """u = (u1 thrust [N], u2, u3, u4) -> WrenchStamped: force.z = u1, torque = (l·u2, l·u3, l·u4)."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    if u.shape != (4,):
+        raise ValueError(f"command must have 4 elements (u1..u4), got shape {u.shape}")
+    m = msg if msg is not None else M.WrenchStamped()
+    stamp_from_ns(stamp_ns, m.header.stamp)
+    m.header.frame_id = frame_id
+    _set_xyz(m.wrench.force, 0.0, 0.0, u[0])
+    _set_xyz(m.wrench.torque, l * u[1], l * u[2], l * u[3])
+    return m
+
+
+def wrench_to_command(msg, l: float) -> np.ndarray:
+    """WrenchStamped -> u = (force.z, torque.x/l, torque.y/l, torque.z/l)."""
+    if l == 0:
+        raise ValueError("arm length l must be non-zero")
+    w = msg.wrench
+    return np.array([w.force.z, w.torque.x / l, w.torque.y / l, w.torque.z / l])
