@@ -1,0 +1,201 @@
+"""Compiled closed-loop step (numba): PDC–LQR (eq. 4.5) + saturation + RK4 of eq. 3.2.
+
+The same equations as ``tsquad_dynamics.model`` and ``tsquad_controller.pdc``,
+written as one scalar loop per vehicle so that a step allocates nothing. Only
+``ClosedLoop`` calls it; ``AVAILABLE`` is False when numba is not installed.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tsquad_dynamics.params import QuadParams
+
+try:  # numba is optional: without it ClosedLoop uses the numpy reference path
+    import numba
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    numba = None
+    AVAILABLE = False
+
+
+def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
+         sigmas: np.ndarray, min_cos: float) -> tuple:
+    """Constants of the kernel as contiguous float64 arrays."""
+    pp = np.array([plant.m, plant.l, plant.Ix, plant.Iy, plant.Iz, plant.b, plant.d,
+                   plant.Kfax, plant.Kfay, plant.Kfaz, plant.Kftx, plant.Kfty, plant.Kftz,
+                   plant.Jr, plant.omega_max, plant.g], dtype=float)
+    ctrl = np.array([design.m * design.g, min_cos], dtype=float)
+    # K_stack[j, 4 i + k] = K_i[k, j]: one contiguous row of every local gain per state
+    k_stack = np.ascontiguousarray(np.asarray(K, dtype=float).reshape(-1, 12).T)
+    return (pp, ctrl, k_stack,
+            np.ascontiguousarray(centres, dtype=float),
+            np.ascontiguousarray(0.5 / np.asarray(sigmas, dtype=float) ** 2))
+
+
+def step(x, x_ref, dt, disturbance, consts, out):
+    """Advance (N, 12) states by dt; see ``ClosedLoop.step``."""
+    x = np.ascontiguousarray(x, dtype=float)
+    x_ref = np.ascontiguousarray(x_ref, dtype=float)
+    if x_ref.shape != x.shape:
+        x_ref = np.ascontiguousarray(np.broadcast_to(x_ref, x.shape))
+    n = x.shape[0]
+    if disturbance is None:
+        dist = _ZERO3
+        has_dist = False
+    else:
+        dist = np.ascontiguousarray(np.broadcast_to(disturbance, (n, 3)), dtype=float)
+        has_dist = True
+    pp, ctrl, K, centres, half_inv_var = consts
+    _step(x, x_ref, float(dt), dist, has_dist, pp, ctrl, K, centres, half_inv_var, out)
+    return out
+
+
+_ZERO3 = np.zeros((1, 3))
+#: log of the relative weight below which a model's contribution is under one ulp
+_LOG_EPS = math.log(1e-16)
+
+if AVAILABLE:
+    _jit = numba.njit(cache=True, fastmath=True, nogil=True)
+
+    @_jit
+    def _sincos_near(a, a0, s0, c0):
+        """(sin a, cos a) from those of a nearby a0 by the addition formulas.
+
+        For |a − a0| <= 0.05 the Taylor series of sin δ, cos δ are cut after the
+        δ⁹ and δ⁸ terms (remainder < 3e-20, below one ulp); farther, libm is called.
+        """
+        dl = a - a0
+        if abs(dl) > 0.05:
+            return math.sin(a), math.cos(a)
+        d2 = dl * dl
+        sd = dl * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))))
+        cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))))
+        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+
+    @_jit
+    def _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k):
+        """eq. 3.2 at state s, with the sines and cosines of φ, θ, ψ given."""
+        m, l, Ix, Iy, Iz = pp[0], pp[1], pp[2], pp[3], pp[4]
+        dphi, dth, dpsi = s[1], s[3], s[5]
+        k[0] = dphi
+        k[1] = (dth * dpsi * (Iy - Iz) / Ix - (pp[13] / Ix) * om * dth
+                - (pp[7] / Ix) * dphi * abs(dphi) + (l / Ix) * u2)
+        k[2] = dth
+        k[3] = (dphi * dpsi * (Iz - Ix) / Iy + (pp[13] / Iy) * om * dphi
+                - (pp[8] / Iy) * dth * abs(dth) + (l / Iy) * u3)
+        k[4] = dpsi
+        k[5] = dphi * dth * (Ix - Iy) / Iz - (pp[9] / Iz) * dpsi * abs(dpsi) + (l / Iz) * u4
+        T = u1 / m
+        k[6] = s[7]
+        k[7] = -(pp[10] / m) * s[7] + (cf * st * cp + sf * sp) * T + fx / m
+        k[8] = s[9]
+        k[9] = -(pp[11] / m) * s[9] + (cf * st * sp - sf * cp) * T + fy / m
+        k[10] = s[11]
+        k[11] = -(pp[12] / m) * s[11] - pp[15] + (cf * ct) * T + fz / m
+
+    @_jit
+    def _step(x, x_ref, dt, dist, has_dist, pp, ctrl, Kst, centres, hiv, out):
+        n = x.shape[0]
+        nm = centres.shape[0]
+        g = np.empty(4 * nm)
+        e = np.empty(12)
+        lw = np.empty(nm)
+        s = np.empty(12)
+        k1 = np.empty(12)
+        k2 = np.empty(12)
+        k3 = np.empty(12)
+        k4 = np.empty(12)
+        b, d, wmax2 = pp[5], pp[6], pp[14] * pp[14]
+        for v in range(n):
+            xv = x[v]
+            # --- PDC-LQR, eq. 4.5: u = u_ff - sum_i mu_i K_i (x - x_ref) ---
+            for j in range(12):
+                e[j] = xv[j] - x_ref[v, j]
+            if not (-math.pi < e[4] <= math.pi):                      # wrap to (-pi, pi]
+                e[4] = math.pi - ((math.pi - e[4]) % (2.0 * math.pi))
+            best = -1e300
+            for i in range(nm):
+                a0 = xv[0] - centres[i, 0]
+                a1 = xv[2] - centres[i, 1]
+                a2 = xv[4] - centres[i, 2]
+                lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
+                if lw[i] > best:
+                    best = lw[i]
+            # memberships as a softmax of log-weights; a model whose weight is below
+            # 1e-16 of the largest adds less than one rounding error and is skipped
+            total = 0.0
+            for i in range(nm):
+                if lw[i] - best > _LOG_EPS:
+                    lw[i] = math.exp(lw[i] - best)
+                    total += lw[i]
+                else:
+                    lw[i] = 0.0
+            # every local feedback K_i e at once: g = K_stackᵀ e (contiguous, vectorises)
+            nq = 4 * nm
+            for q in range(nq):
+                g[q] = Kst[0, q] * e[0]
+            for j in range(1, 12):
+                ej = e[j]
+                for q in range(nq):
+                    g[q] += Kst[j, q] * ej
+            sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
+            st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
+            sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
+            c = cf0 * ct0
+            if c < ctrl[1]:
+                c = ctrl[1]
+            u1 = ctrl[0] / c
+            u2 = 0.0
+            u3 = 0.0
+            u4 = 0.0
+            for i in range(nm):
+                if lw[i] != 0.0:
+                    mu = lw[i] / total
+                    u1 -= mu * g[4 * i]
+                    u2 -= mu * g[4 * i + 1]
+                    u3 -= mu * g[4 * i + 2]
+                    u4 -= mu * g[4 * i + 3]
+            # --- actuator saturation: eq. 3.3 inverted, w_i^2 clipped to [0, w_max^2] ---
+            S = u1 / b
+            A_ = u2 / b
+            C_ = u3 / b
+            Y_ = u4 / d
+            odd = 0.5 * (S + Y_)
+            even = 0.5 * (S - Y_)
+            w1 = min(max(0.5 * (odd - C_), 0.0), wmax2)
+            w2 = min(max(0.5 * (even - A_), 0.0), wmax2)
+            w3 = min(max(0.5 * (odd + C_), 0.0), wmax2)
+            w4 = min(max(0.5 * (even + A_), 0.0), wmax2)
+            u1 = b * (w1 + w2 + w3 + w4)
+            u2 = b * (w4 - w2)
+            u3 = b * (w3 - w1)
+            u4 = d * (w1 - w2 + w3 - w4)
+            om = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
+            if has_dist:
+                fx, fy, fz = dist[v, 0], dist[v, 1], dist[v, 2]
+            else:
+                fx, fy, fz = 0.0, 0.0, 0.0
+            # --- RK4 with the input held over the step ---
+            _deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
+            for j in range(12):
+                s[j] = xv[j] + 0.5 * dt * k1[j]
+            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
+            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k2)
+            for j in range(12):
+                s[j] = xv[j] + 0.5 * dt * k2[j]
+            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
+            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k3)
+            for j in range(12):
+                s[j] = xv[j] + dt * k3[j]
+            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
+            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
+            for j in range(12):
+                out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])

@@ -1,0 +1,129 @@
+"""Nonlinear quadrotor model (thesis eq. 3.2-3.3, read as SPEC.md section 2 fixes).
+
+State ``x`` is ``(N, 12)``: (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) in rad, rad/s, m, m/s
+(eq. 3.5, world frame ENU, z up). Input ``u`` is ``(N, 4)``: total thrust u1 (N) and
+the generalised inputs u2, u3 (N) and u4 (N·m/m, see eq. 3.3). All functions are
+batched over the leading axis and accept a single vehicle as shape ``(12,)``/``(4,)``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .params import QuadParams
+
+#: Index of each state in the 12-vector (eq. 3.5).
+PHI, DPHI, THETA, DTHETA, PSI, DPSI, X, DX, Y, DY, Z, DZ = range(12)
+STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "x", "dx", "y", "dy", "z", "dz")
+STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s")
+POS = [X, Y, Z]
+VEL = [DX, DY, DZ]
+ANG = [PHI, THETA, PSI]
+
+
+def rotor_speeds_sq(u: np.ndarray, p: QuadParams) -> np.ndarray:
+    """Squared rotor speeds ω_i² (rad²/s²) that produce ``u`` — eq. 3.3 inverted.
+
+    ``u`` ``(..., 4)`` -> ``(..., 4)``; not clipped (may be negative or too large).
+    """
+    u = np.asarray(u, dtype=float)
+    s = u[..., 0] / p.b
+    a = u[..., 1] / p.b           # ω4² − ω2²
+    c = u[..., 2] / p.b           # ω3² − ω1²
+    y = u[..., 3] / p.d           # ω1² − ω2² + ω3² − ω4²
+    odd = 0.5 * (s + y)           # ω1² + ω3²
+    even = 0.5 * (s - y)          # ω2² + ω4²
+    return np.stack([0.5 * (odd - c), 0.5 * (even - a), 0.5 * (odd + c), 0.5 * (even + a)], axis=-1)
+
+
+def inputs_from_speeds_sq(w2: np.ndarray, p: QuadParams) -> np.ndarray:
+    """Eq. 3.3: ``u`` ``(..., 4)`` from squared rotor speeds ``(..., 4)``."""
+    w2 = np.asarray(w2, dtype=float)
+    w1, w2_, w3, w4 = w2[..., 0], w2[..., 1], w2[..., 2], w2[..., 3]
+    return np.stack([p.b * (w1 + w2_ + w3 + w4), p.b * (w4 - w2_), p.b * (w3 - w1),
+                     p.d * (w1 - w2_ + w3 - w4)], axis=-1)
+
+
+def saturate(u: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
+    """Actuator saturation: clip ω_i² to [0, ω_max²] (SPEC section 2).
+
+    Returns ``(u_applied, omega_r)``: the input the plant receives ``(..., 4)`` and
+    the residual rotor speed Ω_r = ω1 − ω2 + ω3 − ω4 (rad/s) of the clipped speeds.
+    """
+    w2 = np.clip(rotor_speeds_sq(u, p), 0.0, p.omega_max ** 2)
+    w = np.sqrt(w2)
+    omega_r = w[..., 0] - w[..., 1] + w[..., 2] - w[..., 3]
+    return inputs_from_speeds_sq(w2, p), omega_r
+
+
+def residual_speed(u: np.ndarray, p: QuadParams) -> np.ndarray:
+    """Ω_r(u) without clipping (smooth where every ω_i² > 0); used for linearisation."""
+    w = np.sqrt(np.maximum(rotor_speeds_sq(u, p), 0.0))
+    return w[..., 0] - w[..., 1] + w[..., 2] - w[..., 3]
+
+
+def derivatives(x: np.ndarray, u: np.ndarray, omega_r: np.ndarray, p: QuadParams,
+                disturbance: np.ndarray | None = None) -> np.ndarray:
+    """ẋ = f(x, u) of eq. 3.2 for an input that is already applied (saturated).
+
+    Parameters
+    ----------
+    x : (N, 12) state; u : (N, 4) applied input; omega_r : (N,) residual rotor speed, rad/s.
+    disturbance : optional (N, 3) external force in the world frame, N (wind gusts).
+
+    Returns
+    -------
+    (N, 12) time derivative of the state.
+    """
+    x = np.asarray(x, dtype=float)
+    phi, dphi, theta, dtheta, psi, dpsi = (x[..., i] for i in range(6))
+    dx, dy, dz = x[..., DX], x[..., DY], x[..., DZ]
+    u1, u2, u3, u4 = (u[..., i] for i in range(4))
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    cth, sth = np.cos(theta), np.sin(theta)
+    cpsi, spsi = np.cos(psi), np.sin(psi)
+    out = np.empty_like(x)
+    out[..., PHI] = dphi
+    out[..., DPHI] = (dtheta * dpsi * (p.Iy - p.Iz) / p.Ix - (p.Jr / p.Ix) * omega_r * dtheta
+                      - (p.Kfax / p.Ix) * dphi * np.abs(dphi) + (p.l / p.Ix) * u2)
+    out[..., THETA] = dtheta
+    out[..., DTHETA] = (dphi * dpsi * (p.Iz - p.Ix) / p.Iy + (p.Jr / p.Iy) * omega_r * dphi
+                        - (p.Kfay / p.Iy) * dtheta * np.abs(dtheta) + (p.l / p.Iy) * u3)
+    out[..., PSI] = dpsi
+    out[..., DPSI] = (dphi * dtheta * (p.Ix - p.Iy) / p.Iz
+                      - (p.Kfaz / p.Iz) * dpsi * np.abs(dpsi) + (p.l / p.Iz) * u4)
+    thrust = u1 / p.m
+    out[..., X] = dx
+    out[..., DX] = -(p.Kftx / p.m) * dx + (cphi * sth * cpsi + sphi * spsi) * thrust
+    out[..., Y] = dy
+    out[..., DY] = -(p.Kfty / p.m) * dy + (cphi * sth * spsi - sphi * cpsi) * thrust
+    out[..., Z] = dz
+    out[..., DZ] = -(p.Kftz / p.m) * dz - p.g + (cphi * cth) * thrust
+    if disturbance is not None:
+        out[..., [DX, DY, DZ]] += np.asarray(disturbance, dtype=float) / p.m
+    return out
+
+
+def f(x: np.ndarray, u: np.ndarray, p: QuadParams, disturbance: np.ndarray | None = None) -> np.ndarray:
+    """Nonlinear plant ẋ = f(x, sat(u)) — eq. 3.2 with rotor saturation (SPEC section 2).
+
+    ``x`` (N, 12), ``u`` (N, 4) commanded input -> (N, 12).
+    """
+    u_applied, omega_r = saturate(u, p)
+    return derivatives(x, u_applied, omega_r, p, disturbance)
+
+
+def f_smooth(x: np.ndarray, u: np.ndarray, p: QuadParams) -> np.ndarray:
+    """Eq. 3.2 without saturation (Ω_r = Ω_r(u)): the function that is linearised (eq. 3.7)."""
+    return derivatives(x, np.asarray(u, dtype=float), residual_speed(u, p), p)
+
+
+def hover_input(x: np.ndarray, p: QuadParams, min_cos: float = 0.2) -> np.ndarray:
+    """Tilt-compensated thrust u_ff = (m g /(cos φ cos θ), 0, 0, 0) — SPEC section 4.
+
+    The product cos φ cos θ is bounded below by ``min_cos``. ``x`` (N, 12) -> (N, 4).
+    """
+    x = np.asarray(x, dtype=float)
+    c = np.maximum(np.cos(x[..., PHI]) * np.cos(x[..., THETA]), min_cos)
+    u = np.zeros(x.shape[:-1] + (4,))
+    u[..., 0] = p.m * p.g / c
+    return u
