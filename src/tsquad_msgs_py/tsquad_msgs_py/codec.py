@@ -135,7 +135,8 @@ class _Gen:
             lines.append(f"{ind}if len({seq}) != {ft.size}: raise ValueError('array needs {ft.size} elements, got %d' % len({seq}))")
         if not ft.is_nested and not ft.is_string:
             ch, size = _FMT[ft.base]
-            self.emit_align(lines, ind, size)
+            if size > 1:  # Cyclone aligns only when there is an element to write
+                lines.append(f"{ind}if {seq}: buf += ZEROS[(-(len(buf) - 4)) & {size - 1}]")
             if ch == "B":
                 lines.append(f"{ind}buf += bytes({seq})")
             else:
@@ -235,7 +236,8 @@ class _Gen:
             lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
         if not ft.is_nested and not ft.is_string:
             ch, size = _FMT[ft.base]
-            self.emit_de_align(lines, ind, size)
+            if size > 1:
+                lines.append(f"{ind}if {n}: pos += (-(pos - 4)) & {size - 1}")
             lines.append(f"{ind}{v} = list(struct.unpack_from('{self.e}%d{ch}' % {n}, d, pos)); pos += {n} * {size}")
             return
         lines.append(f"{ind}{v} = []")

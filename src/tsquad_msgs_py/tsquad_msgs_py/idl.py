@@ -105,8 +105,8 @@ def _install_codec(cls, full_name):
             return bytes(ser(self, bytearray(codec.HEADER_LE)))
         except (AttributeError, TypeError, ValueError, OverflowError, UnicodeError) as exc:
             raise TypeError(f"cannot serialize {full_name}: {exc}") from exc
-        except Exception as exc:  # struct.error
-            raise TypeError(f"cannot serialize {full_name}: {exc}") from exc
+        except Exception as exc:  # struct.error: find the offending field for the message
+            raise TypeError(f"cannot serialize {full_name}: {_explain(self) or exc}") from exc
 
     def deserialize(klass, data, has_header=True, use_version_2=None):
         if has_header and use_version_2 is None and len(data) >= 4 and data[0] == 0 and data[1] in (0, 1):
@@ -120,3 +120,22 @@ def _install_codec(cls, full_name):
     cls.deserialize = classmethod(deserialize)
     cls.generic_serialize = generic_ser
     cls.generic_deserialize = classmethod(generic_de)
+
+
+def _explain(msg, path="") -> str:
+    """Human-readable reason a message does not serialize (wrong array length, bad type)."""
+    name = getattr(type(msg), "_ros_type_name", None)
+    if name is None:
+        return ""
+    for f in defs.MESSAGES[name]:
+        ft, v = parse(f[1]), getattr(msg, f[0], None)
+        where = f"{path}{f[0]}"
+        if ft.container == "array" and (not hasattr(v, "__len__") or len(v) != ft.size):
+            return f"field '{where}' needs {ft.size} elements, got {len(v) if hasattr(v, '__len__') else v!r}"
+        if ft.container == "" and ft.is_nested:
+            r = _explain(v, where + ".")
+            if r:
+                return r
+        elif ft.container == "" and not ft.is_string and not isinstance(v, (int, float, bool)):
+            return f"field '{where}' needs a number, got {v!r}"
+    return ""

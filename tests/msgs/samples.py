@@ -1,0 +1,50 @@
+"""Deterministic, non-default sample of every message type (shared by tests and child processes)."""
+from tsquad_msgs_py import defs
+from tsquad_msgs_py.fieldtype import parse
+from tsquad_msgs_py.idl import message_class
+
+_INT_RANGE = {"int8": 100, "uint8": 200, "int16": 30000, "uint16": 60000, "byte": 200, "char": 200}
+
+
+def _value(base, k):
+    if base == "string":
+        return f"s{k}-ü"
+    if base == "bool":
+        return k % 2 == 1
+    if base in ("float32",):
+        return float(k) + 0.5
+    if base == "float64":
+        return k + 0.123456789
+    if base.startswith("int"):
+        return -(k % _INT_RANGE.get(base, 2**31 - 1)) - 1 if k % 3 else k % _INT_RANGE.get(base, 10**9)
+    if base.startswith("uint") or base in ("byte", "char"):
+        return k % _INT_RANGE.get(base, 2**32 - 1)
+    raise ValueError(base)
+
+
+def sample(type_name, seed=1):
+    counter = [seed * 1000]
+
+    def build(name):
+        cls = message_class(name)
+        kw = {}
+        for f in defs.MESSAGES[name]:
+            ft = parse(f[1])
+
+            def one():
+                counter[0] += 1
+                if ft.is_nested:
+                    return build(ft.base)
+                return _value(ft.base, counter[0])
+            if ft.container == "array":
+                kw[f[0]] = [one() for _ in range(ft.size)]
+            elif ft.container:
+                kw[f[0]] = [one() for _ in range(2)]
+            else:
+                kw[f[0]] = one()
+        return cls(**kw)
+    return build(type_name)
+
+
+def topic_for(type_name):
+    return "/types/" + type_name.replace("/msg/", "_").replace("/", "_")

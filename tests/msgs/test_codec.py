@@ -1,0 +1,56 @@
+"""The generated XCDR1 codecs must produce exactly cyclonedds-python's (= rmw_cyclonedds's) bytes."""
+import pytest
+from cyclonedds.idl._support import Endianness
+
+from samples import sample
+from tsquad_msgs_py import defs
+from tsquad_msgs_py.idl import message_class
+
+
+@pytest.mark.parametrize("name", list(defs.MESSAGES))
+def test_bytes_equal_generic_serializer(name):
+    m = sample(name)
+    assert m.serialize() == m.generic_serialize()
+    assert message_class(name).deserialize(m.serialize()) == m
+
+
+@pytest.mark.parametrize("name", list(defs.MESSAGES))
+def test_defaults_roundtrip(name):
+    m = message_class(name)()
+    assert m.serialize() == m.generic_serialize()
+    assert message_class(name).deserialize(m.serialize()) == m
+
+
+@pytest.mark.parametrize("name", ["nav_msgs/msg/Odometry", "visualization_msgs/msg/MarkerArray",
+                                  "trajectory_msgs/msg/MultiDOFJointTrajectory"])
+def test_big_endian_input_decoded(name):
+    m = sample(name, seed=3)
+    be = m.generic_serialize(endianness=Endianness.Big)
+    assert be[:2] == b"\x00\x00"
+    assert message_class(name).deserialize(be) == m
+
+
+def test_wire_layout_of_time_and_header():
+    Header = message_class("std_msgs/msg/Header")
+    h = Header()
+    h.stamp.sec, h.stamp.nanosec, h.frame_id = -2, 300_000_000, "odom"
+    b = h.serialize()
+    # CDR_LE header, int32 sec, uint32 nanosec, uint32 len incl NUL, bytes, NUL
+    assert b == b"\x00\x01\x00\x00" + (-2).to_bytes(4, "little", signed=True) + (300_000_000).to_bytes(4, "little") \
+        + (5).to_bytes(4, "little") + b"odom\x00"
+
+
+def test_type_names_and_defaults():
+    Odom = message_class("nav_msgs/msg/Odometry")
+    assert Odom.__idl_typename__ == "nav_msgs::msg::dds_::Odometry_"
+    o = Odom()
+    assert o.pose.pose.orientation.w == 1.0 and len(o.pose.covariance) == 36 and o.child_frame_id == ""
+
+
+def test_bad_value_is_reported_with_type():
+    m = message_class("geometry_msgs/msg/Point")(x="nope")
+    with pytest.raises(TypeError, match="geometry_msgs/msg/Point"):
+        m.serialize()
+    cov = message_class("geometry_msgs/msg/PoseWithCovariance")(covariance=[0.0] * 35)
+    with pytest.raises(TypeError, match="36"):
+        cov.serialize()
