@@ -24,7 +24,7 @@ class RosArgs:
     def node_remap(self, key: str, node_name: str):
         """Value of ``__node``/``__ns`` (``__name`` is an alias of ``__node``)."""
         keys = ("__node", "__name") if key == "__node" else (key,)
-        for node, src, dst in self.remaps:
+        for node, src, dst in reversed(self.remaps):  # later (node-local) rules win
             if src in keys and (node is None or node == node_name):
                 return dst
         return None

@@ -390,7 +390,9 @@ def _count_endpoints(participant, dds_topic: str, publications: bool) -> int:
 
 def _wait_matched(entity, done, timeout_sec: float) -> bool:
     from cyclonedds.core import DDSStatus, WaitSet
-    entity.set_status_mask(DDSStatus.PublicationMatched | DDSStatus.SubscriptionMatched)
+    from cyclonedds.pub import DataWriter
+    entity.set_status_mask(DDSStatus.PublicationMatched if isinstance(entity, DataWriter)
+                           else DDSStatus.SubscriptionMatched)
     ws = WaitSet(entity.participant)
     ws.attach(entity)
     deadline = time.monotonic() + timeout_sec
