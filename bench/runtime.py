@@ -1,0 +1,137 @@
+"""Benchmark of the standalone runtime between two processes (loopback DDS only).
+
+* one-way latency of nav_msgs/Odometry published by a timer at 100 Hz and 1 kHz
+  (stamp = CLOCK_REALTIME at publish, compared at the subscriber callback);
+* the largest Odometry rate one subscriber process sustains without loss
+  (reliable; reader keep-last 1000; stepped up until a sequence gap appears).
+
+Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ...}``
+(latency of the 1 kHz run; per-rate details on the lines above).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
+from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
+
+os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
+os.environ.setdefault("ROS_DOMAIN_ID", str(201 + os.getpid() % 30))
+os.environ["TSQUAD_RUNTIME"] = "standalone"
+
+
+def publisher(mode: str, rate: float, seconds: float):
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.msg import Odometry
+    rt.init([])
+    node = rt.Node("bench_pub")
+    pub = node.create_publisher(Odometry, "/bench/odom", 10)
+    pub.wait_for_subscribers(1, 10.0)
+    time.sleep(0.3)  # let the reader side finish discovering this writer too
+    msg = Odometry()
+    msg.header.frame_id = "odom"
+    seq = [0]
+    if mode == "timer":
+        def tick():
+            ns = time.time_ns()
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            msg.pose.pose.position.x = float(seq[0])
+            seq[0] += 1
+            pub.publish(msg)
+        node.create_timer(1.0 / rate, tick)
+        ex = rt.SingleThreadedExecutor()
+        ex.add_node(node)
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            ex.spin_once(0.05)
+    else:  # paced flood: publish in 1 ms batches at `rate`
+        start = time.monotonic()
+        n_total = int(rate * seconds)
+        while seq[0] < n_total:
+            due = int((time.monotonic() - start) * rate) + 1
+            while seq[0] < min(due, n_total):
+                msg.pose.pose.position.x = float(seq[0])
+                seq[0] += 1
+                pub.publish(msg)
+            time.sleep(0.0005)
+    msg.child_frame_id = "END"
+    for _ in range(20):
+        pub.publish(msg)
+        time.sleep(0.01)
+    rt.shutdown()
+
+
+def run(mode: str, rate: float, seconds: float):
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.msg import Odometry
+    node = rt.Node("bench_sub_%d" % int(rate))
+    lat, seqs, done = [], [], [False]
+
+    def cb(m):
+        if m.child_frame_id == "END":
+            done[0] = True
+            return
+        lat.append(time.time_ns() - (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec))
+        seqs.append(int(m.pose.pose.position.x))
+    # the flood run uses a deeper reader history so short scheduling hiccups are absorbed;
+    # "sustained" = no sequence gap over the whole run
+    sub = node.create_subscription(Odometry, "/bench/odom", cb, 10 if mode == "timer" else 1000)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    child = subprocess.Popen([sys.executable, __file__, "--child", mode, str(rate), str(seconds)])
+    deadline = time.monotonic() + seconds + 20
+    while not done[0] and time.monotonic() < deadline:
+        ex.spin_once(0.1)
+    child.wait()
+    node.destroy_node()
+    # gaps between the first and the last sample received (start-up before the reader has
+    # discovered the writer is not counted), plus any missing tail
+    expected_last = seq_total(mode, rate, seconds) - 1
+    lost = (expected_last - min(seqs) + 1 - len(set(seqs))) if seqs else int(rate * seconds)
+    if mode == "timer":
+        lost = (max(seqs) - min(seqs) + 1 - len(set(seqs))) if seqs else -1
+    return lat, len(seqs), lost
+
+
+def seq_total(mode, rate, seconds):
+    return int(rate * seconds)
+
+
+def pct(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, int(q / 100.0 * len(v)))] / 1e6 if v else float("nan")
+
+
+def main():
+    from tsquad_msgs_py import runtime as rt
+    rt.init([])
+    results = {}
+    for rate, secs in ((100.0, 3.0), (1000.0, 5.0)):
+        lat, n, lost = run("timer", rate, secs)
+        lat = lat[int(rate * 0.2):]   # drop warm-up
+        results[rate] = (pct(lat, 50), pct(lat, 99))
+        print(f"latency @ {rate:.0f} Hz: n={n} lost={lost} p50={results[rate][0]:.3f} ms "
+              f"p99={results[rate][1]:.3f} ms max={max(lat) / 1e6:.3f} ms", flush=True)
+    best = 0
+    for rate in (5000, 10000, 20000, 30000, 40000, 50000, 60000, 80000):
+        _, n, lost = run("flood", float(rate), 2.0)
+        print(f"rate {rate} msg/s: received {n}, lost {lost}", flush=True)
+        if lost:
+            break
+        best = rate
+    rt.shutdown()
+    print(json.dumps({"latency_ms": {"p50": round(results[1000.0][0], 4), "p99": round(results[1000.0][1], 4)},
+                      "latency_100hz_ms": {"p50": round(results[100.0][0], 4), "p99": round(results[100.0][1], 4)},
+                      "max_rate_hz": best}))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--child":
+        publisher(sys.argv[2], float(sys.argv[3]), float(sys.argv[4]))
+    else:
+        main()
