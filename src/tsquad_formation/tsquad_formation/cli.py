@@ -10,10 +10,11 @@ import argparse
 import importlib
 import sys
 
-#: (module, human description) of every subcommand provider, in help order.
+#: every subcommand provider, in help order
 SUBCOMMAND_MODULES = (
     "tsquad_controller.cli_experiments",  # validate, step, sine
-    "tsquad_formation.cli_formation",     # formation, compare
+    "tsquad_formation.cli_formation",     # formation
+    "tsquad_formation.cli_compare",       # compare
     "tsquad_formation.cli_launch",        # launch (the node graph)
     "tsquad_msgs_py.cli_topic",           # topic list/echo/hz
 )

@@ -1,0 +1,70 @@
+"""``tsquad validate``, ``tsquad step`` and ``tsquad sine``: the thesis's chapter 3-4 experiments."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from tsquad_dynamics.config import ConfigError
+
+from .closed_loop import PLANTS
+
+OPS_HELP = "operating-point set: original (Tables 3.1-3.3), uniform (Tables 3.5-3.6) or a path"
+
+
+def _triple(text: str) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres, got {text!r}") from None
+    if len(vals) != 3:
+        raise argparse.ArgumentTypeError(f"expected three comma-separated numbers, got {text!r}")
+    return vals  # type: ignore[return-value]
+
+
+def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
+    p.add_argument("--ops", default="original", help=OPS_HELP + " (default: original)")
+    if plant:
+        p.add_argument("--plant", choices=PLANTS, default="nonlinear",
+                       help="simulated plant: nonlinear (eq. 3.2) or ts (T-S model) (default: nonlinear)")
+    p.add_argument("--out", required=True, help="output folder for plots, trajectory.csv and metrics.json")
+
+
+def _run(fn):
+    def wrapped(args):
+        try:
+            metrics = fn(args)
+        except ConfigError as exc:
+            print(f"tsquad {args.command}: {exc}", file=sys.stderr)
+            return 2
+        except FloatingPointError as exc:
+            print(f"tsquad {args.command}: simulation diverged: {exc}", file=sys.stderr)
+            return 3
+        print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (list, dict))}, indent=2))
+        print(f"wrote {args.out}/metrics.json", file=sys.stderr)
+        return 0
+    return wrapped
+
+
+def register(sub) -> None:
+    from . import experiments as ex
+
+    p = sub.add_parser("validate", help="PRBS validation of the T-S model against the nonlinear model",
+                       description="Feed the same PRBS rotor speeds (eq. 3.18) to the nonlinear and "
+                       "the T-S model from hover, open loop; plot and score them state by state.")
+    _common(p, plant=False)
+    p.set_defaults(func=_run(lambda a: ex.validate_experiment(a.ops, a.out)))
+
+    p = sub.add_parser("step", help="step response (thesis section 4.4.1 a)",
+                       description="Step from rest at the origin to a target position and yaw.")
+    _common(p)
+    p.add_argument("--target", type=_triple, default=None, metavar="X,Y,Z",
+                   help="target position in m (default from config/experiments.yaml: 3,4,5)")
+    p.add_argument("--yaw-deg", type=float, default=None, metavar="PSI",
+                   help="target yaw in degrees (default 60)")
+    p.set_defaults(func=_run(lambda a: ex.step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg)))
+
+    p = sub.add_parser("sine", help="sinusoidal tracking (thesis section 4.4.1 b)",
+                       description="Track r(t) = A sin(wt + phi) on x, y, z (config/experiments.yaml).")
+    _common(p)
+    p.set_defaults(func=_run(lambda a: ex.sine_experiment(a.ops, a.plant, a.out)))

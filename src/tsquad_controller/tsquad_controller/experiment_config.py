@@ -1,0 +1,71 @@
+"""Settings of the single-vehicle experiments, from ``config/experiments.yaml``."""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+
+from tsquad_dynamics.config import load_fields
+
+from .references import SineReference, StepReference
+
+
+@dataclass(frozen=True)
+class ValidateConfig:
+    duration_s: float
+    dt_s: float
+    prbs_bit_s: float
+    prbs_amplitude: float
+    seed: int
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    reference: object
+    duration_s: float
+    dt_s: float
+    transient_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    validate: ValidateConfig
+    step: RunConfig
+    sine: RunConfig
+
+
+def load_experiment_config(path: str | os.PathLike = "experiments") -> ExperimentConfig:
+    """Read and validate ``config/experiments.yaml``; errors name the file and field."""
+    f = load_fields(path)
+    v = ValidateConfig(
+        duration_s=f.float("validate.duration_s", positive=True),
+        dt_s=f.float("validate.dt_s", positive=True),
+        prbs_bit_s=f.float("validate.prbs_bit_s", positive=True),
+        prbs_amplitude=f.float("validate.prbs_amplitude", positive=True, hi=0.5),
+        seed=f.int("validate.seed", lo=0),
+    )
+    step = RunConfig(
+        reference=StepReference(tuple(f.array("step.target_m", (3,))),
+                                math.radians(f.float("step.yaw_deg"))),
+        duration_s=f.float("step.duration_s", positive=True),
+        dt_s=f.float("step.dt_s", positive=True),
+    )
+    sine = RunConfig(
+        reference=SineReference(
+            amplitude=tuple(f.array("sine.amplitude_m", (3,))),
+            omega=tuple(f.array("sine.omega_rad_s", (3,), nonnegative=True)),
+            phase=tuple(f.array("sine.phase_rad", (3,))),
+            offset=tuple(f.array("sine.offset_m", (3,))),
+            yaw=math.radians(f.float("sine.yaw_deg")),
+        ),
+        duration_s=f.float("sine.duration_s", positive=True),
+        dt_s=f.float("sine.dt_s", positive=True),
+        transient_s=f.float("sine.transient_s", nonnegative=True),
+    )
+    if sine.transient_s >= sine.duration_s:
+        raise f.error("sine.transient_s", "must be shorter than sine.duration_s")
+    f.finish()
+    return ExperimentConfig(validate=v, step=step, sine=sine)
+
+
