@@ -100,7 +100,8 @@ def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, An
         if key in doc and key not in wanted:
             wanted.append(key)
     if not wanted:
-        raise ConfigError(path, None, f"no section for node '{node}' (or '/**')")
+        raise ConfigError(path, None, f"no '{node}:' section with 'ros__parameters:' "
+                          "(expected a ROS 2 params file)")
     params: dict[str, Any] = {}
     for key in wanted:
         section = doc[key]

@@ -1,0 +1,43 @@
+"""The tsquad validate / step commands write their plots, CSV and metrics."""
+import json
+
+import numpy as np
+
+from tsquad_formation.cli import main
+
+
+def test_step_command_writes_outputs(tmp_path):
+    out = tmp_path / "step"
+    assert main(["step", "--ops", "uniform", "--target", "1,-1,2", "--yaw-deg", "-30",
+                 "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["target_m"] == [1.0, -1.0, 2.0] and np.isclose(m["yaw_deg"], -30.0)
+    assert m["settling_time_s"] < 5.0 and m["final_position_error_m"] < 0.01
+    assert m["closed_loop_max_real_eig"] < 0
+    for name in ("states.png", "path3d.png", "trajectory.csv"):
+        assert (out / name).stat().st_size > 1000
+    rows = (out / "trajectory.csv").read_text().splitlines()
+    assert rows[0].startswith("t_s,phi,dphi")
+    assert len(rows) == 10001 + 1          # 10 s at 1 kHz, t = 0 included, plus header
+
+
+def test_validate_is_repeatable_and_ts_tracks_the_attitude(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["validate", "--ops", "uniform", "--out", str(a)]) == 0
+    assert main(["validate", "--ops", "uniform", "--out", str(b)]) == 0
+    ma = json.loads((a / "metrics.json").read_text())
+    mb = json.loads((b / "metrics.json").read_text())
+    assert ma["nrmse"] == mb["nrmse"]            # fixed seed
+    assert set(ma["nrmse"]) == {"phi", "dphi", "theta", "dtheta", "psi", "dpsi",
+                                "x", "dx", "y", "dy", "z", "dz"}
+    # near hover the T-S attitude dynamics equal the nonlinear ones to a few %
+    for s in ("phi", "theta", "psi"):
+        assert ma["nrmse"][s] < 0.1, s
+    assert 0 <= ma["nrmse_max"] <= 1
+
+
+def test_bad_target_is_rejected(capsys):
+    import pytest
+    with pytest.raises(SystemExit):
+        main(["step", "--target", "1,2", "--out", "/tmp/never"])
+    assert "three comma-separated" in capsys.readouterr().err
