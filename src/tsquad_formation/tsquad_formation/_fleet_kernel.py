@@ -1,0 +1,136 @@
+"""Compiled inner loop of the fleet simulation (numba).
+
+Runs the 1 kHz PDC–LQR + RK4 step of ``tsquad_controller._kernel`` for the whole fleet,
+the offset law (``offsets.follower_offsets``, same equations, scalar loops) every
+``steps_per_update`` steps, the follower references of eq. 5.3 every step, and records
+every ``record_every`` steps — all without returning to Python. It returns early when
+some vehicle has moved more than ``skin/2`` since the neighbour list was built, so the
+caller can rebuild it (Verlet list); ``skin = inf`` means the list (all pairs) is final.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tsquad_controller import _kernel
+
+AVAILABLE = _kernel.AVAILABLE
+
+if AVAILABLE:
+    import numba
+
+    _step = _kernel._step
+    _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+    @_jit
+    def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, force, off):
+        """o_i for every follower (rows 1..n of x); m = 3 (x, y, z) or 4 (+ψ)."""
+        N = x.shape[0]
+        idx = (6, 8, 10, 4)
+        for i in range(1, N):
+            r2 = 0.0
+            for c in range(m):
+                dc = x[i, idx[c]] - x[0, idx[c]]
+                r2 += dc * dc
+            r = math.sqrt(r2)
+            if r > 1e-9:
+                g = -katt * (r - R) / r
+                for c in range(m):
+                    force[i, c] = g * (x[i, idx[c]] - x[0, idx[c]])
+            else:
+                for c in range(m):
+                    force[i, c] = 0.0
+                force[i, 0] = katt * R
+        for q in range(pairs.shape[0]):
+            i = pairs[q, 0] + 1
+            j = pairs[q, 1] + 1
+            r2 = 0.0
+            for c in range(m):
+                dc = x[i, idx[c]] - x[j, idx[c]]
+                r2 += dc * dc
+            if r2 < d * d:
+                r = math.sqrt(r2)
+                if r > 1e-9:
+                    g = -krep * (r - d) / r
+                    for c in range(m):
+                        fc = g * (x[i, idx[c]] - x[j, idx[c]])
+                        force[i, c] += fc
+                        force[j, c] -= fc
+                else:
+                    force[i, 0] += krep * d
+                    force[j, 0] -= krep * d
+        for i in range(1, N):
+            s2 = 0.0
+            for c in range(m):
+                s2 += (tau * force[i, c]) ** 2
+            s = math.sqrt(s2)
+            scale = 1.0
+            if s > max_step:
+                scale = max_step / s
+            for c in range(m):
+                off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
+
+    @_jit
+    def run(x, buf, lref, k0, k_end, dt, spu, rec_every, pairs, m, R, d, katt, krep, tau, max_step,
+            ff_mode, anchor, skin, force, off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist,
+            pp, ctrl, Kst, centres, hiv):
+        """Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
+
+        lref (K+1, 12): leader reference at every step. Returns the step index reached;
+        x holds the state at that step. Recording slot of step k is k // rec_every.
+        """
+        N = x.shape[0]
+        half_skin2 = 0.25 * skin * skin
+        k = k0
+        while k < k_end:
+            if k % spu == 0:
+                if skin < 1e300:
+                    for v in range(1, N):
+                        dx = x[v, 6] - anchor[v, 0]
+                        dy = x[v, 8] - anchor[v, 1]
+                        dz = x[v, 10] - anchor[v, 2]
+                        if dx * dx + dy * dy + dz * dz > half_skin2:
+                            return k
+                offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, force, off)
+            # references: the leader's own, the followers' by eq. 5.3
+            for j in range(12):
+                ref[0, j] = lref[k, j]
+            for v in range(1, N):
+                if ff_mode == 0:
+                    src = x[0]
+                else:
+                    src = lref[k]
+                ref[v, 0] = 0.0
+                ref[v, 1] = 0.0
+                ref[v, 2] = 0.0
+                ref[v, 3] = 0.0
+                ref[v, 4] = src[4]
+                ref[v, 5] = src[5]
+                ref[v, 6] = src[6] + off[v, 0]
+                ref[v, 7] = src[7]
+                ref[v, 8] = src[8] + off[v, 1]
+                ref[v, 9] = src[9]
+                ref[v, 10] = src[10] + off[v, 2]
+                ref[v, 11] = src[11]
+                if m == 4:
+                    ref[v, 4] = src[4] + off[v, 3]
+            if k % rec_every == 0:
+                s = k // rec_every
+                for v in range(N):
+                    rec_pos[s, v, 0] = x[v, 6]
+                    rec_pos[s, v, 1] = x[v, 8]
+                    rec_pos[s, v, 2] = x[v, 10]
+                    rec_vel[s, v, 0] = x[v, 7]
+                    rec_vel[s, v, 1] = x[v, 9]
+                    rec_vel[s, v, 2] = x[v, 11]
+                    rec_yaw[s, v] = x[v, 4]
+                    rec_ref[s, v, 0] = ref[v, 6]
+                    rec_ref[s, v, 1] = ref[v, 8]
+                    rec_ref[s, v, 2] = ref[v, 10]
+            _step(x, ref, dt, dist, False, pp, ctrl, Kst, centres, hiv, buf)
+            for v in range(N):
+                for j in range(12):
+                    x[v, j] = buf[v, j]
+            k += 1
+        return k

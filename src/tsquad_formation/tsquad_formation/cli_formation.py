@@ -1,0 +1,39 @@
+"""``tsquad formation``: the Chapter 5 flights offline (``tsquad compare`` lives in ``cli_compare``)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from tsquad_dynamics.config import ConfigError
+
+
+def _formation(args: argparse.Namespace) -> int:
+    from .experiment import run_formation
+
+    try:
+        m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
+                          progress=not args.no_progress, plots=not args.no_plots)
+    except (ConfigError, ValueError) as exc:
+        print(f"tsquad formation: {exc}", file=sys.stderr)
+        return 2
+    keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
+            "settle_time_s", "ripple", "real_time_factor")
+    print(json.dumps({k: m[k] for k in keys}))
+    print(f"wrote {args.out}/metrics.json, trajectories.csv and plots", file=sys.stderr)
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``formation`` subcommand."""
+    p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
+                              description="Fly a leader and n followers in formation on the nonlinear plant; "
+                              "write plots, trajectories.csv and metrics.json into --out.")
+    p.add_argument("--scenario", required=True, help="x | xy | xyz | sine | PATH to a scenario file")
+    p.add_argument("--ops", default="original", help="operating-point set: original | uniform | PATH")
+    p.add_argument("--followers", type=int, default=None, help="number of followers (random seeded starts)")
+    p.add_argument("--radius", type=float, default=None, help="formation radius R, m")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.set_defaults(func=_formation)

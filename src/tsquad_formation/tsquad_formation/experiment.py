@@ -1,0 +1,107 @@
+"""``run_formation``: one formation flight end to end (simulate, plot, CSV, metrics.json).
+
+This is the contract the ``tsquad formation`` and ``tsquad compare`` commands and the
+node-graph launcher call. ``compare_formation`` runs the eight thesis flights (four
+cases × two operating-point sets) and returns the table rows.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .fleet_sim import SimResult, simulate
+from .formation_metrics import formation_metrics
+from .scenario import THESIS_CASES, Scenario, load_scenario, with_overrides
+
+OPS_SETS = ("original", "uniform")
+
+#: the metrics of every compare row, in table order
+TABLE_METRICS = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
+                 "settle_time_s", "ripple")
+
+
+def write_csv(result: SimResult, path: str | os.PathLike) -> None:
+    """Every vehicle's trajectory, long format: one row per (sample, vehicle).
+
+    Columns: t_s, vehicle (0 = leader), x_m, y_m, z_m, vx_m_s, vy_m_s, vz_m_s, yaw_rad,
+    ref_x_m, ref_y_m, ref_z_m (the vehicle's position reference: the leader's trajectory,
+    a follower's r_i of eq. 5.3).
+    """
+    S, N, _ = result.pos.shape
+    cols = np.empty((S, N, 12))
+    cols[:, :, 0] = result.t[:, None]
+    cols[:, :, 1] = np.arange(N)[None, :]
+    cols[:, :, 2:5] = result.pos
+    cols[:, :, 5:8] = result.vel
+    cols[:, :, 8] = result.yaw
+    cols[:, :, 9:12] = result.ref_pos
+    header = "t_s,vehicle,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,yaw_rad,ref_x_m,ref_y_m,ref_z_m"
+    fmt = ["%.3f", "%d"] + ["%.5f"] * 10
+    np.savetxt(path, cols.reshape(S * N, 12), delimiter=",", header=header, comments="", fmt=fmt)
+
+
+def _json_safe(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    if isinstance(v, (np.floating, np.integer)):
+        return _json_safe(v.item())
+    return v
+
+
+def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
+                  followers: int | None = None, radius: float | None = None, progress: bool = True,
+                  plots: bool = True, csv: bool = True) -> dict:
+    """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
+
+    Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
+    (``write_csv``) and ``metrics.json``. Returns the metrics dict (see
+    ``formation_metrics``) plus ``case``, ``ops``, ``scenario_file``. ``followers``
+    / ``radius`` override the file's n / R (random starts when n changes).
+    """
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = with_overrides(sc, followers=followers, radius=radius)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    result = simulate(sc, ops, progress=progress)
+    metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path, **formation_metrics(result)}
+    metrics["sensing_range_m"] = sc.sensing_range
+    metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
+    if plots:
+        from .plots import plot_all
+
+        metrics["plots"] = [p.name for p in plot_all(result, metrics, out)]
+    if csv:
+        write_csv(result, out / "trajectories.csv")
+    (out / "metrics.json").write_text(json.dumps({k: _json_safe(v) for k, v in metrics.items()}, indent=2) + "\n")
+    return metrics
+
+
+def compare_formation(out_dir: str | os.PathLike, cases=THESIS_CASES, ops_sets=OPS_SETS,
+                      progress: bool = False, plots: bool = True) -> list[dict]:
+    """The formation table: one row per (case, ops), each with every metric.
+
+    Each run goes to ``out_dir/<case>_<ops>/``. Rows: ``{"case"/"scenario", "ops",
+    <TABLE_METRICS>..., ...}`` as returned by ``run_formation``.
+    """
+    rows = []
+    for case in cases:
+        for ops in ops_sets:
+            m = run_formation(case, ops, Path(out_dir) / f"{case}_{ops}", progress=progress,
+                              plots=plots)
+            rows.append(m)
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    """A Markdown table of ``compare_formation`` rows."""
+    head = "| case | ops | radial RMS (cm) | spacing RMS (cm) | min sep (m) | leader RMS (cm) | settle (s) | ripple (mm) |"
+    lines = [head, "|" + "---|" * 8]
+    for r in rows:
+        lines.append(f"| {r['case']} | {r['ops']} | {r['radial_error_rms_m']*100:.2f} | "
+                     f"{r['spacing_error_rms_m']*100:.2f} | {r['min_separation_m']:.3f} | "
+                     f"{r['leader_tracking_rms_m']*100:.2f} | {r['settle_time_s']:.2f} | {r['ripple']*1000:.2f} |")
+    return "\n".join(lines)

@@ -1,0 +1,156 @@
+"""Offline fleet simulation: leader + n followers on the nonlinear plant (thesis §5.4).
+
+One ``(N, 12)`` state array, N = n + 1, row 0 the leader. Physics and control run at
+1 kHz (``ClosedLoop`` PDC–LQR + RK4, the same equations as ``ClosedLoop.step``); the
+offset law of SPEC §5 runs at ``formation_rate_hz`` (it holds each follower's offset
+between updates while the leader's state in eq. 5.3 is read every step); the run is
+recorded at ``record_rate_hz``. Neighbours: all pairs for small fleets, a k-d tree
+Verlet list (range D + skin, rebuilt when a vehicle has moved skin/2) for large ones,
+so no step costs O(N²). Deterministic: the same scenario gives the same numbers.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from tsquad_dynamics.model import DPSI, POS, PSI, VEL
+
+from . import _fleet_kernel
+from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
+from .offsets import follower_offsets, follower_references
+from .scenario import Scenario, leader_reference
+
+DT = 1e-3   #: physics and control period, s (1 kHz)
+
+
+@dataclass
+class SimResult:
+    """A recorded formation flight. S samples, N = n + 1 vehicles (row 0 the leader)."""
+
+    scenario: Scenario
+    ops: str
+    t: np.ndarray          # (S,) s
+    pos: np.ndarray        # (S, N, 3) m
+    vel: np.ndarray        # (S, N, 3) m/s
+    yaw: np.ndarray        # (S, N) rad
+    ref_pos: np.ndarray    # (S, N, 3) m: row 0 the leader's reference, rows 1.. eq. 5.3's r_i
+    wall_s: float          # wall time of the simulation loop, s
+    neighbour_rebuilds: int = 0
+
+    @property
+    def real_time_factor(self) -> float:
+        return float(self.scenario.duration / self.wall_s) if self.wall_s > 0 else float("inf")
+
+
+def initial_state(sc: Scenario) -> np.ndarray:
+    """Hover at the start positions, yaw = leader yaw, at rest: (N, 12)."""
+    x = np.zeros((sc.n_vehicles, 12))
+    x[0, POS] = sc.leader_start
+    x[1:, POS] = sc.follower_starts
+    x[:, PSI] = sc.leader_yaw
+    return x
+
+
+def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed_loop=None,
+             backend: str = "auto") -> SimResult:
+    """Fly the scenario with the operating-point set ``ops`` (``original``|``uniform``|path).
+
+    ``backend``: ``"numba"`` (compiled loop), ``"numpy"`` (reference loop over
+    ``ClosedLoop.step`` and ``follower_offsets``, slow) or ``"auto"``.
+    """
+    from tsquad_controller.closed_loop import make_closed_loop
+
+    cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    if backend == "auto":
+        backend = "numba" if (_fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
+    n_steps = int(round(sc.duration / DT))
+    spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
+    rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
+    n_rec = (n_steps + rec_every - 1) // rec_every
+    N = sc.n_vehicles
+    lref = np.ascontiguousarray(leader_reference(sc, np.arange(n_steps + 1) * DT))
+    x = initial_state(sc)
+    rec_pos = np.zeros((n_rec, N, 3))
+    rec_vel = np.zeros((n_rec, N, 3))
+    rec_yaw = np.zeros((n_rec, N))
+    rec_ref = np.zeros((n_rec, N, 3))
+    m = 4 if sc.use_yaw else 3
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=round(sc.duration, 3), unit="sim-s", desc=f"{sc.name}/{ops}", leave=False)
+        except ImportError:  # pragma: no cover
+            bar = None
+    t0 = time.perf_counter()
+    rebuilds = 0
+    if backend == "numba":
+        rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
+    else:
+        _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    t = np.arange(n_rec) * rec_every * DT
+    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds)
+
+
+def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar) -> int:
+    N = sc.n_vehicles
+    n = sc.n
+    brute = n <= BRUTE_FORCE_MAX
+    skin = np.inf if brute else max(0.25 * sc.sensing_range, 0.05)
+    pairs = all_pairs(n)
+    anchor = np.ascontiguousarray(x[:, POS])
+    force = np.zeros((N, 4))
+    off = np.zeros((N, 4))
+    ref = np.zeros((N, 12))
+    buf = np.zeros((N, 12))
+    dist = np.zeros((1, 3))
+    pp, ctrl, Kst, centres, hiv = cl._consts
+    ff_mode = 0 if sc.feedforward == "state" else 1
+    chunk = 1000 if bar is not None else n_steps
+    k = 0
+    rebuilds = 0
+    need_pairs = not brute
+    while k < n_steps:
+        if need_pairs:
+            pairs = neighbour_pairs(x[1:, POS], sc.sensing_range + skin, method="kdtree")
+            anchor[:] = x[:, POS]
+            rebuilds += 1
+            need_pairs = False
+        k_end = min(n_steps, k + chunk)
+        k_new = _fleet_kernel.run(x, buf, lref, k, k_end, DT, spu, rec_every, pairs, m, sc.radius, sc.spacing,
+                                  sc.k_att, sc.k_rep, sc.tau, sc.max_step, ff_mode, anchor, float(skin), force,
+                                  off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist, pp, ctrl, Kst, centres, hiv)
+        if bar is not None and k_new > k:
+            bar.update(round((k_new - k) * DT, 3))
+        if k_new < k_end:
+            need_pairs = True
+        k = k_new
+    return rebuilds
+
+
+def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar) -> None:
+    idx = POS + ([PSI] if m == 4 else [])
+    off = np.zeros((sc.n, m))
+    ref = np.zeros((sc.n_vehicles, 12))
+    for k in range(n_steps):
+        if k % spu == 0:
+            P = x[:, idx]
+            pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
+            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
+                                   sc.max_step)
+        ref[0] = lref[k]
+        ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
+        if k % rec_every == 0:
+            s = k // rec_every
+            rec_pos[s] = x[:, POS]
+            rec_vel[s] = x[:, VEL]
+            rec_yaw[s] = x[:, PSI]
+            rec_ref[s] = ref[:, POS]
+        x = cl.step(x, ref, DT)
+        if bar is not None and (k + 1) % 1000 == 0:
+            bar.update(1.0)

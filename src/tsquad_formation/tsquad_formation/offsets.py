@@ -1,0 +1,100 @@
+"""The offset law and the follower references (thesis eq. 5.3, 5.9; SPEC §5).
+
+Offset of follower i relative to the leader (position only, eq. 5.3 and §5.2):
+
+    o_i = (P_i − P_0) + clip(τ (F_0 + Σ_j F_ij), s_max)
+
+with F_0 the attraction to the circle of radius R (eq. 5.23) and F_ij the repulsion
+from every sensed follower closer than d (eq. 5.28, gradient form). ``clip`` limits
+the length of the move to ``s_max`` (m) so that a follower far from its place is not
+handed a setpoint metres away (the LQR would answer with a violent tilt).
+
+The follower reference (12,) is the leader's state with the offset added to the
+position (eq. 5.3): velocity, yaw and yaw rate follow the leader, roll and pitch 0.
+``mode="reference"`` uses the leader's published reference instead of its state.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from tsquad_dynamics.model import DPSI, PSI, POS, VEL
+
+from .potentials import EPS, attractive_force, repulsive_force
+
+FEEDFORWARD_MODES = ("state", "reference")
+
+
+def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
+    """Scale each row of ``step`` (..., m) down to Euclidean length ≤ ``max_step`` (m)."""
+    step = np.asarray(step, dtype=float)
+    if not np.isfinite(max_step):
+        return step
+    n = np.linalg.norm(step, axis=-1, keepdims=True)
+    scale = np.where(n > max_step, max_step / np.maximum(n, EPS), 1.0)
+    return step * scale
+
+
+def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, radius: float,
+                    d: float, k_att: float, k_rep: float, tau: float,
+                    max_step: float = np.inf) -> np.ndarray:
+    """Offset o_i (m,) of one follower: what the ROS formation node computes per follower.
+
+    p_i, p_0 : (m,) follower and leader position (m = 3, or 4 with yaw, eq. 5.13).
+    neighbours : (k, m) positions of the followers it senses (within D; may be empty).
+    radius R, d : desired leader distance and adjacent spacing, m. k_att, k_rep, tau : gains.
+    """
+    p_i = np.asarray(p_i, dtype=float)
+    p_0 = np.asarray(p_0, dtype=float)
+    force = attractive_force(p_i, p_0, radius, k_att)
+    nb = np.asarray(neighbours, dtype=float).reshape(-1, p_i.shape[-1])
+    if nb.shape[0]:
+        force = force + repulsive_force(p_i[None, :], nb, d, k_rep).sum(axis=0)
+    return (p_i - p_0) + limit_step(tau * force, max_step)
+
+
+def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
+                    k_att: float, k_rep: float) -> np.ndarray:
+    """Total force F_0 + Σ_j F_ij (n, m) on every follower; ``pairs`` (M, 2) index rows of P."""
+    P = np.asarray(P, dtype=float)
+    force = attractive_force(P, np.asarray(p_0, dtype=float), radius, k_att)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if pairs.shape[0]:
+        f = repulsive_force(P[pairs[:, 0]], P[pairs[:, 1]], d, k_rep)
+        np.add.at(force, pairs[:, 0], f)
+        np.add.at(force, pairs[:, 1], -f)
+    return force
+
+
+def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
+                     k_att: float, k_rep: float, tau: float, max_step: float = np.inf) -> np.ndarray:
+    """Batched offset law: o (n, m) for followers at P (n, m), leader at p_0 (m,).
+
+    ``pairs`` (M, 2): the sensed follower pairs (``neighbours.neighbour_pairs``); pairs
+    farther apart than d contribute nothing, so any superset of the pairs closer than
+    d gives the same result.
+    """
+    P = np.asarray(P, dtype=float)
+    force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep)
+    return (P - np.asarray(p_0, dtype=float)) + limit_step(tau * force, max_step)
+
+
+def follower_references(leader_state: np.ndarray, offsets: np.ndarray, mode: str = "state",
+                        leader_ref: np.ndarray | None = None) -> np.ndarray:
+    """References r_i = x_0 + x_i^OFF (n, 12) (eq. 5.3) for offsets (n, 3) or (n, 4).
+
+    ``mode="state"``: x_0 is the leader's measured state (eq. 5.3 as written);
+    ``mode="reference"``: x_0 is the leader's own reference ``leader_ref`` (12,).
+    Position = x_0 position + offset; velocity, yaw, yaw rate = the leader's; roll,
+    pitch and their rates 0. With a 4-column offset the yaw gets the 4th column added.
+    """
+    if mode not in FEEDFORWARD_MODES:
+        raise ValueError(f"mode must be one of {FEEDFORWARD_MODES}, got {mode!r}")
+    src = np.asarray(leader_state if mode == "state" else leader_ref, dtype=float)
+    off = np.asarray(offsets, dtype=float)
+    n = off.shape[0]
+    r = np.zeros((n, 12))
+    r[:, POS] = src[POS] + off[:, :3]
+    r[:, VEL] = src[VEL]
+    r[:, PSI] = src[PSI] + (off[:, 3] if off.shape[1] > 3 else 0.0)
+    r[:, DPSI] = src[DPSI]
+    return r

@@ -1,0 +1,80 @@
+"""Artificial potentials of the leader–follower formation (thesis eq. 5.6–5.28, SPEC §5).
+
+All functions are batched over leading axes: positions ``P`` are ``(..., m)`` with
+m = 3 (x, y, z in m) or m = 4 when the optional yaw component of eq. 5.13 is used.
+Forces are the exact negative gradients of the potentials with respect to the
+follower's own position P_i (eq. 5.28's doubled difference is a typo: the gradient
+of ½k(r − d)² is k(r − d)(P_i − P_j)/r).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: distances below this are treated as coincident (m); the force direction is then undefined
+EPS = 1e-9
+
+
+def formation_spacing(n: int, radius: float) -> float:
+    """d = 2 R sin(π/n) (eq. 5.6): side of the regular n-gon inscribed in a circle of radius R, m.
+
+    n = 1 gives 0 (a lone follower has no neighbour); n = 2 gives 2R (diametrically opposite).
+    """
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if radius <= 0:
+        raise ValueError(f"radius must be > 0, got {radius}")
+    return 0.0 if n == 1 else 2.0 * radius * math.sin(math.pi / n)
+
+
+def _dist(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    return diff, np.linalg.norm(diff, axis=-1)
+
+
+def attractive_potential(p_i: np.ndarray, p_0: np.ndarray, radius: float, k_att: float) -> np.ndarray:
+    """U_att = ½ k_att (r_0i − R)² (eq. 5.7), r_0i = |P_i − P_0| (eq. 5.14). Shape ``(...)``."""
+    _, r = _dist(p_i, p_0)
+    return 0.5 * k_att * (r - radius) ** 2
+
+
+def attractive_force(p_i: np.ndarray, p_0: np.ndarray, radius: float, k_att: float) -> np.ndarray:
+    """F_0 = −∇_{P_i} U_att = −k_att (r_0i − R)(P_i − P_0)/r_0i (eq. 5.23). Shape ``(..., m)``.
+
+    At r_0i = 0 (follower on top of the leader) the direction is undefined; the force
+    then points along +x with magnitude k_att R so the follower is pushed out.
+    """
+    diff, r = _dist(p_i, p_0)
+    r_safe = np.where(r > EPS, r, 1.0)
+    f = (-k_att * (r - radius) / r_safe)[..., None] * diff
+    if np.any(r <= EPS):
+        unit = np.zeros(diff.shape[-1])
+        unit[0] = 1.0
+        f = np.where((r <= EPS)[..., None], k_att * radius * unit, f)
+    return f
+
+
+def repulsive_potential(p_i: np.ndarray, p_j: np.ndarray, d: float, k_rep: float) -> np.ndarray:
+    """U_rep = ½ k_rep (r_ij − d)² if r_ij < d else 0 (eq. 5.8). Shape ``(...)``."""
+    _, r = _dist(p_i, p_j)
+    return np.where(r < d, 0.5 * k_rep * (r - d) ** 2, 0.0)
+
+
+def repulsive_force(p_i: np.ndarray, p_j: np.ndarray, d: float, k_rep: float) -> np.ndarray:
+    """F_ij = −∇_{P_i} U_rep = −k_rep (r_ij − d)(P_i − P_j)/r_ij for r_ij < d, else 0.
+
+    Eq. 5.28 with the gradient fixed (SPEC §5). Points from P_j to P_i (pushes i away).
+    Coincident vehicles (r_ij = 0) are separated along ±x, by index-free convention:
+    the caller gets +x for P_i and must give −x to P_j (``follower_offsets`` does).
+    Shape ``(..., m)``.
+    """
+    diff, r = _dist(p_i, p_j)
+    r_safe = np.where(r > EPS, r, 1.0)
+    mag = np.where(r < d, -k_rep * (r - d) / r_safe, 0.0)
+    f = mag[..., None] * diff
+    if np.any(r <= EPS):
+        unit = np.zeros(diff.shape[-1])
+        unit[0] = 1.0
+        f = np.where((r <= EPS)[..., None], k_rep * d * unit, f)
+    return f

@@ -1,0 +1,210 @@
+"""Formation scenarios: ``config/scenarios/*.yaml`` (ROS 2 params files) and their validation.
+
+A scenario fixes everything a formation flight needs: the fleet (n followers, their
+start positions), the geometry (R, d = 2R sin(π/n), sensing range D ≥ d), the
+potential-field gains (k_att, k_rep, τ), the setpoint step limit, the rates and the
+leader's reference trajectory. Every error names the file and the field.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from tsquad_dynamics.config import ConfigError, load_fields, resolve
+from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
+
+from .offsets import FEEDFORWARD_MODES
+from .potentials import formation_spacing
+from .trajectories import SineTrajectory, WaypointTrajectory
+
+#: the four thesis cases (§5.4.1 a–d), shipped as config/scenarios/<name>.yaml
+THESIS_CASES = ("x", "xy", "xyz", "sine")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One formation flight. Positions in m, times in s, rates in Hz."""
+
+    name: str
+    path: str
+    n: int
+    radius: float
+    spacing: float                  # d = 2R sin(π/n), eq. 5.6
+    sensing_range: float            # D ≥ d
+    k_att: float
+    k_rep: float
+    tau: float
+    max_step: float                 # setpoint step limit, m
+    use_yaw: bool                   # eq. 5.13: ψ as a 4th component of P
+    feedforward: str                # "state" (eq. 5.3) or "reference"
+    formation_rate_hz: float
+    record_rate_hz: float
+    leader_start: np.ndarray        # (3,)
+    leader_yaw: float               # rad
+    follower_starts: np.ndarray     # (n, 3)
+    trajectory: WaypointTrajectory | SineTrajectory
+    duration: float                 # s
+    seed: int = 0
+    notes: dict = field(default_factory=dict)
+
+    @property
+    def n_vehicles(self) -> int:
+        return self.n + 1
+
+
+def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
+    """Read and validate a scenario given as a path or a name in ``config/scenarios``.
+
+    Raises ``ConfigError`` (message ``<file>: <field>: <problem>``) for a missing file,
+    unknown keys, non-finite or out-of-range values, n < 1, R ≤ 0 or d > D.
+    """
+    f = load_fields(path_or_name, "scenarios")
+    path = f.path
+    name = f.str("name", Path(path).stem)
+    n = f.int("followers", lo=1)
+    radius = f.float("radius_m", positive=True)
+    d = formation_spacing(n, radius)
+    D = f.float("sensing_range_m", positive=True)
+    if d > D:
+        raise f.error("sensing_range_m", f"must be >= d = 2R sin(pi/n) = {d:.4g} m (R = {radius:g}, n = {n}), got {D:g}")
+    k_att = f.float("k_att", positive=True)
+    k_rep = f.float("k_rep", positive=True)
+    tau = f.float("tau", positive=True)
+    max_step = f.float("max_setpoint_step_m", positive=True)
+    use_yaw = f.bool("use_yaw_in_potential", False)
+    ff = f.str("follower_feedforward", "state", choices=FEEDFORWARD_MODES)
+    rate = f.float("formation_rate_hz", 100.0, positive=True, hi=1000.0)
+    rec = f.float("record_rate_hz", 50.0, positive=True, hi=1000.0)
+    seed = f.int("random_seed", 0, lo=0)
+    start = f.array("leader.start_m", (3,))
+    yaw = f.float("leader.yaw_rad", 0.0)
+    hover = f.float("leader.hover_s", nonnegative=True)
+    kind = f.str("leader.trajectory", choices=("waypoints", "sine"))
+    if kind == "waypoints":
+        wps = f.array("leader.waypoints_m", (None, 3)) if not _flat3(f, "leader.waypoints_m") else \
+            f.array("leader.waypoints_m", (None,)).reshape(-1, 3)
+        if wps.shape[0] < 1:
+            raise f.error("leader.waypoints_m", "needs at least one waypoint")
+        traj = WaypointTrajectory(start, wps, hover, f.float("leader.transition_s", positive=True),
+                                  f.float("leader.dwell_s", nonnegative=True))
+    else:
+        amp = f.array("leader.sine.amplitude_m", (3,), nonnegative=True)
+        omega = f.array("leader.sine.omega_rad_s", (3,), nonnegative=True)
+        phase = f.array("leader.sine.phase_rad", (3,))
+        # the offset c is chosen so that r(hover) = leader.start_m (no initial jump)
+        offset = start - amp * np.sin(phase)
+        traj = SineTrajectory(amp, omega, phase, offset, hover, f.float("leader.sine.duration_s", positive=True))
+    tail = f.float("tail_s", 0.0, nonnegative=True)
+    if f.has("followers_start_m"):
+        starts = f.array("followers_start_m", (None,))
+        if starts.size != 3 * n:
+            raise f.error("followers_start_m", f"expected {n} positions (3 numbers each) for followers = {n}, "
+                          f"got {starts.size} numbers")
+        starts = starts.reshape(n, 3)
+    else:
+        starts = random_follower_starts(n, start, radius, d, seed)
+    f.finish()
+    return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
+                    k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff,
+                    formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
+                    follower_starts=starts, trajectory=traj, duration=traj.duration + tail, seed=seed)
+
+
+def _flat3(f, name: str) -> bool:
+    v = f.params.get(name)
+    return isinstance(v, list) and all(not isinstance(e, list) for e in v)
+
+
+def safe_start_separation(radius: float, d: float) -> float:
+    """Least distance between two random start positions (and from the leader), m: 0.75·min(R, d)."""
+    return 0.75 * (min(radius, d) if d > 0 else radius)
+
+
+def random_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, seed: int = 0,
+                           min_sep: float | None = None) -> np.ndarray:
+    """Seeded random start positions (n, 3) in the leader's horizontal plane.
+
+    Uniform over the annulus 0.5R ≤ ρ ≤ 1.5R around ``centre`` (3,); no two closer than
+    ``min_sep`` (default ``safe_start_separation``), none closer than that to the leader.
+    Deterministic for a given seed.
+    """
+    centre = np.asarray(centre, dtype=float)
+    sep = safe_start_separation(radius, d) if min_sep is None else float(min_sep)
+    rng = np.random.default_rng(seed)
+    cell = sep if sep > 0 else radius
+    grid: dict[tuple[int, int], list[int]] = {}
+    out = np.empty((n, 3))
+    k = 0
+    tries = 0
+    while k < n:
+        tries += 1
+        if tries > 200 * n + 10_000:
+            raise ValueError(f"cannot place {n} followers {sep:.3g} m apart around the leader")
+        rho = radius * math.sqrt(rng.uniform(0.25, 2.25))
+        ang = rng.uniform(0.0, 2.0 * math.pi)
+        p = centre + np.array([rho * math.cos(ang), rho * math.sin(ang), 0.0])
+        ci, cj = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
+        ok = True
+        for a in (ci - 1, ci, ci + 1):
+            for b in (cj - 1, cj, cj + 1):
+                for idx in grid.get((a, b), ()):
+                    if np.linalg.norm(out[idx] - p) < sep:
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if not ok:
+                break
+        if ok:
+            out[k] = p
+            grid.setdefault((ci, cj), []).append(k)
+            k += 1
+    return out
+
+
+def with_overrides(sc: Scenario, followers: int | None = None, radius: float | None = None) -> Scenario:
+    """The scenario with another follower count and/or radius (the CLI's --followers/--radius).
+
+    A different follower count replaces the file's start positions by seeded random
+    ones (``random_follower_starts``). d is recomputed; D is raised to keep D ≥ d in the
+    file's proportion D/d (or 1.2 d when the file has n = 1).
+    """
+    n = sc.n if followers is None else int(followers)
+    R = sc.radius if radius is None else float(radius)
+    if n < 1:
+        raise ConfigError(sc.path, "followers", f"must be >= 1, got {n}")
+    if not (R > 0 and math.isfinite(R)):
+        raise ConfigError(sc.path, "radius_m", f"must be > 0, got {R}")
+    if n == sc.n and R == sc.radius:
+        return sc
+    d = formation_spacing(n, R)
+    ratio = sc.sensing_range / sc.spacing if sc.spacing > 0 else 1.2
+    D = max(sc.sensing_range if R == sc.radius and n == sc.n else 0.0, ratio * d, 1e-6)
+    starts = sc.follower_starts if n == sc.n else random_follower_starts(n, sc.leader_start, R, d, sc.seed)
+    if n == sc.n and R != sc.radius:
+        # scale the file's start offsets with the radius so the geometry is the same
+        starts = sc.leader_start + (sc.follower_starts - sc.leader_start) * (R / sc.radius)
+    notes = dict(sc.notes, followers_override=followers, radius_override=radius)
+    return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=starts, notes=notes)
+
+
+def leader_reference(scenario: Scenario, t) -> np.ndarray:
+    """The leader's reference state at time(s) ``t``: (12,) for scalar t, (T, 12) for (T,).
+
+    Position and velocity from the trajectory, yaw ``leader.yaw_rad`` held, roll and pitch 0.
+    """
+    pos, vel, _ = scenario.trajectory.evaluate(t)
+    r = np.zeros(pos.shape[:-1] + (12,))
+    r[..., [X, Y, Z]] = pos
+    r[..., [DX, DY, DZ]] = vel
+    r[..., PSI] = scenario.leader_yaw
+    return r
+
+
+def scenario_path(name_or_path: str | os.PathLike) -> Path:
+    """Where ``load_scenario`` would look for ``name_or_path``."""
+    return resolve(name_or_path, "scenarios")

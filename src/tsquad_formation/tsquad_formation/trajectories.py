@@ -1,0 +1,107 @@
+"""Leader reference trajectories (thesis §5.4): waypoints with dwell, and the sinusoid.
+
+Every trajectory is evaluated on scalar or array time ``t`` (s) and returns
+``(position, velocity, acceleration)``, each ``(..., 3)`` in m, m/s, m/s².
+
+Waypoints: the leader hovers at its start for ``hover_s``, then for each waypoint moves
+there along a minimum-jerk (quintic) path of ``transition_s`` — zero velocity and
+acceleration at both ends, so the reference is C² — and dwells ``dwell_s``.
+
+Sinusoid: r(t) = A sin(ω (t − hover_s) + φ) + c per axis after the hover (thesis
+§5.4.1 d); the start hover holds r(hover_s).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic blend σ(s) = 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clipped) and dσ/ds, d²σ/ds²."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    s2 = s * s
+    sig = s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
+    dsig = 30.0 * s2 * (1.0 - s) ** 2
+    ddsig = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
+    return sig, dsig, ddsig
+
+
+@dataclass(frozen=True)
+class WaypointTrajectory:
+    """Start (3,), waypoints (k, 3) m; hover, transition and dwell times, s."""
+
+    start: np.ndarray
+    waypoints: np.ndarray
+    hover_s: float
+    transition_s: float
+    dwell_s: float
+
+    @property
+    def duration(self) -> float:
+        """Time the last dwell ends, s."""
+        return self.hover_s + len(self.waypoints) * (self.transition_s + self.dwell_s)
+
+    def arrival_times(self) -> np.ndarray:
+        """Time the leader's reference reaches each waypoint (end of its transition), s (k,)."""
+        k = np.arange(1, len(self.waypoints) + 1)
+        return self.hover_s + k * self.transition_s + (k - 1) * self.dwell_s
+
+    def snapshot_times(self) -> np.ndarray:
+        """End of the dwell at each waypoint, s (k,): the group has settled there (Fig. 5.3–5.8)."""
+        return self.arrival_times() + self.dwell_s
+
+    def snapshot_labels(self) -> list[str]:
+        return ["leader at (" + ", ".join(f"{v:g}" for v in w) + ")" for w in self.waypoints]
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        pts = np.vstack([np.asarray(self.start, dtype=float)[None, :], np.asarray(self.waypoints, dtype=float)])
+        period = self.transition_s + self.dwell_s
+        tau = t - self.hover_s
+        seg = np.clip(np.floor(tau / period).astype(int), 0, len(self.waypoints) - 1)
+        local = tau - seg * period
+        s = np.where(tau < 0, 0.0, local / self.transition_s)
+        s = np.where(tau >= len(self.waypoints) * period, 1.0, s)
+        sig, dsig, ddsig = min_jerk(s)
+        moving = (s > 0.0) & (s < 1.0)
+        a, b = pts[seg], pts[seg + 1]
+        delta = b - a
+        pos = a + sig[..., None] * delta
+        vel = np.where(moving[..., None], (dsig / self.transition_s)[..., None] * delta, 0.0)
+        acc = np.where(moving[..., None], (ddsig / self.transition_s ** 2)[..., None] * delta, 0.0)
+        return pos, vel, acc
+
+
+@dataclass(frozen=True)
+class SineTrajectory:
+    """r(t) = A sin(ω (t − hover_s) + φ) + c per axis; A, ω, φ, c (3,) in m, rad/s, rad, m."""
+
+    amplitude: np.ndarray
+    omega: np.ndarray
+    phase: np.ndarray
+    offset: np.ndarray
+    hover_s: float
+    sine_s: float
+
+    @property
+    def duration(self) -> float:
+        return self.hover_s + self.sine_s
+
+    def snapshot_times(self) -> np.ndarray:
+        """Eight evenly spaced instants of the sinusoidal part, s."""
+        return self.hover_s + self.sine_s * np.arange(1, 9) / 8.0
+
+    def snapshot_labels(self) -> list[str]:
+        return [f"t = {t:.1f} s" for t in self.snapshot_times()]
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        a, w, ph, c = (np.asarray(v, dtype=float) for v in (self.amplitude, self.omega, self.phase, self.offset))
+        tau = np.maximum(t - self.hover_s, 0.0)[..., None]
+        moving = (t > self.hover_s)[..., None]
+        arg = w * tau + ph
+        pos = a * np.sin(arg) + c
+        vel = np.where(moving, a * w * np.cos(arg), 0.0)
+        acc = np.where(moving, -a * w * w * np.sin(arg), 0.0)
+        return pos, vel, acc
