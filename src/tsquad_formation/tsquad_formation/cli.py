@@ -13,8 +13,8 @@ import sys
 #: every subcommand provider, in help order
 SUBCOMMAND_MODULES = (
     "tsquad_controller.cli_experiments",  # validate, step, sine
+    "tsquad_formation.cli_compare",       # compare (before formation: it owns the name)
     "tsquad_formation.cli_formation",     # formation
-    "tsquad_formation.cli_compare",       # compare
     "tsquad_formation.cli_launch",        # launch (the node graph)
     "tsquad_msgs_py.cli_topic",           # topic list/echo/hz
 )
