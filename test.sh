@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# ./test.sh [PYTEST ARGS...] — the project's test command (README Quick start; .ci/run runs it).
+# Creates the venv on first use, runs the whole pytest suite, then the colcon workspace check.
+source "$(dirname "$0")/scripts/env.sh"
+cd "$TSQUAD_ROOT"
+python -m pytest -q -p no:cacheprovider tests "$@"
+if [ -x .ci/colcon_check.sh ] && [ "$#" -eq 0 ]; then
+  .ci/colcon_check.sh
+fi
