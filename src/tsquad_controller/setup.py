@@ -18,5 +18,7 @@ setup(
     description="Exact linearisation, Gaussian memberships, LQR gains and the PDC control law (thesis ch. 3-4).",
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": [
+        "controller_node = tsquad_controller.controller_node:main",
+    ]},
 )

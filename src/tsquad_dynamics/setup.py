@@ -18,5 +18,7 @@ setup(
     description="Nonlinear quadrotor model, Takagi-Sugeno fuzzy model and RK4 integration (thesis ch. 3), batched over vehicles.",
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": [
+        "dynamics_node = tsquad_dynamics.dynamics_node:main",
+    ]},
 )

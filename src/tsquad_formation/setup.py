@@ -18,5 +18,12 @@ setup(
     description="Leader-follower artificial-potential-field formation (thesis ch. 5), the offline fleet simulator and the tsquad command.",
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": ["tsquad = tsquad_formation.cli:main"]},
+    entry_points={"console_scripts": [
+        "tsquad = tsquad_formation.cli:main",
+        "leader_node = tsquad_formation.leader_node:main",
+        "formation_node = tsquad_formation.formation_node:main",
+        "markers_node = tsquad_formation.markers_node:main",
+        "clock_node = tsquad_formation.clock_node:main",
+        "composed_node = tsquad_formation.composed:main",
+    ]},
 )

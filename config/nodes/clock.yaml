@@ -1,0 +1,7 @@
+# clock_node (tsquad_formation): owner of /clock for the simulated fleet.
+/**/clock:
+  ros__parameters:
+    rate_hz: 100.0                # sim-time step = control period (10 ms)
+    real_time_factor: 1.0         # 0: as fast as the graph can go
+    lockstep: true                # next step only when every cmd_wrench answered
+    lockstep_timeout_s: 0.25

@@ -1,0 +1,6 @@
+# markers_node (tsquad_formation): fleet-wide visualization_msgs/MarkerArray for RViz.
+/**/markers:
+  ros__parameters:
+    scenario: x
+    rate_hz: 10.0
+    trail_length: 200             # points per vehicle trail (20 s at 10 Hz)

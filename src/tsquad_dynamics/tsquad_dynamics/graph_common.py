@@ -1,0 +1,232 @@
+"""Shared pieces of the tsquad node graph (no numerics): input checks, warnings, spinning.
+
+Every node of the graph (dynamics, controller, leader, formation, markers, clock)
+uses these, so bad input is treated the same way everywhere:
+
+* :class:`Warner` — rate-limited warnings with a count of what was suppressed;
+* :class:`InputGate` — drops a message whose numbers are NaN/inf, whose frame is
+  wrong or whose stamp is stale (older than ``max_age_s`` against the node clock),
+  with a rate-limited warning naming the topic and the reason;
+* :func:`run_node` — ``main()`` body of every executable: ``rt.init``, construct
+  (a bad parameter stops the node with an error naming it, exit code 2), spin with
+  a bounded wait so SIGINT/SIGTERM are handled within 0.1 s, shut down cleanly.
+
+This module lives in the lowest package (tsquad_dynamics) so every node package can
+import it; it imports the runtime only inside functions.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import time
+
+import numpy as np
+
+#: Exit code of a node that stopped at start-up because of a bad parameter/config.
+EXIT_CONFIG = 2
+
+
+class Warner:
+    """At most one warning per ``period_s`` (wall time) and key; counts the rest."""
+
+    def __init__(self, logger, period_s: float = 1.0):
+        self.logger = logger
+        self.period_s = float(period_s)
+        self._last: dict[str, float] = {}
+        self._suppressed: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+
+    def warn(self, key: str, text: str) -> bool:
+        self.counts[key] = self.counts.get(key, 0) + 1
+        now = time.monotonic()
+        if now - self._last.get(key, -1e18) < self.period_s:
+            self._suppressed[key] = self._suppressed.get(key, 0) + 1
+            return False
+        extra = self._suppressed.pop(key, 0)
+        self._last[key] = now
+        self.logger.warning(text + (f" ({extra} more since the last warning)" if extra else ""))
+        return True
+
+    def info(self, text: str) -> None:
+        self.logger.info(text)
+
+
+def stamp_ns(header) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def all_finite(*arrays) -> bool:
+    for a in arrays:
+        if not np.all(np.isfinite(np.asarray(a, dtype=float))):
+            return False
+    return True
+
+
+class InputGate:
+    """Accept or drop one incoming message (see module doc).
+
+    ``check(topic, header, values, clock_ns)`` returns None when accepted, else the
+    reason (and has warned).  ``frame`` None skips the frame check; ``max_age_s``
+    <= 0 skips the staleness check.  Future stamps more than ``max_age_s`` ahead are
+    also rejected (a publisher on another clock).
+    """
+
+    def __init__(self, warner: Warner, frame: str | None, max_age_s: float):
+        self.w = warner
+        self.frame = frame
+        self.max_age_ns = int(max_age_s * 1e9)
+        self.dropped = 0
+
+    def check(self, topic: str, header, values, now_ns: int) -> str | None:
+        reason = None
+        if values is None or not all_finite(values):
+            reason = "NaN/inf in the message"
+        elif self.frame is not None and header.frame_id != self.frame:
+            reason = f"frame_id '{header.frame_id}' is not '{self.frame}'"
+        elif self.max_age_ns > 0 and now_ns > 0:
+            age = now_ns - stamp_ns(header)
+            if age > self.max_age_ns:
+                reason = f"stale stamp ({age / 1e9:.3f} s old, limit {self.max_age_ns / 1e9:.3f} s)"
+            elif age < -self.max_age_ns:
+                reason = f"stamp {-age / 1e9:.3f} s in the future"
+        if reason is not None:
+            self.dropped += 1
+            self.w.warn(f"{topic}:{reason.split(' ')[0]}", f"dropped a message on {topic}: {reason}")
+        return reason
+
+
+def finite_or_none(fn, *args):
+    """Call a message->array conversion; None if it raises or gives NaN/inf."""
+    try:
+        out = fn(*args)
+    except (ValueError, ZeroDivisionError, OverflowError, TypeError, AttributeError, IndexError):
+        return None
+    return out if all_finite(out) else None
+
+
+def declare(node, name: str, default, description: str):
+    """declare_parameter and return its value."""
+    return node.declare_parameter(name, default, description).value
+
+
+def require(cond: bool, param: str, problem: str, node=None):
+    """Raise ConfigError naming the parameter (and the node) when ``cond`` is false."""
+    from .config import ConfigError
+    if not cond:
+        where = f"parameter '{param}'" + (f" of {node.get_fully_qualified_name()}" if node is not None else "")
+        raise ConfigError("ROS parameters", where, problem)
+
+
+def body_frame(node, configured: str) -> str:
+    if configured:
+        return configured
+    ns = node.get_namespace().strip("/")
+    return f"{ns}/base_link" if ns else "base_link"
+
+
+def install_signal_handlers() -> None:
+    """SIGTERM behaves like SIGINT (KeyboardInterrupt), so the launcher can stop nodes."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:  # not the main thread
+        pass
+
+
+def set_parent_death_signal() -> None:
+    """Linux: get SIGTERM when the launcher dies (no orphans even if it is SIGKILLed)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
+def spin_bounded(nodes, executor, stop=lambda: False, step_s: float = 0.1) -> None:
+    """Spin until shutdown/stop(); never waits longer than ``step_s`` so signals are seen."""
+    from tsquad_msgs_py import runtime as rt
+    for n in nodes:
+        executor.add_node(n)
+    while rt.ok() and not stop():
+        executor.spin_once(timeout_sec=step_s)
+
+
+def run_node(factory, args=None, name: str = "node") -> int:
+    """Body of every node executable's ``main``; returns the process exit code.
+
+    0: stopped by SIGINT/SIGTERM or finished; 2: bad parameter/config at start-up
+    (the error names it); 1: crashed.
+    """
+    from tsquad_msgs_py import runtime as rt
+    from .config import ConfigError
+    install_signal_handlers()
+    if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
+        set_parent_death_signal()
+    argv = list(sys.argv if args is None else args)
+    try:
+        rt.init(args=argv)
+    except (ValueError, RuntimeError) as exc:
+        print(f"[FATAL] [{name}]: {exc}", file=sys.stderr, flush=True)
+        return EXIT_CONFIG
+    node = None
+    code = 0
+    try:
+        try:
+            node = factory()
+        except (ConfigError, rt.ParameterError, ValueError, TypeError, FileNotFoundError) as exc:
+            print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
+                  file=sys.stderr, flush=True)
+            return EXIT_CONFIG
+        ex = rt.SingleThreadedExecutor()
+        spin_bounded([node], ex, stop=lambda: getattr(node, "finished", False))
+        code = int(getattr(node, "exit_code", 0) or 0)
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        try:
+            if node is not None:
+                fin = getattr(node, "on_shutdown", None)
+                if fin is not None:
+                    fin()
+                node.destroy_node()
+        except Exception:
+            pass
+        rt.shutdown()
+    return code
+
+
+def spin_composed(factories, args=None, name: str = "composed") -> int:
+    """Several nodes in one process on one executor (ROS 2 composition)."""
+    from tsquad_msgs_py import runtime as rt
+    from .config import ConfigError
+    install_signal_handlers()
+    if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
+        set_parent_death_signal()
+    rt.init(args=list(sys.argv if args is None else args))
+    nodes = []
+    try:
+        try:
+            nodes = [f() for f in factories]
+        except (ConfigError, rt.ParameterError, ValueError, TypeError) as exc:
+            print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
+                  file=sys.stderr, flush=True)
+            return EXIT_CONFIG
+        spin_bounded(nodes, rt.SingleThreadedExecutor())
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for n in nodes:
+            try:
+                n.destroy_node()
+            except Exception:
+                pass
+        rt.shutdown()
+    return 0
+

@@ -1,0 +1,138 @@
+"""clock_node: the simulation's clock owner — publishes ``/clock`` (rosgraph_msgs/Clock).
+
+Sim time advances in steps of ``1/rate_hz`` (the control/odom period, 10 ms by
+default) from t = 0, paced to ``real_time_factor`` × the wall clock (0: as fast as
+the graph can go).  With ``lockstep`` the next step is published only once every
+topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the current
+one (a message stamped ≥ t), or after ``lockstep_timeout_s`` of wall time (counted
+and reported as a late step).  So a loaded machine slows the simulation down instead
+of breaking it, and the multi-process graph computes the same numbers as the offline
+graph simulation (``tsquad_formation.graph_metrics``).
+
+Before the first step it waits (event-driven) until ``expect_clock_subscribers``
+readers of /clock and a publisher on every lock-step topic are matched.  It stops
+after ``duration_s`` (0: never) with exit code 0.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.msg import Clock, WrenchStamped
+
+from tsquad_dynamics.graph_common import declare, require, stamp_ns
+
+CLOCK_QOS = rt.QoSProfile(depth=10)
+
+
+class ClockNode(rt.Node):
+    def __init__(self, node_name: str = "clock", **kw):
+        super().__init__(node_name, **kw)
+        rate = declare(self, "rate_hz", 100.0, "sim-time step rate, Hz (step = 1/rate_hz)")
+        self.rtf = declare(self, "real_time_factor", 1.0, "sim seconds per wall second (0: unpaced)")
+        self.duration = declare(self, "duration_s", 0.0, "stop after this much sim time, s (0: never)")
+        self.lockstep = declare(self, "lockstep", True, "wait for every lock-step topic before the next step")
+        topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
+        self.timeout = declare(self, "lockstep_timeout_s", 0.25, "wall time to wait for a late answer, s")
+        self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
+        self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
+        require(rate > 0, "rate_hz", "must be > 0", self)
+        require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
+        self.step_ns = int(round(1e9 / rate))
+        self.topics = [t for t in topics if t]
+        self.answered = {t: -1 for t in self.topics}
+        self.subs = []
+        for t in self.topics:
+            self.subs.append(self.create_subscription(WrenchStamped, t, lambda m, k=t: self._answer(k, m),
+                                                      rt.QoSProfile(depth=10)))
+        self.pub = self.create_publisher(Clock, "/clock", CLOCK_QOS)
+        self.k = 0
+        self.late_steps = 0
+        self.finished = False
+        self.exit_code = 0
+        self.wall_start = None
+
+    def _answer(self, topic, msg) -> None:
+        s = stamp_ns(msg.header)
+        if s > self.answered[topic]:
+            self.answered[topic] = s
+
+    def wait_for_graph(self) -> bool:
+        deadline = time.monotonic() + self.discovery_timeout
+        ok = True
+        if self.expect_subs > 0:
+            ok = self.pub.wait_for_subscribers(self.expect_subs, max(0.0, deadline - time.monotonic()))
+        for s in self.subs:
+            ok = ok and s.wait_for_publishers(1, max(0.0, deadline - time.monotonic()))
+        return ok
+
+    def publish_step(self) -> int:
+        t = self.k * self.step_ns
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(t, 1_000_000_000)
+        self.pub.publish(msg)
+        return t
+
+    def run(self, executor) -> None:
+        if not self.wait_for_graph():
+            self.get_logger().error("the graph did not come up (missing /clock readers or command publishers)")
+            self.exit_code = 1
+            self.finished = True
+            return
+        self.get_logger().info(f"graph ready: starting sim time (step {self.step_ns / 1e6:g} ms, "
+                               f"rtf {self.rtf:g}, lockstep {'on' if self.lockstep else 'off'})")
+        self.wall_start = time.monotonic()
+        end_k = int(round(self.duration * 1e9 / self.step_ns)) if self.duration > 0 else None
+        while rt.ok():
+            t = self.publish_step()
+            if end_k is not None and self.k >= end_k:
+                break
+            if self.lockstep and self.topics:
+                limit = time.monotonic() + self.timeout
+                while rt.ok() and min(self.answered.values()) < t:
+                    left = limit - time.monotonic()
+                    if left <= 0:
+                        self.late_steps += 1
+                        if self.late_steps in (1, 10, 100, 1000):
+                            late = [k for k, v in self.answered.items() if v < t]
+                            self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
+                                                      f"{self.timeout:g} s; advancing ({self.late_steps} late)")
+                        break
+                    executor.spin_once(timeout_sec=min(left, 0.05))
+            self.k += 1
+            if self.rtf > 0:
+                due = self.wall_start + self.k * self.step_ns / 1e9 / self.rtf
+                while rt.ok():
+                    left = due - time.monotonic()
+                    if left <= 0:
+                        break
+                    executor.spin_once(timeout_sec=left)
+            else:
+                executor.spin_once(timeout_sec=0)
+        wall = time.monotonic() - self.wall_start
+        self.get_logger().info(f"done: {self.k * self.step_ns / 1e9:.2f} s sim in {wall:.2f} s wall "
+                               f"(rtf {self.k * self.step_ns / 1e9 / max(wall, 1e-9):.2f}), "
+                               f"{self.late_steps} late steps")
+        self.finished = True
+
+
+
+def main(args=None) -> int:
+    from tsquad_dynamics import graph_common as gc
+
+    def factory():
+        node = ClockNode()
+        ex = rt.SingleThreadedExecutor()
+        ex.add_node(node)
+        try:
+            node.run(ex)
+        finally:
+            ex.remove_node(node)
+        return node
+
+    return gc.run_node(factory, args, "clock_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,156 @@
+"""formation_node: the reference of one follower from the potential field (thesis §5, SPEC §5).
+
+Every ``1/rate_hz`` s: o_i = ``offsets.follower_offset`` (attraction to the circle of
+radius R around the leader, repulsion from the sensed followers closer than d, move
+clipped to ``max_setpoint_step_m``) from the latest odometry of this follower, the
+leader and the neighbours, then r_i = x_0 + o_i (``offsets.follower_references``,
+eq. 5.3; x_0 is the leader's published reference or its state, the scenario's
+``follower_feedforward``), published on ``reference``.
+
+Inputs are taken strictly before the tick's time (so on a lock-step clock the node
+sees exactly the fleet state of the previous control step, like the offline graph
+simulation); inputs with NaN/inf, a wrong frame or a stale stamp are dropped with a
+rate-limited warning; without fresh leader or own odometry the node publishes nothing
+(and says so), so the controller falls back to a hover hold.
+
+Subscriptions: ``<leader_namespace>/odom``, ``<leader_namespace>/reference``, own ``odom``
+and ``/quadK/odom`` of every neighbour (parameter ``neighbours``; default every other
+follower of the scenario).
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
+
+from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_dynamics.model import POS, PSI
+
+from .leader_node import scenario_from_params
+from .offsets import follower_offset, follower_references
+
+ODOM_QOS = rt.QoSProfile(depth=5)
+REF_QOS = rt.QoSProfile(depth=5)
+
+
+class Latest:
+    """Last few (stamp, value) of one input; ``before(t)`` = latest stamped strictly before t."""
+
+    def __init__(self, depth: int = 3):
+        self.items: list[tuple[int, np.ndarray]] = []
+        self.depth = depth
+
+    def put(self, stamp: int, value: np.ndarray) -> None:
+        self.items.append((stamp, value))
+        if len(self.items) > 1 and self.items[-2][0] > stamp:
+            self.items.sort(key=lambda it: it[0])
+        del self.items[:-self.depth]
+
+    def before(self, t_ns: int):
+        for stamp, v in reversed(self.items):
+            if stamp < t_ns:
+                return stamp, v
+        return None
+
+
+def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
+                       leader_ref: np.ndarray | None) -> np.ndarray:
+    """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator."""
+    idx = POS + ([PSI] if sc.use_yaw else [])
+    p_i, p_0 = own[idx], leader[idx]
+    near = [nb[idx] for nb in neighbours if np.linalg.norm(nb[POS] - own[POS]) <= sc.sensing_range]
+    nb = np.asarray(near, dtype=float).reshape(-1, len(idx))
+    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step)
+    mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
+    return follower_references(leader, off[None, :], mode, leader_ref)[0]
+
+
+class FormationNode(rt.Node):
+    def __init__(self, node_name: str = "formation", **kw):
+        super().__init__(node_name, **kw)
+        self.sc = scenario_from_params(self)
+        self.index = declare(self, "index", 1, "this follower's number i (1..n); its namespace is /quad<i>")
+        rate = declare(self, "rate_hz", 50.0, "offset-law and reference rate, Hz")
+        leader_ns = declare(self, "leader_namespace", "/quad0", "namespace of the leader")
+        prefix = declare(self, "namespace_prefix", "/quad", "follower k lives in <prefix><k>")
+        nbs = declare(self, "neighbours", [""], "namespaces of the followers this one listens to "
+                      "(['']: every other follower of the scenario)")
+        self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom/reference")
+        max_age = declare(self, "max_stamp_age_s", 0.5, "inputs older than this are dropped, s (<=0: no check)")
+        self.timeout_ns = int(declare(self, "odom_timeout_s", 0.2, "inputs older than this are not used, s") * 1e9)
+        require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
+                f"got {self.index}", self)
+        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
+        if nbs == [""] or not nbs:
+            nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
+        self.warner = Warner(self.get_logger())
+        self.gate = InputGate(self.warner, self.world_frame, max_age)
+        self.leader = Latest()
+        self.leader_ref = Latest()
+        self.own = Latest()
+        self.nb = {ns: Latest() for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
+        self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), ODOM_QOS)
+        self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, REF_QOS)
+        self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), ODOM_QOS)
+        for ns, box in self.nb.items():
+            self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), ODOM_QOS)
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", REF_QOS)
+        self.create_timer(1.0 / rate, self.tick)
+        self.waiting = None
+        self.published = 0
+        self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "
+                               f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours, {rate:g} Hz, "
+                               f"feed-forward '{self.sc.feedforward}'")
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _odom(self, msg, box: Latest) -> None:
+        x = finite_or_none(convert.odometry_to_state, msg)
+        topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
+        if self.gate.check(topic, msg.header, x, self._now()) is None:
+            box.put(stamp_ns(msg.header), x)
+
+    def _lref(self, msg) -> None:
+        r = finite_or_none(convert.trajectory_to_reference, msg)
+        if self.gate.check("leader reference", msg.header, r, self._now()) is None:
+            self.leader_ref.put(stamp_ns(msg.header), r)
+
+    def _fresh(self, box: Latest, t: int):
+        got = box.before(t)
+        if got is None or t - got[0] > self.timeout_ns:
+            return None
+        return got[1]
+
+    def tick(self) -> None:
+        t = self._now()
+        own, leader = self._fresh(self.own, t), self._fresh(self.leader, t)
+        missing = "own odometry" if own is None else ("leader odometry" if leader is None else None)
+        if missing:
+            if self.waiting != missing:
+                self.waiting = missing
+                if self.published:
+                    self.get_logger().warning(f"no fresh {missing}: not publishing a reference "
+                                              "(the controller holds hover)")
+            return
+        if self.waiting is not None and self.published:
+            self.get_logger().info("inputs are back: publishing references again")
+        self.waiting = None
+        neighbours = [v for v in (self._fresh(b, t) for b in self.nb.values()) if v is not None]
+        lref = self._fresh(self.leader_ref, t)
+        ref = follower_reference(self.sc, own, leader, neighbours, lref)
+        self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
+        self.published += 1
+
+
+def main(args=None) -> int:
+    return run_node(FormationNode, args, "formation_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

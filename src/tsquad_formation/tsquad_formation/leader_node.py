@@ -1,0 +1,69 @@
+"""leader_node: publishes the leader's reference r_0(t) from a scenario file (thesis §5.4).
+
+``reference`` (trajectory_msgs/MultiDOFJointTrajectory, one point: position, yaw
+quaternion, world velocity, world acceleration) at ``rate_hz``, computed by
+``tsquad_formation.scenario.leader_reference`` — the function the offline simulator
+uses — at t = the node clock (sim time from the clock owner: t = 0 at the start of
+the flight; wall clock: t = 0 at the first tick, or ``start_time_s`` if given).
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.msg import MultiDOFJointTrajectory
+
+from tsquad_dynamics.graph_common import declare, require, run_node
+
+from .scenario import leader_reference, load_scenario, with_overrides
+
+REF_QOS = rt.QoSProfile(depth=5)
+
+
+def scenario_from_params(node):
+    """Declare ``scenario``/``followers``/``radius_m`` and load the scenario (ConfigError names the field)."""
+    name = declare(node, "scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
+    followers = declare(node, "followers", 0, "override the scenario's follower count (0: the file's)")
+    radius = declare(node, "radius_m", 0.0, "override the formation radius R, m (0: the file's)")
+    sc = load_scenario(name)
+    return with_overrides(sc, followers or None, radius or None)
+
+
+class LeaderNode(rt.Node):
+    def __init__(self, node_name: str = "leader", **kw):
+        super().__init__(node_name, **kw)
+        self.sc = scenario_from_params(self)
+        rate = declare(self, "rate_hz", 50.0, "reference publication rate, Hz")
+        self.world_frame = declare(self, "world_frame", "map", "frame_id of the reference")
+        start = declare(self, "start_time_s", -1.0, "wall-clock mode: scenario t = 0 at this ROS time, s "
+                        "(< 0: at the first tick); ignored on sim time (t = clock)")
+        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self.t0_ns = None if (self.sim_time or start < 0) else int(start * 1e9)
+        if self.sim_time:
+            self.t0_ns = 0
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", REF_QOS)
+        self.create_timer(1.0 / rate, self.tick)
+        self.published = 0
+        self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "
+                               f"reference at {rate:g} Hz")
+
+    def tick(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        if self.t0_ns is None:
+            self.t0_ns = now
+        t = max(0.0, (now - self.t0_ns) / 1e9)
+        ref = leader_reference(self.sc, t)
+        _, _, acc = self.sc.trajectory.evaluate(t)
+        self.pub.publish(convert.reference_to_trajectory(ref, now, self.world_frame, accel=acc))
+        self.published += 1
+
+
+def main(args=None) -> int:
+    return run_node(LeaderNode, args, "leader_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
