@@ -8,18 +8,20 @@
     # sensing range D (not given in the thesis): 3.0 m, d plus ~15 %; with D >= d it only
     # sets who is searched for -- the repulsion vanishes beyond d anyway.
     sensing_range_m: 3.0
-    # --- potential-field gains (not given): tau*k_att = 1 places the follower's setpoint
-    # exactly on the circle (the attraction's full correction each update); tau*k_rep = 1
-    # moves each member of a too-close pair the whole shortfall (d - r_ij) apart. Larger
-    # products over-correct (ringing with the LQR lag), smaller ones settle slower.
+    # --- potential-field gains (not given). tau*k_att = 1 would place the setpoint exactly on
+    # the circle, tau*k_rep = 1 would move a too-close pair the whole shortfall apart; tau = 2
+    # doubles both (the LQR lag eats about half of each move): measured, tau = 1 leaves a
+    # too-far pair 20 cm off after 20 s, tau = 3 raises the ripple 4x; tau = 2 is between.
     k_att: 1.0
     k_rep: 1.0
-    tau: 1.0
+    tau: 2.0
     # setpoint step limit: |tau F| is clipped to 0.5 m, so a far-away start is never
     # commanded more than 0.5 m away from where it is (LQR tilt stays moderate).
     max_setpoint_step_m: 0.5
     # eq. 5.13 puts psi into P (adds radians to metres): off, as SPEC section 5 says.
     use_yaw_in_potential: false
+    # free: followers take any plane through the leader (the thesis 3-D polygon, n = 3)
+    formation_plane: free
     # followers' feed-forward: "reference" = r_i = r_0(t) + o_i (the leader's published
     # reference, position and velocity); "state" = eq. 5.3 literally, x_0(t) + o_i.
     # Measured (docs/formation.md): "state" leaves 4-6 cm radial RMS while the leader

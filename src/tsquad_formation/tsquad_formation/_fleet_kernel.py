@@ -24,8 +24,11 @@ if AVAILABLE:
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
     @_jit
-    def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, force, off):
-        """o_i for every follower (rows 1..n of x); m = 3 (x, y, z) or 4 (+ψ)."""
+    def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off):
+        """o_i for every follower (rows 1..n of x); m = 3 (x, y, z) or 4 (+ψ).
+
+        planar: the z part of the move is replaced by the way back to the leader's altitude.
+        """
         N = x.shape[0]
         idx = (6, 8, 10, 4)
         for i in range(1, N):
@@ -61,6 +64,8 @@ if AVAILABLE:
                     force[i, 0] += krep * d
                     force[j, 0] -= krep * d
         for i in range(1, N):
+            if planar:
+                force[i, 2] = -(x[i, 10] - x[0, 10]) / tau
             s2 = 0.0
             for c in range(m):
                 s2 += (tau * force[i, c]) ** 2
@@ -72,7 +77,7 @@ if AVAILABLE:
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
     @_jit
-    def run(x, buf, lref, k0, k_end, dt, spu, rec_every, pairs, m, R, d, katt, krep, tau, max_step,
+    def run(x, buf, lref, k0, k_end, dt, spu, rec_every, pairs, m, R, d, katt, krep, tau, max_step, planar,
             ff_mode, anchor, skin, force, off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist,
             pp, ctrl, Kst, centres, hiv):
         """Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
@@ -92,7 +97,7 @@ if AVAILABLE:
                         dz = x[v, 10] - anchor[v, 2]
                         if dx * dx + dy * dy + dz * dz > half_skin2:
                             return k
-                offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, force, off)
+                offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
             # references: the leader's own, the followers' by eq. 5.3
             for j in range(12):
                 ref[0, j] = lref[k, j]

@@ -123,7 +123,7 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             need_pairs = False
         k_end = min(n_steps, k + chunk)
         k_new = _fleet_kernel.run(x, buf, lref, k, k_end, DT, spu, rec_every, pairs, m, sc.radius, sc.spacing,
-                                  sc.k_att, sc.k_rep, sc.tau, sc.max_step, ff_mode, anchor, float(skin), force,
+                                  sc.k_att, sc.k_rep, sc.tau, sc.max_step, bool(sc.planar), ff_mode, anchor, float(skin), force,
                                   off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist, pp, ctrl, Kst, centres, hiv)
         if bar is not None and k_new > k:
             bar.update(round((k_new - k) * DT, 3))
@@ -142,7 +142,7 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             P = x[:, idx]
             pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
             off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step)
+                                   sc.max_step, planar=sc.planar)
         ref[0] = lref[k]
         ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
         if k % rec_every == 0:

@@ -66,8 +66,13 @@ def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: f
 
 
 def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
-                     k_att: float, k_rep: float, tau: float, max_step: float = np.inf) -> np.ndarray:
+                     k_att: float, k_rep: float, tau: float, max_step: float = np.inf,
+                     planar: bool = False) -> np.ndarray:
     """Batched offset law: o (n, m) for followers at P (n, m), leader at p_0 (m,).
+
+    ``planar``: a horizontal formation — the z part of each move τF is replaced by the
+    way back to the leader's altitude (the free 3-D law has many equilibria on the sphere
+    of radius R for n ≥ 4; in the leader's plane the regular n-gon is the only one).
 
     ``pairs`` (M, 2): the sensed follower pairs (``neighbours.neighbour_pairs``); pairs
     farther apart than d contribute nothing, so any superset of the pairs closer than
@@ -75,7 +80,11 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
     """
     P = np.asarray(P, dtype=float)
     force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep)
-    return (P - np.asarray(p_0, dtype=float)) + limit_step(tau * force, max_step)
+    rel = P - np.asarray(p_0, dtype=float)
+    move = tau * force
+    if planar:
+        move[:, 2] = -rel[:, 2]
+    return rel + limit_step(move, max_step)
 
 
 def follower_references(leader_state: np.ndarray, offsets: np.ndarray, mode: str = "state",

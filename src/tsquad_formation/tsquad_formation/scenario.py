@@ -41,6 +41,7 @@ class Scenario:
     max_step: float                 # setpoint step limit, m
     use_yaw: bool                   # eq. 5.13: ψ as a 4th component of P
     feedforward: str                # "state" (eq. 5.3) or "reference"
+    planar: bool                    # formation_plane: horizontal (True) or free 3-D (False)
     formation_rate_hz: float
     record_rate_hz: float
     leader_start: np.ndarray        # (3,)
@@ -77,6 +78,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     max_step = f.float("max_setpoint_step_m", positive=True)
     use_yaw = f.bool("use_yaw_in_potential", False)
     ff = f.str("follower_feedforward", "state", choices=FEEDFORWARD_MODES)
+    planar = f.str("formation_plane", "free", choices=("free", "horizontal")) == "horizontal"
     rate = f.float("formation_rate_hz", 100.0, positive=True, hi=1000.0)
     rec = f.float("record_rate_hz", 50.0, positive=True, hi=1000.0)
     seed = f.int("random_seed", 0, lo=0)
@@ -109,7 +111,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
         starts = random_follower_starts(n, start, radius, d, seed)
     f.finish()
     return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
-                    k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff,
+                    k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
                     follower_starts=starts, trajectory=traj, duration=traj.duration + tail, seed=seed)
 
@@ -171,7 +173,9 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
 
     A different follower count replaces the file's start positions by seeded random
     ones (``random_follower_starts``). d is recomputed; D is raised to keep D ≥ d in the
-    file's proportion D/d (or 1.2 d when the file has n = 1).
+    file's proportion D/d (or 1.2 d when the file has n = 1). A changed follower count
+    also makes the formation horizontal (``planar``): the random starts are in the
+    leader's plane and there the regular n-gon is the only equilibrium.
     """
     n = sc.n if followers is None else int(followers)
     R = sc.radius if radius is None else float(radius)
@@ -189,7 +193,9 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
         # scale the file's start offsets with the radius so the geometry is the same
         starts = sc.leader_start + (sc.follower_starts - sc.leader_start) * (R / sc.radius)
     notes = dict(sc.notes, followers_override=followers, radius_override=radius)
-    return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=starts, notes=notes)
+    planar = sc.planar or n != sc.n
+    return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=starts, planar=planar,
+                   notes=notes)
 
 
 def leader_reference(scenario: Scenario, t) -> np.ndarray:
