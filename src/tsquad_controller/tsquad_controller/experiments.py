@@ -27,6 +27,9 @@ from .results import write_csv, write_json
 from .simulate import simulate
 from .validate import run_validation
 
+#: the step's ripple is taken after the first second, so the step itself is not counted
+STEP_RIPPLE_FROM_S = 1.0
+
 _TRAJ_HEADER = ["t_s"] + [f"{n}" for n in STATE_NAMES] + [f"{n}_ref" for n in STATE_NAMES]
 
 
@@ -71,6 +74,8 @@ def step_metrics(t: np.ndarray, x: np.ndarray, ref: StepReference, start: np.nda
             continue
         settle[name] = settling_time(t, x[:, i], target, start[i])
         over[name] = overshoot_pct(x[:, i], target, start[i])
+    late = t >= STEP_RIPPLE_FROM_S
+    step_ripple = ripple(t[late], x[late][:, POS] - np.asarray(ref.position))
     tilt = np.degrees(np.arccos(np.clip(np.cos(x[:, ANG[0]]) * np.cos(x[:, ANG[1]]), -1, 1)))
     return {
         "settling_time_s": max(settle.values()) if settle else 0.0,
@@ -80,6 +85,7 @@ def step_metrics(t: np.ndarray, x: np.ndarray, ref: StepReference, start: np.nda
         "max_tilt_deg": float(tilt.max()),
         "final_position_error_m": float(np.linalg.norm(x[-1, POS] - np.asarray(ref.position))),
         "final_yaw_error_deg": float(np.degrees(abs(wrap_angle(x[-1, PSI] - ref.yaw)))),
+        "ripple": step_ripple,
         "closed_loop_max_real_eig": loop_eig,
     }
 
