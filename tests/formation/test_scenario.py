@@ -1,0 +1,83 @@
+"""Scenario files: thesis values and errors that name the file and the field."""
+import numpy as np
+import pytest
+
+from tsquad_dynamics.config import ConfigError
+from tsquad_formation.neighbours import all_pairs, neighbour_pairs
+from tsquad_formation.scenario import THESIS_CASES, leader_reference, load_scenario, random_follower_starts
+from tsquad_formation.trajectories import min_jerk
+
+
+def test_thesis_files_hold_the_thesis_set_up():
+    for case in THESIS_CASES:
+        sc = load_scenario(case)
+        assert sc.n == 3 and sc.radius == 1.5
+        assert sc.spacing == pytest.approx(2.598, abs=5e-4) and sc.sensing_range >= sc.spacing
+        np.testing.assert_allclose(sc.leader_start, [1, 0, 2])
+        np.testing.assert_allclose(leader_reference(sc, 0.0)[[6, 8, 10]], [1, 0, 2])
+    np.testing.assert_allclose(load_scenario("x").follower_starts, [[0.5, -1.4, 2], [0.1, 1.2, 2], [2.5, 0.2, 2]])
+    np.testing.assert_allclose(load_scenario("sine").follower_starts,
+                               [[2.2, 0.8, 1.8], [-0.3, 0.7, 2.1], [1, -1.5, 1.7]])
+    assert load_scenario("xyz").trajectory.waypoints[-1].tolist() == [7, 6, 8]
+    assert load_scenario("x").trajectory.waypoints[-1].tolist() == [8, 0, 2]
+
+
+@pytest.mark.parametrize("old, new, field", [
+    ("followers: 3", "followers: 0", "followers"),
+    ("radius_m: 1.5", "radius_m: 0.0", "radius_m"),
+    ("radius_m: 1.5", "radius_m: -1.0", "radius_m"),
+    ("sensing_range_m: 3.0", "sensing_range_m: 2.5", "sensing_range_m"),      # d = 2.598 > D
+    ("k_att: 1.0", "k_att: .nan", "k_att"),
+    ("tau: 2.0", "tau: 2.0\n    tua: 1.0", "tua"),
+    ("hover_s: 1.0", "hover_s: 1.0\n      dwel_s: 1.0", "leader.dwel_s"),
+    ("followers_start_m: [0.5, -1.4, 2.0,", "followers_start_m: [.nan, -1.4, 2.0,", "followers_start_m"),
+    ("followers_start_m: [0.5, -1.4, 2.0, ", "followers_start_m: [", "followers_start_m"),
+])
+def test_bad_values_name_file_and_field(tmp_path, scenario_text, old, new, field):
+    assert old in scenario_text
+    path = tmp_path / "bad.yaml"
+    path.write_text(scenario_text.replace(old, new, 1))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert str(path) in str(err.value) and f": {field}:" in str(err.value)
+
+
+def test_valid_text_loads(tmp_path, scenario_text):
+    path = tmp_path / "ok.yaml"
+    path.write_text(scenario_text)
+    assert load_scenario(path).duration == pytest.approx(4.0)
+
+
+def test_min_jerk_reference_is_smooth_and_consistent():
+    sc = load_scenario("xyz")
+    traj = sc.trajectory
+    t = np.arange(0.0, traj.duration, 1e-3)
+    pos, vel, acc = traj.evaluate(t)
+    np.testing.assert_allclose(np.gradient(pos, t, axis=0)[1:-1], vel[1:-1], atol=2e-3)
+    np.testing.assert_allclose(np.gradient(vel, t, axis=0)[1:-1], acc[1:-1], atol=5e-3)
+    for ta, wp in zip(traj.arrival_times(), traj.waypoints):
+        np.testing.assert_allclose(traj.evaluate(ta)[0], wp, atol=1e-12)
+    s, ds, dds = min_jerk(np.array([0.0, 1.0]))
+    assert s.tolist() == [0.0, 1.0] and np.allclose(ds, 0) and np.allclose(dds, 0)
+    sine = load_scenario("sine").trajectory
+    p, v, _ = sine.evaluate(np.array([0.0, sine.hover_s]))
+    np.testing.assert_allclose(p, [[1, 0, 2], [1, 0, 2]], atol=1e-6)
+    np.testing.assert_allclose(v, 0, atol=1e-6)       # phi = -pi/2: starts at rest
+
+
+def test_kdtree_and_brute_force_pairs_agree():
+    P = np.random.default_rng(4).uniform(0, 10, size=(300, 3))
+    a = neighbour_pairs(P, 1.2, "brute")
+    b = neighbour_pairs(P, 1.2, "kdtree")
+    assert a.shape[0] > 0 and np.array_equal(a, b)
+    assert all_pairs(4).shape == (6, 2)
+
+
+def test_random_starts_are_seeded_and_apart():
+    a = random_follower_starts(200, np.array([1.0, 0, 2]), 1.5, 2 * 1.5 * np.sin(np.pi / 200), seed=7)
+    b = random_follower_starts(200, np.array([1.0, 0, 2]), 1.5, 2 * 1.5 * np.sin(np.pi / 200), seed=7)
+    assert np.array_equal(a, b)
+    dist = np.linalg.norm(a[:, None] - a[None], axis=-1) + np.eye(200) * 1e9
+    assert dist.min() >= 0.75 * 2 * 1.5 * np.sin(np.pi / 200) - 1e-12
+    assert np.all(np.linalg.norm(a - [1, 0, 2], axis=1) >= 0.75 - 1e-9)
+    np.testing.assert_allclose(a[:, 2], 2.0)
