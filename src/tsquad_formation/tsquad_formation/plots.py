@@ -41,6 +41,15 @@ def _group(ax, P: np.ndarray, pairs: np.ndarray, dims=None) -> None:
         ax.plot(*np.stack([Q[1 + i], Q[1 + j]]).T, c="tab:red", lw=0.8)
 
 
+def _cube(ax, pos: np.ndarray) -> None:
+    """Equal-span 3-D limits around every vehicle's path (pos (S, N, 3)), at least 1 m."""
+    lo, hi = pos.reshape(-1, 3).min(axis=0), pos.reshape(-1, 3).max(axis=0)
+    mid, half = 0.5 * (lo + hi), max(0.5, 0.5 * float((hi - lo).max()))
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+
+
 def plot_all(result, metrics: dict, out_dir: str | Path) -> list[Path]:
     """Write every figure into ``out_dir``; returns their paths."""
     plt = _plt()
@@ -61,6 +70,7 @@ def plot_all(result, metrics: dict, out_dir: str | Path) -> list[Path]:
     _group(ax, pos[-1], pairs_end if sc.n <= 200 else np.zeros((0, 2), int))
     ax.scatter(*pos[0, 1:].T, c="tab:gray", marker="o", s=12, label="start")
     ax.set_xlabel("x (m)"); ax.set_ylabel("y (m)"); ax.set_zlabel("z (m)")
+    _cube(ax, pos)
     ax.set_title(f"Group path (3-D)\n{title}")
     ax.legend(fontsize=7, loc="upper left")
     files.append(out / "path_3d.png"); fig.savefig(files[-1], dpi=110); plt.close(fig)
@@ -90,6 +100,7 @@ def plot_all(result, metrics: dict, out_dir: str | Path) -> list[Path]:
         for i in drawn:
             ax.plot(*pos[: s + 1, i].T, lw=0.6)
         _group(ax, P, pairs)
+        _cube(ax, pos[: s + 1])
         ax.set_xlabel("x (m)"); ax.set_ylabel("y (m)"); ax.set_zlabel("z (m)"); ax.set_title("3-D")
         for c, (a, b, ia, ib) in enumerate(_VIEWS, start=2):
             ax = fig.add_subplot(1, 4, c)
