@@ -166,7 +166,7 @@ class ControllerNode(rt.Node):
                 self.warner.warn("hold", f"no fresh reference on {self.resolve_topic_name('reference')}: holding "
                                  f"hover at ({h[X]:.2f}, {h[Y]:.2f}, {h[Z]:.2f}) m, yaw {h[PSI]:.2f} rad")
             else:
-                self.warner.warn("resume", "reference is back: tracking it again")
+                self.warner.warn("resume", "reference is back: tracking it again", level="info")
         self.publish(u, t)
 
     def publish(self, u, t_ns: int) -> None:

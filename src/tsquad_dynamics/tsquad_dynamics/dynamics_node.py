@@ -191,6 +191,7 @@ class DynamicsNode(rt.Node):
         self.dt_phys = 1.0 / self.physics_rate
         self.tick_ns = int(round(1e9 / self.odom_rate))
         self.plant = HeldInputPlant(self.p, plant, ops)
+        self.plant.advance(np.zeros(12), self.dt_phys, 1)   # compile / load the JIT cache now, not mid-flight
         self.x = np.zeros(12)
         self.x[[6, 8, 10]] = init_pos
         self.x[4] = init_yaw

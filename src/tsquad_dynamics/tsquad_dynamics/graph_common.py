@@ -37,7 +37,7 @@ class Warner:
         self._suppressed: dict[str, int] = {}
         self.counts: dict[str, int] = {}
 
-    def warn(self, key: str, text: str) -> bool:
+    def warn(self, key: str, text: str, level: str = "warning") -> bool:
         self.counts[key] = self.counts.get(key, 0) + 1
         now = time.monotonic()
         if now - self._last.get(key, -1e18) < self.period_s:
@@ -45,7 +45,7 @@ class Warner:
             return False
         extra = self._suppressed.pop(key, 0)
         self._last[key] = now
-        self.logger.warning(text + (f" ({extra} more since the last warning)" if extra else ""))
+        getattr(self.logger, level)(text + (f" ({extra} more since the last warning)" if extra else ""))
         return True
 
     def info(self, text: str) -> None:

@@ -1,0 +1,33 @@
+"""``tsquad launch``: fly a formation scenario as a multi-process ROS 2 node graph."""
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "launch", help="fly a scenario as a node graph (one process per node)",
+        description="Start dynamics/controller per vehicle, the leader, one formation node per follower, the "
+        "markers and the lock-step clock as separate processes, fly the scenario, stop every node and write "
+        "metrics.json (formation metrics + 'agreement' with the offline simulation of the graph) and plots. "
+        "Exit code: 0 success, 1 a node failed, 2 bad input, 130 interrupted.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--scenario", default="x", help="x, xy, xyz, sine or a path to a scenario file")
+    p.add_argument("--ops", default="original", help="operating-point set: original, uniform or a path")
+    p.add_argument("--followers", type=int, default=None, help="override the scenario's follower count")
+    p.add_argument("--duration", type=float, default=None, help="sim seconds to fly (default: the scenario's)")
+    p.add_argument("--runtime", choices=("auto", "rclpy", "standalone"), default="auto",
+                   help="node runtime: rclpy if importable (auto) or the standalone Cyclone DDS runtime")
+    p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to MCAP (ROS 2 CDR)")
+    p.add_argument("--real-time-factor", type=float, default=None,
+                   help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
+    p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
+    p.add_argument("--out", default="out/launch", help="output directory")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    from .launcher import run_launch
+    return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
+                      runtime=args.runtime, record=args.record, out=args.out,
+                      real_time_factor=args.real_time_factor, plant=args.plant)

@@ -1,0 +1,216 @@
+"""What the node graph is compared with: the offline simulation *of the graph*, and the metrics.
+
+``simulate_graph`` runs, in one process and without any middleware, exactly what the
+multi-process graph computes on a lock-step ``/clock``:
+
+* tick k at t_k = k·T (T = 1/odom_rate, 10 ms): each vehicle's state x_k is published;
+* the leader's reference r_0(t) is published at every multiple of the leader period
+  (first at one period), each follower's reference at every multiple of the formation
+  period from the fleet's states of the previous tick (inputs stamped strictly before
+  t_k) with ``formation_node.follower_reference``;
+* the controller answers x_k with ``ControllerLogic.command`` (latest reference stamped
+  before t_k, else hover hold — ``controller_node``), u_k is held over [t_k, t_k+1) and
+  the plant advances with ``dynamics_node.HeldInputPlant`` (RK4 at the physics rate).
+
+The functions are the nodes' own, the rates come from the same params files
+(``config/nodes/*.yaml``), so ``agreement`` (RMS distance between the graph's and this
+simulation's positions at the same stamps) measures the middleware, not the model:
+on the lock-step clock it is at the level of rounding, unless steps were late.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tsquad_dynamics.config import config_dir, read_params_file
+from tsquad_dynamics.model import POS, PSI, VEL
+
+from .fleet_sim import SimResult, initial_state
+from .scenario import Scenario, leader_reference
+
+
+@dataclass(frozen=True)
+class GraphRates:
+    """Rates and timeouts of the graph (from config/nodes/*.yaml); Hz and s."""
+
+    odom_hz: float = 100.0
+    physics_hz: float = 500.0
+    leader_hz: float = 50.0
+    formation_hz: float = 50.0
+    reference_timeout_s: float = 0.3
+    formation_odom_timeout_s: float = 0.2
+
+    @property
+    def step_ns(self) -> int:
+        return int(round(1e9 / self.odom_hz))
+
+
+def _node_params(name: str, cfg: Path) -> dict:
+    path = cfg / "nodes" / f"{name}.yaml"
+    return read_params_file(path, f"/**/{name}") if path.is_file() else {}
+
+
+def load_rates(cfg: Path | None = None) -> GraphRates:
+    cfg = Path(cfg) if cfg else config_dir()
+    d, c = _node_params("dynamics", cfg), _node_params("controller", cfg)
+    lead, form = _node_params("leader", cfg), _node_params("formation", cfg)
+    return GraphRates(odom_hz=float(d.get("odom_rate_hz", 100.0)), physics_hz=float(d.get("physics_rate_hz", 500.0)),
+                      leader_hz=float(lead.get("rate_hz", 50.0)), formation_hz=float(form.get("rate_hz", 50.0)),
+                      reference_timeout_s=float(c.get("reference_timeout_s", 0.3)),
+                      formation_odom_timeout_s=float(form.get("odom_timeout_s", 0.2)))
+
+
+def _fires(t_ns: int, rate_hz: float) -> bool:
+    period = int(round(1e9 / rate_hz))
+    return t_ns > 0 and t_ns % period == 0
+
+
+def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None = None,
+                   rates: GraphRates | None = None, plant: str = "nonlinear") -> SimResult:
+    """The offline simulation of the graph (module doc); recorded at every tick."""
+    import time
+
+    from tsquad_controller.closed_loop import make_closed_loop
+    from tsquad_controller.controller_node import ControllerLogic
+    from tsquad_dynamics.dynamics_node import HeldInputPlant
+
+    from .formation_node import follower_reference
+
+    rates = rates or load_rates()
+    duration = sc.duration if duration is None else float(duration)
+    ctrl = make_closed_loop(ops, plant="nonlinear", backend="numpy").controller
+    N = sc.n_vehicles
+    step = rates.step_ns
+    K = int(round(duration * 1e9 / step))
+    sub = int(round(rates.physics_hz / rates.odom_hz))
+    dt = 1.0 / rates.physics_hz
+    plants = [HeldInputPlant(ctrl.p, plant) for _ in range(N)]
+    logic = [ControllerLogic(ctrl, int(rates.reference_timeout_s * 1e9)) for _ in range(N)]
+    x = initial_state(sc)
+    prev = None          # states of the previous tick (what "stamped before t_k" sees)
+    lref_hist: list[tuple[int, np.ndarray]] = []
+    f_timeout = int(rates.formation_odom_timeout_s * 1e9)
+    rec_pos, rec_vel, rec_yaw, rec_ref = (np.zeros((K + 1, N, 3)), np.zeros((K + 1, N, 3)),
+                                          np.zeros((K + 1, N)), np.zeros((K + 1, N, 3)))
+    t0 = time.perf_counter()
+    for k in range(K + 1):
+        t = k * step
+        if _fires(t, rates.leader_hz):
+            r0 = leader_reference(sc, t / 1e9)
+            logic[0].refs.put(t, r0)
+            lref_hist.append((t, r0))
+            del lref_hist[:-4]
+        if _fires(t, rates.formation_hz) and prev is not None:
+            lr = None
+            for s, r in reversed(lref_hist):
+                if s < t and t - s <= f_timeout:
+                    lr = r
+                    break
+            for i in range(1, N):
+                nbs = [prev[j] for j in range(1, N) if j != i]
+                logic[i].refs.put(t, follower_reference(sc, prev[i], prev[0], nbs, lr))
+        rec_pos[k], rec_vel[k], rec_yaw[k] = x[:, POS], x[:, VEL], x[:, PSI]
+        new = np.empty_like(x)
+        for v in range(N):
+            u, _ = logic[v].command(x[v], t)
+            ref, _ = logic[v].reference_for(x[v], t)
+            rec_ref[k, v] = ref[POS]
+            plants[v].set_command(u)
+            new[v] = plants[v].advance(x[v], dt, sub)
+        prev, x = x, new
+    wall = time.perf_counter() - t0
+    return SimResult(sc, str(ops), np.arange(K + 1) * step / 1e9, rec_pos, rec_vel, rec_yaw, rec_ref, wall)
+
+
+def agreement(graph: SimResult, offline: SimResult) -> dict:
+    """RMS / max distance (m) between the two position histories at common stamps."""
+    ta = np.round(graph.t * 1e3).astype(np.int64)
+    tb = np.round(offline.t * 1e3).astype(np.int64)
+    common, ia, ib = np.intersect1d(ta, tb, return_indices=True)
+    if common.size == 0:
+        return {"agreement": float("nan"), "agreement_max_m": float("nan"), "agreement_samples": 0}
+    d = np.linalg.norm(graph.pos[ia] - offline.pos[ib], axis=2)
+    return {"agreement": float(np.sqrt(np.mean(d ** 2))), "agreement_max_m": float(d.max()),
+            "agreement_samples": int(common.size)}
+
+
+def resample(res: SimResult, t: np.ndarray) -> np.ndarray:
+    """Positions (T, N, 3) of ``res`` linearly interpolated at times ``t``."""
+    out = np.empty((t.size, res.pos.shape[1], 3))
+    for v in range(res.pos.shape[1]):
+        for a in range(3):
+            out[:, v, a] = np.interp(t, res.t, res.pos[:, v, a])
+    return out
+
+
+def _jsonable(d: dict) -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, (np.floating, float)):
+            v = float(v)
+            out[k] = v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+        elif isinstance(v, np.integer):
+            out[k] = int(v)
+        elif isinstance(v, dict):
+            out[k] = _jsonable(v)
+        else:
+            out[k] = v
+    return out
+
+
+def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: dict) -> dict:
+    """metrics.json (formation metrics of the graph's flight + agreement + ``extra``), CSV, plots."""
+    from .formation_metrics import formation_metrics
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    m = formation_metrics(graph)
+    m["real_time_factor"] = extra.pop("real_time_factor", m.get("real_time_factor"))
+    m.update(agreement(graph, offline))
+    m["offline_graph_sim"] = {k: v for k, v in formation_metrics(offline).items()
+                              if k in ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m",
+                                       "leader_tracking_rms_m", "settle_time_s")}
+    m.update(extra)
+    m = _jsonable(m)
+    (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
+    N = graph.pos.shape[1]
+    cols = ["t_s"] + [f"q{v}_{a}" for v in range(N) for a in ("x", "y", "z")]
+    data = np.column_stack([graph.t, graph.pos.reshape(len(graph.t), -1)])
+    np.savetxt(out_dir / "trajectories.csv", data, delimiter=",", header=",".join(cols), comments="", fmt="%.6f")
+    plot(out_dir, graph, offline)
+    return m
+
+
+def plot(out_dir: Path, graph: SimResult, offline: SimResult) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .formation_metrics import formation_errors
+
+    sc = graph.scenario
+    fig, ax = plt.subplots(1, 2, figsize=(12, 5))
+    for v in range(graph.pos.shape[1]):
+        lbl = "leader" if v == 0 else f"follower {v}"
+        ax[0].plot(graph.pos[:, v, 0], graph.pos[:, v, 1], label=f"{lbl} (graph)")
+        ax[0].plot(offline.pos[:, v, 0], offline.pos[:, v, 1], "k:", lw=1)
+    ax[0].set_xlabel("x [m]")
+    ax[0].set_ylabel("y [m]")
+    ax[0].set_title(f"{sc.name}: node graph (solid) vs offline graph sim (dotted)")
+    ax[0].axis("equal")
+    ax[0].legend(fontsize=7)
+    radial, spacing = formation_errors(graph.pos, sc.radius, sc.spacing)
+    ax[1].plot(graph.t, radial, lw=1)
+    if spacing.size:
+        ax[1].plot(graph.t, spacing, "--", lw=1)
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("error [m]")
+    ax[1].set_title("radial (solid) and adjacent-spacing (dashed) errors")
+    ax[1].grid(True)
+    fig.tight_layout()
+    fig.savefig(Path(out_dir) / "graph_formation.png", dpi=110)
+    plt.close(fig)

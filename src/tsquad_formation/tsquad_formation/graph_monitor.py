@@ -1,0 +1,110 @@
+"""The launcher's own node: listens to the whole fleet, records it, and builds the flight result."""
+from __future__ import annotations
+
+import numpy as np
+
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.msg import Clock, MarkerArray, MultiDOFJointTrajectory, Odometry, PoseStamped, WrenchStamped
+
+from tsquad_dynamics.graph_common import stamp_ns
+from tsquad_dynamics.model import POS, PSI, VEL
+
+#: reliable and deep: the launcher must not miss a sample of the flight it measures
+RECORD_QOS = rt.QoSProfile(depth=200)
+
+
+class GraphMonitor(rt.Node):
+    def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher"):
+        super().__init__(node_name)
+        from .graph_metrics import load_rates
+        self.rate_hz = load_rates().odom_hz
+        self.step_ns = int(round(1e9 / self.rate_hz))
+        self.n = n_vehicles
+        self.rec = recorder
+        self.odom: list[dict[int, np.ndarray]] = [dict() for _ in range(n_vehicles)]
+        self.refs: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n_vehicles)]
+        self.subs = []
+        for k in range(n_vehicles):
+            ns = f"/quad{k}"
+            self.subs.append(self.create_subscription(Odometry, f"{ns}/odom",
+                                                      lambda m, k=k: self._odom(k, m), RECORD_QOS))
+            self.subs.append(self.create_subscription(MultiDOFJointTrajectory, f"{ns}/reference",
+                                                      lambda m, k=k: self._ref(k, m), RECORD_QOS))
+            if recorder is not None:
+                self.create_subscription(WrenchStamped, f"{ns}/cmd_wrench",
+                                         lambda m, t=f"{ns}/cmd_wrench": self._record(t, m), RECORD_QOS)
+                self.create_subscription(PoseStamped, f"{ns}/pose",
+                                         lambda m, t=f"{ns}/pose": self._record(t, m), RECORD_QOS)
+        if recorder is not None:
+            self.create_subscription(MarkerArray, "/markers", lambda m: self._record("/markers", m), RECORD_QOS)
+            self.create_subscription(Clock, "/clock", lambda m: self._record("/clock", m), RECORD_QOS)
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _record(self, topic, msg) -> None:
+        if self.rec is not None:
+            hdr = getattr(msg, "header", None)
+            self.rec.write(topic, msg, self._now(), stamp_ns(hdr) if hdr is not None else None)
+
+    def _odom(self, k: int, msg) -> None:
+        s = stamp_ns(msg.header)
+        try:
+            self.odom[k][s] = convert.odometry_to_state(msg)
+        except ValueError:
+            pass
+        if self.rec is not None:
+            self.rec.write(f"/quad{k}/odom", msg, self._now(), s)
+
+    def _ref(self, k: int, msg) -> None:
+        s = stamp_ns(msg.header)
+        try:
+            self.refs[k].append((s, convert.trajectory_to_reference(msg)))
+        except ValueError:
+            pass
+        if self.rec is not None:
+            self.rec.write(f"/quad{k}/reference", msg, self._now(), s)
+
+    # --- launcher queries -----------------------------------------------------------------------
+    def wait_publishers(self, timeout: float = 0.0) -> bool:
+        """True once every listened-to odom/reference topic has a matched publisher."""
+        return all(s.get_publisher_count() >= 1 for s in self.subs)
+
+    def sim_time(self) -> float:
+        return self._now() / 1e9
+
+    def has_tick(self, k: int) -> bool:
+        t = k * self.step_ns
+        return all(t in o for o in self.odom)
+
+    def status(self) -> str:
+        last = [max(o) if o else None for o in self.odom]
+        if any(v is None for v in last) or self.n < 2:
+            return ""
+        p0 = self.odom[0][last[0]][POS]
+        r = [float(np.linalg.norm(self.odom[k][last[k]][POS] - p0)) for k in range(1, self.n)]
+        return f"leader at ({p0[0]:.2f}, {p0[1]:.2f}, {p0[2]:.2f}) m, follower distance {min(r):.2f}-{max(r):.2f} m"
+
+    def result(self, sc, ops: str, wall_s: float):
+        """The flight as a ``fleet_sim.SimResult`` on the tick grid (gaps interpolated)."""
+        from .fleet_sim import SimResult
+        last = min(max(o) for o in self.odom) if all(self.odom) else 0
+        ticks = np.arange(0, last + 1, self.step_ns, dtype=np.int64)
+        T, N = ticks.size, self.n
+        pos, vel, yaw, ref = np.zeros((T, N, 3)), np.zeros((T, N, 3)), np.zeros((T, N)), np.zeros((T, N, 3))
+        self.missing = 0
+        for k in range(N):
+            stamps = np.array(sorted(self.odom[k]), dtype=np.int64)
+            xs = np.array([self.odom[k][s] for s in stamps])
+            self.missing += int(np.setdiff1d(ticks, stamps).size)
+            for a, idx in enumerate(POS):
+                pos[:, k, a] = np.interp(ticks, stamps, xs[:, idx])
+                vel[:, k, a] = np.interp(ticks, stamps, xs[:, VEL[a]])
+            yaw[:, k] = np.interp(ticks, stamps, np.unwrap(xs[:, PSI]))
+            rs = sorted(self.refs[k], key=lambda it: it[0])
+            rstamps = np.array([s for s, _ in rs], dtype=np.int64)
+            j = np.searchsorted(rstamps, ticks, side="left") - 1      # latest reference stamped before t
+            for i in range(T):
+                ref[i, k] = rs[j[i]][1][POS] if j[i] >= 0 else pos[0, k]
+        return SimResult(sc, str(ops), ticks / 1e9, pos, vel, yaw, ref, wall_s)

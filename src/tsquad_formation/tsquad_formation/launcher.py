@@ -1,0 +1,383 @@
+"""``tsquad launch``: the formation as a multi-process node graph.
+
+One process per node (``python -m <module> --ros-args -r __ns:=/quadK -r __node:=...
+--params-file config/...``), each in its own process group and with a parent-death
+signal, so no child outlives the launcher.  Sequence:
+
+1. start every vehicle's ``dynamics_node`` and ``controller_node``, the
+   ``leader_node``, one ``formation_node`` per follower and the ``markers_node``,
+   all on sim time (``use_sim_time:=true``);
+2. wait — on DDS matching events, not sleeps — until every node is announced on the
+   graph and every topic the launcher listens to has its publisher;
+3. start ``clock_node`` (lock-step ``/clock``), which itself waits for all of its
+   /clock readers and command publishers, then flies ``duration`` s of sim time;
+4. record every odom/reference/command (and optionally MCAP), print a progress line;
+5. stop every child (SIGINT, then SIGTERM, then SIGKILL), write ``metrics.json``
+   (the formation metrics of the graph's flight, ``agreement`` with the offline
+   simulation of the graph, timing) and plots.
+
+Exit codes: 0 success, 1 a node failed (died, bad parameter, graph never came up),
+130 interrupted (Ctrl-C / SIGTERM).
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+EXIT_OK, EXIT_NODE_FAILED, EXIT_INTERRUPTED = 0, 1, 130
+
+
+@dataclass
+class NodeSpec:
+    name: str
+    namespace: str
+    module: str
+    params_files: list
+    params: dict = field(default_factory=dict)
+    sim_time: bool = True
+
+    @property
+    def fqn(self) -> str:
+        return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
+
+    def argv(self) -> list[str]:
+        a = [sys.executable, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}",
+             "-r", f"__node:={self.name}"]
+        for f in self.params_files:
+            a += ["--params-file", str(f)]
+        params = dict(self.params)
+        if self.sim_time:
+            params["use_sim_time"] = True
+        for k, v in params.items():
+            a += ["-p", f"{k}:={_yaml_value(v)}"]
+        return a
+
+
+def _yaml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_yaml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(float(v))
+    return str(v)
+
+
+def child_env(runtime: str) -> dict:
+    from tsquad_msgs_py import LOOPBACK_CONFIG
+    env = dict(os.environ)
+    if not env.get("CYCLONEDDS_URI", "").strip():
+        env["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # DDS stays on this machine
+    env["TSQUAD_RUNTIME"] = runtime
+    env["TSQUAD_PDEATHSIG"] = "1"
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlinear",
+                composed: bool = False) -> list[NodeSpec]:
+    """Every node of the fleet (without the clock)."""
+    quad, ctrl, fleet = cfg / "quadrotor.yaml", cfg / "controller.yaml", cfg / "fleet.yaml"
+    nodes = cfg / "nodes"
+    common = {"scenario": scenario_arg}
+    if sc.notes.get("followers_override"):
+        common["followers"] = int(sc.n)
+    specs = []
+    starts = [sc.leader_start] + list(sc.follower_starts)
+    for k in range(sc.n_vehicles):
+        ns = f"/quad{k}"
+        specs.append(NodeSpec("dynamics", ns, "tsquad_dynamics.dynamics_node",
+                              [quad, fleet, nodes / "dynamics.yaml"],
+                              {"initial_position": [float(v) for v in starts[k]],
+                               "initial_yaw": float(sc.leader_yaw), "plant": plant, "ops": ops}))
+        specs.append(NodeSpec("controller", ns, "tsquad_controller.controller_node",
+                              [quad, ctrl, fleet, nodes / "controller.yaml"], {"ops": ops}))
+        if k == 0:
+            specs.append(NodeSpec("leader", ns, "tsquad_formation.leader_node",
+                                  [fleet, nodes / "leader.yaml"], dict(common)))
+        else:
+            specs.append(NodeSpec("formation", ns, "tsquad_formation.formation_node",
+                                  [fleet, nodes / "formation.yaml"], dict(common, index=k)))
+    specs.append(NodeSpec("markers", "/", "tsquad_formation.markers_node", [fleet, nodes / "markers.yaml"],
+                          dict(common)))
+    return specs
+
+
+def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:
+    p = {"duration_s": float(duration), "expect_clock_subscribers": int(n_clock_readers),
+         "lockstep_topics": [f"/quad{k}/cmd_wrench" for k in range(sc.n_vehicles)]}
+    if rtf is not None:
+        p["real_time_factor"] = float(rtf)
+    return NodeSpec("clock", "/", "tsquad_formation.clock_node", [cfg / "nodes" / "clock.yaml"], p, sim_time=False)
+
+
+def clock_readers(specs: list[NodeSpec]) -> int:
+    """/clock readers the graph will have: one per sim-time node (+1 own in dynamics) + the launcher."""
+    return sum(2 if s.name == "dynamics" else 1 for s in specs if s.sim_time) + 1
+
+
+class Child:
+    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path):
+        self.spec = spec
+        self.log_path = log_dir / (spec.fqn.strip("/").replace("/", "_") + ".log")
+        self._log = open(self.log_path, "wb")
+        self.proc = subprocess.Popen(spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+        self.started = time.monotonic()
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def poll(self):
+        return self.proc.poll()
+
+    def signal(self, sig) -> None:
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def tail(self, lines: int = 12) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + t for t in text[-lines:])
+
+    def close(self):
+        self._log.close()
+
+
+def stop_all(children: list[Child], grace_int: float = 3.0, grace_term: float = 2.0) -> None:
+    """SIGINT → (grace) → SIGTERM → (grace) → SIGKILL, every child in its own process group."""
+    for sig, grace in ((signal.SIGINT, grace_int), (signal.SIGTERM, grace_term), (signal.SIGKILL, 5.0)):
+        alive = [c for c in children if c.poll() is None]
+        if not alive:
+            break
+        for c in alive:
+            c.signal(sig)
+        deadline = time.monotonic() + grace
+        for c in alive:
+            try:
+                c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    for c in children:
+        c.close()
+
+
+class Progress:
+    def __init__(self, duration: float, stream=sys.stderr):
+        self.duration = duration
+        self.stream = stream
+        self.last = 0.0
+        self.tty = stream.isatty()
+
+    def show(self, t: float, rtf: float, extra: str = "", force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self.last < (0.25 if self.tty else 2.0):
+            return
+        self.last = now
+        frac = min(1.0, t / self.duration) if self.duration > 0 else 0.0
+        bar = "#" * int(frac * 30)
+        line = f"flying [{bar:<30}] {t:6.2f}/{self.duration:.2f} s sim  rtf {rtf:4.2f}  {extra}"
+        if self.tty:
+            self.stream.write("\r" + line + "  ")
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def done(self):
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
+               runtime: str = "auto", record: str | None = None, out: str = "out/launch",
+               real_time_factor: float | None = None, plant: str = "nonlinear",
+               discovery_timeout: float = 60.0, quiet: bool = False) -> int:
+    """Fly the scenario as a node graph; returns the exit code (module doc)."""
+    from tsquad_msgs_py import select as rt_select
+    name = rt_select.resolve(None if runtime == "auto" else runtime)
+    os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first imported
+    from tsquad_dynamics.config import ConfigError, config_dir
+
+    from .scenario import load_scenario, with_overrides
+
+    out_dir = Path(out)
+    log_dir = out_dir / "logs"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        sc = with_overrides(load_scenario(scenario), followers)
+    except (ConfigError, ValueError) as exc:
+        print(f"tsquad launch: {exc}", file=sys.stderr)
+        return 2
+    cfg = config_dir()
+    dur = float(sc.duration if duration is None else duration)
+    scenario_arg = sc.path
+    specs = graph_specs(sc, scenario_arg, ops, cfg, plant)
+    env = child_env(name)
+    os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
+
+    from tsquad_msgs_py import runtime as rt
+    from .graph_monitor import GraphMonitor
+
+    children: list[Child] = []
+    interrupted = {"flag": False}
+
+    def on_term(signum, frame):
+        interrupted["flag"] = True
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    code = EXIT_OK
+    failure = None
+    monitor = None
+    recorder = None
+    t_wall0 = time.monotonic()
+    try:
+        rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=name)
+        if record:
+            from .recorder import McapRecorder
+            recorder = McapRecorder(record, name)
+        monitor = GraphMonitor(sc.n_vehicles, recorder)
+        ex = rt.SingleThreadedExecutor()
+        ex.add_node(monitor)
+        for s in specs:
+            children.append(Child(s, env, log_dir))
+        if not quiet:
+            print(f"tsquad launch: {sc.name} ({sc.n} followers), ops {ops}, {dur:g} s, runtime {name}: "
+                  f"{len(children)} node processes (logs in {log_dir})", file=sys.stderr)
+
+        def dead():
+            return [c for c in children if c.poll() is not None]
+
+        # --- 2. discovery -------------------------------------------------------------------
+        expected = {(s.name, s.namespace) for s in specs}
+        deadline = time.monotonic() + discovery_timeout
+        ready = False
+        while time.monotonic() < deadline:
+            if dead():
+                break
+            ex.spin_once(timeout_sec=0.05)
+            if monitor.wait_publishers(0.05):
+                present = set(monitor.get_node_names_and_namespaces())
+                if expected <= present:
+                    ready = True
+                    break
+        if not ready:
+            failure = dead()
+            code = EXIT_NODE_FAILED
+            if failure:
+                for c in failure:
+                    print(f"tsquad launch: node {c.spec.fqn} exited with code {c.poll()} during start-up:\n"
+                          f"{c.tail()}", file=sys.stderr)
+            else:
+                missing = expected - set(monitor.get_node_names_and_namespaces())
+                print(f"tsquad launch: the graph did not come up within {discovery_timeout:g} s "
+                      f"(missing: {sorted(missing) or 'publishers'})", file=sys.stderr)
+            return code
+        t_disc = time.monotonic() - t_wall0
+        if not quiet:
+            print(f"tsquad launch: all {len(specs)} nodes discovered in {t_disc:.1f} s; starting the clock",
+                  file=sys.stderr)
+        clock = Child(clock_spec(sc, cfg, dur, clock_readers(specs), real_time_factor), env, log_dir)
+        children.append(clock)
+        # --- 3./4. fly ----------------------------------------------------------------------
+        prog = Progress(dur, sys.stderr)
+        t_fly0 = None
+        while True:
+            ex.spin_once(timeout_sec=0.05)
+            died = [c for c in children if c is not clock and c.poll() is not None]
+            if died:
+                for c in died:
+                    print(f"\ntsquad launch: node {c.spec.fqn} died (exit code {c.poll()}):\n{c.tail()}",
+                          file=sys.stderr)
+                code = EXIT_NODE_FAILED
+                break
+            t_sim = monitor.sim_time()
+            if t_sim > 0 and t_fly0 is None:
+                t_fly0 = time.monotonic()
+            if not quiet and t_fly0 is not None:
+                wall = time.monotonic() - t_fly0
+                prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, monitor.status())
+            rc = clock.poll()
+            if rc is not None:
+                if rc != 0:
+                    print(f"\ntsquad launch: the clock stopped with code {rc}:\n{clock.tail()}", file=sys.stderr)
+                    code = EXIT_NODE_FAILED
+                break
+        # the last tick's odometry may still be in flight
+        last_k = int(round(dur * monitor.rate_hz))
+        end = time.monotonic() + 2.0
+        while code == EXIT_OK and time.monotonic() < end and not monitor.has_tick(last_k):
+            ex.spin_once(timeout_sec=0.05)
+        wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
+        if not quiet:
+            prog.show(monitor.sim_time(), monitor.sim_time() / max(wall_fly, 1e-9), monitor.status(), force=True)
+            prog.done()
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+        print("\ntsquad launch: interrupted, stopping every node", file=sys.stderr)
+    finally:
+        stop_all(children)
+        signal.signal(signal.SIGTERM, old_term)
+        if recorder is not None:
+            recorder.close()
+        if rt.ok():
+            if monitor is not None:
+                monitor.destroy_node()
+            rt.shutdown()
+    leftovers = [c.spec.fqn for c in children if c.poll() is None]
+    if leftovers:
+        print(f"tsquad launch: could not stop {leftovers}", file=sys.stderr)
+    if code != EXIT_OK or monitor is None:
+        return code
+    # --- 5. metrics -------------------------------------------------------------------------
+    from . import graph_metrics as gm
+    graph = monitor.result(sc, ops, wall_fly)
+    offline = gm.simulate_graph(sc, ops, duration=dur, plant=plant)
+    warn_counts = {}
+    for c in children:
+        try:
+            warn_counts[c.spec.fqn] = c.log_path.read_text(errors="replace").count("[WARN]")
+        except OSError:
+            pass
+    late = _late_steps(clock.log_path)
+    extra = {"runtime": name, "ops": ops, "scenario": sc.name, "nodes": len(children), "processes": len(children),
+             "duration_s": dur, "real_time_factor": dur / wall_fly if wall_fly > 0 else None, "discovery_s": round(t_disc, 3),
+             "late_clock_steps": late, "node_warnings": warn_counts,
+             "rates_hz": {"physics": gm.load_rates(cfg).physics_hz, "control": monitor.rate_hz,
+                          "leader_reference": gm.load_rates(cfg).leader_hz,
+                          "formation": gm.load_rates(cfg).formation_hz},
+             "agreement_reference": "offline simulation of the graph (graph_metrics.simulate_graph): same "
+                                    "rates, same node functions", "record": str(record) if record else None}
+    metrics = gm.write_outputs(out_dir, graph, offline, extra)
+    if not quiet:
+        keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
+                "settle_time_s", "agreement", "real_time_factor")
+        print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+        print(f"tsquad launch: wrote {out_dir / 'metrics.json'}" + (f" and {record}" if record else ""),
+              file=sys.stderr)
+    return EXIT_OK
+
+
+def _late_steps(log_path: Path) -> int | None:
+    try:
+        text = log_path.read_text(errors="replace")
+    except OSError:
+        return None
+    import re
+    m = re.findall(r"(\d+) late steps", text)
+    return int(m[-1]) if m else None

@@ -1,0 +1,105 @@
+"""markers_node: one fleet-wide ``/markers`` (visualization_msgs/MarkerArray) for RViz / Foxglove.
+
+At ``rate_hz``: a sphere per vehicle (leader red, followers blue), the desired formation
+circle of radius R around the leader (LINE_STRIP, 64 segments) and each vehicle's trail
+(LINE_STRIP of the last ``trail_length`` positions), all in ``world_frame``.
+Subscribes to ``/quadK/odom`` of every vehicle of the scenario.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.msg import ColorRGBA, Marker, MarkerArray, Odometry, Point
+
+from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_dynamics.model import POS
+
+from .leader_node import scenario_from_params
+
+ODOM_QOS = rt.QoSProfile(depth=2, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
+MARKER_QOS = rt.QoSProfile(depth=1)
+
+
+def _point(p) -> Point:
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
+
+class MarkersNode(rt.Node):
+    def __init__(self, node_name: str = "markers", **kw):
+        super().__init__(node_name, **kw)
+        self.sc = scenario_from_params(self)
+        rate = declare(self, "rate_hz", 10.0, "MarkerArray rate, Hz")
+        self.trail = declare(self, "trail_length", 200, "points per trail")
+        self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected odom frame")
+        max_age = declare(self, "max_stamp_age_s", 0.5, "odometry older than this is dropped, s")
+        prefix = declare(self, "namespace_prefix", "/quad", "vehicle k lives in <prefix><k>")
+        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
+        require(self.trail >= 2, "trail_length", "must be >= 2", self)
+        self.gate = InputGate(Warner(self.get_logger()), self.world_frame, max_age)
+        n = self.sc.n_vehicles
+        self.latest = [None] * n
+        self.trails: list[list] = [[] for _ in range(n)]
+        for k in range(n):
+            self.create_subscription(Odometry, f"{prefix}{k}/odom", lambda m, k=k: self._odom(k, m), ODOM_QOS)
+        self.pub = self.create_publisher(MarkerArray, "/markers", MARKER_QOS)
+        self.create_timer(1.0 / rate, self.tick)
+        self._tick_n = 0
+
+    def _odom(self, k: int, msg) -> None:
+        x = finite_or_none(convert.odometry_to_state, msg)
+        if self.gate.check(f"quad{k}/odom", msg.header, x, self.get_clock().now().nanoseconds) is None:
+            self.latest[k] = (stamp_ns(msg.header), x[POS])
+
+    def _marker(self, ns: str, mid: int, mtype: int, stamp) -> Marker:
+        m = Marker()
+        m.header.frame_id = self.world_frame
+        m.header.stamp = stamp
+        m.ns, m.id, m.type, m.action = ns, mid, mtype, Marker.ADD
+        m.pose.orientation.w = 1.0
+        return m
+
+    def tick(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        stamp = convert.stamp_from_ns(now)
+        arr = MarkerArray()
+        markers = []
+        for k, got in enumerate(self.latest):
+            if got is None:
+                continue
+            p = got[1]
+            tr = self.trails[k]
+            tr.append(_point(p))
+            del tr[:-self.trail]
+            s = self._marker("vehicles", k, Marker.SPHERE, stamp)
+            s.pose.position = _point(p)
+            s.scale.x = s.scale.y = s.scale.z = 0.3
+            s.color = ColorRGBA(r=1.0, g=0.2, b=0.2, a=1.0) if k == 0 else ColorRGBA(r=0.2, g=0.4, b=1.0, a=1.0)
+            markers.append(s)
+            t = self._marker("trails", k, Marker.LINE_STRIP, stamp)
+            t.scale.x = 0.03
+            t.color = ColorRGBA(r=0.6, g=0.6, b=0.6, a=0.8)
+            t.points = list(tr)
+            markers.append(t)
+        if self.latest[0] is not None:
+            c = self._marker("formation_circle", 0, Marker.LINE_STRIP, stamp)
+            p0 = self.latest[0][1]
+            ang = np.linspace(0.0, 2 * math.pi, 65)
+            c.points = [_point(p0 + self.sc.radius * np.array([math.cos(a), math.sin(a), 0.0])) for a in ang]
+            c.scale.x = 0.02
+            c.color = ColorRGBA(r=0.1, g=0.8, b=0.1, a=0.8)
+            markers.append(c)
+        arr.markers = markers
+        self.pub.publish(arr)
+
+
+def main(args=None) -> int:
+    return run_node(MarkersNode, args, "markers_node")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
