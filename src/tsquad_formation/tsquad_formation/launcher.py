@@ -256,6 +256,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         ex.add_node(monitor)
         for s in specs:
             children.append(Child(s, env, log_dir))
+        _write_pids(log_dir, children)
         if not quiet:
             print(f"tsquad launch: {sc.name} ({sc.n} followers), ops {ops}, {dur:g} s, runtime {name}: "
                   f"{len(children)} node processes (logs in {log_dir})", file=sys.stderr)
@@ -294,6 +295,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
                   file=sys.stderr)
         clock = Child(clock_spec(sc, cfg, dur, clock_readers(specs), real_time_factor), env, log_dir)
         children.append(clock)
+        _write_pids(log_dir, children)
         # --- 3./4. fly ----------------------------------------------------------------------
         prog = Progress(dur, sys.stderr)
         t_fly0 = None
@@ -381,3 +383,8 @@ def _late_steps(log_path: Path) -> int | None:
     import re
     m = re.findall(r"(\d+) late steps", text)
     return int(m[-1]) if m else None
+
+
+def _write_pids(log_dir: Path, children) -> None:
+    """logs/pids.json: {node: pid} of every child (for tests and for humans chasing a process)."""
+    (log_dir / "pids.json").write_text(json.dumps({c.spec.fqn: c.pid for c in children}, indent=1))

@@ -1,0 +1,254 @@
+"""Each node's logic through an executor in one process: publish inputs, spin, assert outputs."""
+import math
+
+import numpy as np
+import pytest
+
+from helpers import CapturingLogger, spin_until
+
+QUAD = ["--params-file", "config/quadrotor.yaml"]
+
+
+def _cfg(*names):
+    from tsquad_dynamics.config import config_dir
+    out = []
+    for n in names:
+        out += ["--params-file", str(config_dir() / n)]
+    return out
+
+
+def capture(node):
+    cap = CapturingLogger(node.get_logger())
+    node._impl._logger = cap
+    if hasattr(node, "warner"):
+        node.warner.logger = cap
+    return cap
+
+
+def test_held_plant_matches_core_rk4():
+    """The compiled held-input RK4 equals rk4_step + model.derivatives (the core) step for step."""
+    from tsquad_dynamics import model
+    from tsquad_dynamics.dynamics_node import NUMBA, HeldInputPlant
+    from tsquad_dynamics.params import load_quad_params
+    p = load_quad_params()
+    x = np.array([0.1, 0.3, -0.2, 0.1, 0.5, -0.2, 1.0, 0.5, 2.0, -0.3, 3.0, 0.2])
+    u = model.hover_input(x, p) + np.array([0.5, 0.01, -0.02, 0.003])
+    a = HeldInputPlant(p, backend="numpy")
+    a.set_command(u)
+    xa = a.advance(x, 0.002, 5)
+    if NUMBA:
+        b = HeldInputPlant(p, backend="numba")
+        b.set_command(u)
+        np.testing.assert_allclose(b.advance(x, 0.002, 5), xa, rtol=0, atol=1e-12)
+    # and the numpy path is f() with the saturated input held
+    from tsquad_dynamics.integrate import rk4_step
+    ref = x.copy()
+    for _ in range(5):
+        ref = rk4_step(lambda s: model.f(s[None, :], u[None, :], p)[0], ref, 0.002)
+    np.testing.assert_allclose(xa, ref, atol=1e-12)
+
+
+def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
+    rt = rt_args("-r", "__ns:=/quad5", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[1.0, 2.0, 3.0]")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import Odometry, WrenchStamped
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    dyn = DynamicsNode()
+    cap = capture(dyn)
+    probe = rt.Node("probe")
+    got = []
+    probe.create_subscription(Odometry, "/quad5/odom", lambda m: got.append(m), 50)
+    cmd = probe.create_publisher(WrenchStamped, "/quad5/cmd_wrench", 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(dyn)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: len(got) >= 5)
+    first = got[-1]
+    assert first.header.frame_id == "map" and first.child_frame_id == "quad5/base_link"
+    np.testing.assert_allclose(convert.odometry_to_state(first)[[6, 8, 10]], [1, 2, 3])   # frozen
+    now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
+    l, mg = dyn.p.l, dyn.p.m * dyn.p.g
+    bad = convert.command_to_wrench([mg, 0, 0, 0], l, now(), "quad5/base_link")
+    bad.wrench.force.z = float("nan")
+    # the command subscription keeps only the latest message (depth 1): one at a time
+    for i, m in enumerate([bad, convert.command_to_wrench([mg, 0, 0, 0], l, now(), "wrong_frame"),
+                           convert.command_to_wrench([mg, 0, 0, 0], l, now() - 5_000_000_000, "quad5/base_link")]):
+        cmd.publish(m)
+        assert spin_until(ex, lambda: dyn.gate.dropped >= i + 1)
+    assert not dyn.commanded
+    text = cap.text("warning")
+    assert "NaN/inf" in text and "frame_id 'wrong_frame'" in text and "stale stamp" in text
+    cmd.publish(convert.command_to_wrench([mg * 1.2, 0, 0, 0], l, now(), "quad5/base_link"))
+    assert spin_until(ex, lambda: dyn.commanded)
+    n0 = len(got)
+    assert spin_until(ex, lambda: len(got) >= n0 + 20)
+    z = convert.odometry_to_state(got[-1])[10]
+    assert z > 3.0 + 1e-4          # 1.2 m g thrust: climbing
+
+
+def test_controller_tracks_holds_and_falls_back_to_hover_thrust(rt_args):
+    rt = rt_args("-r", "__ns:=/quad6", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
+                 "-p", "odom_timeout_s:=0.1", "-p", "reference_timeout_s:=0.2")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
+    from tsquad_controller.controller_node import ControllerNode
+    ctl = ControllerNode()
+    cap = capture(ctl)
+    probe = rt.Node("probe")
+    cmds = []
+    probe.create_subscription(WrenchStamped, "/quad6/cmd_wrench", lambda m: cmds.append(m), 50)
+    odom = probe.create_publisher(Odometry, "/quad6/odom", 10)
+    ref = probe.create_publisher(MultiDOFJointTrajectory, "/quad6/reference", 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(ctl)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: odom.get_subscription_count() >= 1 and ref.get_subscription_count() >= 1)
+    now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
+    x = np.zeros(12)
+    x[[6, 8, 10]] = [0.0, 0.0, 2.0]
+    # 1. no reference yet: hover hold at the current position -> exactly the hover thrust
+    odom.publish(convert.state_to_odometry(x, now(), "map", "quad6/base_link"))
+    assert spin_until(ex, lambda: len(cmds) >= 1)
+    u = convert.wrench_to_command(cmds[-1], ctl.p.l)
+    np.testing.assert_allclose(u, [ctl.p.m * ctl.p.g, 0, 0, 0], atol=1e-9)
+    assert ctl.holding and "holding hover" in cap.text("warning")
+    # 2. a reference 1 m up: the command equals PDCController.control
+    r = x.copy()
+    r[10] = 3.0
+    ref.publish(convert.reference_to_trajectory(r, now(), "map"))
+    assert spin_until(ex, lambda: len(ctl.logic.refs.items) >= 1)
+    t = now()
+    odom.publish(convert.state_to_odometry(x, t, "map", "quad6/base_link"))
+    n0 = len(cmds)
+    assert spin_until(ex, lambda: len(cmds) > n0)
+    expect = ctl.logic.ctrl.control(x[None, :], r[None, :])[0]
+    np.testing.assert_allclose(convert.wrench_to_command(cmds[-1], ctl.p.l), expect, atol=1e-9)
+    assert cmds[-1].header.stamp.sec * 10**9 + cmds[-1].header.stamp.nanosec == t   # answers that odometry
+    assert not ctl.holding
+    # 3. bad odometry is dropped (NaN, wrong frame, stale): no command for it
+    bad = convert.state_to_odometry(x, now(), "map", "quad6/base_link")
+    bad.pose.pose.position.x = float("inf")
+    n0 = len(cmds)
+    odom.publish(bad)
+    odom.publish(convert.state_to_odometry(x, now(), "odom_of_someone_else", "quad6/base_link"))
+    odom.publish(convert.state_to_odometry(x, now() - 3_000_000_000, "map", "quad6/base_link"))
+    assert spin_until(ex, lambda: ctl.odom_gate.dropped >= 3)
+    assert "NaN/inf" in cap.text() and "is not 'map'" in cap.text() and "stale" in cap.text()
+    # 4. odometry stops: the watchdog commands the level hover thrust and says so
+    assert spin_until(ex, lambda: ctl.blind, timeout=3.0)
+    assert spin_until(ex, lambda: len(cmds) > n0)
+    np.testing.assert_allclose(convert.wrench_to_command(cmds[-1], ctl.p.l), [ctl.p.m * ctl.p.g, 0, 0, 0])
+    assert "no fresh odometry" in cap.text("warning")
+    # 5. it resumes when odometry returns
+    odom.publish(convert.state_to_odometry(x, now(), "map", "quad6/base_link"))
+    assert spin_until(ex, lambda: not ctl.blind)
+    assert "odometry is back" in cap.text("info")
+
+
+def test_leader_node_publishes_the_scenario_reference(rt_args):
+    rt = rt_args("-r", "__ns:=/quad0", "-p", "scenario:=x", "-p", "rate_hz:=50.0")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory
+    from tsquad_formation.leader_node import LeaderNode
+    from tsquad_formation.scenario import leader_reference
+    lead = LeaderNode()
+    probe = rt.Node("probe")
+    got = []
+    probe.create_subscription(MultiDOFJointTrajectory, "/quad0/reference", lambda m: got.append(m), 50)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(lead)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: len(got) >= 3)
+    m = got[-1]
+    t = (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec - lead.t0_ns) / 1e9
+    np.testing.assert_allclose(convert.trajectory_to_reference(m), leader_reference(lead.sc, t), atol=1e-9)
+    assert m.header.frame_id == "map"
+
+
+def test_formation_node_applies_the_offset_law(rt_args):
+    rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "index:=1", "-p", "rate_hz:=50.0")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
+    from tsquad_formation.formation_node import FormationNode, follower_reference
+    from tsquad_formation.scenario import leader_reference
+    node = FormationNode()
+    probe = rt.Node("probe")
+    pubs = {k: probe.create_publisher(Odometry, f"/quad{k}/odom", 10) for k in range(4)}
+    lref_pub = probe.create_publisher(MultiDOFJointTrajectory, "/quad0/reference", 10)
+    got = []
+    probe.create_subscription(MultiDOFJointTrajectory, "/quad1/reference", lambda m: got.append(m), 50)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: all(p.get_subscription_count() >= 1 for p in pubs.values()))
+    states = np.zeros((4, 12))
+    states[0, [6, 8, 10]] = [1.0, 0.0, 2.0]
+    states[1, [6, 8, 10]] = [0.5, -1.4, 2.0]
+    states[2, [6, 8, 10]] = [0.1, 1.2, 2.0]
+    states[3, [6, 8, 10]] = [1.2, -0.9, 2.0]     # too close to follower 1: repulsion
+    lr = leader_reference(node.sc, 1.0)
+    now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
+    t = now()
+    for k, p in pubs.items():
+        p.publish(convert.state_to_odometry(states[k], t, "map", f"quad{k}/base_link"))
+    lref_pub.publish(convert.reference_to_trajectory(lr, t, "map"))
+    assert spin_until(ex, lambda: any(convert.ns_from_stamp(m.header.stamp) > t for m in got))
+    r = convert.trajectory_to_reference(got[-1])
+    expect = follower_reference(node.sc, states[1], states[0], [states[2], states[3]], lr)
+    np.testing.assert_allclose(r, expect, atol=1e-9)
+
+
+def test_markers_node_draws_vehicles_circle_and_trails(rt_args):
+    rt = rt_args("-p", "scenario:=x", "-p", "rate_hz:=20.0")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MarkerArray, Odometry
+    from tsquad_formation.markers_node import MarkersNode
+    node = MarkersNode()
+    probe = rt.Node("probe")
+    pub = probe.create_publisher(Odometry, "/quad0/odom", 10)
+    got = []
+    probe.create_subscription(MarkerArray, "/markers", lambda m: got.append(m), 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(probe)
+    x = np.zeros(12)
+    x[[6, 8, 10]] = [1, 0, 2]
+
+    def fed():
+        pub.publish(convert.state_to_odometry(x, probe.get_clock().now().nanoseconds, "map", "quad0/base_link"))
+        return got and {m.ns for m in got[-1].markers} >= {"vehicles", "trails", "formation_circle"}
+    assert spin_until(ex, fed)
+    circle = [m for m in got[-1].markers if m.ns == "formation_circle"][0]
+    d = [math.dist((p.x, p.y, p.z), (1, 0, 2)) for p in circle.points]
+    np.testing.assert_allclose(d, 1.5, atol=1e-9)
+
+
+@pytest.mark.parametrize("module,args,needle", [
+    ("tsquad_dynamics.dynamics_node", ["-p", "physics_rate_hz:=-5.0"], "physics_rate_hz"),
+    ("tsquad_dynamics.dynamics_node", ["-p", "quad.mass_kg:=-1.0"], "quad.mass_kg"),
+    ("tsquad_controller.controller_node", ["-p", "controller.R_diag:=[1.0, 2.0]"], "controller.R_diag"),
+    ("tsquad_formation.formation_node", ["-p", "index:=7"], "index"),
+])
+def test_malformed_parameter_stops_the_node_naming_it(rt_args, module, args, needle):
+    import importlib
+    rt = rt_args(*args)
+    from tsquad_dynamics.config import ConfigError
+    mod = importlib.import_module(module)
+    cls = [v for k, v in vars(mod).items() if k.endswith("Node") and isinstance(v, type) and k != "Node"
+           and v.__module__ == module][0]
+    with pytest.raises((ConfigError, rt.ParameterError, ValueError)) as ei:
+        cls()
+    assert needle in str(ei.value)
+
+
+def test_malformed_scenario_names_file_and_field(rt_args, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    from tsquad_dynamics.config import config_dir
+    text = (config_dir() / "scenarios" / "x.yaml").read_text().replace("radius_m: 1.5", "radius_m: -1.5")
+    bad.write_text(text)
+    rt_args("-p", f"scenario:={bad}")
+    from tsquad_dynamics.config import ConfigError
+    from tsquad_formation.leader_node import LeaderNode
+    with pytest.raises(ConfigError) as ei:
+        LeaderNode()
+    assert "bad.yaml" in str(ei.value) and "radius_m" in str(ei.value)
