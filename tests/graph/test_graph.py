@@ -1,0 +1,145 @@
+"""The formation as separate processes: the x case with 3 followers, on the standalone runtime
+(and on rclpy when importable), asserting the formation metrics, ``agreement`` and the recording.
+
+Tolerances (stated): radial and adjacent-spacing RMS < 5 cm and min separation > 1 m (the
+offline 1 kHz simulator gives ~0.3 cm / ~1 cm / 1.49 m over the same 15 s); ``agreement``
+< 5 mm RMS (on the lock-step clock it is ~2e-5 m: the graph computes what the offline graph
+simulation computes); no late clock steps; every process gone afterwards.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+DURATION = 15.0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is not alive
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def _launch(tmp, runtime):
+    from tsquad_formation.launcher import run_launch
+    out = tmp / f"out_{runtime}"
+    rec = tmp / f"run_{runtime}.mcap"
+    code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
+                      out=str(out), real_time_factor=0.0, quiet=True)
+    return code, out, rec
+
+
+@pytest.fixture(scope="module")
+def standalone_run(tmp_path_factory):
+    return _launch(tmp_path_factory.mktemp("graph"), "standalone")
+
+
+def _check_run(code, out, rec):
+    assert code == 0, (out / "logs").iterdir() and [p.read_text()[-2000:] for p in (out / "logs").glob("*.log")]
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["radial_error_rms_m"] < 0.05
+    assert m["spacing_error_rms_m"] < 0.05
+    assert m["min_separation_m"] > 1.0
+    assert m["leader_tracking_rms_m"] < 0.15
+    assert m["agreement"] < 0.005, m["agreement"]
+    assert m["agreement_samples"] == int(DURATION * 100) + 1
+    assert m["late_clock_steps"] == 0
+    assert m["processes"] == 14
+    assert (out / "graph_formation.png").is_file() and (out / "trajectories.csv").is_file()
+    pids = json.loads((out / "logs" / "pids.json").read_text())
+    assert len(pids) == 14 and not [n for n, p in pids.items() if _alive(p)]
+    return m
+
+
+@pytest.mark.timeout(240)
+def test_x_formation_as_processes_standalone(standalone_run):
+    _check_run(*standalone_run)
+
+
+@pytest.mark.timeout(60)
+def test_recording_is_ros2_mcap(standalone_run):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    _, _, rec = standalone_run
+    with open(rec, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        s = r.get_summary()
+        assert s.header.profile == "ros2" if hasattr(s, "header") else True
+        counts = {c.topic: s.statistics.channel_message_counts[c.id] for c in s.channels.values()}
+        schemas = {c.topic: s.schemas[c.schema_id] for c in s.channels.values()}
+        for k in range(4):
+            assert counts[f"/quad{k}/odom"] == int(DURATION * 100) + 1
+            assert counts[f"/quad{k}/cmd_wrench"] >= int(DURATION * 100)
+        assert schemas["/quad0/odom"].name == "nav_msgs/msg/Odometry" and schemas["/quad0/odom"].encoding == "ros2msg"
+        assert all(c.message_encoding == "cdr" for c in s.channels.values())
+        seen = 0
+        for _, ch, msg, dec in r.iter_decoded_messages(topics=["/quad2/odom"]):
+            assert dec.header.frame_id == "map" and dec.child_frame_id == "quad2/base_link"
+            seen += 1
+        assert seen == int(DURATION * 100) + 1
+
+
+def _rclpy_available():
+    try:
+        import rclpy  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.skipif(not _rclpy_available(), reason="rclpy is not importable (source ROS 2 Jazzy's setup.bash "
+                    "to run the graph on rclpy); the standalone runtime variant ran instead")
+def test_x_formation_as_processes_rclpy(tmp_path):
+    _check_run(*_launch(tmp_path, "rclpy"))
+
+
+@pytest.mark.timeout(120)
+def test_ctrl_c_stops_every_node_exit_130(tmp_path):
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+                          "60", "--runtime", "standalone", "--out", str(out), "--record", str(tmp_path / "k.mcap")],
+                         stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:                        # event: the launcher says the clock started
+        if "starting the clock" in line:
+            break
+    else:
+        pytest.fail("launcher ended before the clock started: " + str(p.wait()))
+    mcap_size = 0
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and mcap_size < 20_000:  # recorded data reaches the disk as it goes
+        p.stderr.readline()
+        mcap_size = (tmp_path / "k.mcap").stat().st_size
+    p.send_signal(signal.SIGINT)
+    p.stderr.read()
+    assert p.wait(timeout=30) == 130
+    pids = json.loads((out / "logs" / "pids.json").read_text())
+    assert not [n for n, pid in pids.items() if _alive(pid)]
+    assert mcap_size >= 20_000
+
+
+@pytest.mark.timeout(120)
+def test_a_failing_node_gives_exit_code_1(tmp_path):
+    """A node dying mid-flight: the launcher stops the rest and exits 1."""
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+                          "60", "--runtime", "standalone", "--out", str(out)], stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:
+        if "starting the clock" in line:
+            break
+    pids = json.loads((out / "logs" / "pids.json").read_text())
+    os.kill(pids["/quad2/formation"], signal.SIGKILL)
+    err = p.stderr.read()
+    assert p.wait(timeout=30) == 1
+    assert "/quad2/formation died" in err
+    assert not [n for n, pid in pids.items() if _alive(pid)]
