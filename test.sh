@@ -4,6 +4,6 @@
 source "$(dirname "$0")/scripts/env.sh"
 cd "$TSQUAD_ROOT"
 python -m pytest -q -p no:cacheprovider tests "$@"
-if [ -x .ci/colcon_check.sh ] && [ "$#" -eq 0 ]; then
+if [ -x .ci/colcon_check.sh ] && [ "$#" -eq 0 ] && [ -z "${TSQUAD_SKIP_COLCON:-}" ]; then
   .ci/colcon_check.sh
 fi
