@@ -202,8 +202,11 @@ def run_node(factory, args=None, name: str = "node") -> int:
     return code
 
 
-def spin_composed(factories, args=None, name: str = "composed") -> int:
-    """Several nodes in one process on one executor (ROS 2 composition)."""
+def spin_composed(factories, args=None, name: str = "composed", factories_fn=None) -> int:
+    """Several nodes in one process on one executor (ROS 2 composition).
+
+    ``factories``: callables building the nodes; or ``factories_fn()`` returning them
+    (called after ``rt.init``, so it may read parameters)."""
     from tsquad_msgs_py import runtime as rt
     from .config import ConfigError
     install_signal_handlers()
@@ -213,8 +216,10 @@ def spin_composed(factories, args=None, name: str = "composed") -> int:
     nodes = []
     try:
         try:
+            if factories_fn is not None:
+                factories = factories_fn()
             nodes = [f() for f in factories]
-        except (ConfigError, rt.ParameterError, ValueError, TypeError) as exc:
+        except (ConfigError, rt.ParameterError, ValueError, TypeError, FileNotFoundError) as exc:
             print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
                   file=sys.stderr, flush=True)
             return EXIT_CONFIG

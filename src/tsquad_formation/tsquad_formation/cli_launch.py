@@ -22,6 +22,8 @@ def register(subparsers) -> None:
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
     p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
+    p.add_argument("--composition", choices=("none", "vehicle", "fleet"), default="none",
+                   help="processes: one per node (none), one per vehicle, or the whole fleet in one")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
@@ -30,4 +32,5 @@ def _run(args) -> int:
     from .launcher import run_launch
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
-                      real_time_factor=args.real_time_factor, plant=args.plant)
+                      real_time_factor=args.real_time_factor, plant=args.plant,
+                      composition=args.composition)

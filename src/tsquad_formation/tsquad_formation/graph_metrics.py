@@ -168,10 +168,14 @@ def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: di
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    m = formation_metrics(graph)
+    # formation_metrics' steady-state window starts at 5 s; a shorter run uses its second half
+    # (formation_metrics raises on an empty window)
+    win = min(5.0, 0.5 * float(graph.t[-1])) if graph.t.size else 0.0
+    m = formation_metrics(graph, window_start=win)
+    m["metrics_window_start_s"] = win
     m["real_time_factor"] = extra.pop("real_time_factor", m.get("real_time_factor"))
     m.update(agreement(graph, offline))
-    m["offline_graph_sim"] = {k: v for k, v in formation_metrics(offline).items()
+    m["offline_graph_sim"] = {k: v for k, v in formation_metrics(offline, window_start=win).items()
                               if k in ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m",
                                        "leader_tracking_rms_m", "settle_time_s")}
     m.update(extra)

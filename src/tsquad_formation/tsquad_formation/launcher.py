@@ -43,14 +43,21 @@ class NodeSpec:
     params_files: list
     params: dict = field(default_factory=dict)
     sim_time: bool = True
+    #: composed process: the (name, namespace) of the nodes it hosts (no __ns/__node remaps)
+    hosts: list = field(default_factory=list)
+
+    @property
+    def nodes(self) -> list:
+        return self.hosts or [(self.name, self.namespace)]
 
     @property
     def fqn(self) -> str:
         return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
 
     def argv(self) -> list[str]:
-        a = [sys.executable, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}",
-             "-r", f"__node:={self.name}"]
+        a = [sys.executable, "-m", self.module, "--ros-args"]
+        if not self.hosts:
+            a += ["-r", f"__ns:={self.namespace}", "-r", f"__node:={self.name}"]
         for f in self.params_files:
             a += ["--params-file", str(f)]
         params = dict(self.params)
@@ -83,8 +90,11 @@ def child_env(runtime: str) -> dict:
 
 
 def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlinear",
-                composed: bool = False) -> list[NodeSpec]:
-    """Every node of the fleet (without the clock)."""
+                composition: str = "none") -> list[NodeSpec]:
+    """Every node process of the fleet (without the clock).
+
+    ``composition``: ``none`` (one process per node), ``vehicle`` (one per vehicle) or
+    ``fleet`` (every vehicle node in one process); the markers node is its own process."""
     quad, ctrl, fleet = cfg / "quadrotor.yaml", cfg / "controller.yaml", cfg / "fleet.yaml"
     nodes = cfg / "nodes"
     common = {"scenario": scenario_arg}
@@ -108,7 +118,17 @@ def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
                                   [fleet, nodes / "formation.yaml"], dict(common, index=k)))
     specs.append(NodeSpec("markers", "/", "tsquad_formation.markers_node", [fleet, nodes / "markers.yaml"],
                           dict(common)))
-    return specs
+    if not composition or composition == "none":
+        return specs
+    groups = ([[k] for k in range(sc.n_vehicles)] if composition == "vehicle" else [list(range(sc.n_vehicles))])
+    out = [specs[-1]]
+    files = [quad, ctrl, fleet] + [nodes / f"{n}.yaml" for n in ("dynamics", "controller", "leader", "formation")]
+    for g in groups:
+        hosted = [(s.name, s.namespace) for s in specs[:-1] if int(s.namespace[5:]) in g]
+        out.append(NodeSpec(f"composed_{g[0]}" + (f"_{g[-1]}" if len(g) > 1 else ""), "/",
+                            "tsquad_formation.composed", files,
+                            dict(common, vehicles=g, ops=ops, plant=plant), hosts=hosted))
+    return out
 
 
 def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:
@@ -121,7 +141,7 @@ def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float 
 
 def clock_readers(specs: list[NodeSpec]) -> int:
     """/clock readers the graph will have: one per sim-time node (+1 own in dynamics) + the launcher."""
-    return sum(2 if s.name == "dynamics" else 1 for s in specs if s.sim_time) + 1
+    return sum(2 if name == "dynamics" else 1 for s in specs if s.sim_time for name, _ in s.nodes) + 1
 
 
 class Child:
@@ -206,7 +226,7 @@ class Progress:
 def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
-               discovery_timeout: float = 60.0, quiet: bool = False) -> int:
+               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = "none") -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc)."""
     from tsquad_msgs_py import select as rt_select
     name = rt_select.resolve(None if runtime == "auto" else runtime)
@@ -226,7 +246,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     cfg = config_dir()
     dur = float(sc.duration if duration is None else duration)
     scenario_arg = sc.path
-    specs = graph_specs(sc, scenario_arg, ops, cfg, plant)
+    specs = graph_specs(sc, scenario_arg, ops, cfg, plant, composition)
     env = child_env(name)
     os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
 
@@ -265,7 +285,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             return [c for c in children if c.poll() is not None]
 
         # --- 2. discovery -------------------------------------------------------------------
-        expected = {(s.name, s.namespace) for s in specs}
+        expected = {n for s in specs for n in s.nodes}
         deadline = time.monotonic() + discovery_timeout
         ready = False
         while time.monotonic() < deadline:
@@ -291,7 +311,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             return code
         t_disc = time.monotonic() - t_wall0
         if not quiet:
-            print(f"tsquad launch: all {len(specs)} nodes discovered in {t_disc:.1f} s; starting the clock",
+            print(f"tsquad launch: all {len(expected)} nodes discovered in {t_disc:.1f} s; starting the clock",
                   file=sys.stderr)
         clock = Child(clock_spec(sc, cfg, dur, clock_readers(specs), real_time_factor), env, log_dir)
         children.append(clock)
@@ -357,7 +377,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         except OSError:
             pass
     late = _late_steps(clock.log_path)
-    extra = {"runtime": name, "ops": ops, "scenario": sc.name, "nodes": len(children), "processes": len(children),
+    extra = {"runtime": name, "ops": ops, "scenario": sc.name, "nodes": len(expected) + 1, "processes": len(children), "composition": composition,
              "duration_s": dur, "real_time_factor": dur / wall_fly if wall_fly > 0 else None, "discovery_s": round(t_disc, 3),
              "late_clock_steps": late, "node_warnings": warn_counts,
              "rates_hz": {"physics": gm.load_rates(cfg).physics_hz, "control": monitor.rate_hz,

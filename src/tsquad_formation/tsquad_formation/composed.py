@@ -1,0 +1,64 @@
+"""composed_node: several nodes of the fleet in one process on one executor (ROS 2 composition).
+
+Same node classes, names, namespaces, topics and parameters as the one-process-per-node
+graph; only the process boundary moves.  Which nodes: parameter ``vehicles`` (list of
+vehicle numbers; [-1] = every vehicle of the scenario) gets dynamics + controller and the
+leader (vehicle 0) or formation node (followers) of each; ``with_markers`` adds the markers
+node.  Per-vehicle initial positions come from the scenario (as the launcher sets them).
+
+    python -m tsquad_formation.composed --ros-args --params-file config/quadrotor.yaml ... \
+        -p scenario:=x -p vehicles:=[0,1] -p use_sim_time:=true
+"""
+from __future__ import annotations
+
+import sys
+
+from tsquad_msgs_py import runtime as rt
+
+from tsquad_dynamics.graph_common import spin_composed
+
+
+def _settings():
+    """Read the container's own parameters with a throw-away node."""
+    n = rt.Node("composition")
+    vehicles = n.declare_parameter("vehicles", [-1]).value
+    markers = n.declare_parameter("with_markers", False).value
+    from .leader_node import scenario_from_params
+    sc = scenario_from_params(n)
+    n.destroy_node()
+    return sc, vehicles, markers
+
+
+def factories():
+    from tsquad_controller.controller_node import ControllerNode
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+
+    from .formation_node import FormationNode
+    from .leader_node import LeaderNode
+    from .markers_node import MarkersNode
+
+    sc, vehicles, markers = _settings()
+    if list(vehicles) == [-1]:
+        vehicles = list(range(sc.n_vehicles))
+    starts = [sc.leader_start] + list(sc.follower_starts)
+    out = []
+    for k in vehicles:
+        ns = f"/quad{k}"
+        pos = "[" + ", ".join(repr(float(v)) for v in starts[k]) + "]"
+        out.append(lambda ns=ns, pos=pos: DynamicsNode(namespace=ns, cli_args=["-p", f"initial_position:={pos}"]))
+        out.append(lambda ns=ns: ControllerNode(namespace=ns))
+        if k == 0:
+            out.append(lambda ns=ns: LeaderNode(namespace=ns))
+        else:
+            out.append(lambda ns=ns, k=k: FormationNode(namespace=ns, cli_args=["-p", f"index:={k}"]))
+    if markers:
+        out.append(lambda: MarkersNode(namespace="/"))
+    return out
+
+
+def main(args=None) -> int:
+    return spin_composed(None, args, "composed_node", factories_fn=factories)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
