@@ -11,3 +11,8 @@
       # lower bound of cos(phi) cos(theta) in the thrust feed-forward
       min_cos_tilt: 0.2
       rate_hz: 1000.0
+      # false: eq. 4.5 as printed. Its gains are designed at the models' yaws (0 and
+      # +-60 deg for the original set), and at headings outside that range (e.g. 90-180 deg)
+      # the blended loop is unstable. true (beyond the thesis): each K_i gets the
+      # horizontal position/velocity errors rotated by (psi_i - psi), stable at any heading.
+      heading_frame: false

@@ -64,3 +64,9 @@ def test_missing_and_malformed_files(tmp_path):
     plain.write_text("quad:\n  mass_kg: 1\n")
     with pytest.raises(ConfigError, match="ros__parameters"):
         load_quad_params(plain)
+
+
+def test_bare_file_name_resolves_in_config_dir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)          # far from the repository's config/
+    assert load_quad_params("quadrotor.yaml") == load_quad_params("quadrotor")
+    assert load_operating_points("uniform.yaml").name == "uniform"

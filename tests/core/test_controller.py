@@ -96,3 +96,66 @@ def test_step_on_the_ts_plant_with_original_set_settles(params):
     traj = simulate(loop, ref, np.zeros(12), 8.0, 2e-3, record_every=5)
     m = step_metrics(traj.t, traj.x[:, 0], ref, np.zeros(12), 0.0)
     assert m["settling_time_s"] < 5.0
+
+
+def _with(controller, **changes):
+    import dataclasses
+
+    from tsquad_controller.pdc import PDCController
+    return PDCController(controller.p, controller.ops, dataclasses.replace(controller.cfg, **changes))
+
+
+@pytest.mark.skipif(not _kernel.AVAILABLE, reason="numba not installed")
+def test_compiled_heading_frame_equals_numpy(controller):
+    c = _with(controller, heading_frame=True)
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(64, 12))
+    x[:, 4] *= 3.0
+    ref = rng.normal(size=(64, 12))
+    a = ClosedLoop(c, backend="numba").step(x, ref, 1e-3)
+    b = ClosedLoop(c, backend="numpy").step(x, ref, 1e-3)
+    assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+    # one vehicle as a (12,) vector: both backends accept it
+    one = ClosedLoop(c).step(x[0], ref[0], 1e-3)
+    assert one.shape == (12,) and np.allclose(one, b[0], atol=1e-12)
+
+
+def test_memberships_see_the_wrapped_heading(controller):
+    x = np.zeros((3, 12))
+    x[:, 4] = (0.3, 0.3 + 2 * np.pi, 0.3 - 4 * np.pi)
+    mu = controller.memberships(x)
+    assert np.allclose(mu[1], mu[0]) and np.allclose(mu[2], mu[0])
+    assert np.allclose(controller.control(x, np.zeros((3, 12)))[1:], controller.control(x, np.zeros((3, 12)))[0])
+
+
+def test_heading_beyond_the_models_needs_the_heading_frame(controller):
+    """Eq. 4.5's gains are designed at ψ_i ∈ [−60°, 60°]: at 180° the blended loop is unstable
+    (the x/y rows of A rotate with ψ); rotating the errors into each model's frame fixes it."""
+    ref = StepReference((1.0, 0.0, 0.0), np.pi)
+    x0 = np.zeros(12)
+    x0[4] = np.pi                       # already facing the target heading
+    plain = ClosedLoop(controller)
+    try:
+        traj = simulate(plain, ref, x0, 8.0, 2e-3, record_every=10)
+        err = np.linalg.norm(traj.x[-1, 0, [6, 8, 10]] - (1.0, 0.0, 0.0))
+    except FloatingPointError:
+        err = np.inf
+    assert err > 1.0
+    fixed = ClosedLoop(_with(controller, heading_frame=True))
+    traj = simulate(fixed, ref, x0, 8.0, 2e-3, record_every=10)
+    m = step_metrics(traj.t, traj.x[:, 0], ref, x0, 0.0)
+    assert m["settling_time_s"] < 5.0 and m["final_position_error_m"] < 0.01
+
+
+def test_yaw_settling_uses_the_wrapped_step(controller):
+    ref = StepReference((3.0, 4.0, 5.0), np.radians(300.0))      # = −60°: a 60° turn, not 300°
+    traj = simulate(ClosedLoop(controller), ref, np.zeros(12), 10.0, 1e-3, record_every=5)
+    m = step_metrics(traj.t, traj.x[:, 0], ref, np.zeros(12), 0.0)
+    assert m["settling_time_s"] < 5.0
+    assert np.isclose(traj.x[-1, 0, 4], -np.pi / 3, atol=1e-3)
+
+
+def test_unstabilisable_weights_name_the_field(controller):
+    from tsquad_dynamics.config import ConfigError
+    with pytest.raises(ConfigError, match="controller.Q_diag"):
+        _with(controller, Q=np.zeros(12), source="cfg.yaml")

@@ -21,12 +21,15 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
 
 def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
-         sigmas: np.ndarray, min_cos: float) -> tuple:
+         sigmas: np.ndarray, min_cos: float, heading_frame: bool = False) -> tuple:
     """Constants of the kernel as contiguous float64 arrays."""
     pp = np.array([plant.m, plant.l, plant.Ix, plant.Iy, plant.Iz, plant.b, plant.d,
                    plant.Kfax, plant.Kfay, plant.Kfaz, plant.Kftx, plant.Kfty, plant.Kftz,
                    plant.Jr, plant.omega_max, plant.g], dtype=float)
-    ctrl = np.array([design.m * design.g, min_cos], dtype=float)
+    centres = np.asarray(centres, dtype=float)
+    # [m g, min cos, heading-frame flag, then cos ψ_i, sin ψ_i of every model's centre]
+    ctrl = np.concatenate(([design.m * design.g, min_cos, 1.0 if heading_frame else 0.0],
+                           np.cos(centres[:, 2]), np.sin(centres[:, 2])))
     # K_stack[j, 4 i + k] = K_i[k, j]: one contiguous row of every local gain per state
     k_stack = np.ascontiguousarray(np.asarray(K, dtype=float).reshape(-1, 12).T)
     return (pp, ctrl, k_stack,
@@ -115,11 +118,21 @@ if AVAILABLE:
                 e[j] = xv[j] - x_ref[v, j]
             if not (-math.pi < e[4] <= math.pi):                      # wrap to (-pi, pi]
                 e[4] = math.pi - ((math.pi - e[4]) % (2.0 * math.pi))
+                if e[4] <= -math.pi:
+                    e[4] += 2.0 * math.pi
+            sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
+            st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
+            sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
+            psi = xv[4]
+            if not (-math.pi < psi <= math.pi):                       # ξ uses the wrapped yaw
+                psi = math.pi - ((math.pi - psi) % (2.0 * math.pi))
+                if psi <= -math.pi:
+                    psi += 2.0 * math.pi
             best = -1e300
             for i in range(nm):
                 a0 = xv[0] - centres[i, 0]
                 a1 = xv[2] - centres[i, 1]
-                a2 = xv[4] - centres[i, 2]
+                a2 = psi - centres[i, 2]
                 lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
                 if lw[i] > best:
                     best = lw[i]
@@ -140,9 +153,18 @@ if AVAILABLE:
                 ej = e[j]
                 for q in range(nq):
                     g[q] += Kst[j, q] * ej
-            sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
-            st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
-            sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
+            if ctrl[2] != 0.0:
+                # heading frame: K_i sees (x, ẋ, y, ẏ) errors rotated by ψ_i − ψ
+                for i in range(nm):
+                    if lw[i] != 0.0:
+                        cr = ctrl[3 + i] * cp0 + ctrl[3 + nm + i] * sp0      # cos(ψ_i − ψ)
+                        sr = ctrl[3 + nm + i] * cp0 - ctrl[3 + i] * sp0      # sin(ψ_i − ψ)
+                        d6 = cr * e[6] - sr * e[8] - e[6]
+                        d7 = cr * e[7] - sr * e[9] - e[7]
+                        d8 = sr * e[6] + cr * e[8] - e[8]
+                        d9 = sr * e[7] + cr * e[9] - e[9]
+                        for q in range(4 * i, 4 * i + 4):
+                            g[q] += Kst[6, q] * d6 + Kst[7, q] * d7 + Kst[8, q] * d8 + Kst[9, q] * d9
             c = cf0 * ct0
             if c < ctrl[1]:
                 c = ctrl[1]

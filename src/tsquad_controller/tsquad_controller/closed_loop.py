@@ -53,7 +53,8 @@ class ClosedLoop:
         self.backend = backend
         if backend == "numba":
             c = controller
-            self._consts = _kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos)
+            self._consts = _kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
+                                        c.cfg.heading_frame)
 
     def plant_f(self, x: np.ndarray, u: np.ndarray, disturbance: np.ndarray | None = None) -> np.ndarray:
         """ẋ of the simulated plant for commanded input ``u`` (N, 4)."""
@@ -73,8 +74,16 @@ class ClosedLoop:
         Returns the new (N, 12) state (written into ``out`` if given).
         """
         if self.backend == "numba":
+            x = np.asarray(x, dtype=float)
+            if x.ndim == 1:     # one vehicle as (12,): same contract as the numpy path
+                new = self.step(x[None], np.reshape(x_ref, (1, 12)), dt,
+                                None if disturbance is None else np.reshape(disturbance, (1, 3)))[0]
+                if out is not None:
+                    out[...] = new
+                    return out
+                return new
             if out is None:
-                out = np.empty_like(x, dtype=float)
+                out = np.empty_like(x)
             _kernel.step(x, x_ref, dt, disturbance, self._consts, out)
             return out
         u = self.controller.control(x, x_ref)

@@ -12,23 +12,25 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_dynamics.model import ANG, POS, PSI, STATE_NAMES
+from tsquad_dynamics.model import POS, PSI, STATE_NAMES, wrap_angle
 from tsquad_dynamics.params import load_quad_params
 
 from . import plots
 from .closed_loop import make_closed_loop
 from .experiment_config import load_experiment_config
 from .linearize import ts_model
-from .metrics import overshoot_pct, ripple, rms, settling_time
+from .metrics import max_tilt_deg, overshoot_pct, ripple, rms, settling_time
 from .operating_points import load_operating_points
-from .pdc import wrap_angle
 from .references import StepReference
 from .results import write_csv, write_json
 from .simulate import simulate
 from .validate import run_validation
 
-#: the step's ripple is taken after the first second, so the step itself is not counted
+#: the step's ripple is taken from 1 s (the step edge itself excluded), so it measures the
+#: wiggles on the transient that section 4.4.4 looks at; ``ripple_settled`` from 6 s
+#: (settling < 5 s, plus 1 s) measures what is left once the vehicle has arrived
 STEP_RIPPLE_FROM_S = 1.0
+STEP_SETTLED_FROM_S = 6.0
 
 _TRAJ_HEADER = ["t_s"] + [f"{n}" for n in STATE_NAMES] + [f"{n}_ref" for n in STATE_NAMES]
 
@@ -70,22 +72,27 @@ def step_metrics(t: np.ndarray, x: np.ndarray, ref: StepReference, start: np.nda
                "z": (POS[2], ref.position[2]), "psi": (PSI, ref.yaw)}
     settle, over = {}, {}
     for name, (i, target) in targets.items():
-        if target == start[i]:
+        y, y0 = x[:, i], start[i]
+        if i == PSI:    # yaw: the step the controller takes is the wrapped one
+            y = target + wrap_angle(y - target)
+            y0 = target - wrap_angle(target - y0)
+        if target == y0:
             continue
-        settle[name] = settling_time(t, x[:, i], target, start[i])
-        over[name] = overshoot_pct(x[:, i], target, start[i])
-    late = t >= STEP_RIPPLE_FROM_S
-    step_ripple = ripple(t[late], x[late][:, POS] - np.asarray(ref.position))
-    tilt = np.degrees(np.arccos(np.clip(np.cos(x[:, ANG[0]]) * np.cos(x[:, ANG[1]]), -1, 1)))
+        settle[name] = settling_time(t, y, target, y0)
+        over[name] = overshoot_pct(y, target, y0)
+    err = x[:, POS] - np.asarray(ref.position)
+    transient = t >= STEP_RIPPLE_FROM_S
+    settled = t >= STEP_SETTLED_FROM_S
     return {
         "settling_time_s": max(settle.values()) if settle else 0.0,
         "settling_time_per_axis_s": settle,
         "overshoot_pct": max(over.values()) if over else 0.0,
         "overshoot_per_axis_pct": over,
-        "max_tilt_deg": float(tilt.max()),
+        "max_tilt_deg": max_tilt_deg(x),
         "final_position_error_m": float(np.linalg.norm(x[-1, POS] - np.asarray(ref.position))),
         "final_yaw_error_deg": float(np.degrees(abs(wrap_angle(x[-1, PSI] - ref.yaw)))),
-        "ripple": step_ripple,
+        "ripple": ripple(t[transient], err[transient]),
+        "ripple_settled": ripple(t[settled], err[settled]),
         "closed_loop_max_real_eig": loop_eig,
     }
 
@@ -147,7 +154,7 @@ def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = 
                "tracking_rms_m": rms(np.linalg.norm(err, axis=1)),
                "tracking_max_m": float(np.linalg.norm(err, axis=1).max()),
                "ripple": ripple(t[keep], err),
-               "max_tilt_deg": float(np.degrees(np.abs(x[:, ANG[:2]]).max())),
+               "max_tilt_deg": max_tilt_deg(x),
                "closed_loop_max_real_eig": loop.controller.closed_loop_max_real_eig}
     step_plots(out, t, x, r, f"{plant} plant, {name} operating points", kind="Sine")
     _write_trajectory_csv(out / "trajectory.csv", t, x, r)

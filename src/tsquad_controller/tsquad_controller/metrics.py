@@ -36,6 +36,12 @@ def overshoot_pct(y: np.ndarray, target: float, start: float) -> float:
     return float(max(0.0, beyond.max()) / abs(step) * 100.0)
 
 
+def max_tilt_deg(x: np.ndarray) -> float:
+    """Largest tilt of the body z axis from vertical, arccos(cos φ cos θ), in degrees; ``x`` (T, 12)."""
+    c = np.cos(np.asarray(x)[..., 0]) * np.cos(np.asarray(x)[..., 2])
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))).max())
+
+
 def rms(a: np.ndarray, axis=None) -> float:
     """Root mean square."""
     return float(np.sqrt(np.mean(np.square(a), axis=axis)))

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsquad_dynamics.config import Fields, load_fields
-from tsquad_dynamics.model import PHI, PSI, THETA, hover_input
+from tsquad_dynamics.config import ConfigError, Fields, load_fields
+from tsquad_dynamics.model import DX, DY, PSI, X, Y, hover_input, wrap_angle  # noqa: F401 (re-exported)
 from tsquad_dynamics.params import QuadParams
-from tsquad_dynamics.ts_model import TSModel, memberships
+from tsquad_dynamics.ts_model import TSModel, decision_variables, memberships
 
 from .linearize import ts_model
 from .lqr import closed_loop_max_real_eig, lqr_gains
@@ -26,12 +26,18 @@ class ControllerConfig:
 
     Q : (12,) state weights, R : (4,) input weights, min_cos : bound of cos φ cos θ in
     u_ff, rate_hz : control rate of controller_node and the offline simulator.
+    heading_frame : if True, each K_i gets the horizontal position and velocity errors
+    rotated by ψ_i − ψ (its model's design yaw minus the vehicle's), an extension beyond
+    the thesis that keeps the loop stable at any heading; False is eq. 4.5 as printed.
+    source : the file it was read from (for error messages).
     """
 
     Q: np.ndarray
     R: np.ndarray
     min_cos: float = 0.2
     rate_hz: float = 1000.0
+    heading_frame: bool = False
+    source: str = "<controller config>"
 
 
 def controller_config_from_fields(f: Fields) -> ControllerConfig:
@@ -40,6 +46,8 @@ def controller_config_from_fields(f: Fields) -> ControllerConfig:
         R=f.array("controller.R_diag", (4,), positive=True),
         min_cos=f.float("controller.min_cos_tilt", 0.2, lo=1e-3, hi=1.0),
         rate_hz=f.float("controller.rate_hz", 1000.0, positive=True),
+        heading_frame=f.bool("controller.heading_frame", False),
+        source=f.path,
     )
 
 
@@ -49,11 +57,6 @@ def load_controller_config(path: str | os.PathLike = "controller") -> Controller
     cfg = controller_config_from_fields(f)
     f.finish()
     return cfg
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap radians to (−π, π]."""
-    return np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
 
 
 def tracking_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
@@ -75,7 +78,14 @@ class PDCController:
         self.ops = ops
         self.cfg = cfg
         self.ts: TSModel = ts_model(ops, p)
-        self.K = lqr_gains(self.ts.A, self.ts.B, np.diag(cfg.Q), np.diag(cfg.R))
+        try:
+            self.K = lqr_gains(self.ts.A, self.ts.B, np.diag(cfg.Q), np.diag(cfg.R))
+        except (ValueError, np.linalg.LinAlgError) as exc:   # control raises subclasses of these
+            raise ConfigError(cfg.source, "controller.Q_diag",
+                              f"no stabilising LQR gain for the {ops.name} operating points with "
+                              f"these Q, R ({exc})") from None
+        #: K_i's columns for (x, ẋ, y, ẏ), used by the heading-frame rotation
+        self._K_horizontal = np.ascontiguousarray(self.K[:, :, [X, DX, Y, DY]])
         #: (12, M*4): e @ K_stack gives every local feedback at once
         self.K_stack = np.ascontiguousarray(self.K.reshape(-1, 12).T)
 
@@ -86,7 +96,15 @@ class PDCController:
 
     def memberships(self, x: np.ndarray) -> np.ndarray:
         """μ (N, M) at states (N, 12)."""
-        return memberships(np.asarray(x)[..., [PHI, THETA, PSI]], self.ops.centres, self.ops.sigmas)
+        return memberships(decision_variables(x), self.ops.centres, self.ops.sigmas)
+
+    def _heading_correction(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
+        """R(ψ_i − ψ) e − e on (x, ẋ, y, ẏ) for every model: (N, M, 4)."""
+        delta = self.ops.centres[:, 2] - x[..., PSI, None]          # (N, M)
+        c, s = np.cos(delta), np.sin(delta)
+        ex, evx, ey, evy = (e[..., k, None] for k in (X, DX, Y, DY))
+        return np.stack([c * ex - s * ey - ex, c * evx - s * evy - evx,
+                         s * ex + c * ey - ey, s * evx + c * evy - evy], axis=-1)
 
     def control(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
         """Commanded input u (N, 4) for states and references (N, 12) — eq. 4.5."""
@@ -94,4 +112,6 @@ class PDCController:
         e = tracking_error(x, x_ref)
         mu = self.memberships(x)
         local = (e @ self.K_stack).reshape(e.shape[:-1] + (self.ops.size, 4))
+        if self.cfg.heading_frame:
+            local += np.einsum("...mj,mkj->...mk", self._heading_correction(x, e), self._K_horizontal)
         return hover_input(x, self.p, self.cfg.min_cos) - np.einsum("...m,...mk->...k", mu, local)

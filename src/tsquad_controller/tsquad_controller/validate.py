@@ -27,7 +27,7 @@ def prbs_speeds(p: QuadParams, cfg: ValidateConfig) -> tuple[np.ndarray, np.ndar
     rng = np.random.default_rng(cfg.seed)
     steps = int(round(cfg.duration_s / cfg.dt_s))
     t = np.arange(steps + 1) * cfg.dt_s
-    bit = np.minimum((t / cfg.prbs_bit_s).astype(int), 1022)
+    bit = np.floor(t / cfg.prbs_bit_s + 1e-9).astype(int)   # equal-length bits; period 1023 bits
     omega = np.empty((t.size, 4))
     for i in range(4):
         state = rng.integers(0, 2, size=10)

@@ -59,10 +59,11 @@ def config_dir() -> Path:
 def resolve(path_or_name: str | os.PathLike, subdir: str = "") -> Path:
     """A config file given as a path, or as a bare name looked up in ``config_dir()/subdir``."""
     p = Path(path_or_name)
-    if p.suffix in (".yaml", ".yml") and (p.is_file() or p.parent != Path(".")):
-        return p
+    has_suffix = p.suffix in (".yaml", ".yml")
+    if p.is_file() or (has_suffix and p.parent != Path(".")):
+        return p        # an explicit path (a missing one is reported by the reader)
     base = config_dir() / subdir if subdir else config_dir()
-    return base / f"{p.name}.yaml"
+    return base / (p.name if has_suffix else f"{p.name}.yaml")
 
 
 def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:

@@ -20,6 +20,12 @@ VEL = [DX, DY, DZ]
 ANG = [PHI, THETA, PSI]
 
 
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Wrap radians to (−π, π] (SPEC section 1)."""
+    w = np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
+    return np.where(w <= -np.pi, w + 2.0 * np.pi, w)
+
+
 def rotor_speeds_sq(u: np.ndarray, p: QuadParams) -> np.ndarray:
     """Squared rotor speeds ω_i² (rad²/s²) that produce ``u`` — eq. 3.3 inverted.
 

@@ -10,9 +10,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import PHI, PSI, THETA
+from .model import PHI, PSI, THETA, wrap_angle
 
 XI = [PHI, THETA, PSI]
+
+
+def decision_variables(x: np.ndarray) -> np.ndarray:
+    """ξ = (φ, θ, ψ) of states ``x`` (N, 12) -> (N, 3), rad, with ψ wrapped to (−π, π]
+    (eq. 3.17), so that a heading of 2π weighs the models as a heading of 0 does."""
+    xi = np.array(np.asarray(x, dtype=float)[..., XI])
+    xi[..., 2] = wrap_angle(xi[..., 2])
+    return xi
 
 
 def log_weights(xi: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
@@ -53,7 +61,7 @@ class TSModel:
 
     def memberships(self, x: np.ndarray) -> np.ndarray:
         """μ (N, M) at states ``x`` (N, 12)."""
-        return memberships(np.asarray(x)[..., XI], self.centres, self.sigmas)
+        return memberships(decision_variables(x), self.centres, self.sigmas)
 
     def f(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """ẋ = Σ μ_i (A_i x + B_i u + d_i); ``x`` (N, 12), ``u`` (N, 4) -> (N, 12)."""
