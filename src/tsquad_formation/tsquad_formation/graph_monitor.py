@@ -71,6 +71,16 @@ class GraphMonitor(rt.Node):
         """True once every listened-to odom/reference topic has a matched publisher."""
         return all(s.get_publisher_count() >= 1 for s in self.subs)
 
+    def all_commanders_present(self) -> bool:
+        """Every vehicle's cmd_wrench and the /markers topic have a publisher (DDS builtin topics)."""
+        import time
+        now = time.monotonic()
+        if now - getattr(self, "_last_check", 0.0) < 0.3:
+            return False
+        self._last_check = now
+        topics = [f"/quad{k}/cmd_wrench" for k in range(self.n)] + ["/markers"]
+        return all(self.count_publishers(t) >= 1 for t in topics)
+
     def sim_time(self) -> float:
         return self._now() / 1e9
 

@@ -226,7 +226,8 @@ class Progress:
 def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
-               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = "none") -> int:
+               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = "none",
+               node_params: dict | None = None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc)."""
     from tsquad_msgs_py import select as rt_select
     name = rt_select.resolve(None if runtime == "auto" else runtime)
@@ -247,6 +248,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     dur = float(sc.duration if duration is None else duration)
     scenario_arg = sc.path
     specs = graph_specs(sc, scenario_arg, ops, cfg, plant, composition)
+    for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
+        for key, val in (node_params or {}).get(s_.name, {}).items():
+            s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
     env = child_env(name)
     os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
 
@@ -266,6 +270,8 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     monitor = None
     recorder = None
     t_wall0 = time.monotonic()
+    cpu_pct: dict = {}
+    cpu0: dict = {}
     try:
         rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=name)
         if record:
@@ -292,11 +298,17 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             if dead():
                 break
             ex.spin_once(timeout_sec=0.05)
-            if monitor.wait_publishers(0.05):
+            # Every node publishes a topic the launcher checks (odom, reference, cmd_wrench, /markers),
+            # so matched publishers prove every node is up. Node names from ros_discovery_info are a
+            # second, weaker check: the standalone runtime's reader can lose a participant's
+            # announcement when another process announces many entities at once (see docs/graph.md).
+            if monitor.wait_publishers(0.05) and monitor.all_commanders_present():
                 present = set(monitor.get_node_names_and_namespaces())
-                if expected <= present:
-                    ready = True
-                    break
+                if not expected <= present and not quiet:
+                    print(f"tsquad launch: note: {sorted(expected - present)} not (yet) in ros_discovery_info, "
+                          "but their topics are matched", file=sys.stderr)
+                ready = True
+                break
         if not ready:
             failure = dead()
             code = EXIT_NODE_FAILED
@@ -331,6 +343,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             t_sim = monitor.sim_time()
             if t_sim > 0 and t_fly0 is None:
                 t_fly0 = time.monotonic()
+                cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in children}
             if not quiet and t_fly0 is not None:
                 wall = time.monotonic() - t_fly0
                 prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, monitor.status())
@@ -346,6 +359,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         while code == EXIT_OK and time.monotonic() < end and not monitor.has_tick(last_k):
             ex.spin_once(timeout_sec=0.05)
         wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
+        if t_fly0 is not None:
+            cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / max(wall_fly, 1e-9), 2)
+                       for c in children if c.spec.fqn in cpu0 and c.poll() is None}
         if not quiet:
             prog.show(monitor.sim_time(), monitor.sim_time() / max(wall_fly, 1e-9), monitor.status(), force=True)
             prog.done()
@@ -379,7 +395,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     late = _late_steps(clock.log_path)
     extra = {"runtime": name, "ops": ops, "scenario": sc.name, "nodes": len(expected) + 1, "processes": len(children), "composition": composition,
              "duration_s": dur, "real_time_factor": dur / wall_fly if wall_fly > 0 else None, "discovery_s": round(t_disc, 3),
-             "late_clock_steps": late, "node_warnings": warn_counts,
+             "late_clock_steps": late, "node_warnings": warn_counts, "cpu_pct_per_process": cpu_pct,
+             "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu_pct.items() if k != "/clock")
+                                             / max(1, len(expected)), 2) if cpu_pct else None),
              "rates_hz": {"physics": gm.load_rates(cfg).physics_hz, "control": monitor.rate_hz,
                           "leader_reference": gm.load_rates(cfg).leader_hz,
                           "formation": gm.load_rates(cfg).formation_hz},
@@ -408,3 +426,13 @@ def _late_steps(log_path: Path) -> int | None:
 def _write_pids(log_dir: Path, children) -> None:
     """logs/pids.json: {node: pid} of every child (for tests and for humans chasing a process)."""
     (log_dir / "pids.json").write_text(json.dumps({c.spec.fqn: c.pid for c in children}, indent=1))
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process (Linux /proc; 0 elsewhere)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            parts = f.read().rsplit(")", 1)[1].split()
+        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
