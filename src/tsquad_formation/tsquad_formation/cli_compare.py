@@ -14,7 +14,8 @@ from tsquad_controller.results import markdown_table, write_json
 OPS = ("original", "uniform")
 PLANTS = ("nonlinear", "ts")
 SINGLE_COLUMNS = ("experiment", "ops", "plant", "settling_time_s", "overshoot_pct", "max_tilt_deg",
-                  "final_position_error_m", "tracking_rms_m", "ripple", "closed_loop_max_real_eig")
+                  "final_position_error_m", "tracking_rms_m", "ripple", "ripple_settled",
+                  "closed_loop_max_real_eig")
 FORMATION_COLUMNS = ("scenario", "ops", "radial_error_rms_m", "spacing_error_rms_m", "min_separation_m",
                      "leader_tracking_rms_m", "settle_time_s", "ripple")
 
