@@ -1,8 +1,8 @@
 """The rclpy runtime behind :mod:`tsquad_msgs_py.runtime` (used wherever ``import rclpy`` works).
 
 Thin: real rclpy nodes/executors; tsquad QoS profiles and string descriptions are translated.
-Not exercised in CI (rclpy cannot be installed there); tests/msgs/test_selection.py runs the
-shared API script against it when rclpy is importable.
+Not exercised in CI (rclpy cannot be installed there); with rclpy importable, tests/msgs
+runs against it (``TSQUAD_TEST_RUNTIME=rclpy``) and the cross-runtime tests use it as the peer.
 """
 from __future__ import annotations
 
@@ -10,11 +10,22 @@ import rclpy
 import rclpy.executors
 from rclpy.node import Node as _RclpyNode
 from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
+from rclpy.parameter import Parameter
 
+from . import params as P
 from . import qos as Q
+from . import rosargs as _rosargs
+
+_ROS_ARGS = _rosargs.RosArgs()   # the process' parsed --ros-args (for parameter error messages)
 
 
 def init(argv, domain_id=None):
+    # same default as the standalone runtime: DDS stays on this machine unless CYCLONEDDS_URI
+    # says otherwise (only read by rmw_cyclonedds_cpp; harmless for other RMWs)
+    from .standalone.config import ensure_cyclonedds_uri
+    ensure_cyclonedds_uri()
+    global _ROS_ARGS
+    _ROS_ARGS = _rosargs.parse(list(argv))[0]
     rclpy.init(args=[a for a in argv], domain_id=domain_id)
 
 
@@ -23,36 +34,107 @@ def ok():
 
 
 def shutdown():
+    global _GLOBAL
+    if _GLOBAL is not None:     # bound to this context; a later init() gets a fresh one
+        _GLOBAL.shutdown()
+        _GLOBAL = None
     if rclpy.ok():
         rclpy.shutdown()
 
 
 def _qos(profile):
+    """tsquad QoSProfile / int depth -> rclpy QoSProfile; rclpy profiles pass through unchanged
+    (rclpy's own Node.__init__ creates /parameter_events etc. with them)."""
     from rclpy import qos as rq
+    if isinstance(profile, rq.QoSProfile):
+        return profile
     p = Q.as_profile(profile)
     return rq.QoSProfile(
         depth=p.depth,
-        history=rq.HistoryPolicy.KEEP_ALL if p.history == Q.HistoryPolicy.KEEP_ALL else rq.HistoryPolicy.KEEP_LAST,
-        reliability=rq.ReliabilityPolicy.BEST_EFFORT if p.reliability == Q.ReliabilityPolicy.BEST_EFFORT
-        else rq.ReliabilityPolicy.RELIABLE,
-        durability=rq.DurabilityPolicy.TRANSIENT_LOCAL if p.durability == Q.DurabilityPolicy.TRANSIENT_LOCAL
-        else rq.DurabilityPolicy.VOLATILE)
+        history=rq.HistoryPolicy(int(p.history)),
+        reliability=rq.ReliabilityPolicy(int(p.reliability)),
+        durability=rq.DurabilityPolicy(int(p.durability)))
+
+
+def _wait(count_fn, count, timeout_sec):
+    import time
+    deadline = time.monotonic() + timeout_sec
+    while count_fn() < count:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def _check_type(msg_type):
+    # rclpy raises AttributeError deep inside for a non-message class; the standalone runtime a TypeError
+    if not hasattr(msg_type, "_TYPE_SUPPORT") and not hasattr(msg_type, "__import_type_support__"):
+        raise TypeError(f"{msg_type!r} is not a ROS 2 message class (import messages from tsquad_msgs_py.msg)")
 
 
 class _Node(_RclpyNode):
     def create_publisher(self, msg_type, topic, qos_profile=10, **kw):
-        return super().create_publisher(msg_type, topic, _qos(qos_profile), **kw)
+        _check_type(msg_type)
+        pub = super().create_publisher(msg_type, topic, _qos(qos_profile), **kw)
+        # tsquad extension of the standalone runtime (polling here)
+        pub.wait_for_subscribers = lambda count=1, timeout_sec=5.0: _wait(
+            pub.get_subscription_count, count, timeout_sec)
+        return pub
 
     def create_subscription(self, msg_type, topic, callback, qos_profile=10, **kw):
         kw.pop("raw", None)
-        return super().create_subscription(msg_type, topic, callback, _qos(qos_profile), **kw)
+        _check_type(msg_type)
+        sub = super().create_subscription(msg_type, topic, callback, _qos(qos_profile), **kw)
+        sub.wait_for_publishers = lambda count=1, timeout_sec=5.0: _wait(
+            lambda: self.count_publishers(sub.topic_name), count, timeout_sec)
+        return sub
 
     def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
+        from rclpy import exceptions as rx
         if isinstance(descriptor, str):
             descriptor = _Descriptor(description=descriptor)
+        elif isinstance(descriptor, P.ParameterDescriptor):
+            descriptor = _Descriptor(description=descriptor.description, read_only=descriptor.read_only,
+                                     dynamic_typing=descriptor.dynamic_typing)
         if name == "use_sim_time" and self.has_parameter(name):
             return self.get_parameter(name)
-        return super().declare_parameter(name, value, descriptor or _Descriptor(), ignore_override)
+        # as the standalone runtime: an integer override (-p rate_hz:=400) of a double parameter
+        # is taken as a double (rclpy alone raises InvalidParameterTypeException)
+        over = self._parameter_overrides.get(name)
+        if (not ignore_override and over is not None and isinstance(value, float)
+                and over.type_ == Parameter.Type.INTEGER):
+            self._parameter_overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(over.value))
+        try:
+            return super().declare_parameter(name, value, descriptor or _Descriptor(), ignore_override)
+        except rx.ParameterAlreadyDeclaredException as exc:
+            raise P.ParameterAlreadyDeclaredError(str(exc)) from None
+        except rx.InvalidParameterTypeException as exc:
+            origin = P.overrides_for(self.get_fully_qualified_name(), self.get_name(),
+                                     _ROS_ARGS.param_sources).get(name, (None, ""))[1]
+            raise P.ParameterTypeError(f"parameter '{name}': {exc}" + (f" (from {origin})" if origin else "")) \
+                from None
+
+    def get_parameter(self, name):
+        from rclpy import exceptions as rx
+        try:
+            return super().get_parameter(name)
+        except rx.ParameterNotDeclaredException:
+            raise P.ParameterNotDeclaredError(
+                f"parameter '{name}' of node '{self.get_fully_qualified_name()}' is not declared") from None
+
+    def set_parameters(self, parameter_list):
+        """Accepts tsquad or rclpy Parameters; a wrong type raises ParameterTypeError (as standalone)."""
+        from rclpy import exceptions as rx
+        params = [Parameter(p.name, Parameter.Type(int(p.type_)), p.value) if isinstance(p, P.Parameter) else p
+                  for p in parameter_list]
+        try:
+            results = super().set_parameters(params)
+        except rx.ParameterNotDeclaredException as exc:
+            raise P.ParameterNotDeclaredError(str(exc)) from None
+        for p, r in zip(params, results):
+            if not r.successful and r.reason.startswith("Wrong parameter type"):
+                raise P.ParameterTypeError(f"parameter '{p.name}': {r.reason}")
+        return results
 
     def get_node_names_and_namespaces(self):
         return super().get_node_names_and_namespaces()
