@@ -13,10 +13,10 @@ def main():
     node = rt.Node("peer")
     pubs = []
     if mode == "all_types":
-        from samples import sample, topic_for
+        from samples import runtime_sample, topic_for
         from tsquad_msgs_py.msg import by_type_name
         for name in defs.PUBLIC:
-            pubs.append((node.create_publisher(by_type_name(name), topic_for(name), 10), sample(name)))
+            pubs.append((node.create_publisher(by_type_name(name), topic_for(name), 10), runtime_sample(name)))
     elif mode == "chatter":
         pubs.append((node.create_publisher(String, "chatter", 10), String(data="hello")))
     print("READY " + node.get_fully_qualified_name() + " " + str(pubs[0][0].topic_name), flush=True)

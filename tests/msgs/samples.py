@@ -22,11 +22,13 @@ def _value(base, k):
     raise ValueError(base)
 
 
-def sample(type_name, seed=1):
+def sample(type_name, seed=1, resolve=message_class):
+    """Standalone struct by default; ``resolve=tsquad_msgs_py.msg.by_type_name`` gives the
+    selected runtime's class (rclpy messages under TSQUAD_RUNTIME=rclpy) with the same values."""
     counter = [seed * 1000]
 
     def build(name):
-        cls = message_class(name)
+        cls = resolve(name)
         kw = {}
         for f in defs.MESSAGES[name]:
             ft = parse(f[1])
@@ -48,3 +50,9 @@ def sample(type_name, seed=1):
 
 def topic_for(type_name):
     return "/types/" + type_name.replace("/msg/", "_").replace("/", "_")
+
+
+def runtime_sample(type_name, seed=1):
+    """:func:`sample` built from the classes of the runtime this process selected."""
+    from tsquad_msgs_py.msg import by_type_name
+    return sample(type_name, seed, by_type_name)

@@ -54,3 +54,26 @@ def test_bad_value_is_reported_with_type():
     cov = message_class("geometry_msgs/msg/PoseWithCovariance")(covariance=[0.0] * 35)
     with pytest.raises(TypeError, match="36"):
         cov.serialize()
+
+
+@pytest.mark.skipif(not __import__("tsquad_msgs_py.select", fromlist=["x"]).rclpy_available(),
+                    reason="rclpy is not importable on this machine (no ROS 2 Jazzy)")
+def test_bytes_equal_rclpy_serialize_message():
+    """The same values serialized by rmw (rclpy.serialization) and by the standalone codec: same bytes."""
+    import json
+    import os
+    import subprocess
+    import sys
+    code = ("import json; from rclpy.serialization import serialize_message; from samples import runtime_sample;"
+            "from tsquad_msgs_py import defs;"
+            "print(json.dumps({n: serialize_message(runtime_sample(n, seed=s)).hex()"
+            " for n in defs.PUBLIC for s in (4,)}))")
+    r = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, TSQUAD_RUNTIME="rclpy"),
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    ros = json.loads(r.stdout)
+    for name in defs.PUBLIC:
+        mine = sample(name, seed=4).serialize()
+        theirs = bytes.fromhex(ros[name])
+        assert mine == theirs, name
+        assert message_class(name).deserialize(theirs) == sample(name, seed=4), name

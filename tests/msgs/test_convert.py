@@ -45,7 +45,14 @@ def test_odometry_roundtrip(i):
     assert (m.header.stamp.sec, m.header.stamp.nanosec) == (1_700_000_000, 123_456_789)
     assert np.allclose(C.odometry_to_state(m), x, atol=1e-9)
     # and through the wire
-    assert np.allclose(C.odometry_to_state(Odometry.deserialize(m.serialize())), x, atol=1e-9)
+    assert np.allclose(C.odometry_to_state(_through_wire(m)), x, atol=1e-9)
+
+
+def _through_wire(m):
+    if hasattr(type(m), "deserialize"):          # standalone struct
+        return type(m).deserialize(m.serialize())
+    from rclpy.serialization import deserialize_message, serialize_message   # rclpy message
+    return deserialize_message(serialize_message(m), type(m))
 
 
 def test_odometry_twist_is_body_frame():

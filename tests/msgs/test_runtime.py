@@ -6,15 +6,16 @@ import time
 
 import pytest
 
-from samples import sample, topic_for
-from tsquad_msgs_py import defs
+from samples import runtime_sample, topic_for
+from tsquad_msgs_py import defs, select
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def spawn(*args):
+def spawn(*args, runtime=None):
+    env = dict(os.environ, TSQUAD_RUNTIME=runtime) if runtime else None
     p = subprocess.Popen([sys.executable, os.path.join(HERE, "peer.py"), *args], stdout=subprocess.PIPE,
-                         stdin=subprocess.PIPE, text=True)
+                         stdin=subprocess.PIPE, text=True, env=env)
     line = p.stdout.readline()
     assert line.startswith("READY"), line
     return p, line.split()[1:]
@@ -27,22 +28,27 @@ def spin_until(rt, ex, cond, timeout=15.0):
     return cond()
 
 
-def test_every_type_between_two_processes(rt):
+@pytest.mark.parametrize("peer_runtime", ["same", "other"])
+def test_every_type_between_two_processes(rt, peer_runtime):
+    """"other": the peer runs on the other runtime (rclpy <-> standalone), the ROS 2 interop check."""
     from tsquad_msgs_py.msg import by_type_name
+    other = "standalone" if rt.get_runtime_name() == "rclpy" else "rclpy"
+    if peer_runtime == "other" and not select.rclpy_available():
+        pytest.skip("rclpy is not importable on this machine (no ROS 2 Jazzy)")
     node = rt.Node("checker")
     got = {}
     for name in defs.PUBLIC:
         node.create_subscription(by_type_name(name), topic_for(name), lambda m, n=name: got.setdefault(n, m), 10)
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
-    p, _ = spawn("all_types")
+    p, _ = spawn("all_types", runtime=other if peer_runtime == "other" else None)
     try:
         assert spin_until(rt, ex, lambda: len(got) == len(defs.PUBLIC)), sorted(set(defs.PUBLIC) - set(got))
     finally:
         p.kill()
         p.wait()
     for name in defs.PUBLIC:
-        assert got[name] == sample(name), name       # dataclass equality: field by field, exact
+        assert got[name] == runtime_sample(name), name       # field by field, exact
 
 
 def test_namespace_and_remap_from_command_line(rt):
@@ -201,18 +207,36 @@ def test_composition_two_nodes_one_executor(rt):
     assert spin_until(rt, ex, lambda: {("a", "/quad1"), ("b", "/quad2")} <= set(a.get_node_names_and_namespaces()))
 
 
+_READ_PUBLICATIONS = """
+import sys, time
+from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
+from cyclonedds.core import Policy
+from cyclonedds.domain import DomainParticipant
+from tsquad_msgs_py.standalone.config import domain_id
+dp = DomainParticipant(domain_id())
+r = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
+end = time.monotonic() + 10
+while time.monotonic() < end:
+    eps = [s for s in r.read(200) if s.topic_name == sys.argv[1]]
+    if eps:
+        ud = [p for p in eps[0].qos if isinstance(p, Policy.Userdata)]
+        print(eps[0].type_name, ud[0].data.decode() if ud else "-")
+        break
+    time.sleep(0.05)
+"""
+
+
 def test_endpoints_carry_type_hash_user_data(rt):
-    from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
-    from cyclonedds.core import Policy
+    """Type name and USER_DATA of a publisher, read by a plain DDS participant in another process
+    (on the rclpy runtime this is what rmw_cyclonedds_cpp announces: the two must agree)."""
     from tsquad_msgs_py import typehash
     from tsquad_msgs_py.msg import Odometry
     node = rt.Node("hashy")
     node.create_publisher(Odometry, "odom_hash", 10)
-    r = BuiltinDataReader(node.context.participant, BuiltinTopicDcpsPublication)
-    eps = [s for s in r.read(200) if s.topic_name == "rt/odom_hash"]
-    assert eps and eps[0].type_name == "nav_msgs::msg::dds_::Odometry_"
-    ud = [p for p in eps[0].qos if isinstance(p, Policy.Userdata)][0].data
-    assert ud == typehash.user_data("nav_msgs/msg/Odometry")
+    r = subprocess.run([sys.executable, "-c", _READ_PUBLICATIONS, "rt/odom_hash"], capture_output=True,
+                       text=True, timeout=30, env=dict(os.environ, TSQUAD_RUNTIME="standalone"))
+    assert r.stdout.split() == ["nav_msgs::msg::dds_::Odometry_",
+                                typehash.user_data("nav_msgs/msg/Odometry").decode()], r.stderr
 
 
 def test_wrong_message_class_rejected(rt):

@@ -30,7 +30,14 @@ def test_default_config_is_loopback_and_locators_are_loopback(tmp_path):
         from tsquad_msgs_py import runtime as rt
         rt.init([])
         n = rt.Node("loopy")
-        print(os.environ["CYCLONEDDS_URI"], n.context.participant.guid, flush=True)
+        if rt.get_runtime_name() == "standalone":
+            guid = n.context.participant.guid
+        else:   # rclpy: the participant GUID is the prefix of any of its endpoints' GIDs
+            import uuid
+            pub = n.create_publisher(__import__("tsquad_msgs_py.msg", fromlist=["x"]).String, "loopy", 1)
+            gid = [i for i in n.get_publishers_info_by_topic("/loopy")][0].endpoint_gid
+            guid = uuid.UUID(bytes=bytes(gid[:12]) + bytes([0, 0, 1, 0xc1]))
+        print(os.environ["CYCLONEDDS_URI"], guid, flush=True)
         sys.stdin.readline()
         """)], env={k: v for k, v in os.environ.items() if k != "CYCLONEDDS_URI"},
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
