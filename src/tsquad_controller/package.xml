@@ -13,6 +13,12 @@
   <exec_depend>python3-control</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <!-- node graph -->
+  <exec_depend>tsquad_msgs_py</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -117,8 +117,8 @@ class HeldInputPlant:
         if plant == "ts":
             # The T-S matrices come from the exact linearisation in tsquad_controller
             # (imported lazily: tsquad_controller depends on this package).
-            from tsquad_controller.linearize import ts_model
-            from tsquad_controller.operating_points import load_operating_points
+            from tsquad_controller.linearize import ts_model  # dep-check: ignore (tsquad_controller depends on us)
+            from tsquad_controller.operating_points import load_operating_points  # dep-check: ignore (cycle)
             self.ts = ts_model(load_operating_points(ops), p)
         self.backend = ("numba" if NUMBA and plant == "nonlinear" else "numpy") if backend == "auto" else backend
         if self.backend == "numba" and not (NUMBA and plant == "nonlinear"):
