@@ -17,6 +17,7 @@ def hover_scenario():
     return make
 
 
+# 6 s: longer than the 5 s start of the metrics window (load_scenario rejects shorter flights)
 VALID = """/**:
   ros__parameters:
     name: t
@@ -33,7 +34,7 @@ VALID = """/**:
       trajectory: waypoints
       hover_s: 1.0
       transition_s: 2.0
-      dwell_s: 1.0
+      dwell_s: 3.0
       waypoints_m: [2.0, 0.0, 2.0]
 """
 

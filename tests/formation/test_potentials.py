@@ -91,3 +91,84 @@ def test_single_and_batched_offsets_agree_and_step_is_limited():
     far = follower_offset(np.array([100.0, 0, 0]), p0, np.zeros((0, 3)), 1.5, 1.5, 1.0, 1.0, 2.0, max_step=0.3)
     np.testing.assert_allclose(far, [99.7, 0, 0])
     np.testing.assert_allclose(np.linalg.norm(limit_step(np.array([[3.0, 4.0, 0]]), 1.0), axis=1), [1.0])
+
+
+def _random_fleet(rng, n, m, coincident):
+    P = rng.normal(size=(n, m)) * 1.5
+    if coincident:
+        # some followers exactly on top of others (and one on the leader)
+        for _ in range(max(1, n // 3)):
+            a, b = rng.choice(n, size=2, replace=False)
+            P[b] = P[a]
+    return P
+
+
+@pytest.mark.parametrize("planar", [False, True])
+@pytest.mark.parametrize("coincident", [False, True])
+@pytest.mark.parametrize("m", [3, 4])
+def test_per_follower_offset_equals_batched(planar, coincident, m):
+    from tsquad_formation.neighbours import neighbour_pairs, neighbours_of
+
+    rng = np.random.default_rng(10 + 2 * planar + coincident + 4 * m)
+    for trial in range(25):
+        n = int(rng.integers(2, 9))
+        P = _random_fleet(rng, n, m, coincident)
+        p0 = rng.normal(size=m)
+        if coincident and trial % 5 == 0:
+            P[0] = p0                                    # a follower on top of the leader
+        R, d, D = 1.5, 2 * 1.5 * np.sin(np.pi / n), float(rng.uniform(1.0, 4.0))
+        pairs = neighbour_pairs(P[:, :3], D)
+        batched = follower_offsets(P, p0, pairs, R, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar)
+        for i in range(n):
+            nb, idx = neighbours_of(i, P[:, :3], D, return_indices=True)
+            nb = P[idx]
+            perm = rng.permutation(len(idx))             # the node's neighbour order is arbitrary
+            single = follower_offset(P[i], p0, nb[perm], R, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar,
+                                     index=i, neighbour_indices=idx[perm])
+            np.testing.assert_allclose(single, batched[i], atol=1e-12)
+            if planar:                                   # without the step limit: back to the leader's altitude
+                free = follower_offset(P[i], p0, nb, R, d, 1.0, 1.3, 2.0, planar=True, index=i,
+                                       neighbour_indices=idx)
+                assert free[2] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_coincident_followers_are_pushed_apart_in_opposite_directions():
+    p0 = np.zeros(3)
+    a = np.array([1.0, 1.0, 0.0])
+    # followers 4 and 7 on the same spot: each node computes its own offset
+    o4 = follower_offset(a, p0, a[None], 1.5, 2.0, 1.0, 1.0, 2.0, index=4, neighbour_indices=[7])
+    o7 = follower_offset(a, p0, a[None], 1.5, 2.0, 1.0, 1.0, 2.0, index=7, neighbour_indices=[4])
+    assert o4[0] - a[0] > 0 > o7[0] - a[0]                       # +x for the lower index, -x for the other
+    np.testing.assert_allclose((o4 - a)[1:], (o7 - a)[1:], atol=1e-12)  # only the x push differs
+    # the same as the batched law, whichever way the pair is listed
+    P = np.stack([a, a])
+    for pairs in ([[0, 1]], [[1, 0]]):
+        off = follower_offsets(P, p0, np.array(pairs), 1.5, 2.0, 1.0, 1.0, 2.0, order=np.array([4, 7]))
+        np.testing.assert_allclose(off, [o4, o7], atol=1e-12)
+    # old call (no indices) still works: this follower counts as the lower one
+    np.testing.assert_allclose(follower_offset(a, p0, a[None], 1.5, 2.0, 1.0, 1.0, 2.0), o4, atol=1e-12)
+    with pytest.raises(ValueError):
+        follower_offset(a, p0, a[None], 1.5, 2.0, 1.0, 1.0, 2.0, index=4)
+
+
+@pytest.mark.parametrize("planar", [False, True])
+def test_fleet_kernel_offsets_equal_batched(planar):
+    from tsquad_formation import _fleet_kernel
+    from tsquad_formation.neighbours import all_pairs
+
+    if not _fleet_kernel.AVAILABLE:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(5)
+    for coincident in (False, True):
+        n = 7
+        P = _random_fleet(rng, n, 3, coincident)
+        p0 = rng.normal(size=3)
+        x = np.zeros((n + 1, 12))
+        x[0, [6, 8, 10]] = p0
+        x[1:, [6, 8, 10]] = P
+        pairs = all_pairs(n)
+        force, off = np.zeros((n + 1, 4)), np.zeros((n + 1, 4))
+        d = 2 * 1.5 * np.sin(np.pi / n)
+        _fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off)
+        batched = follower_offsets(P, p0, pairs, 1.5, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar)
+        np.testing.assert_allclose(off[1:, :3], batched, atol=1e-12)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tsquad_dynamics.config import ConfigError
+from tsquad_dynamics.config import ConfigError, config_dir
 from tsquad_formation.neighbours import all_pairs, neighbour_pairs
 from tsquad_formation.scenario import THESIS_CASES, leader_reference, load_scenario, random_follower_starts
 from tsquad_formation.trajectories import min_jerk
@@ -45,7 +45,33 @@ def test_bad_values_name_file_and_field(tmp_path, scenario_text, old, new, field
 def test_valid_text_loads(tmp_path, scenario_text):
     path = tmp_path / "ok.yaml"
     path.write_text(scenario_text)
-    assert load_scenario(path).duration == pytest.approx(4.0)
+    assert load_scenario(path).duration == pytest.approx(6.0)
+
+
+@pytest.mark.parametrize("old, new, field", [
+    ("dwell_s: 3.0", "dwell_s: 1.0", "leader.dwell_s"),                        # 1 + 2 + 1 = 4 s < 5 s
+    ("dwell_s: 3.0", "dwell_s: 2.0", "leader.dwell_s"),                        # 5 s: no sample after 5 s
+])
+def test_flight_shorter_than_metrics_window_names_file_and_field(tmp_path, scenario_text, old, new, field):
+    path = tmp_path / "short.yaml"
+    path.write_text(scenario_text.replace(old, new, 1))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    msg = str(err.value)
+    assert str(path) in msg and f": {field}:" in msg and "metrics window" in msg
+    # a tail long enough makes it valid
+    path.write_text(scenario_text.replace(old, new, 1) + "    tail_s: 2.0\n")
+    assert load_scenario(path).duration > 5.0
+
+
+def test_short_sine_is_rejected_naming_its_duration(tmp_path):
+    text = (config_dir() / "scenarios" / "sine.yaml").read_text()
+    assert "hover_s: 5.0" in text and "duration_s: 25.0" in text
+    path = tmp_path / "sine_short.yaml"
+    path.write_text(text.replace("hover_s: 5.0", "hover_s: 1.0").replace("duration_s: 25.0", "duration_s: 1.0"))
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert str(path) in str(err.value) and ": leader.sine.duration_s:" in str(err.value)
 
 
 def test_min_jerk_reference_is_smooth_and_consistent():
@@ -81,3 +107,31 @@ def test_random_starts_are_seeded_and_apart():
     assert dist.min() >= 0.75 * 2 * 1.5 * np.sin(np.pi / 200) - 1e-12
     assert np.all(np.linalg.norm(a - [1, 0, 2], axis=1) >= 0.75 - 1e-9)
     np.testing.assert_allclose(a[:, 2], 2.0)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 6])
+def test_random_starts_keep_min_sep_from_the_leader_too(n):
+    # for n <= 6 the default min_sep 0.75 min(R, d) is more than the annulus' 0.5R
+    R = 1.5
+    d = 2 * R * np.sin(np.pi / n)
+    centre = np.array([1.0, 0, 2])
+    sep = 0.75 * min(R, d)
+    for seed in range(20):
+        a = random_follower_starts(n, centre, R, d, seed=seed)
+        rho = np.linalg.norm(a - centre, axis=1)
+        assert rho.min() >= sep - 1e-12 and rho.max() <= 1.5 * R + 1e-12
+    with pytest.raises(ValueError):
+        random_follower_starts(3, centre, R, d, min_sep=1.6 * R)
+
+
+@pytest.mark.parametrize("N", [2, 5, 64, 65])
+def test_min_pair_distance_in_chunks_matches_all_pairs(N):
+    from tsquad_formation.formation_metrics import min_pair_distance
+
+    rng = np.random.default_rng(N)
+    pos = rng.uniform(0, 20, size=(300, N, 3))          # 300 samples: several chunks at N = 64
+    pos[217, N - 1] = pos[217, 0] + [1e-4, 0, 0]          # the closest pair, late in the run
+    iu = np.triu_indices(N, 1)
+    ref = min(np.linalg.norm(p[iu[0]] - p[iu[1]], axis=1).min() for p in pos)
+    assert min_pair_distance(pos) == pytest.approx(ref, rel=1e-9)
+    assert min_pair_distance(pos[:, :1]) == np.inf

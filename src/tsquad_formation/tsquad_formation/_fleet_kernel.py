@@ -6,6 +6,10 @@ the offset law (``offsets.follower_offsets``, same equations, scalar loops) ever
 every ``record_every`` steps — all without returning to Python. It returns early when
 some vehicle has moved more than ``skin/2`` since the neighbour list was built, so the
 caller can rebuild it (Verlet list); ``skin = inf`` means the list (all pairs) is final.
+After every step it checks the new state, and after every offset update the offsets,
+for NaN/inf and, if it finds any, stops and reports the step and vehicle in ``status``
+(the caller raises FloatingPointError), so a NaN never reaches the controller kernel
+(the caller checks the initial state and the leader's reference beforehand).
 """
 from __future__ import annotations
 
@@ -79,11 +83,13 @@ if AVAILABLE:
     @_jit
     def run(x, buf, lref, k0, k_end, dt, spu, rec_every, pairs, m, R, d, katt, krep, tau, max_step, planar,
             ff_mode, anchor, skin, force, off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist,
-            pp, ctrl, Kst, centres, hiv):
+            pp, ctrl, Kst, centres, hiv, status):
         """Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
 
         lref (K+1, 12): leader reference at every step. Returns the step index reached;
         x holds the state at that step. Recording slot of step k is k // rec_every.
+        status (2,) int64: set to (k, vehicle) and k returned early if that vehicle's state
+        at step k (or follower offset computed at step k) is not finite; else untouched.
         """
         N = x.shape[0]
         half_skin2 = 0.25 * skin * skin
@@ -98,6 +104,14 @@ if AVAILABLE:
                         if dx * dx + dy * dy + dz * dz > half_skin2:
                             return k
                 offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
+                for v in range(1, N):
+                    acc = 0.0
+                    for c in range(m):
+                        acc += off[v, c]
+                    if not math.isfinite(acc):
+                        status[0] = k
+                        status[1] = v
+                        return k
             # references: the leader's own, the followers' by eq. 5.3
             for j in range(12):
                 ref[0, j] = lref[k, j]
@@ -134,8 +148,16 @@ if AVAILABLE:
                     rec_ref[s, v, 1] = ref[v, 8]
                     rec_ref[s, v, 2] = ref[v, 10]
             _step(x, ref, dt, dist, False, pp, ctrl, Kst, centres, hiv, buf)
+            k += 1
+            # divergence: the sum of a row is finite iff the row is (short of overflow at
+            # 1e308), so a non-finite state is caught right after the step that made it
             for v in range(N):
+                acc = 0.0
                 for j in range(12):
                     x[v, j] = buf[v, j]
-            k += 1
+                    acc += buf[v, j]
+                if not math.isfinite(acc):
+                    status[0] = k
+                    status[1] = v
+                    return k
         return k

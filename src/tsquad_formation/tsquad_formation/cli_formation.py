@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from tsquad_dynamics.config import ConfigError
@@ -14,12 +15,19 @@ def _formation(args: argparse.Namespace) -> int:
     try:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           progress=not args.no_progress, plots=not args.no_plots)
+    except FloatingPointError as exc:
+        # the same exit code and wording as the single-vehicle experiments (cli_experiments)
+        print(f"tsquad formation: simulation diverged: {exc}", file=sys.stderr)
+        return 3
     except (ConfigError, ValueError) as exc:
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
             "settle_time_s", "ripple", "real_time_factor")
-    print(json.dumps({k: m[k] for k in keys}))
+    # as in metrics.json: inf/NaN -> null (settle_time_s null = never settled)
+    print(json.dumps({k: None if isinstance(m[k], float) and not math.isfinite(m[k]) else m[k] for k in keys}))
+    if m.get("metrics_window_note"):
+        print(f"tsquad formation: {m['metrics_window_note']}", file=sys.stderr)
     print(f"wrote {args.out}/metrics.json, trajectories.csv and plots", file=sys.stderr)
     return 0
 

@@ -6,12 +6,12 @@ cases × two operating-point sets) and returns the table rows.
 """
 from __future__ import annotations
 
-import json
-import math
 import os
 from pathlib import Path
 
 import numpy as np
+
+from tsquad_controller.results import write_json
 
 from .fleet_sim import SimResult, simulate
 from .formation_metrics import formation_metrics
@@ -44,21 +44,15 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
     np.savetxt(path, cols.reshape(S * N, 12), delimiter=",", header=header, comments="", fmt=fmt)
 
 
-def _json_safe(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    if isinstance(v, (np.floating, np.integer)):
-        return _json_safe(v.item())
-    return v
-
-
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
                   plots: bool = True, csv: bool = True) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
-    (``write_csv``) and ``metrics.json``. Returns the metrics dict (see
+    (``write_csv``) and ``metrics.json`` (``tsquad_controller.results.write_json``: inf and
+    NaN are written as null, so ``settle_time_s: null`` means never settled). Raises
+    ``FloatingPointError`` if the flight diverges. Returns the metrics dict (see
     ``formation_metrics``) plus ``case``, ``ops``, ``scenario_file``. ``followers``
     / ``radius`` override the file's n / R (random starts when n changes).
     """
@@ -76,7 +70,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
         metrics["plots"] = [p.name for p in plot_all(result, metrics, out)]
     if csv:
         write_csv(result, out / "trajectories.csv")
-    (out / "metrics.json").write_text(json.dumps({k: _json_safe(v) for k, v in metrics.items()}, indent=2) + "\n")
+    # the writer every experiment uses: inf and NaN become null (settle_time_s: null = never settled)
+    write_json(out / "metrics.json", metrics)
     return metrics
 
 
@@ -100,8 +95,12 @@ def format_table(rows: list[dict]) -> str:
     """A Markdown table of ``compare_formation`` rows."""
     head = "| case | ops | radial RMS (cm) | spacing RMS (cm) | min sep (m) | leader RMS (cm) | settle (s) | ripple (mm) |"
     lines = [head, "|" + "---|" * 8]
+    def f(v, scale, digits):
+        return "n/a" if v is None else f"{v * scale:.{digits}f}"
+
     for r in rows:
-        lines.append(f"| {r['case']} | {r['ops']} | {r['radial_error_rms_m']*100:.2f} | "
-                     f"{r['spacing_error_rms_m']*100:.2f} | {r['min_separation_m']:.3f} | "
-                     f"{r['leader_tracking_rms_m']*100:.2f} | {r['settle_time_s']:.2f} | {r['ripple']*1000:.2f} |")
+        lines.append(f"| {r['case']} | {r['ops']} | {f(r['radial_error_rms_m'], 100, 2)} | "
+                     f"{f(r['spacing_error_rms_m'], 100, 2)} | {f(r['min_separation_m'], 1, 3)} | "
+                     f"{f(r['leader_tracking_rms_m'], 100, 2)} | {f(r['settle_time_s'], 1, 2)} | "
+                     f"{f(r['ripple'], 1000, 2)} |")
     return "\n".join(lines)

@@ -7,6 +7,9 @@ between updates while the leader's state in eq. 5.3 is read every step); the run
 recorded at ``record_rate_hz``. Neighbours: all pairs for small fleets, a k-d tree
 Verlet list (range D + skin, rebuilt when a vehicle has moved skin/2) for large ones,
 so no step costs O(N²). Deterministic: the same scenario gives the same numbers.
+A state that stops being finite (checked at every recording step and at the end)
+raises ``FloatingPointError`` naming the time and the vehicle, as
+``tsquad_controller.simulate.simulate`` does.
 """
 from __future__ import annotations
 
@@ -57,14 +60,21 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
              backend: str = "auto") -> SimResult:
     """Fly the scenario with the operating-point set ``ops`` (``original``|``uniform``|path).
 
-    ``backend``: ``"numba"`` (compiled loop), ``"numpy"`` (reference loop over
-    ``ClosedLoop.step`` and ``follower_offsets``, slow) or ``"auto"``.
+    ``backend``: ``"numba"`` (compiled loop: ``_fleet_kernel``, dynamics by
+    ``tsquad_controller._kernel``), ``"numpy"`` (reference loop: ``follower_offsets`` and
+    ``ClosedLoop(..., backend="numpy").step`` — numpy controller and plant, ~200× slower)
+    or ``"auto"``. ``closed_loop`` is re-made with the backend's dynamics if it has the
+    other one. Raises ``FloatingPointError`` if the state diverges.
     """
-    from tsquad_controller.closed_loop import make_closed_loop
+    from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
     if backend == "auto":
         backend = "numba" if (_fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
+    if backend not in ("numba", "numpy"):
+        raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
+    if cl.backend != backend:
+        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
     n_steps = int(round(sc.duration / DT))
     spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
     rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
@@ -72,6 +82,10 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     N = sc.n_vehicles
     lref = np.ascontiguousarray(leader_reference(sc, np.arange(n_steps + 1) * DT))
     x = initial_state(sc)
+    for k_bad in np.flatnonzero(~np.all(np.isfinite(lref), axis=1))[:1]:
+        _diverged(sc, int(k_bad), x, 0, ref=lref[k_bad][None, :].repeat(N, axis=0))
+    if not np.all(np.isfinite(x)):
+        _diverged(sc, 0, x)
     rec_pos = np.zeros((n_rec, N, 3))
     rec_vel = np.zeros((n_rec, N, 3))
     rec_yaw = np.zeros((n_rec, N))
@@ -86,13 +100,18 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             bar = None
     t0 = time.perf_counter()
     rebuilds = 0
-    if backend == "numba":
-        rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
-    else:
-        _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
-    wall = time.perf_counter() - t0
-    if bar is not None:
-        bar.close()
+    try:
+        if backend == "numba":
+            rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref,
+                                  bar)
+        else:
+            _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
+        wall = time.perf_counter() - t0
+        if not np.all(np.isfinite(x)):
+            _diverged(sc, n_steps, x)
+    finally:
+        if bar is not None:
+            bar.close()
     t = np.arange(n_rec) * rec_every * DT
     return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds)
 
@@ -115,6 +134,7 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     k = 0
     rebuilds = 0
     need_pairs = not brute
+    status = np.full(2, -1, dtype=np.int64)
     while k < n_steps:
         if need_pairs:
             pairs = neighbour_pairs(x[1:, POS], sc.sensing_range + skin, method="kdtree")
@@ -124,13 +144,31 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
         k_end = min(n_steps, k + chunk)
         k_new = _fleet_kernel.run(x, buf, lref, k, k_end, DT, spu, rec_every, pairs, m, sc.radius, sc.spacing,
                                   sc.k_att, sc.k_rep, sc.tau, sc.max_step, bool(sc.planar), ff_mode, anchor, float(skin), force,
-                                  off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist, pp, ctrl, Kst, centres, hiv)
+                                  off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist, pp, ctrl, Kst, centres, hiv, status)
+        if status[0] >= 0:
+            _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
         if bar is not None and k_new > k:
             bar.update(round((k_new - k) * DT, 3))
         if k_new < k_end:
             need_pairs = True
         k = k_new
     return rebuilds
+
+
+def _diverged(sc: Scenario, k: int, x: np.ndarray, vehicle: int | None = None, ref: np.ndarray | None = None,
+              off: np.ndarray | None = None) -> None:
+    """Raise FloatingPointError: at step k the state x (N, 12), the reference ref (N, 12) or
+    the follower offset off (N, m) (row 0 unused) of a vehicle is not finite."""
+    rows = {"state": x, "reference": ref, "formation offset": off}
+    bad = {w: ~np.all(np.isfinite(a), axis=1) for w, a in rows.items() if a is not None}
+    if off is not None:
+        bad["formation offset"][0] = False
+    if vehicle is None:
+        vehicle = int(np.flatnonzero(np.any(list(bad.values()), axis=0))[0])
+    what = next((w for w, b in bad.items() if b[vehicle]), "state")
+    who = "the leader" if vehicle == 0 else f"follower {vehicle}"
+    raise FloatingPointError(f"state diverged at t = {k * DT:.3f} s: vehicle {vehicle} ({who}) has a non-finite "
+                             f"{what} (scenario {sc.name!r})")
 
 
 def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar) -> None:
@@ -151,6 +189,8 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             rec_vel[s] = x[:, VEL]
             rec_yaw[s] = x[:, PSI]
             rec_ref[s] = ref[:, POS]
-        x = cl.step(x, ref, DT)
+        if not (np.isfinite(x).all() and np.isfinite(ref).all()):
+            _diverged(sc, k, x, ref=ref)
+        x[...] = cl.step(x, ref, DT)
         if bar is not None and (k + 1) % 1000 == 0:
             bar.update(1.0)

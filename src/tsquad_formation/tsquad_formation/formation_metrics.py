@@ -3,13 +3,15 @@
 All metrics use the recorded samples (``SimResult``); windows are in seconds from the
 start of the run. Definitions:
 
-- ``radial_error_rms_m``: RMS of |r_0i − R| over followers and samples with t ≥ 5 s.
+- ``radial_error_rms_m``: RMS of |r_0i − R| over followers and samples with t ≥ 5 s
+  (``null`` when the run has no such sample, see ``formation_metrics``).
 - ``spacing_error_rms_m``: RMS of |r_ij − d| over adjacent pairs (neighbours on the
   circle, see ``adjacent_pairs``), same window.
 - ``min_separation_m``: least distance between any two vehicles, leader included, whole run.
 - ``leader_tracking_rms_m``: RMS of |P_0 − r_0| (leader position vs its reference), whole run.
 - ``settle_time_s``: first time after which every follower stays within 10 cm of the
-  circle (|r_0i − R|) and every adjacent pair within 10 cm of d, to the end of the run.
+  circle (|r_0i − R|) and every adjacent pair within 10 cm of d, to the end of the run;
+  inf (``null`` in metrics.json) if it never settles.
 - ``ripple`` (m): ``tsquad_controller.metrics.ripple`` (RMS of the > 1 Hz part) of each
   follower's position error relative to its reference r_i of eq. 5.3, over the window,
   then the RMS over followers — the figure the sine experiment uses (thesis §4.4.4).
@@ -55,10 +57,14 @@ def min_pair_distance(pos: np.ndarray) -> float:
     if N < 2:
         return float("inf")
     if N <= 64:
-        diff = pos[:, :, None, :] - pos[:, None, :, :]
-        dist = np.linalg.norm(diff, axis=-1)
+        # all pairs, in chunks of samples (≤ ~4 MB of differences at a time)
         iu = np.triu_indices(N, 1)
-        return float(dist[:, iu[0], iu[1]].min())
+        step = max(1, (4 << 20) // (8 * 3 * len(iu[0])))
+        best = np.inf
+        for s0 in range(0, S, step):
+            diff = pos[s0:s0 + step, iu[0], :] - pos[s0:s0 + step, iu[1], :]
+            best = float(np.minimum(best, np.sqrt(np.min(np.einsum("spk,spk->sp", diff, diff)))))
+        return best
     from scipy.spatial import cKDTree
 
     best = np.inf
@@ -93,23 +99,49 @@ def settle_time(t: np.ndarray, radial: np.ndarray, spacing: np.ndarray, band: fl
 
 
 def formation_metrics(result, window_start: float = WINDOW_START_S) -> dict:
-    """The metrics dict of a ``SimResult`` (see the module docstring for definitions)."""
+    """The metrics dict of a ``SimResult`` (see the module docstring for definitions).
+
+    A run with no sample at t ≥ ``window_start`` (shorter than the window start) has no
+    steady-state window: the windowed metrics (radial/spacing RMS and max, ripple) are
+    then ``None`` (null in metrics.json) and ``metrics_window_note`` says why; the
+    whole-run metrics are still computed. ``load_scenario`` rejects such files.
+    """
     sc = result.scenario
     t, pos = result.t, result.pos
     radial, spacing = formation_errors(pos, sc.radius, sc.spacing)
     w = t >= window_start
+    n_w = int(np.count_nonzero(w))
     lead_err = np.linalg.norm(pos[:, 0] - result.ref_pos[:, 0], axis=1)
     fol_err = pos[:, 1:] - result.ref_pos[:, 1:]
-    ripples = [ripple(t[w], fol_err[w, i]) for i in range(sc.n)]
+    out = {}
+    if n_w:
+        ripples = [ripple(t[w], fol_err[w, i]) for i in range(sc.n)]
+        out.update({
+            "radial_error_rms_m": rms(radial[w]),
+            "spacing_error_rms_m": rms(spacing[w]) if spacing.size else 0.0,
+            "ripple": float(np.sqrt(np.mean(np.square(ripples)))) if ripples else 0.0,
+            "radial_error_max_m": float(np.abs(radial[w]).max()),
+            "spacing_error_max_m": float(np.abs(spacing[w]).max()) if spacing.size else 0.0,
+        })
+        note = None
+    else:
+        out.update(dict.fromkeys(("radial_error_rms_m", "spacing_error_rms_m", "ripple", "radial_error_max_m",
+                                  "spacing_error_max_m")))
+        last = float(t[-1]) if t.size else 0.0
+        note = (f"no samples in the window t >= {window_start:g} s (run recorded up to t = {last:g} s): "
+                "the windowed metrics are null")
     return {
-        "radial_error_rms_m": rms(radial[w]),
-        "spacing_error_rms_m": rms(spacing[w]) if spacing.size else 0.0,
+        "radial_error_rms_m": out["radial_error_rms_m"],
+        "spacing_error_rms_m": out["spacing_error_rms_m"],
         "min_separation_m": min_pair_distance(pos),
         "leader_tracking_rms_m": rms(lead_err),
         "settle_time_s": settle_time(t, radial, spacing),
-        "ripple": float(np.sqrt(np.mean(np.square(ripples)))) if ripples else 0.0,
-        "radial_error_max_m": float(np.abs(radial[w]).max()),
-        "spacing_error_max_m": float(np.abs(spacing[w]).max()) if spacing.size else 0.0,
+        "ripple": out["ripple"],
+        "radial_error_max_m": out["radial_error_max_m"],
+        "spacing_error_max_m": out["spacing_error_max_m"],
+        "metrics_window_start_s": float(window_start),
+        "metrics_window_samples": n_w,
+        "metrics_window_note": note,
         "separation_floor_m": 0.5 * min(sc.radius, sc.spacing) if sc.n > 1 else 0.5 * sc.radius,
         "followers": sc.n,
         "radius_m": sc.radius,

@@ -46,10 +46,17 @@ def neighbour_pairs(positions: np.ndarray, sensing_range: float, method: str = "
     raise ValueError(f"method must be auto, brute or kdtree, got {method!r}")
 
 
-def neighbours_of(i: int, positions: np.ndarray, sensing_range: float) -> np.ndarray:
-    """Positions (k, m) of the followers other than ``i`` within range D of follower ``i``."""
+def neighbours_of(i: int, positions: np.ndarray, sensing_range: float, return_indices: bool = False):
+    """Positions (k, m) of the followers other than ``i`` within range D of follower ``i``.
+
+    ``return_indices=True`` also returns their row numbers (k,) — what
+    ``offsets.follower_offset(..., index=i, neighbour_indices=...)`` needs for the
+    tie-break of coincident followers.
+    """
     p = np.asarray(positions, dtype=float)
     dist = np.linalg.norm(p - p[i], axis=1)
     mask = dist <= sensing_range
     mask[i] = False
+    if return_indices:
+        return p[mask], np.flatnonzero(mask)
     return p[mask]

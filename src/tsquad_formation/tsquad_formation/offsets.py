@@ -36,38 +36,66 @@ def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
 
 def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, radius: float,
                     d: float, k_att: float, k_rep: float, tau: float,
-                    max_step: float = np.inf) -> np.ndarray:
+                    max_step: float = np.inf, planar: bool = False, index: int | None = None,
+                    neighbour_indices=None) -> np.ndarray:
     """Offset o_i (m,) of one follower: what the ROS formation node computes per follower.
 
     p_i, p_0 : (m,) follower and leader position (m = 3, or 4 with yaw, eq. 5.13).
     neighbours : (k, m) positions of the followers it senses (within D; may be empty).
     radius R, d : desired leader distance and adjacent spacing, m. k_att, k_rep, tau : gains.
+    planar : horizontal formation (see ``follower_offsets``).
+    index, neighbour_indices : the follower's number and those of its neighbours (k,),
+    used only to break the tie of coincident vehicles exactly as ``follower_offsets``
+    and the fleet kernel do: of two coincident followers the lower index is pushed
+    along +x, the higher along −x. Without them the follower counts as lower than all
+    of its neighbours (+x; two nodes called without indices would push the same way).
+
+    Same implementation as ``follower_offsets`` (it is called with this follower and its
+    neighbours as the fleet), so the two agree to rounding.
     """
     p_i = np.asarray(p_i, dtype=float)
-    p_0 = np.asarray(p_0, dtype=float)
-    force = attractive_force(p_i, p_0, radius, k_att)
     nb = np.asarray(neighbours, dtype=float).reshape(-1, p_i.shape[-1])
-    if nb.shape[0]:
-        force = force + repulsive_force(p_i[None, :], nb, d, k_rep).sum(axis=0)
-    return (p_i - p_0) + limit_step(tau * force, max_step)
+    k = nb.shape[0]
+    P = np.vstack([p_i[None, :], nb])
+    pairs = np.stack([np.zeros(k, dtype=np.int64), np.arange(1, k + 1, dtype=np.int64)], axis=1)
+    if index is None and neighbour_indices is None:
+        order = None                    # row 0 (this follower) is the lowest
+    else:
+        if index is None or neighbour_indices is None:
+            raise ValueError("give both index and neighbour_indices (or neither)")
+        nbi = np.asarray(neighbour_indices, dtype=np.int64).reshape(-1)
+        if nbi.shape[0] != k:
+            raise ValueError(f"neighbour_indices has {nbi.shape[0]} entries for {k} neighbours")
+        order = np.concatenate([[int(index)], nbi])
+    return follower_offsets(P, p_0, pairs, radius, d, k_att, k_rep, tau, max_step, planar=planar,
+                            order=order)[0]
 
 
 def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
-                    k_att: float, k_rep: float) -> np.ndarray:
-    """Total force F_0 + Σ_j F_ij (n, m) on every follower; ``pairs`` (M, 2) index rows of P."""
+                    k_att: float, k_rep: float, order=None) -> np.ndarray:
+    """Total force F_0 + Σ_j F_ij (n, m) on every follower; ``pairs`` (M, 2) index rows of P.
+
+    Coincident pairs (r_ij = 0, direction undefined) are separated along ±x: the member
+    with the lower ``order`` (n,) value — by default the lower row — gets +x, the other
+    −x, whichever way round the pair is listed (the fleet kernel's rule).
+    """
     P = np.asarray(P, dtype=float)
     force = attractive_force(P, np.asarray(p_0, dtype=float), radius, k_att)
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     if pairs.shape[0]:
-        f = repulsive_force(P[pairs[:, 0]], P[pairs[:, 1]], d, k_rep)
-        np.add.at(force, pairs[:, 0], f)
-        np.add.at(force, pairs[:, 1], -f)
+        key = np.arange(P.shape[0]) if order is None else np.asarray(order)
+        swap = key[pairs[:, 0]] > key[pairs[:, 1]]
+        lo = np.where(swap, pairs[:, 1], pairs[:, 0])
+        hi = np.where(swap, pairs[:, 0], pairs[:, 1])
+        f = repulsive_force(P[lo], P[hi], d, k_rep)
+        np.add.at(force, lo, f)
+        np.add.at(force, hi, -f)
     return force
 
 
 def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
                      k_att: float, k_rep: float, tau: float, max_step: float = np.inf,
-                     planar: bool = False) -> np.ndarray:
+                     planar: bool = False, order=None) -> np.ndarray:
     """Batched offset law: o (n, m) for followers at P (n, m), leader at p_0 (m,).
 
     ``planar``: a horizontal formation — the z part of each move τF is replaced by the
@@ -76,10 +104,11 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
 
     ``pairs`` (M, 2): the sensed follower pairs (``neighbours.neighbour_pairs``); pairs
     farther apart than d contribute nothing, so any superset of the pairs closer than
-    d gives the same result.
+    d gives the same result. ``order`` (n,): the followers' numbers for the tie-break of
+    coincident vehicles (``follower_forces``); default the row index.
     """
     P = np.asarray(P, dtype=float)
-    force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep)
+    force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep, order=order)
     rel = P - np.asarray(p_0, dtype=float)
     move = tau * force
     if planar:

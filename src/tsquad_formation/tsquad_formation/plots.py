@@ -124,10 +124,15 @@ def plot_all(result, metrics: dict, out_dir: str | Path) -> list[Path]:
     if spacing.size:
         axs[1].plot(t, spacing[:, : min(spacing.shape[1], MAX_DRAWN)] * 100, lw=0.8)
     axs[1].set_ylabel("r_ij - d, adjacent (cm)"); axs[1].set_xlabel("t (s)")
+    win = metrics.get("metrics_window_start_s", 5.0)
     for ax in axs:
-        ax.axvline(5.0, c="gray", ls=":", lw=0.8); ax.grid(alpha=0.3)
-    axs[1].text(0.01, 0.92, f"radial RMS {metrics['radial_error_rms_m']*100:.2f} cm, spacing RMS "
-                f"{metrics['spacing_error_rms_m']*100:.2f} cm (t >= 5 s)", transform=axs[1].transAxes, fontsize=8)
+        ax.axvline(win, c="gray", ls=":", lw=0.8); ax.grid(alpha=0.3)
+    if metrics.get("radial_error_rms_m") is None:
+        note = f"no samples at t >= {win:g} s: no steady-state metrics"
+    else:
+        note = (f"radial RMS {metrics['radial_error_rms_m']*100:.2f} cm, spacing RMS "
+                f"{metrics['spacing_error_rms_m']*100:.2f} cm (t >= {win:g} s)")
+    axs[1].text(0.01, 0.92, note, transform=axs[1].transAxes, fontsize=8)
     fig.tight_layout()
     files.append(out / "errors.png"); fig.savefig(files[-1], dpi=110); plt.close(fig)
     return files

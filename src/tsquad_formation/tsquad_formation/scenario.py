@@ -17,6 +17,7 @@ import numpy as np
 from tsquad_dynamics.config import ConfigError, load_fields, resolve
 from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
 
+from .formation_metrics import WINDOW_START_S
 from .offsets import FEEDFORWARD_MODES
 from .potentials import formation_spacing
 from .trajectories import SineTrajectory, WaypointTrajectory
@@ -61,7 +62,9 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     """Read and validate a scenario given as a path or a name in ``config/scenarios``.
 
     Raises ``ConfigError`` (message ``<file>: <field>: <problem>``) for a missing file,
-    unknown keys, non-finite or out-of-range values, n < 1, R ≤ 0 or d > D.
+    unknown keys, non-finite or out-of-range values, n < 1, R ≤ 0, d > D, or a flight
+    that ends before the steady-state metrics window starts (``WINDOW_START_S``, plus
+    one recording period so the window holds at least one sample).
     """
     f = load_fields(path_or_name, "scenarios")
     path = f.path
@@ -110,10 +113,23 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     else:
         starts = random_follower_starts(n, start, radius, d, seed)
     f.finish()
+    duration = traj.duration + tail
+    need = WINDOW_START_S + 1.0 / rec
+    if not duration >= need:
+        if kind == "waypoints":
+            field_, how = "leader.dwell_s", (f"leader.hover_s {hover:g} + {len(traj.waypoints)} waypoint(s) x "
+                                             f"(leader.transition_s {traj.transition_s:g} + leader.dwell_s "
+                                             f"{traj.dwell_s:g}) + tail_s {tail:g}")
+        else:
+            field_, how = "leader.sine.duration_s", (f"leader.hover_s {hover:g} + leader.sine.duration_s "
+                                                     f"{traj.duration - hover:g} + tail_s {tail:g}")
+        raise f.error(field_, f"the flight lasts {duration:g} s ({how}) but the metrics window starts at "
+                      f"t = {WINDOW_START_S:g} s: it must last at least {need:g} s (window start + one "
+                      f"record period); lengthen the trajectory or tail_s")
     return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
                     k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
-                    follower_starts=starts, trajectory=traj, duration=traj.duration + tail, seed=seed)
+                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed)
 
 
 def _flat3(f, name: str) -> bool:
@@ -130,12 +146,16 @@ def random_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, 
                            min_sep: float | None = None) -> np.ndarray:
     """Seeded random start positions (n, 3) in the leader's horizontal plane.
 
-    Uniform over the annulus 0.5R ≤ ρ ≤ 1.5R around ``centre`` (3,); no two closer than
-    ``min_sep`` (default ``safe_start_separation``), none closer than that to the leader.
-    Deterministic for a given seed.
+    Uniform over the annulus max(0.5R, min_sep) ≤ ρ ≤ 1.5R around ``centre`` (3,), so no
+    start is closer than ``min_sep`` (default ``safe_start_separation``) to the leader,
+    and no two closer than ``min_sep`` to each other. Deterministic for a given seed.
+    Raises ``ValueError`` if they do not fit.
     """
     centre = np.asarray(centre, dtype=float)
     sep = safe_start_separation(radius, d) if min_sep is None else float(min_sep)
+    rho2_lo = max(0.25, (sep / radius) ** 2)
+    if rho2_lo >= 2.25:
+        raise ValueError(f"min_sep = {sep:.3g} m leaves no room in the annulus out to 1.5R = {1.5 * radius:.3g} m")
     rng = np.random.default_rng(seed)
     cell = sep if sep > 0 else radius
     grid: dict[tuple[int, int], list[int]] = {}
@@ -146,7 +166,7 @@ def random_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, 
         tries += 1
         if tries > 200 * n + 10_000:
             raise ValueError(f"cannot place {n} followers {sep:.3g} m apart around the leader")
-        rho = radius * math.sqrt(rng.uniform(0.25, 2.25))
+        rho = radius * math.sqrt(rng.uniform(rho2_lo, 2.25))
         ang = rng.uniform(0.0, 2.0 * math.pi)
         p = centre + np.array([rho * math.cos(ang), rho * math.sin(ang), 0.0])
         ci, cj = int(math.floor(p[0] / cell)), int(math.floor(p[1] / cell))
@@ -187,7 +207,7 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
         return sc
     d = formation_spacing(n, R)
     ratio = sc.sensing_range / sc.spacing if sc.spacing > 0 else 1.2
-    D = max(sc.sensing_range if R == sc.radius and n == sc.n else 0.0, ratio * d, 1e-6)
+    D = max(ratio * d, 1e-6)
     starts = sc.follower_starts if n == sc.n else random_follower_starts(n, sc.leader_start, R, d, sc.seed)
     if n == sc.n and R != sc.radius:
         # scale the file's start offsets with the radius so the geometry is the same
