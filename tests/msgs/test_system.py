@@ -157,3 +157,19 @@ def test_echo_format_matches_ros2():
     text = message_to_yaml(m)
     assert text.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: odom\npose:\n  position:\n    x: 1.5\n")
     assert "  orientation:\n    x: 0.0\n    y: 0.0\n    z: 0.0\n    w: 1.0\n" in text
+
+
+def test_auto_falls_back_when_rclpy_is_on_the_path_but_broken(tmp_path):
+    """rclpy found by find_spec but its C extension cannot load (PYTHONPATH set, setup.bash not sourced)."""
+    (tmp_path / "rclpy").mkdir()
+    (tmp_path / "rclpy" / "__init__.py").write_text(
+        "raise ImportError('librcl_action.so: cannot open shared object file: No such file or directory')\n")
+    path = str(tmp_path) + os.pathsep + os.environ.get("PYTHONPATH", "")
+    r = run_py("""
+        from tsquad_msgs_py import runtime as rt
+        rt.init([]); print(rt.get_runtime_name()); rt.shutdown()""", {"TSQUAD_RUNTIME": "auto", "PYTHONPATH": path})
+    assert r.stdout.split() == ["standalone"], r.stderr
+    assert "cannot be imported" in r.stderr and "librcl_action.so" in r.stderr
+    r = run_py("from tsquad_msgs_py import runtime as rt; rt.init([], runtime='rclpy')",
+               {"TSQUAD_RUNTIME": "rclpy", "PYTHONPATH": path})
+    assert r.returncode != 0 and "rclpy is not importable: ImportError: librcl_action.so" in r.stderr

@@ -38,6 +38,23 @@ def _argv_runtime(argv) -> str | None:
     return None
 
 
+_IMPORT_ERROR: list = []   # cached result of the one real import attempt: [] = not tried, [None] = fine
+
+
+def _rclpy_import_error() -> str | None:
+    """Why ``import rclpy`` fails though rclpy is on sys.path (None if it imports).
+
+    ``find_spec`` only sees the package; its C extension also needs the ROS 2 libraries
+    (LD_LIBRARY_PATH from setup.bash), e.g. with only PYTHONPATH pointing into an install."""
+    if not _IMPORT_ERROR:
+        try:
+            importlib.import_module("rclpy")
+            _IMPORT_ERROR.append(None)
+        except ImportError as exc:
+            _IMPORT_ERROR.append(f"{type(exc).__name__}: {exc}".splitlines()[0])
+    return _IMPORT_ERROR[0]
+
+
 def requested(explicit: str | None = None, argv=None) -> str:
     choice = explicit or _argv_runtime(argv) or os.environ.get(ENV_VAR) or "auto"
     choice = choice.strip().lower()
@@ -51,9 +68,21 @@ def resolve(explicit: str | None = None, argv=None) -> str:
     """The concrete runtime name, ``rclpy`` or ``standalone``."""
     choice = requested(explicit, argv)
     if choice == "auto":
-        return "rclpy" if rclpy_available() else "standalone"
+        if not rclpy_available():
+            return "standalone"
+        err = _rclpy_import_error()
+        if err is not None:
+            if not _IMPORT_ERROR[1:]:   # warn once per process
+                _IMPORT_ERROR.append("warned")
+                print(f"tsquad: rclpy is on the path but cannot be imported ({err}); using the standalone "
+                      f"runtime (source the ROS 2 setup.bash, or set {ENV_VAR}=standalone)", file=sys.stderr)
+            return "standalone"
+        return "rclpy"
     if choice == "rclpy" and not rclpy_available():
         raise RuntimeError("runtime 'rclpy' requested but rclpy is not importable "
+                           "(source a ROS 2 Jazzy setup.bash, or use TSQUAD_RUNTIME=standalone)")
+    if choice == "rclpy" and _rclpy_import_error() is not None:
+        raise RuntimeError(f"runtime 'rclpy' requested but rclpy is not importable: {_rclpy_import_error()} "
                            "(source a ROS 2 Jazzy setup.bash, or use TSQUAD_RUNTIME=standalone)")
     return choice
 
