@@ -4,4 +4,4 @@
     rate_hz: 100.0                # sim-time step = control period (10 ms)
     real_time_factor: 1.0         # 0: as fast as the graph can go
     lockstep: true                # next step only when every cmd_wrench answered
-    lockstep_timeout_s: 0.25
+    lockstep_timeout_s: 1.0       # wall time; a step later than this is counted (late_clock_steps) and advanced

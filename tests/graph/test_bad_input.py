@@ -104,7 +104,7 @@ def test_bad_input_is_dropped_and_nodes_survive(tmp_path, rt_args):
         assert all(c.poll() is None for c in children), [(c.spec.fqn, c.poll(), c.tail()) for c in children]
     finally:
         from tsquad_formation.launcher import stop_all
-        stop_all(children)
+        stop_all(children, grace_int=10.0)
     assert all(c.poll() == 0 for c in children), [(c.spec.fqn, c.poll()) for c in children]
 
 

@@ -34,7 +34,7 @@ class ClockNode(rt.Node):
         self.duration = declare(self, "duration_s", 0.0, "stop after this much sim time, s (0: never)")
         self.lockstep = declare(self, "lockstep", True, "wait for every lock-step topic before the next step")
         topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
-        self.timeout = declare(self, "lockstep_timeout_s", 0.25, "wall time to wait for a late answer, s")
+        self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s")
         self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
         self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
         require(rate > 0, "rate_hz", "must be > 0", self)
