@@ -69,7 +69,10 @@ class GraphMonitor(rt.Node):
     # --- launcher queries -----------------------------------------------------------------------
     def wait_publishers(self, timeout: float = 0.0) -> bool:
         """True once every listened-to odom/reference topic has a matched publisher."""
-        return all(s.get_publisher_count() >= 1 for s in self.subs)
+        def count(s):
+            fn = getattr(s, "get_publisher_count", None)    # standalone runtime (matched status)
+            return fn() if fn is not None else self.count_publishers(s.topic_name)   # rclpy
+        return all(count(s) >= 1 for s in self.subs)
 
     def all_commanders_present(self) -> bool:
         """Every vehicle's cmd_wrench and the /markers topic have a publisher (DDS builtin topics)."""
