@@ -79,7 +79,15 @@ def test_bad_input_is_dropped_and_nodes_survive(tmp_path, rt_args):
             return children[i].log_path.read_text(errors="replace")
 
         assert spin_until(ex, lambda: "NaN/inf" in log(1) and "is not 'map'" in log(1) and "stale" in log(1))
-        assert "NaN/inf" in log(0) and "is not 'quad0/base_link'" in log(0)
+        # dynamics keeps only the latest command (depth 1) and the controller publishes at 100 Hz:
+        # repeat each bad command until the plant has seen (and dropped) one
+        for make, needle in ((lambda: bad, "NaN/inf"),
+                             (lambda: convert.command_to_wrench([p.m * p.g, 0, 0, 0], p.l, now(), "map"),
+                              "is not 'quad0/base_link'")):
+            def sent_and_seen(make=make, needle=needle):
+                cmd0.publish(make())
+                return needle in log(0)
+            assert spin_until(ex, sent_and_seen, timeout=10)
         assert spin_until(ex, lambda: "NaN/inf" in log(3) and "stale" in log(3))
         # odometry stops: the controller holds the level hover thrust and says so, then resumes
         os.kill(children[0].pid, signal.SIGSTOP)

@@ -35,7 +35,7 @@ def _launch(tmp, runtime):
     out = tmp / f"out_{runtime}"
     rec = tmp / f"run_{runtime}.mcap"
     code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
-                      out=str(out), real_time_factor=0.0, quiet=True)
+                      out=str(out), real_time_factor=1.0, quiet=True)
     return code, out, rec
 
 

@@ -37,7 +37,7 @@ from .pdc import PDCController, controller_config_from_fields
 
 ODOM_QOS = rt.QoSProfile(depth=5)
 REF_QOS = rt.QoSProfile(depth=5)
-CMD_QOS = rt.QoSProfile(depth=10)
+CMD_QOS = rt.QoSProfile(depth=50)
 
 
 def hold_reference(x: np.ndarray) -> np.ndarray:

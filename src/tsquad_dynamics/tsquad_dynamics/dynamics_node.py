@@ -37,8 +37,8 @@ from tsquad_dynamics.params import _KEYS as QUAD_KEYS
 from tsquad_dynamics.params import QuadParams, params_from_fields
 
 #: QoS of the published state: reliable so both reliable (recorder) and best-effort
-#: (controller) subscribers match; keep-last 10, volatile.
-STATE_QOS = rt.QoSProfile(depth=10)
+#: (controller) subscribers match; keep-last 50 (a slow recorder loses nothing), volatile.
+STATE_QOS = rt.QoSProfile(depth=50)
 #: command subscription: reliable, keep-last 1 (only the latest command matters).
 CMD_QOS = rt.QoSProfile(depth=1)
 
