@@ -62,13 +62,15 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=8.0, help="sim seconds per run")
     ap.add_argument("--quick", action="store_true", help="only 4 and 8 vehicles")
     ap.add_argument("--sizes", default=None, help="comma-separated fleet sizes (default 4,8,12,16)")
+    ap.add_argument("--compositions", default="none,vehicle,fleet,split",
+                    help="process layouts to try (tsquad launch --composition)")
     args = ap.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else ([4, 8] if args.quick else [4, 8, 12, 16])
     with tempfile.TemporaryDirectory(prefix="tsquad_bench_graph_") as d:
         tmp = Path(d)
         base = run(tmp, 4, "none", args.duration, latency=True)
         best = {}
-        for comp in ("none", "vehicle", "fleet"):
+        for comp in args.compositions.split(","):
             best[comp] = 0
             for n in sizes:
                 r = base if (comp == "none" and n == 4) else run(tmp, n, comp, args.duration)

@@ -22,8 +22,9 @@ def register(subparsers) -> None:
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
     p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
-    p.add_argument("--composition", choices=("none", "vehicle", "fleet"), default="none",
-                   help="processes: one per node (none), one per vehicle, or the whole fleet in one")
+    p.add_argument("--composition", default="none", metavar="{none,vehicle,fleet,split[:K]}",
+                   help="processes: one per node (none), one per vehicle, the whole fleet in one, or the "
+                   "vehicles spread over K processes (split, default K = CPU cores)")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 

@@ -93,8 +93,9 @@ def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
                 composition: str = "none") -> list[NodeSpec]:
     """Every node process of the fleet (without the clock).
 
-    ``composition``: ``none`` (one process per node), ``vehicle`` (one per vehicle) or
-    ``fleet`` (every vehicle node in one process); the markers node is its own process."""
+    ``composition``: ``none`` (one process per node), ``vehicle`` (one per vehicle),
+    ``fleet`` (every vehicle node in one process) or ``split[:K]`` (the vehicles spread over K
+    processes, default one per CPU core); the markers node is its own process."""
     quad, ctrl, fleet = cfg / "quadrotor.yaml", cfg / "controller.yaml", cfg / "fleet.yaml"
     nodes = cfg / "nodes"
     common = {"scenario": scenario_arg}
@@ -120,7 +121,15 @@ def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
                           dict(common)))
     if not composition or composition == "none":
         return specs
-    groups = ([[k] for k in range(sc.n_vehicles)] if composition == "vehicle" else [list(range(sc.n_vehicles))])
+    if composition == "vehicle":
+        groups = [[k] for k in range(sc.n_vehicles)]
+    elif composition == "fleet":
+        groups = [list(range(sc.n_vehicles))]
+    elif composition.startswith("split"):          # split[:K]: K processes (default: one per core)
+        k = int(composition.split(":")[1]) if ":" in composition else (os.cpu_count() or 2)
+        groups = [list(map(int, g)) for g in np.array_split(np.arange(sc.n_vehicles), max(1, k)) if len(g)]
+    else:
+        raise ValueError(f"composition must be none, vehicle, fleet or split[:K], got {composition!r}")
     out = [specs[-1]]
     files = [quad, ctrl, fleet] + [nodes / f"{n}.yaml" for n in ("dynamics", "controller", "leader", "formation")]
     for g in groups:
