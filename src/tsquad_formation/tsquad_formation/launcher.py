@@ -239,7 +239,11 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
                node_params: dict | None = None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc)."""
     from tsquad_msgs_py import select as rt_select
-    name = rt_select.resolve(None if runtime == "auto" else runtime)
+    try:
+        name = rt_select.resolve(None if runtime == "auto" else runtime)
+    except (RuntimeError, ValueError) as exc:
+        print(f"tsquad launch: {exc}", file=sys.stderr)
+        return 2
     os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first imported
     from tsquad_dynamics.config import ConfigError, config_dir
 
