@@ -145,3 +145,35 @@ def test_a_failing_node_gives_exit_code_1(tmp_path):
     assert p.wait(timeout=30) == 1
     assert "/quad2/formation died" in err
     assert not [n for n, pid in pids.items() if _alive(pid)]
+
+
+@pytest.mark.timeout(120)
+def test_sigkilled_launcher_leaves_no_orphans_and_a_readable_recording(tmp_path):
+    """Even SIGKILL of the launcher: children get SIGTERM (parent-death signal) and the MCAP
+    written so far is readable by a streaming reader (chunks are flushed as it goes)."""
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    out, rec = tmp_path / "out", tmp_path / "k.mcap"
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+                          "60", "--runtime", "standalone", "--out", str(out), "--record", str(rec)],
+                         stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:
+        if "starting the clock" in line:
+            break
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and (not rec.exists() or rec.stat().st_size < 50_000):
+        p.stderr.readline()
+    p.kill()
+    p.wait(timeout=10)
+    pids = json.loads((out / "logs" / "pids.json").read_text())
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline and [n for n, pid in pids.items() if _alive(pid)]:
+        time.sleep(0.1)   # polling for the children's exit (there is no event for another process's death)
+    assert not [n for n, pid in pids.items() if _alive(pid)]
+    n = 0
+    try:
+        for r in StreamReader(open(rec, "rb")).records:
+            n += isinstance(r, Message)
+    except Exception:   # the summary section is missing: the stream ends early
+        pass
+    assert n > 500
