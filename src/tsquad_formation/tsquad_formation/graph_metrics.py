@@ -163,15 +163,21 @@ def _jsonable(d: dict) -> dict:
 
 
 def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: dict) -> dict:
-    """metrics.json (formation metrics of the graph's flight + agreement + ``extra``), CSV, plots."""
+    """What ``tsquad formation`` writes (its metrics keys, ``plots.plot_all``, ``trajectories.csv``,
+    ``metrics.json`` via ``write_json``) for the graph's flight, plus ``agreement`` with the offline
+    graph simulation, ``extra`` (timing, CPU, warnings) and ``graph_formation.png``."""
     from .formation_metrics import formation_metrics
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    sc = graph.scenario
     # formation_metrics' steady-state window starts at 5 s; a shorter run uses its second half
     # (formation_metrics raises on an empty window)
     win = min(5.0, 0.5 * float(graph.t[-1])) if graph.t.size else 0.0
-    m = formation_metrics(graph, window_start=win)
+    m = {"case": sc.name, "scenario": sc.name, "ops": graph.ops, "scenario_file": sc.path,
+         **formation_metrics(graph, window_start=win)}
+    m["sensing_range_m"] = sc.sensing_range
+    m["k_att"], m["k_rep"], m["tau"] = sc.k_att, sc.k_rep, sc.tau
     m["metrics_window_start_s"] = win
     m["real_time_factor"] = extra.pop("real_time_factor", m.get("real_time_factor"))
     m.update(agreement(graph, offline))
@@ -179,14 +185,26 @@ def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: di
                               if k in ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m",
                                        "leader_tracking_rms_m", "settle_time_s")}
     m.update(extra)
-    m = _jsonable(m)
-    (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
-    N = graph.pos.shape[1]
-    cols = ["t_s"] + [f"q{v}_{a}" for v in range(N) for a in ("x", "y", "z")]
-    data = np.column_stack([graph.t, graph.pos.reshape(len(graph.t), -1)])
-    np.savetxt(out_dir / "trajectories.csv", data, delimiter=",", header=",".join(cols), comments="", fmt="%.6f")
+    try:   # the offline simulator's own plots and CSV, so both commands write the same files
+        from .experiment import write_csv
+        from .plots import plot_all
+        m["plots"] = [p.name for p in plot_all(graph, m, out_dir)]
+        write_csv(graph, out_dir / "trajectories.csv")
+    except Exception as exc:  # noqa: BLE001 - a plotting problem must not lose the flight's metrics
+        m["plots_error"] = f"{type(exc).__name__}: {exc}"
+        N = graph.pos.shape[1]
+        cols = ["t_s"] + [f"q{v}_{a}" for v in range(N) for a in ("x", "y", "z")]
+        data = np.column_stack([graph.t, graph.pos.reshape(len(graph.t), -1)])
+        np.savetxt(out_dir / "trajectories.csv", data, delimiter=",", header=",".join(cols), comments="",
+                   fmt="%.6f")
     plot(out_dir, graph, offline)
-    return m
+    m.setdefault("plots", []).append("graph_formation.png")
+    try:
+        from tsquad_controller.results import write_json
+        write_json(out_dir / "metrics.json", m)
+    except ImportError:
+        (out_dir / "metrics.json").write_text(json.dumps(_jsonable(m), indent=2) + "\n")
+    return _jsonable(m)
 
 
 def plot(out_dir: Path, graph: SimResult, offline: SimResult) -> None:
