@@ -6,7 +6,8 @@ collect the top-level modules imported (module level and inside functions), drop
 standard library and the package itself, map each to its ROS/rosdep key (``numpy`` ->
 ``python3-numpy``, ``tsquad_msgs_py`` -> ``tsquad_msgs_py``, ...) and require an
 ``<exec_depend>``/``<depend>`` for it. An import inside ``try: ... except ImportError``
-is optional and only reported. An import line carrying ``# dep-check: ignore`` (with a
+is optional and only reported, as is a module of the package's setup.py ``extras_require``
+(a pip-only optional feature). An import line carrying ``# dep-check: ignore`` (with a
 reason) is skipped — used where declaring the dependency would make a cycle.
 Exit code 1 and one line per missing key when something is undeclared.
 """
@@ -68,6 +69,26 @@ def imports(py: Path):
             yield n.split(".")[0], node.lineno in optional, node.lineno
 
 
+def extras(setup_py: Path) -> set[str]:
+    """Top-level modules of setup.py's ``extras_require`` (pip-only optional features)."""
+    import re
+    try:
+        tree = ast.parse(setup_py.read_text())
+    except (OSError, SyntaxError):
+        return set()
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == "extras_require":
+            try:
+                reqs = ast.literal_eval(node.value)
+            except ValueError:
+                continue
+            for lst in reqs.values():
+                for r in lst:
+                    out.add(re.split(r"[<>=!~\[; ]", r, maxsplit=1)[0].replace("-", "_").lower())
+    return out
+
+
 def main(root: str = ".") -> int:
     root = Path(root)
     stdlib = set(sys.stdlib_module_names)
@@ -75,6 +96,7 @@ def main(root: str = ".") -> int:
     for pkg_xml in sorted(root.glob("src/*/package.xml")):
         pkg = pkg_xml.parent.name
         have = declared(pkg_xml)
+        optional_extras = extras(pkg_xml.parent / "setup.py")
         missing: dict[str, str] = {}
         for py in sorted((pkg_xml.parent / pkg).rglob("*.py")):
             for mod, optional, line in imports(py):
@@ -83,7 +105,7 @@ def main(root: str = ".") -> int:
                 key = KEYS.get(mod, mod if mod.startswith("tsquad") else f"python3-{mod.replace('_', '-')}")
                 if key not in have:
                     where = f"{py.relative_to(root)}:{line}"
-                    if optional:
+                    if optional or mod.lower() in optional_extras:
                         print(f"note: {pkg}: optional import {mod!r} ({where}) -> {key} not declared")
                     else:
                         missing.setdefault(key, where)
