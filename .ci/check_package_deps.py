@@ -97,6 +97,7 @@ def main(root: str = ".") -> int:
         pkg = pkg_xml.parent.name
         have = declared(pkg_xml)
         optional_extras = extras(pkg_xml.parent / "setup.py")
+        noted: set[str] = set()
         missing: dict[str, str] = {}
         for py in sorted((pkg_xml.parent / pkg).rglob("*.py")):
             for mod, optional, line in imports(py):
@@ -106,7 +107,9 @@ def main(root: str = ".") -> int:
                 if key not in have:
                     where = f"{py.relative_to(root)}:{line}"
                     if optional or mod.lower() in optional_extras:
-                        print(f"note: {pkg}: optional import {mod!r} ({where}) -> {key} not declared")
+                        if key not in noted:
+                            noted.add(key)
+                            print(f"note: {pkg}: optional import {mod!r} ({where}) -> {key} not declared")
                     else:
                         missing.setdefault(key, where)
         for key, where in sorted(missing.items()):
