@@ -23,6 +23,9 @@ for pkg in "$ROOT"/src/*/; do
     || { mkdir -p "$TMP/ws/src/$name"; (cd "$pkg" && tar --exclude='*.egg-info' --exclude='__pycache__' -cf - .) | (cd "$TMP/ws/src/$name" && tar -xf -); }
 done
 
+# the workspace root is the repository root: config/ sits beside src/ (setup.py installs it)
+cp -r "$ROOT/config" "$TMP/ws/config"
+
 echo "== colcon build"
 (cd "$TMP/ws" && "$TMP/venv/bin/colcon" build --event-handlers console_direct- summary+ \
    > "$TMP/build.log" 2>&1) || { tail -50 "$TMP/build.log"; echo "FAIL: colcon build"; exit 1; }
@@ -58,6 +61,12 @@ for pkg in "$TMP"/ws/src/*/; do
     [ -e "$TMP/ws/install/$name/$f" ] || { echo "MISSING install/$name/$f"; fail=1; }
   done
 done
+
+# the params files, for installs without --symlink-install
+[ -f "$TMP/ws/install/tsquad_formation/share/tsquad_formation/config/quadrotor.yaml" ] \
+  || { echo "MISSING install/tsquad_formation/share/tsquad_formation/config/"; fail=1; }
+[ -f "$TMP/ws/install/tsquad_formation/share/tsquad_formation/config/scenarios/x.yaml" ] \
+  || { echo "MISSING install/tsquad_formation/share/tsquad_formation/config/scenarios/"; fail=1; }
 
 echo "== package.xml declares what the code imports"
 "$PY" "$ROOT/.ci/check_package_deps.py" "$ROOT" || fail=1

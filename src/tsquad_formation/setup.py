@@ -1,7 +1,21 @@
 """ament_python package tsquad_formation (also installable with plain pip)."""
+import os
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "tsquad_formation"
+
+# The repository's config/ (one source of truth for nodes and simulator) is installed to
+# share/tsquad_formation/config, where tsquad_dynamics.config.config_dir() finds it when the
+# workspace is installed without symlinks. Relative paths: setuptools refuses absolute ones.
+_here = os.path.dirname(os.path.abspath(__file__))
+_config = os.path.relpath(os.path.join(_here, "..", "..", "config"), _here)
+_config_files = []
+for folder in sorted({os.path.dirname(f) for f in glob(os.path.join(_config, "**", "*.yaml"), recursive=True)}):
+    sub = os.path.relpath(folder, _config)
+    dest = os.path.normpath(os.path.join("share", package_name, "config", sub))
+    _config_files.append((dest, sorted(glob(os.path.join(folder, "*.yaml")))))
 
 setup(
     name=package_name,
@@ -10,6 +24,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        *_config_files,
     ],
     install_requires=["setuptools"],
     zip_safe=True,

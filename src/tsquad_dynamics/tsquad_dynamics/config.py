@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -42,7 +43,8 @@ def config_dir() -> Path:
 
     Order: ``$TSQUAD_CONFIG_DIR``; the ``config/`` folder of the source tree
     this package was imported from (editable and symlink installs); ``config/``
-    in the current directory or one of its parents.
+    in the current directory or one of its parents; ``share/tsquad_formation/config``
+    of an installed workspace (``$AMENT_PREFIX_PATH``, then this Python's prefix).
     """
     env = os.environ.get("TSQUAD_CONFIG_DIR")
     if env:
@@ -53,6 +55,11 @@ def config_dir() -> Path:
             candidate = folder / "config"
             if (candidate / "quadrotor.yaml").is_file():
                 return candidate
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    for prefix in (*prefixes, sys.prefix):
+        candidate = Path(prefix) / "share" / "tsquad_formation" / "config"
+        if (candidate / "quadrotor.yaml").is_file():
+            return candidate
     raise ConfigError(None, None, "cannot find the config/ directory; set TSQUAD_CONFIG_DIR")
 
 
