@@ -30,11 +30,13 @@ stamp="$VENV/.tsquad-installed"
 want="$(cat "$TSQUAD_ROOT"/requirements*.txt "$TSQUAD_ROOT"/src/*/setup.py "$TSQUAD_ROOT"/src/*/package.xml | cksum)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "tsquad: installing requirements into $VENV (first run takes a minute)" >&2
-  "$VENV/bin/python" -m pip install -q --upgrade pip >&2
-  "$VENV/bin/python" -m pip install -q -r "$TSQUAD_ROOT/requirements-dev.txt" >&2
-  "$VENV/bin/python" -m pip install -q --no-deps \
-    -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
-    -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation" >&2
+  pipq() {  # pip, quiet; drops the machine-wide find-links notices ("WARNING: Location ...")
+    "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location 'file:" || true; } >&2
+  }
+  pipq --upgrade pip
+  pipq -r "$TSQUAD_ROOT/requirements-dev.txt"
+  pipq --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
+    -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation"
   echo "$want" > "$stamp"
 fi
 export PATH="$VENV/bin:$PATH"
