@@ -4,5 +4,6 @@
     plant: nonlinear              # nonlinear (eq. 3.2 + rotor saturation) or ts (eq. 3.13)
     ops: original                 # operating points of the ts plant
     physics_rate_hz: 500.0        # RK4 step 2 ms: 5 sub-steps per odom tick, command held (ZOH)
-    odom_rate_hz: 100.0           # odom + pose rate = control rate (controller runs on each odom)
+    odom_rate_hz: 100.0           # odom rate = control rate (controller runs on each odom)
     wait_for_command: true        # frozen at the initial state until the first command
+    pose_rate_hz: 50.0            # pose (PoseStamped) on every other tick, the one before each formation tick

@@ -168,12 +168,14 @@ def test_leader_node_publishes_the_scenario_reference(rt_args):
 def test_formation_node_applies_the_offset_law(rt_args):
     rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "index:=1", "-p", "rate_hz:=50.0")
     from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
     from tsquad_formation.formation_node import FormationNode, follower_reference
     from tsquad_formation.scenario import leader_reference
     node = FormationNode()
     probe = rt.Node("probe")
-    pubs = {k: probe.create_publisher(Odometry, f"/quad{k}/odom", 10) for k in range(4)}
+    # the leader's odometry (feed-forward), the followers' pose (position and yaw)
+    pubs = {k: probe.create_publisher(Odometry if k == 0 else PoseStamped, f"/quad{k}/odom" if k == 0
+                                      else f"/quad{k}/pose", 10) for k in range(4)}
     lref_pub = probe.create_publisher(MultiDOFJointTrajectory, "/quad0/reference", 10)
     got = []
     probe.create_subscription(MultiDOFJointTrajectory, "/quad1/reference", lambda m: got.append(m), 50)
@@ -190,7 +192,8 @@ def test_formation_node_applies_the_offset_law(rt_args):
     now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
     t = now()
     for k, p in pubs.items():
-        p.publish(convert.state_to_odometry(states[k], t, "map", f"quad{k}/base_link"))
+        p.publish(convert.state_to_odometry(states[k], t, "map", f"quad{k}/base_link") if k == 0
+                  else convert.state_to_pose_stamped(states[k], t, "map"))
     lref_pub.publish(convert.reference_to_trajectory(lr, t, "map"))
     assert spin_until(ex, lambda: any(convert.ns_from_stamp(m.header.stamp) > t for m in got))
     r = convert.trajectory_to_reference(got[-1])

@@ -3,7 +3,11 @@
 Integrates the plant at ``physics_rate_hz`` (RK4, ``physics_rate_hz / odom_rate_hz``
 sub-steps per tick) with the latest command held (ZOH), and publishes the state at
 ``odom_rate_hz`` as ``odom`` (nav_msgs/Odometry: pose in ``world_frame``, twist in the
-body frame ``<ns>/base_link``, REP-105) and ``pose`` (geometry_msgs/PoseStamped).
+body frame ``<ns>/base_link``, REP-105), and ``pose`` (geometry_msgs/PoseStamped) at
+``pose_rate_hz`` (a whole divisor of the odom rate; 50 Hz: every other tick), on the
+tick *just before* each multiple of the pose period (stamps 10, 30, 50 … ms at 50 Hz),
+so a formation node ticking at t = k·20 ms finds the fleet's positions of t − 10 ms —
+what it read from the 100 Hz odometry before, at half the messages.
 
 Time: with ``use_sim_time`` the node ticks on ``/clock`` (every multiple of the odom
 period, starting at t = 0, so a lock-step clock owner makes the run deterministic);
@@ -13,7 +17,7 @@ process does not fall while the controllers come up.
 
 Topics (relative, so ``-r __ns:=/quadK`` places them):
   sub ``cmd_wrench`` geometry_msgs/WrenchStamped (u1 = force.z [N], torque = l·(u2,u3,u4) [N m])
-  pub ``odom`` nav_msgs/Odometry, ``pose`` geometry_msgs/PoseStamped
+  pub ``odom`` nav_msgs/Odometry (odom_rate_hz), ``pose`` geometry_msgs/PoseStamped (pose_rate_hz)
 """
 from __future__ import annotations
 
@@ -170,6 +174,8 @@ class DynamicsNode(rt.Node):
         ops = declare(self, "ops", "original", "operating-point set of the ts plant")
         self.physics_rate = declare(self, "physics_rate_hz", 500.0, "RK4 integration rate, Hz")
         self.odom_rate = declare(self, "odom_rate_hz", 100.0, "odom/pose publication (tick) rate, Hz")
+        pose_rate = declare(self, "pose_rate_hz", 50.0, "pose publication rate, Hz (a whole divisor of "
+                            "odom_rate_hz; published on the tick before each multiple of its period)")
         init_pos = declare(self, "initial_position", [0.0, 0.0, 0.0], "initial position (x, y, z), m, world frame")
         init_yaw = declare(self, "initial_yaw", 0.0, "initial yaw, rad")
         self.world_frame = declare(self, "world_frame", "map", "frame_id of odom/pose (world-fixed ENU)")
@@ -183,6 +189,11 @@ class DynamicsNode(rt.Node):
         ratio = self.physics_rate / self.odom_rate
         require(abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1, "physics_rate_hz",
                 f"must be a whole multiple of odom_rate_hz ({self.odom_rate}), got {self.physics_rate}", self)
+        pr = self.odom_rate / pose_rate if pose_rate > 0 and math.isfinite(pose_rate) else 0.0
+        require(pr >= 1 and abs(pr - round(pr)) < 1e-9, "pose_rate_hz",
+                f"must divide odom_rate_hz ({self.odom_rate}) a whole number of times, got {pose_rate}", self)
+        self.pose_every = int(round(pr))
+        self._ticks = 0
         require(len(init_pos) == 3 and all(math.isfinite(v) for v in init_pos), "initial_position",
                 "needs 3 finite numbers", self)
         require(math.isfinite(init_yaw), "initial_yaw", "must be finite", self)
@@ -258,14 +269,20 @@ class DynamicsNode(rt.Node):
             self.last_t += int(n) * step_ns
         self.next_tick = self.last_t + self.tick_ns
         stamp = self.last_t
+        # pose on the tick before each multiple of the pose period (sim time: by stamp; wall clock: by count)
+        k = stamp // self.tick_ns if self.sim_time else self._ticks
+        self._ticks += 1
+        if (k + 1) % self.pose_every == 0:
+            # before the odometry: the formation nodes read it at the next step, the odometry
+            # answer (cmd_wrench) is what lets the clock advance to that step
+            convert.state_to_pose_stamped(self.x, stamp, self.world_frame, msg=self._pose)
+            self.pose_pub.publish(self._pose)
         convert.state_to_odometry(self.x, stamp, self.world_frame, self.body_frame, msg=self._odom)
-        convert.state_to_pose_stamped(self.x, stamp, self.world_frame, msg=self._pose)
         self._pub_wall[stamp] = time.monotonic_ns()
         if len(self._pub_wall) > 64:
             for k in sorted(self._pub_wall)[:-32]:
                 del self._pub_wall[k]
         self.odom_pub.publish(self._odom)
-        self.pose_pub.publish(self._pose)
 
     def on_shutdown(self) -> None:
         if self.latency_log and self.latencies_ms:

@@ -2,8 +2,9 @@
 
 Every ``1/rate_hz`` s: o_i = ``offsets.follower_offset`` (attraction to the circle of
 radius R around the leader, repulsion from the sensed followers closer than d, move
-clipped to ``max_setpoint_step_m``) from the latest odometry of this follower, the
-leader and the neighbours, then r_i = x_0 + o_i (``offsets.follower_references``,
+clipped to ``max_setpoint_step_m``, the scenario's formation plane, the tie-break of
+coincident followers by index) from the latest position of this follower, the leader
+and the neighbours, then r_i = x_0 + o_i (``offsets.follower_references``,
 eq. 5.3; x_0 is the leader's published reference or its state, the scenario's
 ``follower_feedforward``), published on ``reference``.
 
@@ -13,9 +14,13 @@ simulation); inputs with NaN/inf, a wrong frame or a stale stamp are dropped wit
 rate-limited warning; without fresh leader or own odometry the node publishes nothing
 (and says so), so the controller falls back to a hover hold.
 
-Subscriptions: ``<leader_namespace>/odom``, ``<leader_namespace>/reference``, own ``odom``
-and ``/quadK/odom`` of every neighbour (parameter ``neighbours``; default every other
-follower of the scenario).
+Subscriptions: ``<leader_namespace>/odom`` (the leader's full state: the feed-forward),
+``<leader_namespace>/reference``, and the ``position_topic`` (default ``pose``: the
+PoseStamped that ``dynamics_node`` publishes at ``pose_rate_hz``, 50 Hz, on the tick just
+before each formation tick) of this follower and of every neighbour (parameter
+``neighbours``; default every other follower of the scenario). The law reads only the
+followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
+messages of the 100 Hz odometry (``position_topic: odom`` restores the old inputs).
 """
 from __future__ import annotations
 
@@ -26,16 +31,18 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
+from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
 
 from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
 from tsquad_dynamics.model import POS, PSI
 
 from .leader_node import scenario_from_params
+from .neighbours import neighbours_of
 from .offsets import follower_offset, follower_references
 
 ODOM_QOS = rt.QoSProfile(depth=5)
 REF_QOS = rt.QoSProfile(depth=5)
+POSE_QOS = rt.QoSProfile(depth=5)
 
 
 class Latest:
@@ -59,15 +66,44 @@ class Latest:
 
 
 def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
-                       leader_ref: np.ndarray | None) -> np.ndarray:
-    """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator."""
+                       leader_ref: np.ndarray | None, index: int | None = None,
+                       neighbour_indices=None) -> np.ndarray:
+    """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator.
+
+    Only the position (and yaw) of ``own`` and ``neighbours`` are read; ``leader`` is the full
+    state (feed-forward). ``index`` / ``neighbour_indices`` (the followers' numbers, for the
+    tie-break of coincident followers; both or neither) and the scenario's ``planar`` go to
+    ``offsets.follower_offset`` as in ``follower_offsets``."""
     idx = POS + ([PSI] if sc.use_yaw else [])
     p_i, p_0 = own[idx], leader[idx]
-    near = [nb[idx] for nb in neighbours if np.linalg.norm(nb[POS] - own[POS]) <= sc.sensing_range]
-    nb = np.asarray(near, dtype=float).reshape(-1, len(idx))
-    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step)
+    nbs = list(neighbours)
+    P3 = np.vstack([np.asarray(own, dtype=float)[POS][None, :]]
+                   + [np.asarray(nb, dtype=float)[POS][None, :] for nb in nbs])
+    _, rows = neighbours_of(0, P3, sc.sensing_range, return_indices=True)
+    nb = np.asarray([nbs[r - 1][idx] for r in rows], dtype=float).reshape(-1, len(idx))
+    nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
+    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
+                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi)
     mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
     return follower_references(leader, off[None, :], mode, leader_ref)[0]
+
+
+def pose_to_state(msg) -> np.ndarray:
+    """PoseStamped -> a 12-state with position and attitude (rates and velocities 0)."""
+    x, y, z, phi, theta, psi = convert.pose_stamped_to_position_euler(msg)
+    s = np.zeros(12)
+    s[[6, 8, 10]] = (x, y, z)
+    s[[0, 2, 4]] = (phi, theta, psi)
+    return s
+
+
+def follower_number(ns: str, prefix: str):
+    """k of ``<prefix>k`` (None for a namespace of another form)."""
+    tail = ns.rstrip("/")
+    p = prefix.rstrip("/")
+    if tail.startswith(p) and tail[len(p):].isdigit():
+        return int(tail[len(p):])
+    return None
 
 
 class FormationNode(rt.Node):
@@ -80,12 +116,15 @@ class FormationNode(rt.Node):
         prefix = declare(self, "namespace_prefix", "/quad", "follower k lives in <prefix><k>")
         nbs = declare(self, "neighbours", [""], "namespaces of the followers this one listens to "
                       "(['']: every other follower of the scenario)")
+        pos_topic = declare(self, "position_topic", "pose", "followers' position input: pose (PoseStamped, "
+                            "dynamics' pose_rate_hz) or odom (Odometry, 100 Hz)")
         self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom/reference")
         max_age = declare(self, "max_stamp_age_s", 0.5, "inputs older than this are dropped, s (<=0: no check)")
         self.timeout_ns = int(declare(self, "odom_timeout_s", 0.2, "inputs older than this are not used, s") * 1e9)
         require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
                 f"got {self.index}", self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
+        require(pos_topic in ("pose", "odom"), "position_topic", f"must be pose or odom, got {pos_topic!r}", self)
         if nbs == [""] or not nbs:
             nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
         self.warner = Warner(self.get_logger())
@@ -96,9 +135,17 @@ class FormationNode(rt.Node):
         self.nb = {ns: Latest() for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
         self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), ODOM_QOS)
         self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, REF_QOS)
-        self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), ODOM_QOS)
-        for ns, box in self.nb.items():
-            self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), ODOM_QOS)
+        nums = [follower_number(ns, prefix) for ns in self.nb]
+        self.nb_indices = None if any(k is None for k in nums) else nums
+        if pos_topic == "pose":
+            self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), POSE_QOS)
+            for ns, box in self.nb.items():
+                self.create_subscription(PoseStamped, f"{ns}/pose", lambda m, b=box, t=f"{ns}/pose":
+                                         self._pose(m, b, t), POSE_QOS)
+        else:
+            self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), ODOM_QOS)
+            for ns, box in self.nb.items():
+                self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), ODOM_QOS)
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", REF_QOS)
         self.create_timer(1.0 / rate, self.tick)
         self.waiting = None
@@ -113,6 +160,11 @@ class FormationNode(rt.Node):
     def _odom(self, msg, box: Latest) -> None:
         x = finite_or_none(convert.odometry_to_state, msg)
         topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
+        if self.gate.check(topic, msg.header, x, self._now()) is None:
+            box.put(stamp_ns(msg.header), x)
+
+    def _pose(self, msg, box: Latest, topic: str) -> None:
+        x = finite_or_none(pose_to_state, msg)
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
 
@@ -141,9 +193,17 @@ class FormationNode(rt.Node):
         if self.waiting is not None and self.published:
             self.get_logger().info("inputs are back: publishing references again")
         self.waiting = None
-        neighbours = [v for v in (self._fresh(b, t) for b in self.nb.values()) if v is not None]
+        neighbours, nbi = [], []
+        for j, b in enumerate(self.nb.values()):
+            v = self._fresh(b, t)
+            if v is not None:
+                neighbours.append(v)
+                if self.nb_indices is not None:
+                    nbi.append(self.nb_indices[j])
         lref = self._fresh(self.leader_ref, t)
-        ref = follower_reference(self.sc, own, leader, neighbours, lref)
+        ref = follower_reference(self.sc, own, leader, neighbours, lref,
+                                 index=self.index if self.nb_indices is not None else None,
+                                 neighbour_indices=nbi if self.nb_indices is not None else None)
         self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
         self.published += 1
 

@@ -41,6 +41,7 @@ class GraphRates:
     physics_hz: float = 500.0
     leader_hz: float = 50.0
     formation_hz: float = 50.0
+    pose_hz: float = 50.0
     reference_timeout_s: float = 0.3
     formation_odom_timeout_s: float = 0.2
 
@@ -60,6 +61,7 @@ def load_rates(cfg: Path | None = None) -> GraphRates:
     lead, form = _node_params("leader", cfg), _node_params("formation", cfg)
     return GraphRates(odom_hz=float(d.get("odom_rate_hz", 100.0)), physics_hz=float(d.get("physics_rate_hz", 500.0)),
                       leader_hz=float(lead.get("rate_hz", 50.0)), formation_hz=float(form.get("rate_hz", 50.0)),
+                      pose_hz=float(d.get("pose_rate_hz", 50.0)),
                       reference_timeout_s=float(c.get("reference_timeout_s", 0.3)),
                       formation_odom_timeout_s=float(form.get("odom_timeout_s", 0.2)))
 
@@ -91,7 +93,10 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
     plants = [HeldInputPlant(ctrl.p, plant) for _ in range(N)]
     logic = [ControllerLogic(ctrl, int(rates.reference_timeout_s * 1e9)) for _ in range(N)]
     x = initial_state(sc)
-    prev = None          # states of the previous tick (what "stamped before t_k" sees)
+    prev = None          # states of the previous tick (the leader's odometry "stamped before t_k")
+    pose = None          # the followers' latest published pose (as states; only position and yaw are read)
+    pose_every = max(1, int(round(rates.odom_hz / rates.pose_hz)))
+    nb_idx = list(range(1, N))
     lref_hist: list[tuple[int, np.ndarray]] = []
     f_timeout = int(rates.formation_odom_timeout_s * 1e9)
     rec_pos, rec_vel, rec_yaw, rec_ref = (np.zeros((K + 1, N, 3)), np.zeros((K + 1, N, 3)),
@@ -104,15 +109,19 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
             logic[0].refs.put(t, r0)
             lref_hist.append((t, r0))
             del lref_hist[:-4]
-        if _fires(t, rates.formation_hz) and prev is not None:
+        if _fires(t, rates.formation_hz) and prev is not None and pose is not None:
             lr = None
             for s, r in reversed(lref_hist):
                 if s < t and t - s <= f_timeout:
                     lr = r
                     break
             for i in range(1, N):
-                nbs = [prev[j] for j in range(1, N) if j != i]
-                logic[i].refs.put(t, follower_reference(sc, prev[i], prev[0], nbs, lr))
+                nbs = [pose[j] for j in range(1, N) if j != i]
+                nbi = [j for j in nb_idx if j != i]
+                logic[i].refs.put(t, follower_reference(sc, pose[i], prev[0], nbs, lr, index=i,
+                                                        neighbour_indices=nbi))
+        if (k + 1) % pose_every == 0:     # dynamics_node publishes pose on this tick (stamp t)
+            pose = x.copy()
         rec_pos[k], rec_vel[k], rec_yaw[k] = x[:, POS], x[:, VEL], x[:, PSI]
         new = np.empty_like(x)
         for v in range(N):

@@ -4,11 +4,18 @@
 executor is woken (guard condition) or the timeout expires, then runs every
 ready callback.  Timers keep their phase (deadline += period), so a 1 kHz timer
 averages exactly 1 kHz.
+
+Hot path (a 100 Hz node spends most of its CPU here): every subscription's read
+condition is attached with its own key, ``dds_waitset_wait`` reports which ones
+triggered, and only those readers are taken from (all their samples at once); the
+lists of subscriptions and timers are rebuilt only when a node's endpoints change.
 """
 from __future__ import annotations
 
 import threading
 import time
+
+import ctypes as ct
 
 from ..future import Future
 
@@ -23,9 +30,20 @@ class SingleThreadedExecutor:
         self._nodes: list = []
         self._ws = WaitSet(self._context.participant)
         self._guard = GuardCondition(self._context.participant)
-        self._ws.attach(self._guard)
-        self._attached: dict = {}
+        self._ws_ref = self._ws._ref
+        self._ws_wait = self._ws._waitset_wait
+        self._ws_attach = self._ws._waitset_attach
+        self._ws_detach = self._ws._waitset_detach
+        rc = self._ws_attach(self._ws_ref, self._guard._ref, 1)
+        if rc < 0:
+            raise RuntimeError(f"cannot attach the guard condition to the wait set ({rc})")
+        self._attached: dict = {}      # key -> Subscription
+        self._keys: dict = {}          # id(subscription) -> key
+        self._next_key = 2             # 1 is the guard condition
         self._generation = None
+        self._subs: list = []
+        self._timers: list = []
+        self._xs = (ct.c_void_p * 1)()
         self._lock = threading.RLock()
         self._shutdown = False
         self._context.executors.append(self)
@@ -68,40 +86,61 @@ class SingleThreadedExecutor:
             for s in n.subscriptions:
                 if s._reader is not None:
                     wanted[id(s)] = s
-        for key in list(self._attached):
-            if key not in wanted:
+        for sid, key in list(self._keys.items()):
+            s = self._attached[key]
+            if sid not in wanted or wanted[sid] is not s or s._reader is None:
                 try:
-                    self._ws.detach(self._attached.pop(key)._condition)
+                    self._ws_detach(self._ws_ref, s._condition._ref)
                 except Exception:
                     pass
-        for key, s in wanted.items():
-            if key not in self._attached:
-                self._ws.attach(s._condition)
+                del self._keys[sid]
+                del self._attached[key]
+        for sid, s in wanted.items():
+            if sid not in self._keys:
+                key = self._next_key
+                self._next_key += 1
+                rc = self._ws_attach(self._ws_ref, s._condition._ref, key)
+                if rc < 0:
+                    raise RuntimeError(f"cannot attach {s.topic_name} to the wait set ({rc})")
+                self._keys[sid] = key
                 self._attached[key] = s
+        self._subs = list(self._attached.values())
+        self._timers = [t for n in self._nodes for t in n.timers]
+        self._xs = (ct.c_void_p * (len(self._attached) + 1))()
         self._generation = gen
 
     # --- spinning ----------------------------------------------------------------------------
     def spin_once(self, timeout_sec: float | None = None) -> None:
         with self._lock:
             self._refresh()
-            subs = list(self._attached.values())
-            timers = [t for n in self._nodes for t in n.timers]
+            attached = self._attached
+            timers = self._timers
+            xs = self._xs
         wait_ns = _MAX_WAIT_NS if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
         for t in timers:
             left = t.time_until_next_call()
             if left is not None and not t.clock.ros_time_is_active:
-                wait_ns = min(wait_ns, max(left, 0))
+                if left < wait_ns:
+                    wait_ns = left if left > 0 else 0
             elif left is not None and left <= 0:
                 wait_ns = 0
-        if wait_ns > 0:
-            self._ws.wait(wait_ns)
-        if self._guard.read():
-            self._guard.set(False)
-        for s in subs:
-            if s._reader is None:
+        # which conditions triggered (a zero timeout polls)
+        n = self._ws_wait(self._ws_ref, xs, len(xs), wait_ns)
+        if n < 0:
+            raise RuntimeError(f"dds_waitset_wait failed ({n})")
+        ready = [xs[i] for i in range(min(n, len(xs)))]
+        if n > len(xs):  # more triggered than the array holds (cannot happen: one slot per attachment)
+            ready = list(attached)
+        for key in ready:
+            if key == 1:
+                self._guard.set(False)
                 continue
+            s = attached.get(key)
+            if s is None or s._reader is None:
+                continue
+            cb = s.callback
             for msg in s.take():
-                s.callback(msg)
+                cb(msg)
         for t in timers:
             if t.is_ready():
                 t._advance(t.clock.now_ns())

@@ -57,6 +57,10 @@ class Subscription:
         t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
         self._reader = DataReader(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
         self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
+        self._mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        self._deserialize = msg_type.deserialize
+        from cyclonedds._clayer import ddspy_take
+        self._take = ddspy_take
 
     def get_publisher_count(self) -> int:
         return self._reader.get_subscription_matched_status().current_count
@@ -66,12 +70,19 @@ class Subscription:
         return _wait_matched(self._reader, lambda: self.get_publisher_count() >= count, timeout_sec)
 
     def take(self, n: int = 256) -> list:
-        out = []
-        for s in self._reader.take(n):
-            info = getattr(s, "sample_info", None)
-            if info is not None and info.valid_data:
-                out.append(s)
-        return out
+        """Every available sample (up to n) with valid data, deserialized (the codec's fast path).
+
+        One ``ddspy_take`` for all of them; no per-sample SampleInfo bookkeeping beyond
+        ``valid_data`` (dispose/unregister notifications carry no data)."""
+        reader = self._reader
+        if reader is None:
+            return []
+        ret = self._take(reader._ref, self._mask, n)
+        if type(ret) is int:
+            from cyclonedds.core import DDSException
+            raise DDSException(ret, f"Occurred while taking data on {self.topic_name}")
+        de = self._deserialize
+        return [de(data) for data, info in ret if info.valid_data]
 
     def destroy(self):
         self._reader = None
