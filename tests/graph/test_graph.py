@@ -30,13 +30,30 @@ def _alive(pid: int) -> bool:
         return False
 
 
+def _bound_runtime():
+    """The runtime tsquad_msgs_py.msg is bound to in this pytest process (None: not imported yet)."""
+    mod = sys.modules.get("tsquad_msgs_py.msg")
+    return getattr(mod, "RUNTIME", None)
+
+
 def _launch(tmp, runtime):
-    from tsquad_formation.launcher import run_launch
     out = tmp / f"out_{runtime}"
     rec = tmp / f"run_{runtime}.mcap"
-    code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
-                      out=str(out), real_time_factor=1.0, quiet=True)
-    return code, out, rec
+    if _bound_runtime() in (None, runtime) and os.environ.get("TSQUAD_RUNTIME") in (None, "auto", runtime):
+        from tsquad_formation.launcher import run_launch
+        code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
+                          out=str(out), real_time_factor=1.0, quiet=True)
+        return code, out, rec
+    # the messages of a process are bound to one runtime (tsquad_msgs_py.msg is imported once):
+    # the launch on the other runtime is its own process
+    r = subprocess.run([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--ops",
+                        "original", "--followers", "3", "--duration", str(DURATION), "--runtime", runtime,
+                        "--record", str(rec), "--out", str(out), "--real-time-factor", "1.0"],
+                       env=dict(os.environ, TSQUAD_RUNTIME=runtime), stdout=subprocess.DEVNULL,
+                       stderr=subprocess.PIPE, text=True)
+    if r.returncode != 0:
+        print(r.stderr[-4000:], file=sys.stderr)
+    return r.returncode, out, rec
 
 
 @pytest.fixture(scope="module")

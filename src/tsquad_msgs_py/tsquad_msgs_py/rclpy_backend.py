@@ -6,10 +6,14 @@ runs against it (``TSQUAD_TEST_RUNTIME=rclpy``) and the cross-runtime tests use 
 """
 from __future__ import annotations
 
+import os
+import threading
+
 import rclpy
 import rclpy.executors
 from rclpy.node import Node as _RclpyNode
 from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
+from rclpy.impl import rcutils_logger as _rcutils_logger
 from rclpy.parameter import Parameter
 
 from . import params as P
@@ -72,7 +76,41 @@ def _check_type(msg_type):
         raise TypeError(f"{msg_type!r} is not a ROS 2 message class (import messages from tsquad_msgs_py.msg)")
 
 
+class _Logger(_rcutils_logger.RcutilsLogger):
+    """rclpy's logger, but one call site may log at several severities.
+
+    rclpy keeps one filter context per call site and raises ``ValueError: Logger severity cannot
+    be changed between calls`` when the same line logs at another level, e.g.
+    ``getattr(logger, level)(text)`` (graph_common's rate-limited warner) or any logger wrapper;
+    the standalone runtime has no such rule. Here the contexts are kept per severity, so the
+    ``once``/``throttle_duration_sec``/``skip_first`` filters still work per call site and level."""
+
+    def __init__(self, name=""):
+        super().__init__(name)
+        self._by_severity = {}
+        self._lock = threading.Lock()
+
+    def log(self, message, severity, **kwargs):
+        sev = _rcutils_logger.LoggingSeverity(severity)
+        with self._lock:
+            self.contexts = self._by_severity.setdefault(sev, {})
+            return super().log(message, sev, **kwargs)
+
+    def get_child(self, name):
+        if not name:
+            raise ValueError("Child logger name must not be empty.")
+        return _Logger(f"{self.name}.{name}" if self.name else name)
+
+
+# the caller of a log call is the first frame outside rclpy's logging files: skip this file too
+_rcutils_logger._internal_callers.append(os.path.realpath(__file__))
+
+
 class _Node(_RclpyNode):
+    def __init__(self, node_name, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._logger = _Logger(self._logger.name)
+
     def create_publisher(self, msg_type, topic, qos_profile=10, **kw):
         _check_type(msg_type)
         pub = super().create_publisher(msg_type, topic, _qos(qos_profile), **kw)
@@ -164,7 +202,31 @@ class _ExecutorMixin:
 
 
 class SingleThreadedExecutor(_ExecutorMixin, rclpy.executors.SingleThreadedExecutor):
-    pass
+    #: wall-time bound of one spin_once's drain (so a flood cannot hold the caller's loop forever)
+    DRAIN_MAX_S = 0.5
+
+    def spin_once(self, timeout_sec=None):
+        """Wait up to ``timeout_sec``, then run every callback that is ready (the standalone
+        runtime's spin_once). rclpy's runs one callback per call: a loop that polls spin_once
+        between other work (the launcher's) falls behind a busy graph, and a reliable KEEP_LAST
+        reader then overwrites samples it has not taken (the recording lost half the odometry)."""
+        import time
+        from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
+        super().spin_once(timeout_sec)
+        deadline = time.monotonic() + self.DRAIN_MAX_S
+        while time.monotonic() < deadline and self._context.ok():
+            try:
+                handler, _entity, _node = self.wait_for_ready_callbacks(0.0, None, _never)
+            except (TimeoutException, ShutdownException, ConditionReachedException):
+                return
+            handler()
+            if handler.exception() is not None:
+                raise handler.exception()
+            handler.result()
+
+
+def _never():
+    return False
 
 
 class MultiThreadedExecutor(_ExecutorMixin, rclpy.executors.MultiThreadedExecutor):
