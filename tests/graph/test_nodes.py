@@ -204,11 +204,11 @@ def test_formation_node_applies_the_offset_law(rt_args):
 def test_markers_node_draws_vehicles_circle_and_trails(rt_args):
     rt = rt_args("-p", "scenario:=x", "-p", "rate_hz:=20.0")
     from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MarkerArray, Odometry
+    from tsquad_msgs_py.msg import MarkerArray, PoseStamped
     from tsquad_formation.markers_node import MarkersNode
     node = MarkersNode()
     probe = rt.Node("probe")
-    pub = probe.create_publisher(Odometry, "/quad0/odom", 10)
+    pub = probe.create_publisher(PoseStamped, "/quad0/pose", 10)
     got = []
     probe.create_subscription(MarkerArray, "/markers", lambda m: got.append(m), 10)
     ex = rt.SingleThreadedExecutor()
@@ -218,7 +218,7 @@ def test_markers_node_draws_vehicles_circle_and_trails(rt_args):
     x[[6, 8, 10]] = [1, 0, 2]
 
     def fed():
-        pub.publish(convert.state_to_odometry(x, probe.get_clock().now().nanoseconds, "map", "quad0/base_link"))
+        pub.publish(convert.state_to_pose_stamped(x, probe.get_clock().now().nanoseconds, "map"))
         return got and {m.ns for m in got[-1].markers} >= {"vehicles", "trails", "formation_circle"}
     assert spin_until(ex, fed)
     circle = [m for m in got[-1].markers if m.ns == "formation_circle"][0]

@@ -3,7 +3,9 @@
 At ``rate_hz``: a sphere per vehicle (leader red, followers blue), the desired formation
 circle of radius R around the leader (LINE_STRIP, 64 segments) and each vehicle's trail
 (LINE_STRIP of the last ``trail_length`` positions), all in ``world_frame``.
-Subscribes to ``/quadK/odom`` of every vehicle of the scenario.
+Subscribes to ``/quadK/pose`` (PoseStamped, ``dynamics_node``'s ``pose_rate_hz``, 50 Hz) of
+every vehicle of the scenario: a 10 Hz drawing needs positions only, at half the messages of
+the 100 Hz odometry.
 """
 from __future__ import annotations
 
@@ -14,14 +16,13 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import ColorRGBA, Marker, MarkerArray, Odometry, Point
+from tsquad_msgs_py.msg import ColorRGBA, Marker, MarkerArray, Point, PoseStamped
 
 from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
-from tsquad_dynamics.model import POS
 
 from .leader_node import scenario_from_params
 
-ODOM_QOS = rt.QoSProfile(depth=2, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
+POSE_QOS = rt.QoSProfile(depth=2, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
 MARKER_QOS = rt.QoSProfile(depth=1)
 
 
@@ -35,8 +36,8 @@ class MarkersNode(rt.Node):
         self.sc = scenario_from_params(self)
         rate = declare(self, "rate_hz", 10.0, "MarkerArray rate, Hz")
         self.trail = declare(self, "trail_length", 200, "points per trail")
-        self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected odom frame")
-        max_age = declare(self, "max_stamp_age_s", 0.5, "odometry older than this is dropped, s")
+        self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected pose frame")
+        max_age = declare(self, "max_stamp_age_s", 0.5, "poses older than this are dropped, s")
         prefix = declare(self, "namespace_prefix", "/quad", "vehicle k lives in <prefix><k>")
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
         require(self.trail >= 2, "trail_length", "must be >= 2", self)
@@ -45,15 +46,15 @@ class MarkersNode(rt.Node):
         self.latest = [None] * n
         self.trails: list[list] = [[] for _ in range(n)]
         for k in range(n):
-            self.create_subscription(Odometry, f"{prefix}{k}/odom", lambda m, k=k: self._odom(k, m), ODOM_QOS)
+            self.create_subscription(PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m), POSE_QOS)
         self.pub = self.create_publisher(MarkerArray, "/markers", MARKER_QOS)
         self.create_timer(1.0 / rate, self.tick)
         self._tick_n = 0
 
-    def _odom(self, k: int, msg) -> None:
-        x = finite_or_none(convert.odometry_to_state, msg)
-        if self.gate.check(f"quad{k}/odom", msg.header, x, self.get_clock().now().nanoseconds) is None:
-            self.latest[k] = (stamp_ns(msg.header), x[POS])
+    def _pose(self, k: int, msg) -> None:
+        x = finite_or_none(convert.pose_stamped_to_position_euler, msg)
+        if self.gate.check(f"quad{k}/pose", msg.header, x, self.get_clock().now().nanoseconds) is None:
+            self.latest[k] = (stamp_ns(msg.header), x[:3])
 
     def _marker(self, ns: str, mid: int, mtype: int, stamp) -> Marker:
         m = Marker()
