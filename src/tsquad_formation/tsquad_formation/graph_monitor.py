@@ -12,6 +12,10 @@ from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures
 RECORD_QOS = rt.QoSProfile(depth=200)
+#: on rclpy a Python callback costs several times the standalone one and the launcher falls behind
+#: ~2000 msg/s on a busy machine: a KEEP_LAST 200 reader then overwrote half the recording.
+#: KEEP_ALL keeps every sample in the reader (memory grows while behind; the writers never block)
+RECORD_QOS_RCLPY = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 
 
 class GraphMonitor(rt.Node):
@@ -25,20 +29,21 @@ class GraphMonitor(rt.Node):
         self.odom: list[dict[int, np.ndarray]] = [dict() for _ in range(n_vehicles)]
         self.refs: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n_vehicles)]
         self.subs = []
+        qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
         for k in range(n_vehicles):
             ns = f"/quad{k}"
             self.subs.append(self.create_subscription(Odometry, f"{ns}/odom",
-                                                      lambda m, k=k: self._odom(k, m), RECORD_QOS))
+                                                      lambda m, k=k: self._odom(k, m), qos))
             self.subs.append(self.create_subscription(MultiDOFJointTrajectory, f"{ns}/reference",
-                                                      lambda m, k=k: self._ref(k, m), RECORD_QOS))
+                                                      lambda m, k=k: self._ref(k, m), qos))
             if recorder is not None:
                 self.create_subscription(WrenchStamped, f"{ns}/cmd_wrench",
-                                         lambda m, t=f"{ns}/cmd_wrench": self._record(t, m), RECORD_QOS)
+                                         lambda m, t=f"{ns}/cmd_wrench": self._record(t, m), qos)
                 self.create_subscription(PoseStamped, f"{ns}/pose",
-                                         lambda m, t=f"{ns}/pose": self._record(t, m), RECORD_QOS)
+                                         lambda m, t=f"{ns}/pose": self._record(t, m), qos)
         if recorder is not None:
-            self.create_subscription(MarkerArray, "/markers", lambda m: self._record("/markers", m), RECORD_QOS)
-            self.create_subscription(Clock, "/clock", lambda m: self._record("/clock", m), RECORD_QOS)
+            self.create_subscription(MarkerArray, "/markers", lambda m: self._record("/markers", m), qos)
+            self.create_subscription(Clock, "/clock", lambda m: self._record("/clock", m), qos)
 
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
