@@ -1,8 +1,9 @@
 """Compiled closed-loop step (numba): PDC–LQR (eq. 4.5) + saturation + RK4 of eq. 3.2.
 
-The same equations as ``tsquad_dynamics.model`` and ``tsquad_controller.pdc``,
-written as one scalar loop per vehicle so that a step allocates nothing. Only
-``ClosedLoop`` calls it; ``AVAILABLE`` is False when numba is not installed.
+The same equations as ``tsquad_controller.pdc`` and ``tsquad_dynamics.model``,
+written as one scalar loop per vehicle so that a step allocates nothing; the plant
+derivative is ``tsquad_dynamics.compiled.deriv``. ``ClosedLoop`` and the fleet loop of
+``tsquad_formation`` call it; ``AVAILABLE`` is False when numba is not installed.
 """
 from __future__ import annotations
 
@@ -10,22 +11,19 @@ import math
 
 import numpy as np
 
+from tsquad_dynamics.compiled import AVAILABLE, pack_params
 from tsquad_dynamics.params import QuadParams
 
-try:  # numba is optional: without it ClosedLoop uses the numpy reference path
+if AVAILABLE:  # numba is optional: without it ClosedLoop uses the numpy reference path
     import numba
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    numba = None
-    AVAILABLE = False
+
+    from tsquad_dynamics.compiled import deriv, sincos_near
 
 
 def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
          sigmas: np.ndarray, min_cos: float, heading_frame: bool = False) -> tuple:
     """Constants of the kernel as contiguous float64 arrays."""
-    pp = np.array([plant.m, plant.l, plant.Ix, plant.Iy, plant.Iz, plant.b, plant.d,
-                   plant.Kfax, plant.Kfay, plant.Kfaz, plant.Kftx, plant.Kfty, plant.Kftz,
-                   plant.Jr, plant.omega_max, plant.g], dtype=float)
+    pp = pack_params(plant)
     centres = np.asarray(centres, dtype=float)
     # [m g, min cos, heading-frame flag, then cos ψ_i, sin ψ_i of every model's centre]
     ctrl = np.concatenate(([design.m * design.g, min_cos, 1.0 if heading_frame else 0.0],
@@ -61,42 +59,6 @@ _LOG_EPS = math.log(1e-16)
 
 if AVAILABLE:
     _jit = numba.njit(cache=True, fastmath=True, nogil=True)
-
-    @_jit
-    def _sincos_near(a, a0, s0, c0):
-        """(sin a, cos a) from those of a nearby a0 by the addition formulas.
-
-        For |a − a0| <= 0.05 the Taylor series of sin δ, cos δ are cut after the
-        δ⁹ and δ⁸ terms (remainder < 3e-20, below one ulp); farther, libm is called.
-        """
-        dl = a - a0
-        if abs(dl) > 0.05:
-            return math.sin(a), math.cos(a)
-        d2 = dl * dl
-        sd = dl * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))))
-        cd = 1.0 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))))
-        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
-
-    @_jit
-    def _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k):
-        """eq. 3.2 at state s, with the sines and cosines of φ, θ, ψ given."""
-        m, l, Ix, Iy, Iz = pp[0], pp[1], pp[2], pp[3], pp[4]
-        dphi, dth, dpsi = s[1], s[3], s[5]
-        k[0] = dphi
-        k[1] = (dth * dpsi * (Iy - Iz) / Ix - (pp[13] / Ix) * om * dth
-                - (pp[7] / Ix) * dphi * abs(dphi) + (l / Ix) * u2)
-        k[2] = dth
-        k[3] = (dphi * dpsi * (Iz - Ix) / Iy + (pp[13] / Iy) * om * dphi
-                - (pp[8] / Iy) * dth * abs(dth) + (l / Iy) * u3)
-        k[4] = dpsi
-        k[5] = dphi * dth * (Ix - Iy) / Iz - (pp[9] / Iz) * dpsi * abs(dpsi) + (l / Iz) * u4
-        T = u1 / m
-        k[6] = s[7]
-        k[7] = -(pp[10] / m) * s[7] + (cf * st * cp + sf * sp) * T + fx / m
-        k[8] = s[9]
-        k[9] = -(pp[11] / m) * s[9] + (cf * st * sp - sf * cp) * T + fy / m
-        k[10] = s[11]
-        k[11] = -(pp[12] / m) * s[11] - pp[15] + (cf * ct) * T + fz / m
 
     @_jit
     def _step(x, x_ref, dt, dist, has_dist, pp, ctrl, Kst, centres, hiv, out):
@@ -199,25 +161,25 @@ if AVAILABLE:
                 fx, fy, fz = dist[v, 0], dist[v, 1], dist[v, 2]
             else:
                 fx, fy, fz = 0.0, 0.0, 0.0
-            # --- RK4 with the input held over the step ---
-            _deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
+            # --- RK4 with the input held over the step (eq. 3.2: tsquad_dynamics.compiled.deriv) ---
+            deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
             for j in range(12):
                 s[j] = xv[j] + 0.5 * dt * k1[j]
-            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
-            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
-            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
-            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k2)
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k2)
             for j in range(12):
                 s[j] = xv[j] + 0.5 * dt * k2[j]
-            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
-            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
-            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
-            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k3)
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k3)
             for j in range(12):
                 s[j] = xv[j] + dt * k3[j]
-            sf, cf = _sincos_near(s[0], xv[0], sf0, cf0)
-            st, ct = _sincos_near(s[2], xv[2], st0, ct0)
-            sp, cp = _sincos_near(s[4], xv[4], sp0, cp0)
-            _deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
             for j in range(12):
                 out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])

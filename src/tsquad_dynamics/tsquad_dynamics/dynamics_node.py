@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import fields
 
 import numpy as np
 
@@ -32,7 +31,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.msg import Clock, Odometry, PoseStamped, WrenchStamped
 
-from tsquad_dynamics import model
+from tsquad_dynamics import compiled, model
 from tsquad_dynamics.config import Fields
 from tsquad_dynamics.graph_common import (InputGate, Warner, body_frame, declare, finite_or_none, require,
                                           run_node, stamp_ns)
@@ -47,58 +46,8 @@ STATE_QOS = rt.QoSProfile(depth=50)
 CMD_QOS = rt.QoSProfile(depth=1)
 
 
-# --- the held-input plant step ------------------------------------------------------------
-try:  # a compiled RK4 with the input held (numba); numpy reference path otherwise
-    import numba
-
-    @numba.njit(cache=True, fastmath=False, nogil=True)
-    def _held_rk4(x, ua, om, dt, n, pp, out):  # pragma: no cover - compiled
-        """n RK4 steps of eq. 3.2 with the applied input ``ua`` and residual speed ``om`` held.
-
-        Same equations, term by term, as ``tsquad_dynamics.model.derivatives``
-        (``tests/graph/test_nodes.py`` checks them against it)."""
-        m, l, Ix, Iy, Iz = pp[0], pp[1], pp[2], pp[3], pp[4]
-        Kfax, Kfay, Kfaz, Kftx, Kfty, Kftz, Jr, g = pp[7], pp[8], pp[9], pp[10], pp[11], pp[12], pp[13], pp[15]
-        u1, u2, u3, u4 = ua[0], ua[1], ua[2], ua[3]
-        T = u1 / m
-        s = x.copy()
-        k = np.empty((4, 12))
-        tmp = np.empty(12)
-        for _ in range(n):
-            for stage in range(4):
-                if stage == 0:
-                    for j in range(12):
-                        tmp[j] = s[j]
-                else:
-                    h = dt if stage == 3 else 0.5 * dt
-                    for j in range(12):
-                        tmp[j] = s[j] + h * k[stage - 1, j]
-                phi, dphi, th, dth, psi, dpsi = tmp[0], tmp[1], tmp[2], tmp[3], tmp[4], tmp[5]
-                cf, sf = math.cos(phi), math.sin(phi)
-                ct, st = math.cos(th), math.sin(th)
-                cp, sp = math.cos(psi), math.sin(psi)
-                k[stage, 0] = dphi
-                k[stage, 1] = (dth * dpsi * (Iy - Iz) / Ix - (Jr / Ix) * om * dth
-                               - (Kfax / Ix) * dphi * abs(dphi) + (l / Ix) * u2)
-                k[stage, 2] = dth
-                k[stage, 3] = (dphi * dpsi * (Iz - Ix) / Iy + (Jr / Iy) * om * dphi
-                               - (Kfay / Iy) * dth * abs(dth) + (l / Iy) * u3)
-                k[stage, 4] = dpsi
-                k[stage, 5] = dphi * dth * (Ix - Iy) / Iz - (Kfaz / Iz) * dpsi * abs(dpsi) + (l / Iz) * u4
-                k[stage, 6] = tmp[7]
-                k[stage, 7] = -(Kftx / m) * tmp[7] + (cf * st * cp + sf * sp) * T
-                k[stage, 8] = tmp[9]
-                k[stage, 9] = -(Kfty / m) * tmp[9] + (cf * st * sp - sf * cp) * T
-                k[stage, 10] = tmp[11]
-                k[stage, 11] = -(Kftz / m) * tmp[11] - g + (cf * ct) * T
-            for j in range(12):
-                s[j] = s[j] + (dt / 6.0) * (k[0, j] + 2.0 * (k[1, j] + k[2, j]) + k[3, j])
-        for j in range(12):
-            out[j] = s[j]
-
-    NUMBA = True
-except ImportError:  # pragma: no cover
-    NUMBA = False
+# --- the held-input plant step: tsquad_dynamics.compiled.held_rk4 (eq. 3.2, numba), or numpy
+NUMBA = compiled.AVAILABLE
 
 
 class HeldInputPlant:
@@ -127,7 +76,7 @@ class HeldInputPlant:
         self.backend = ("numba" if NUMBA and plant == "nonlinear" else "numpy") if backend == "auto" else backend
         if self.backend == "numba" and not (NUMBA and plant == "nonlinear"):
             raise ValueError("the numba backend needs numba and the nonlinear plant")
-        self.pp = np.array([getattr(p, f.name) for f in fields(QuadParams)], dtype=float)
+        self.pp = compiled.pack_params(p)
         self.u_applied = np.zeros(4)
         self.omega_r = 0.0
         self.set_command(model.hover_input(np.zeros(12), p))
@@ -143,7 +92,7 @@ class HeldInputPlant:
             return x.copy()
         if self.backend == "numba":
             out = np.empty(12)
-            _held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
+            compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
             return out
         if self.plant == "ts":
             fun = lambda s: self.ts.f(s[None, :], self.u_applied[None, :])[0]  # noqa: E731
