@@ -41,3 +41,13 @@ def test_bad_target_is_rejected(capsys):
     with pytest.raises(SystemExit):
         main(["step", "--target", "1,2", "--out", "/tmp/never"])
     assert "three comma-separated" in capsys.readouterr().err
+
+
+def test_bad_config_exits_2_naming_file_and_field(tmp_path, capsys):
+    from tsquad_dynamics.config import config_dir
+    bad = tmp_path / "ops.yaml"
+    bad.write_text((config_dir() / "ops" / "uniform.yaml").read_text().replace("sigma_psi:   [0.2,", "sigma_psi:   [-0.2,"))
+    assert main(["step", "--ops", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"tsquad step: {bad}: ops.sigma_psi:" in err
+    assert not (tmp_path / "out" / "metrics.json").exists()

@@ -5,8 +5,6 @@ import argparse
 import json
 import sys
 
-from tsquad_dynamics.config import ConfigError
-
 from .closed_loop import PLANTS
 
 OPS_HELP = "operating-point set: original (Tables 3.1-3.3), uniform (Tables 3.5-3.6) or a path"
@@ -32,14 +30,7 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
 
 def _run(fn):
     def wrapped(args):
-        try:
-            metrics = fn(args)
-        except ConfigError as exc:
-            print(f"tsquad {args.command}: {exc}", file=sys.stderr)
-            return 2
-        except FloatingPointError as exc:
-            print(f"tsquad {args.command}: simulation diverged: {exc}", file=sys.stderr)
-            return 3
+        metrics = fn(args)     # ConfigError / FloatingPointError: exit codes 2 / 3 from tsquad's main
         print(json.dumps({k: v for k, v in metrics.items() if not isinstance(v, (list, dict))}, indent=2))
         print(f"wrote {args.out}/metrics.json", file=sys.stderr)
         return 0

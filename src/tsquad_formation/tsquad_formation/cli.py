@@ -43,8 +43,17 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from tsquad_dynamics.config import ConfigError
+
+    # one place maps the project's expected failures to exit codes for every subcommand
     try:
         return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"tsquad {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except FloatingPointError as exc:
+        print(f"tsquad {args.command}: simulation diverged: {exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -59,15 +59,7 @@ def register(sub) -> None:
     p.add_argument("--no-formation", action="store_true", help="skip the formation cases")
 
     def run(args) -> int:
-        from tsquad_dynamics.config import ConfigError
-        try:
-            run_compare(Path(args.out), formation=not args.no_formation)
-        except ConfigError as exc:
-            print(f"tsquad compare: {exc}", file=sys.stderr)
-            return 2
-        except FloatingPointError as exc:
-            print(f"tsquad compare: simulation diverged: {exc}", file=sys.stderr)
-            return 3
+        run_compare(Path(args.out), formation=not args.no_formation)   # errors: tsquad's main
         print((Path(args.out) / "compare.md").read_text())
         return 0
 

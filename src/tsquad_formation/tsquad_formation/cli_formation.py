@@ -6,8 +6,6 @@ import json
 import math
 import sys
 
-from tsquad_dynamics.config import ConfigError
-
 
 def _formation(args: argparse.Namespace) -> int:
     from .experiment import run_formation
@@ -15,11 +13,7 @@ def _formation(args: argparse.Namespace) -> int:
     try:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           progress=not args.no_progress, plots=not args.no_plots)
-    except FloatingPointError as exc:
-        # the same exit code and wording as the single-vehicle experiments (cli_experiments)
-        print(f"tsquad formation: simulation diverged: {exc}", file=sys.stderr)
-        return 3
-    except (ConfigError, ValueError) as exc:
+    except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
