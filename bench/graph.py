@@ -31,7 +31,7 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(201 + os.getpid() % 30))
 
 
 def run(tmp: Path, vehicles: int, composition: str, duration: float, latency: bool = False) -> dict:
-    from tsquad_formation.launcher import run_launch
+    from tsquad_bringup.launcher import run_launch
     out = tmp / f"{composition}_{vehicles}"
     params = {"dynamics": {"latency_log": str(out / "latency_{ns}.txt")}} if latency else None
     out.mkdir(parents=True, exist_ok=True)

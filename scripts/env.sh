@@ -1,5 +1,5 @@
 # Sourced by ./run.sh and ./test.sh: make .venv (once) with the requirements and the
-# four tsquad packages installed editable, then put it first on PATH.
+# five tsquad packages installed editable, then put it first on PATH.
 # Needs only Python >= 3.10; on Debian/Ubuntu without the venv module it installs
 # python3-venv when run as root, or says what to install.
 set -euo pipefail
@@ -36,7 +36,8 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   pipq --upgrade pip
   pipq -r "$TSQUAD_ROOT/requirements-dev.txt"
   pipq --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
-    -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation"
+    -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation" \
+    -e "$TSQUAD_ROOT/src/tsquad_bringup"
   echo "$want" > "$stamp"
 fi
 export PATH="$VENV/bin:$PATH"

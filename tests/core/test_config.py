@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from tsquad_controller.operating_points import load_operating_points
+from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_controller.pdc import load_controller_config
-from tsquad_dynamics.config import ConfigError, config_dir
+from tsquad_msgs_py.params_file import ConfigError, config_dir
 from tsquad_dynamics.params import load_quad_params
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tsquad_controller import _kernel
+from tsquad_controller import kernel
 from tsquad_controller.closed_loop import ClosedLoop
 from tsquad_controller.experiment_config import load_experiment_config
 from tsquad_controller.experiments import step_metrics
@@ -46,7 +46,7 @@ def test_yaw_error_is_wrapped():
     assert np.isclose(e[0, 4], 6.0 - 2 * np.pi)
 
 
-@pytest.mark.skipif(not _kernel.AVAILABLE, reason="numba not installed")
+@pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
 def test_compiled_step_equals_numpy_reference(controller):
     rng = np.random.default_rng(4)
     x = rng.normal(size=(64, 12)) * np.array([0.4, 2, 0.4, 2, 2, 2, 3, 2, 3, 2, 3, 2])
@@ -105,7 +105,7 @@ def _with(controller, **changes):
     return PDCController(controller.p, controller.ops, dataclasses.replace(controller.cfg, **changes))
 
 
-@pytest.mark.skipif(not _kernel.AVAILABLE, reason="numba not installed")
+@pytest.mark.skipif(not kernel.AVAILABLE, reason="numba not installed")
 def test_compiled_heading_frame_equals_numpy(controller):
     c = _with(controller, heading_frame=True)
     rng = np.random.default_rng(5)
@@ -156,6 +156,6 @@ def test_yaw_settling_uses_the_wrapped_step(controller):
 
 
 def test_unstabilisable_weights_name_the_field(controller):
-    from tsquad_dynamics.config import ConfigError
+    from tsquad_msgs_py.params_file import ConfigError
     with pytest.raises(ConfigError, match="controller.Q_diag"):
         _with(controller, Q=np.zeros(12), source="cfg.yaml")

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from tsquad_formation.cli import main
+from tsquad_bringup.cli import main
 
 
 def test_step_command_writes_outputs(tmp_path):
@@ -44,7 +44,7 @@ def test_bad_target_is_rejected(capsys):
 
 
 def test_bad_config_exits_2_naming_file_and_field(tmp_path, capsys):
-    from tsquad_dynamics.config import config_dir
+    from tsquad_msgs_py.params_file import config_dir
     bad = tmp_path / "ops.yaml"
     bad.write_text((config_dir() / "ops" / "uniform.yaml").read_text().replace("sigma_psi:   [0.2,", "sigma_psi:   [-0.2,"))
     assert main(["step", "--ops", str(bad), "--out", str(tmp_path / "out")]) == 2

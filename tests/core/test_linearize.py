@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tsquad_controller.linearize import jacobians, local_models, operating_input
+from tsquad_dynamics.linearize import jacobians, local_models, operating_input
 from tsquad_dynamics.model import f, f_smooth
 
 

@@ -159,7 +159,7 @@ def test_divergence_raises_with_time_and_vehicle(hover_scenario, backend):
 
 def test_cli_reports_divergence_with_nonzero_exit(tmp_path, hover_scenario, monkeypatch, capsys):
     from tsquad_formation import experiment
-    from tsquad_formation.cli import main
+    from tsquad_bringup.cli import main
 
     base = hover_scenario(2.0)
     bad = dataclasses.replace(base, trajectory=_NanAfter(base.leader_start, 0.5, 2.0))
@@ -202,7 +202,7 @@ def test_metrics_json_writes_inf_as_null_like_the_other_experiments(tmp_path, ho
 
 
 def test_cli_runs_the_valid_scenario_file(tmp_path, scenario_text):
-    from tsquad_formation.cli import main
+    from tsquad_bringup.cli import main
 
     path = tmp_path / "ok.yaml"
     path.write_text(scenario_text)
@@ -236,7 +236,7 @@ def test_run_formation_writes_outputs(tmp_path):
 
 
 def test_cli_followers_and_radius(tmp_path):
-    from tsquad_formation.cli import main
+    from tsquad_bringup.cli import main
 
     assert main(["formation", "--scenario", "x", "--ops", "original", "--followers", "5", "--radius", "2.0",
                  "--out", str(tmp_path), "--no-plots", "--no-progress"]) == 0

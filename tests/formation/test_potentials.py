@@ -153,10 +153,10 @@ def test_coincident_followers_are_pushed_apart_in_opposite_directions():
 
 @pytest.mark.parametrize("planar", [False, True])
 def test_fleet_kernel_offsets_equal_batched(planar):
-    from tsquad_formation import _fleet_kernel
+    from tsquad_formation import fleet_kernel
     from tsquad_formation.neighbours import all_pairs
 
-    if not _fleet_kernel.AVAILABLE:
+    if not fleet_kernel.AVAILABLE:
         pytest.skip("numba is not installed")
     rng = np.random.default_rng(5)
     for coincident in (False, True):
@@ -169,6 +169,6 @@ def test_fleet_kernel_offsets_equal_batched(planar):
         pairs = all_pairs(n)
         force, off = np.zeros((n + 1, 4)), np.zeros((n + 1, 4))
         d = 2 * 1.5 * np.sin(np.pi / n)
-        _fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off)
+        fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off)
         batched = follower_offsets(P, p0, pairs, 1.5, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar)
         np.testing.assert_allclose(off[1:, :3], batched, atol=1e-12)

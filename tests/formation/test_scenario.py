@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tsquad_dynamics.config import ConfigError, config_dir
+from tsquad_msgs_py.params_file import ConfigError, config_dir
 from tsquad_formation.neighbours import all_pairs, neighbour_pairs
 from tsquad_formation.scenario import THESIS_CASES, leader_reference, load_scenario, random_follower_starts
 from tsquad_formation.trajectories import min_jerk

@@ -12,8 +12,8 @@ from helpers import spin_until
 
 
 def _start(tmp_path):
-    from tsquad_dynamics.config import config_dir
-    from tsquad_formation.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py.params_file import config_dir
+    from tsquad_bringup.launcher import Child, NodeSpec, child_env
     cfg = config_dir()
     fleet, nodes = cfg / "fleet.yaml", cfg / "nodes"
     specs = [
@@ -111,7 +111,7 @@ def test_bad_input_is_dropped_and_nodes_survive(tmp_path, rt_args):
         assert log(1).count("[WARN]") < 40
         assert all(c.poll() is None for c in children), [(c.spec.fqn, c.poll(), c.tail()) for c in children]
     finally:
-        from tsquad_formation.launcher import stop_all
+        from tsquad_bringup.launcher import stop_all
         stop_all(children, grace_int=10.0)
     assert all(c.poll() == 0 for c in children), [(c.spec.fqn, c.poll()) for c in children]
 
@@ -125,7 +125,7 @@ def test_bad_input_is_dropped_and_nodes_survive(tmp_path, rt_args):
 def test_malformed_parameter_exits_2_naming_it(tmp_path, module, args, needle):
     import subprocess
     import sys
-    from tsquad_formation.launcher import child_env
+    from tsquad_bringup.launcher import child_env
     r = subprocess.run([sys.executable, "-m", module, "--ros-args", *args], env=child_env("standalone"),
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr

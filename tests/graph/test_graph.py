@@ -40,13 +40,13 @@ def _launch(tmp, runtime):
     out = tmp / f"out_{runtime}"
     rec = tmp / f"run_{runtime}.mcap"
     if _bound_runtime() in (None, runtime) and os.environ.get("TSQUAD_RUNTIME") in (None, "auto", runtime):
-        from tsquad_formation.launcher import run_launch
+        from tsquad_bringup.launcher import run_launch
         code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
                           out=str(out), real_time_factor=1.0, quiet=True)
         return code, out, rec
     # the messages of a process are bound to one runtime (tsquad_msgs_py.msg is imported once):
     # the launch on the other runtime is its own process
-    r = subprocess.run([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--ops",
+    r = subprocess.run([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--ops",
                         "original", "--followers", "3", "--duration", str(DURATION), "--runtime", runtime,
                         "--record", str(rec), "--out", str(out), "--real-time-factor", "1.0"],
                        env=dict(os.environ, TSQUAD_RUNTIME=runtime), stdout=subprocess.DEVNULL,
@@ -126,7 +126,7 @@ def test_x_formation_as_processes_rclpy(tmp_path):
 @pytest.mark.timeout(120)
 def test_ctrl_c_stops_every_node_exit_130(tmp_path):
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--duration",
                           "60", "--runtime", "standalone", "--out", str(out), "--record", str(tmp_path / "k.mcap")],
                          stderr=subprocess.PIPE, text=True)
     for line in p.stderr:                        # event: the launcher says the clock started
@@ -151,7 +151,7 @@ def test_ctrl_c_stops_every_node_exit_130(tmp_path):
 def test_a_failing_node_gives_exit_code_1(tmp_path):
     """A node dying mid-flight: the launcher stops the rest and exits 1."""
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--duration",
                           "60", "--runtime", "standalone", "--out", str(out)], stderr=subprocess.PIPE, text=True)
     for line in p.stderr:
         if "starting the clock" in line:
@@ -171,7 +171,7 @@ def test_sigkilled_launcher_leaves_no_orphans_and_a_readable_recording(tmp_path)
     from mcap.records import Message
     from mcap.stream_reader import StreamReader
     out, rec = tmp_path / "out", tmp_path / "k.mcap"
-    p = subprocess.Popen([sys.executable, "-m", "tsquad_formation.cli", "launch", "--scenario", "x", "--duration",
+    p = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--duration",
                           "60", "--runtime", "standalone", "--out", str(out), "--record", str(rec)],
                          stderr=subprocess.PIPE, text=True)
     for line in p.stderr:

@@ -10,7 +10,7 @@ QUAD = ["--params-file", "config/quadrotor.yaml"]
 
 
 def _cfg(*names):
-    from tsquad_dynamics.config import config_dir
+    from tsquad_msgs_py.params_file import config_dir
     out = []
     for n in names:
         out += ["--params-file", str(config_dir() / n)]
@@ -28,7 +28,8 @@ def capture(node):
 def test_held_plant_matches_core_rk4():
     """The compiled held-input RK4 equals rk4_step + model.derivatives (the core) step for step."""
     from tsquad_dynamics import model
-    from tsquad_dynamics.dynamics_node import NUMBA, HeldInputPlant
+    from tsquad_dynamics.compiled import AVAILABLE as NUMBA
+    from tsquad_dynamics.plant import HeldInputPlant
     from tsquad_dynamics.params import load_quad_params
     p = load_quad_params()
     x = np.array([0.1, 0.3, -0.2, 0.1, 0.5, -0.2, 1.0, 0.5, 2.0, -0.3, 3.0, 0.2])
@@ -169,7 +170,8 @@ def test_formation_node_applies_the_offset_law(rt_args):
     rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "index:=1", "-p", "rate_hz:=50.0")
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
-    from tsquad_formation.formation_node import FormationNode, follower_reference
+    from tsquad_formation.formation_node import FormationNode
+    from tsquad_formation.logic import follower_reference
     from tsquad_formation.scenario import leader_reference
     node = FormationNode()
     probe = rt.Node("probe")
@@ -235,7 +237,7 @@ def test_markers_node_draws_vehicles_circle_and_trails(rt_args):
 def test_malformed_parameter_stops_the_node_naming_it(rt_args, module, args, needle):
     import importlib
     rt = rt_args(*args)
-    from tsquad_dynamics.config import ConfigError
+    from tsquad_msgs_py.params_file import ConfigError
     mod = importlib.import_module(module)
     cls = [v for k, v in vars(mod).items() if k.endswith("Node") and isinstance(v, type) and k != "Node"
            and v.__module__ == module][0]
@@ -246,11 +248,11 @@ def test_malformed_parameter_stops_the_node_naming_it(rt_args, module, args, nee
 
 def test_malformed_scenario_names_file_and_field(rt_args, tmp_path):
     bad = tmp_path / "bad.yaml"
-    from tsquad_dynamics.config import config_dir
+    from tsquad_msgs_py.params_file import config_dir
     text = (config_dir() / "scenarios" / "x.yaml").read_text().replace("radius_m: 1.5", "radius_m: -1.5")
     bad.write_text(text)
     rt_args("-p", f"scenario:={bad}")
-    from tsquad_dynamics.config import ConfigError
+    from tsquad_msgs_py.params_file import ConfigError
     from tsquad_formation.leader_node import LeaderNode
     with pytest.raises(ConfigError) as ei:
         LeaderNode()

@@ -44,7 +44,9 @@ def test_params_file_matching_and_precedence(tmp_path):
 def test_bad_params_file(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text("/**:\n  ros__parameters: [1, 2]\n")
-    with pytest.raises(params.ParameterError, match="ros__parameters"):
+    # the runtime reads params files with the project's one reader: its error names file and entry
+    from tsquad_msgs_py.params_file import ConfigError
+    with pytest.raises(ConfigError, match=r"bad\.yaml: /\*\*\.ros__parameters: must be a mapping"):
         params.load_params_file(str(f))
 
 

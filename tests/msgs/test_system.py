@@ -136,7 +136,7 @@ def test_topic_cli_list_and_echo():
                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         assert p.stdout.readline().startswith("READY")
-        cli = [sys.executable, "-m", "tsquad_msgs_py.cli_topic", "topic"]
+        cli = [sys.executable, "-m", "tsquad_bringup.cli.topic", "topic"]
         out = subprocess.run(cli + ["echo", "/quad7/chatter", "--once", "--timeout", "10"],
                              capture_output=True, text=True, timeout=30)
         assert out.returncode == 0, out.stderr

@@ -14,12 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from tsquad_dynamics.compiled import choose_backend
 from tsquad_dynamics.integrate import rk4_step
 from tsquad_dynamics.model import f as nonlinear_f
 from tsquad_dynamics.model import saturate
 from tsquad_dynamics.params import QuadParams
 
-from . import _kernel
+from . import kernel
 from .pdc import PDCController
 
 PLANTS = ("nonlinear", "ts")
@@ -46,14 +47,12 @@ class ClosedLoop:
         self.controller = controller
         self.plant = plant
         self.p = plant_params or controller.p
-        if backend == "auto":
-            backend = "numba" if (_kernel.AVAILABLE and plant == "nonlinear") else "numpy"
-        if backend == "numba" and (not _kernel.AVAILABLE or plant != "nonlinear"):
-            raise ValueError("the numba backend needs numba installed and the nonlinear plant")
-        self.backend = backend
+        self.backend = backend = choose_backend(backend, plant)
+        #: the compiled kernel's constants (``kernel.pack``), None on the numpy path
+        self.consts = None
         if backend == "numba":
             c = controller
-            self._consts = _kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
+            self.consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
                                         c.cfg.heading_frame)
 
     def plant_f(self, x: np.ndarray, u: np.ndarray, disturbance: np.ndarray | None = None) -> np.ndarray:
@@ -84,7 +83,7 @@ class ClosedLoop:
                 return new
             if out is None:
                 out = np.empty_like(x)
-            _kernel.step(x, x_ref, dt, disturbance, self._consts, out)
+            kernel.step(x, x_ref, dt, disturbance, self.consts, out)
             return out
         u = self.controller.control(x, x_ref)
         new = rk4_step(lambda s: self.plant_f(s, u, disturbance), np.asarray(x, dtype=float), dt)
@@ -92,10 +91,6 @@ class ClosedLoop:
             out[...] = new
             return out
         return new
-
-    def control(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-        """The commanded input (N, 4) at the start of a step."""
-        return self.controller.control(x, x_ref)
 
 
 def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str = "quadrotor",
@@ -107,7 +102,7 @@ def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str 
     """
     from tsquad_dynamics.params import load_quad_params
 
-    from .operating_points import load_operating_points
+    from tsquad_dynamics.operating_points import load_operating_points
     from .pdc import load_controller_config
 
     p = load_quad_params(quad)

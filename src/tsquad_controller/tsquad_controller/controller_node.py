@@ -24,82 +24,33 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
+from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.params_file import Fields
 
-from tsquad_dynamics.config import Fields
-from tsquad_dynamics.dynamics_node import declare_quad_params
-from tsquad_dynamics.graph_common import (InputGate, Warner, body_frame, declare, finite_or_none, require,
-                                          run_node, stamp_ns)
 from tsquad_dynamics.model import PSI, X, Y, Z
+from tsquad_dynamics.operating_points import load_operating_points
+from tsquad_dynamics.params import declare_quad_params
 
-from .operating_points import load_operating_points
-from .pdc import PDCController, controller_config_from_fields
+from .logic import ControllerLogic
+from .pdc import ControllerConfig, PDCController, controller_config_from_fields
 
-ODOM_QOS = rt.QoSProfile(depth=5)
-REF_QOS = rt.QoSProfile(depth=5)
-CMD_QOS = rt.QoSProfile(depth=50)
-
-
-def hold_reference(x: np.ndarray) -> np.ndarray:
-    """Hover hold at the state's position and yaw: zero velocity, level attitude."""
-    r = np.zeros(12)
-    r[[X, Y, Z, PSI]] = x[[X, Y, Z, PSI]]
-    return r
-
-
-class ReferenceMailbox:
-    """The last few (stamp, reference) pairs; pick the latest strictly before a time."""
-
-    def __init__(self, depth: int = 8):
-        self.items: list[tuple[int, np.ndarray]] = []
-        self.depth = depth
-
-    def put(self, stamp: int, ref: np.ndarray) -> None:
-        self.items.append((stamp, ref))
-        self.items.sort(key=lambda it: it[0])
-        del self.items[:-self.depth]
-
-    def before(self, t_ns: int):
-        for stamp, ref in reversed(self.items):
-            if stamp < t_ns:
-                return stamp, ref
-        return None
-
-
-class ControllerLogic:
-    """Everything the controller decides, without ROS (the offline graph simulation uses it)."""
-
-    def __init__(self, ctrl: PDCController, reference_timeout_ns: int):
-        self.ctrl = ctrl
-        self.timeout_ns = reference_timeout_ns
-        self.refs = ReferenceMailbox()
-        self.hold = None       # the hold reference while holding
-
-    def reference_for(self, x: np.ndarray, t_ns: int):
-        """(x_ref, holding: bool) for the state x at time t."""
-        got = self.refs.before(t_ns)
-        if got is not None and t_ns - got[0] <= self.timeout_ns:
-            self.hold = None
-            return got[1], False
-        if self.hold is None:
-            self.hold = hold_reference(x)
-        return self.hold, True
-
-    def command(self, x: np.ndarray, t_ns: int):
-        ref, holding = self.reference_for(x, t_ns)
-        return self.ctrl.control(x[None, :], ref[None, :])[0], holding
+ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
 
 
 def build_controller(node) -> PDCController:
+    """Declare ``quad.*``, ``controller.*`` and ``ops`` (defaults: ``QuadParams()``, ``ControllerConfig()``)
+    and build the PDC–LQR controller the offline simulator builds from the same params files."""
     p = declare_quad_params(node)
+    d = ControllerConfig()
     values = {
-        "controller.Q_diag": declare(node, "controller.Q_diag", [10.0, 0.5, 10.0, 0.5, 50.0, 1.0, 6.0, 5.0, 6.0, 5.0,
-                                                                 6.0, 5.0], "LQR Q diagonal (state order)"),
-        "controller.R_diag": declare(node, "controller.R_diag", [1.0, 2.0, 2.0, 1000.0], "LQR R diagonal (u1..u4)"),
-        "controller.min_cos_tilt": declare(node, "controller.min_cos_tilt", 0.2,
+        "controller.Q_diag": declare(node, "controller.Q_diag", [float(v) for v in d.Q], "LQR Q diagonal (state order)"),
+        "controller.R_diag": declare(node, "controller.R_diag", [float(v) for v in d.R], "LQR R diagonal (u1..u4)"),
+        "controller.min_cos_tilt": declare(node, "controller.min_cos_tilt", d.min_cos,
                                            "lower bound of cos(phi)cos(theta) in the thrust feed-forward"),
-        "controller.rate_hz": declare(node, "controller.rate_hz", 1000.0,
+        "controller.rate_hz": declare(node, "controller.rate_hz", d.rate_hz,
                                       "control rate of the offline simulator (the node runs at the odom rate)"),
+        "controller.heading_frame": declare(node, "controller.heading_frame", d.heading_frame,
+                                            "rotate horizontal errors into each local model's yaw (beyond eq. 4.5)"),
     }
     cfg = controller_config_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))
     ops = declare(node, "ops", "original", "operating-point set: original, uniform or a path (config/ops)")
@@ -109,6 +60,7 @@ def build_controller(node) -> PDCController:
 class ControllerNode(rt.Node):
     def __init__(self, node_name: str = "controller", **kw):
         super().__init__(node_name, **kw)
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
         ctrl = build_controller(self)
         self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom and reference")
         self.body_frame = body_frame(self, declare(self, "body_frame", "", "frame_id of cmd_wrench "
@@ -132,9 +84,9 @@ class ControllerNode(rt.Node):
         self.hold_episodes = 0
         self.commands = 0
         self._cmd = WrenchStamped()
-        self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", CMD_QOS)
-        self.create_subscription(Odometry, "odom", self.on_odom, ODOM_QOS)
-        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, REF_QOS)
+        self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", rt.QoSProfile(depth=CMD_DEPTH))
+        self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
+        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, rt.QoSProfile(depth=REF_DEPTH))
         self.create_timer(1.0 / wd_rate, self.watchdog)
         self.get_logger().info(f"PDC-LQR with {ctrl.ops.size} local models ({ctrl.ops.name}), "
                                f"max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")

@@ -6,18 +6,10 @@ import os
 from dataclasses import dataclass
 
 
-from tsquad_dynamics.config import load_fields
+from tsquad_dynamics.validate import ValidateConfig
+from tsquad_msgs_py.params_file import load_fields
 
 from .references import SineReference, StepReference
-
-
-@dataclass(frozen=True)
-class ValidateConfig:
-    duration_s: float
-    dt_s: float
-    prbs_bit_s: float
-    prbs_amplitude: float
-    seed: int
 
 
 @dataclass(frozen=True)

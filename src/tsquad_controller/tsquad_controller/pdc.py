@@ -6,18 +6,24 @@ thrust and the yaw error wrapped to (−π, π].
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from tsquad_dynamics.config import ConfigError, Fields, load_fields
+from tsquad_dynamics.linearize import ts_model
 from tsquad_dynamics.model import DX, DY, PSI, X, Y, hover_input, wrap_angle  # noqa: F401 (re-exported)
+from tsquad_dynamics.operating_points import OperatingPoints
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel, decision_variables, memberships
+from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 
-from .linearize import ts_model
 from .lqr import closed_loop_max_real_eig, lqr_gains
-from .operating_points import OperatingPoints
+
+#: The project's LQR weights (the thesis gives none; docs/readings.md "Q and R"), in state
+#: order (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) and input order (u1..u4). config/controller.yaml
+#: carries the same values; these are the defaults of a node started without that file.
+DEFAULT_Q_DIAG = (10.0, 0.5, 10.0, 0.5, 50.0, 1.0, 6.0, 5.0, 6.0, 5.0, 6.0, 5.0)
+DEFAULT_R_DIAG = (1.0, 2.0, 2.0, 1000.0)
 
 
 @dataclass(frozen=True)
@@ -32,8 +38,8 @@ class ControllerConfig:
     source : the file it was read from (for error messages).
     """
 
-    Q: np.ndarray
-    R: np.ndarray
+    Q: np.ndarray = field(default_factory=lambda: np.asarray(DEFAULT_Q_DIAG))
+    R: np.ndarray = field(default_factory=lambda: np.asarray(DEFAULT_R_DIAG))
     min_cos: float = 0.2
     rate_hz: float = 1000.0
     heading_frame: bool = False

@@ -1,8 +1,8 @@
 """Eq. 3.2 compiled with numba: the one scalar implementation behind every fast path.
 
-``tsquad_controller._kernel`` (the fused PDC + RK4 fleet step, which writes its RK4
+``tsquad_controller.kernel`` (the fused PDC + RK4 fleet step, which writes its RK4
 stages out around ``deriv``: measured 40 % faster than calling ``rk4_held``) and
-``dynamics_node`` (the held-input plant of the node graph, ``held_rk4``) both use
+``plant.HeldInputPlant`` (the held-input plant of the node graph, ``held_rk4``) both use
 ``deriv`` and ``sincos_near`` here, so the compiled plant is written once; tests check
 both against ``model.derivatives`` + ``integrate.rk4_step``. ``AVAILABLE`` is False without numba (callers then use the
 numpy functions).
@@ -24,6 +24,28 @@ try:
 except ImportError:  # pragma: no cover - exercised only where numba is missing
     numba = None
     AVAILABLE = False
+
+
+BACKENDS = ("auto", "numba", "numpy")
+
+
+def choose_backend(requested: str = "auto", plant: str = "nonlinear") -> str:
+    """The one backend selector: ``"numba"`` or ``"numpy"`` for a requested backend and plant.
+
+    ``auto`` takes the compiled path when numba is installed and the plant is the nonlinear
+    model (eq. 3.2, the only plant compiled); asking for ``numba`` where it cannot run raises
+    ValueError naming why. Every fast path (the held-input plant, the closed loop, the fleet
+    simulator) calls this, so they agree on which implementation runs.
+    """
+    if requested not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {requested!r}")
+    if requested == "auto":
+        return "numba" if (AVAILABLE and plant == "nonlinear") else "numpy"
+    if requested == "numba" and not AVAILABLE:
+        raise ValueError("backend 'numba' needs numba installed (pip install numba)")
+    if requested == "numba" and plant != "nonlinear":
+        raise ValueError(f"backend 'numba' runs the nonlinear plant only, not {plant!r}")
+    return requested
 
 
 def pack_params(p: QuadParams) -> np.ndarray:

@@ -29,95 +29,20 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import Clock, Odometry, PoseStamped, WrenchStamped
+from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
 
-from tsquad_dynamics import compiled, model
-from tsquad_dynamics.config import Fields
-from tsquad_dynamics.graph_common import (InputGate, Warner, body_frame, declare, finite_or_none, require,
-                                          run_node, stamp_ns)
-from tsquad_dynamics.integrate import rk4_step
-from tsquad_dynamics.params import _KEYS as QUAD_KEYS
-from tsquad_dynamics.params import QuadParams, params_from_fields
+from tsquad_dynamics.params import declare_quad_params
+from tsquad_dynamics.plant import PLANTS, HeldInputPlant
 
-#: QoS of the published state: reliable so both reliable (recorder) and best-effort
-#: (controller) subscribers match; keep-last 50 (a slow recorder loses nothing), volatile.
-STATE_QOS = rt.QoSProfile(depth=50)
-#: command subscription: reliable, keep-last 1 (only the latest command matters).
-CMD_QOS = rt.QoSProfile(depth=1)
-
-
-# --- the held-input plant step: tsquad_dynamics.compiled.held_rk4 (eq. 3.2, numba), or numpy
-NUMBA = compiled.AVAILABLE
-
-
-class HeldInputPlant:
-    """One vehicle's plant, advanced with a command held over the interval (ZOH).
-
-    ``set_command(u)`` applies the actuator saturation once (``model.saturate``);
-    ``advance(x, dt, n)`` takes ``n`` RK4 steps of ``dt``.  ``plant``: ``nonlinear``
-    (compiled when numba is present, else ``rk4_step`` + ``model.derivatives``) or
-    ``ts`` (the T-S model of the controller's operating points, numpy).
-    The offline reference simulation of the graph (``graph_metrics``) uses this class
-    too, so graph and offline integrate the same equations the same way.
-    """
-
-    def __init__(self, p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto"):
-        if plant not in ("nonlinear", "ts"):
-            raise ValueError(f"plant must be 'nonlinear' or 'ts', got {plant!r}")
-        self.p = p
-        self.plant = plant
-        self.ts = None
-        if plant == "ts":
-            # The T-S matrices come from the exact linearisation in tsquad_controller
-            # (imported lazily: tsquad_controller depends on this package).
-            from tsquad_controller.linearize import ts_model  # dep-check: ignore (tsquad_controller depends on us)
-            from tsquad_controller.operating_points import load_operating_points  # dep-check: ignore (cycle)
-            self.ts = ts_model(load_operating_points(ops), p)
-        self.backend = ("numba" if NUMBA and plant == "nonlinear" else "numpy") if backend == "auto" else backend
-        if self.backend == "numba" and not (NUMBA and plant == "nonlinear"):
-            raise ValueError("the numba backend needs numba and the nonlinear plant")
-        self.pp = compiled.pack_params(p)
-        self.u_applied = np.zeros(4)
-        self.omega_r = 0.0
-        self.set_command(model.hover_input(np.zeros(12), p))
-
-    def set_command(self, u) -> None:
-        ua, om = model.saturate(np.asarray(u, dtype=float).reshape(4), self.p)
-        self.u_applied = np.ascontiguousarray(ua, dtype=float)
-        self.omega_r = float(om)
-
-    def advance(self, x: np.ndarray, dt: float, n: int) -> np.ndarray:
-        x = np.ascontiguousarray(x, dtype=float)
-        if n <= 0:
-            return x.copy()
-        if self.backend == "numba":
-            out = np.empty(12)
-            compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
-            return out
-        if self.plant == "ts":
-            fun = lambda s: self.ts.f(s[None, :], self.u_applied[None, :])[0]  # noqa: E731
-        else:
-            fun = lambda s: model.derivatives(s, self.u_applied, self.omega_r, self.p)  # noqa: E731
-        for _ in range(int(n)):
-            x = rk4_step(fun, x, dt)
-        return x
-
-
-def declare_quad_params(node) -> QuadParams:
-    """Declare ``quad.*`` (defaults: thesis Table 3.4 + SPEC §2) and validate them.
-
-    Values normally come from ``--params-file config/quadrotor.yaml``; a bad one
-    raises ConfigError naming the parameter."""
-    defaults = QuadParams()
-    values = {}
-    for key, attr in QUAD_KEYS.items():
-        values[key] = declare(node, key, float(getattr(defaults, attr)), f"quadrotor parameter {attr} (SI)")
-    return params_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))
+#: QoS depths: the published state is reliable, keep-last 50 (a slow recorder loses nothing;
+#: reliable so both reliable and best-effort subscribers match); commands keep the last 1.
+STATE_DEPTH, CMD_DEPTH = 50, 1
 
 
 class DynamicsNode(rt.Node):
     def __init__(self, node_name: str = "dynamics", **kw):
         super().__init__(node_name, **kw)
+        from tsquad_msgs_py.msg import Clock, Odometry, PoseStamped, WrenchStamped
         self.p = declare_quad_params(self)
         plant = declare(self, "plant", "nonlinear", "plant model: nonlinear (eq. 3.2) or ts (eq. 3.13)")
         ops = declare(self, "ops", "original", "operating-point set of the ts plant")
@@ -146,7 +71,7 @@ class DynamicsNode(rt.Node):
         require(len(init_pos) == 3 and all(math.isfinite(v) for v in init_pos), "initial_position",
                 "needs 3 finite numbers", self)
         require(math.isfinite(init_yaw), "initial_yaw", "must be finite", self)
-        require(plant in ("nonlinear", "ts"), "plant", f"must be 'nonlinear' or 'ts', got {plant!r}", self)
+        require(plant in PLANTS, "plant", f"must be one of {PLANTS}, got {plant!r}", self)
         self.substeps = int(round(ratio))
         self.dt_phys = 1.0 / self.physics_rate
         self.tick_ns = int(round(1e9 / self.odom_rate))
@@ -163,9 +88,9 @@ class DynamicsNode(rt.Node):
         self._pose = PoseStamped()
         self._pub_wall: dict[int, int] = {}
         self.latencies_ms: list[float] = []
-        self.odom_pub = self.create_publisher(Odometry, "odom", STATE_QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, "pose", STATE_QOS)
-        self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command, CMD_QOS)
+        self.odom_pub = self.create_publisher(Odometry, "odom", rt.QoSProfile(depth=STATE_DEPTH))
+        self.pose_pub = self.create_publisher(PoseStamped, "pose", rt.QoSProfile(depth=STATE_DEPTH))
+        self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH))
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.next_tick = 0
         if self.sim_time:

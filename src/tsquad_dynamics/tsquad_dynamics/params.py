@@ -5,7 +5,7 @@ import math
 import os
 from dataclasses import dataclass, fields, replace
 
-from .config import Fields, load_fields
+from tsquad_msgs_py.params_file import Fields, load_fields
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class QuadParams:
 
 
 #: config key -> dataclass field
-_KEYS = {
+PARAM_KEYS = {
     "quad.mass_kg": "m", "quad.arm_length_m": "l", "quad.Ix_kgm2": "Ix", "quad.Iy_kgm2": "Iy",
     "quad.Iz_kgm2": "Iz", "quad.thrust_factor_b": "b", "quad.drag_factor_d": "d",
     "quad.Kfax": "Kfax", "quad.Kfay": "Kfay", "quad.Kfaz": "Kfaz", "quad.Kftx": "Kftx",
@@ -57,7 +57,7 @@ _MAY_BE_ZERO = {"Kfax", "Kfay", "Kfaz", "Kftx", "Kfty", "Kftz", "Jr"}
 def params_from_fields(f: Fields) -> QuadParams:
     """Validate the ``quad.*`` keys of ``f``; every key is required."""
     values = {}
-    for key, name in _KEYS.items():
+    for key, name in PARAM_KEYS.items():
         if name in _MAY_BE_ZERO:
             values[name] = f.float(key, nonnegative=True)
         else:
@@ -79,3 +79,16 @@ def load_quad_params(path: str | os.PathLike = "quadrotor") -> QuadParams:
     p = params_from_fields(f)
     f.finish()
     return p
+
+
+def declare_quad_params(node) -> QuadParams:
+    """Declare the ``quad.*`` parameters on a node (defaults: ``QuadParams()``) and validate them.
+
+    ``node`` is anything with rclpy's ``declare_parameter(name, value, descriptor)``; values
+    normally come from ``--params-file config/quadrotor.yaml``. A bad one raises ConfigError
+    naming the parameter and the node."""
+    defaults = QuadParams()
+    values = {key: node.declare_parameter(key, float(getattr(defaults, attr)),
+                                          f"quadrotor parameter {attr} (SI)").value
+              for key, attr in PARAM_KEYS.items()}
+    return params_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))

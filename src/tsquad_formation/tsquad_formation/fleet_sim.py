@@ -20,7 +20,7 @@ import numpy as np
 
 from tsquad_dynamics.model import DPSI, POS, PSI, VEL
 
-from . import _fleet_kernel
+from . import fleet_kernel
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
 from .offsets import follower_offsets, follower_references
 from .scenario import Scenario, leader_reference
@@ -60,8 +60,8 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
              backend: str = "auto") -> SimResult:
     """Fly the scenario with the operating-point set ``ops`` (``original``|``uniform``|path).
 
-    ``backend``: ``"numba"`` (compiled loop: ``_fleet_kernel``, dynamics by
-    ``tsquad_controller._kernel``), ``"numpy"`` (reference loop: ``follower_offsets`` and
+    ``backend``: ``"numba"`` (compiled loop: ``fleet_kernel``, dynamics by
+    ``tsquad_controller.kernel``), ``"numpy"`` (reference loop: ``follower_offsets`` and
     ``ClosedLoop(..., backend="numpy").step`` — numpy controller and plant, ~200× slower)
     or ``"auto"``. ``closed_loop`` is re-made with the backend's dynamics if it has the
     other one. Raises ``FloatingPointError`` if the state diverges.
@@ -70,7 +70,7 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
     if backend == "auto":
-        backend = "numba" if (_fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
+        backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
     if cl.backend != backend:
@@ -128,7 +128,6 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     ref = np.zeros((N, 12))
     buf = np.zeros((N, 12))
     dist = np.zeros((1, 3))
-    pp, ctrl, Kst, centres, hiv = cl._consts
     ff_mode = 0 if sc.feedforward == "state" else 1
     chunk = 1000 if bar is not None else n_steps
     k = 0
@@ -142,9 +141,10 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             rebuilds += 1
             need_pairs = False
         k_end = min(n_steps, k + chunk)
-        k_new = _fleet_kernel.run(x, buf, lref, k, k_end, DT, spu, rec_every, pairs, m, sc.radius, sc.spacing,
-                                  sc.k_att, sc.k_rep, sc.tau, sc.max_step, bool(sc.planar), ff_mode, anchor, float(skin), force,
-                                  off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist, pp, ctrl, Kst, centres, hiv, status)
+        law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
+               float(sc.max_step), bool(sc.planar), ff_mode)
+        k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
+                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts, status)
         if status[0] >= 0:
             _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
         if bar is not None and k_new > k:

@@ -31,61 +31,12 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
+from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
 
-from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
-from tsquad_dynamics.model import POS, PSI
+from .logic import Latest, follower_number, follower_reference
+from .scenario import declare_scenario
 
-from .leader_node import scenario_from_params
-from .neighbours import neighbours_of
-from .offsets import follower_offset, follower_references
-
-ODOM_QOS = rt.QoSProfile(depth=5)
-REF_QOS = rt.QoSProfile(depth=5)
-POSE_QOS = rt.QoSProfile(depth=5)
-
-
-class Latest:
-    """Last few (stamp, value) of one input; ``before(t)`` = latest stamped strictly before t."""
-
-    def __init__(self, depth: int = 3):
-        self.items: list[tuple[int, np.ndarray]] = []
-        self.depth = depth
-
-    def put(self, stamp: int, value: np.ndarray) -> None:
-        self.items.append((stamp, value))
-        if len(self.items) > 1 and self.items[-2][0] > stamp:
-            self.items.sort(key=lambda it: it[0])
-        del self.items[:-self.depth]
-
-    def before(self, t_ns: int):
-        for stamp, v in reversed(self.items):
-            if stamp < t_ns:
-                return stamp, v
-        return None
-
-
-def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
-                       leader_ref: np.ndarray | None, index: int | None = None,
-                       neighbour_indices=None) -> np.ndarray:
-    """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator.
-
-    Only the position (and yaw) of ``own`` and ``neighbours`` are read; ``leader`` is the full
-    state (feed-forward). ``index`` / ``neighbour_indices`` (the followers' numbers, for the
-    tie-break of coincident followers; both or neither) and the scenario's ``planar`` go to
-    ``offsets.follower_offset`` as in ``follower_offsets``."""
-    idx = POS + ([PSI] if sc.use_yaw else [])
-    p_i, p_0 = own[idx], leader[idx]
-    nbs = list(neighbours)
-    P3 = np.vstack([np.asarray(own, dtype=float)[POS][None, :]]
-                   + [np.asarray(nb, dtype=float)[POS][None, :] for nb in nbs])
-    _, rows = neighbours_of(0, P3, sc.sensing_range, return_indices=True)
-    nb = np.asarray([nbs[r - 1][idx] for r in rows], dtype=float).reshape(-1, len(idx))
-    nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
-    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
-                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi)
-    mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
-    return follower_references(leader, off[None, :], mode, leader_ref)[0]
+INPUT_DEPTH = 5
 
 
 def pose_to_state(msg) -> np.ndarray:
@@ -97,19 +48,12 @@ def pose_to_state(msg) -> np.ndarray:
     return s
 
 
-def follower_number(ns: str, prefix: str):
-    """k of ``<prefix>k`` (None for a namespace of another form)."""
-    tail = ns.rstrip("/")
-    p = prefix.rstrip("/")
-    if tail.startswith(p) and tail[len(p):].isdigit():
-        return int(tail[len(p):])
-    return None
-
-
 class FormationNode(rt.Node):
     def __init__(self, node_name: str = "formation", **kw):
         super().__init__(node_name, **kw)
-        self.sc = scenario_from_params(self)
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
+        qos = rt.QoSProfile(depth=INPUT_DEPTH)
+        self.sc = declare_scenario(self)
         self.index = declare(self, "index", 1, "this follower's number i (1..n); its namespace is /quad<i>")
         rate = declare(self, "rate_hz", 50.0, "offset-law and reference rate, Hz")
         leader_ns = declare(self, "leader_namespace", "/quad0", "namespace of the leader")
@@ -133,20 +77,20 @@ class FormationNode(rt.Node):
         self.leader_ref = Latest()
         self.own = Latest()
         self.nb = {ns: Latest() for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
-        self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), ODOM_QOS)
-        self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, REF_QOS)
+        self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)
+        self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos)
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
         if pos_topic == "pose":
-            self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), POSE_QOS)
+            self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)
             for ns, box in self.nb.items():
                 self.create_subscription(PoseStamped, f"{ns}/pose", lambda m, b=box, t=f"{ns}/pose":
-                                         self._pose(m, b, t), POSE_QOS)
+                                         self._pose(m, b, t), qos)
         else:
-            self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), ODOM_QOS)
+            self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)
             for ns, box in self.nb.items():
-                self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), ODOM_QOS)
-        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", REF_QOS)
+                self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", qos)
         self.create_timer(1.0 / rate, self.tick)
         self.waiting = None
         self.published = 0

@@ -13,28 +13,18 @@ import sys
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import MultiDOFJointTrajectory
+from tsquad_msgs_py.nodekit import declare, require, run_node
 
-from tsquad_dynamics.graph_common import declare, require, run_node
+from .scenario import declare_scenario, leader_reference
 
-from .scenario import leader_reference, load_scenario, with_overrides
-
-REF_QOS = rt.QoSProfile(depth=5)
-
-
-def scenario_from_params(node):
-    """Declare ``scenario``/``followers``/``radius_m`` and load the scenario (ConfigError names the field)."""
-    name = declare(node, "scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
-    followers = declare(node, "followers", 0, "override the scenario's follower count (0: the file's)")
-    radius = declare(node, "radius_m", 0.0, "override the formation radius R, m (0: the file's)")
-    sc = load_scenario(name)
-    return with_overrides(sc, followers or None, radius or None)
+REF_DEPTH = 5
 
 
 class LeaderNode(rt.Node):
     def __init__(self, node_name: str = "leader", **kw):
         super().__init__(node_name, **kw)
-        self.sc = scenario_from_params(self)
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory
+        self.sc = declare_scenario(self)
         rate = declare(self, "rate_hz", 50.0, "reference publication rate, Hz")
         self.world_frame = declare(self, "world_frame", "map", "frame_id of the reference")
         start = declare(self, "start_time_s", -1.0, "wall-clock mode: scenario t = 0 at this ROS time, s "
@@ -44,7 +34,7 @@ class LeaderNode(rt.Node):
         self.t0_ns = None if (self.sim_time or start < 0) else int(start * 1e9)
         if self.sim_time:
             self.t0_ns = 0
-        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", REF_QOS)
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=REF_DEPTH))
         self.create_timer(1.0 / rate, self.tick)
         self.published = 0
         self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "

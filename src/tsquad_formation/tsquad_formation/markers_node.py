@@ -15,25 +15,24 @@ import sys
 import numpy as np
 
 from tsquad_msgs_py import convert
+from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import ColorRGBA, Marker, MarkerArray, Point, PoseStamped
+from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
 
-from tsquad_dynamics.graph_common import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from .scenario import declare_scenario
 
-from .leader_node import scenario_from_params
-
-POSE_QOS = rt.QoSProfile(depth=2, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
-MARKER_QOS = rt.QoSProfile(depth=1)
+#: poses are taken best effort, depth 2 (a marker may skip a pose); one MarkerArray kept
+POSE_DEPTH, MARKER_DEPTH = 2, 1
 
 
-def _point(p) -> Point:
-    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+def _point(p):
+    return M.Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
 
 class MarkersNode(rt.Node):
     def __init__(self, node_name: str = "markers", **kw):
         super().__init__(node_name, **kw)
-        self.sc = scenario_from_params(self)
+        self.sc = declare_scenario(self)
         rate = declare(self, "rate_hz", 10.0, "MarkerArray rate, Hz")
         self.trail = declare(self, "trail_length", 200, "points per trail")
         self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected pose frame")
@@ -43,11 +42,12 @@ class MarkersNode(rt.Node):
         require(self.trail >= 2, "trail_length", "must be >= 2", self)
         self.gate = InputGate(Warner(self.get_logger()), self.world_frame, max_age)
         n = self.sc.n_vehicles
+        pose_qos = rt.QoSProfile(depth=POSE_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
         self.latest = [None] * n
         self.trails: list[list] = [[] for _ in range(n)]
         for k in range(n):
-            self.create_subscription(PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m), POSE_QOS)
-        self.pub = self.create_publisher(MarkerArray, "/markers", MARKER_QOS)
+            self.create_subscription(M.PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m), pose_qos)
+        self.pub = self.create_publisher(M.MarkerArray, "/markers", rt.QoSProfile(depth=MARKER_DEPTH))
         self.create_timer(1.0 / rate, self.tick)
         self._tick_n = 0
 
@@ -56,18 +56,18 @@ class MarkersNode(rt.Node):
         if self.gate.check(f"quad{k}/pose", msg.header, x, self.get_clock().now().nanoseconds) is None:
             self.latest[k] = (stamp_ns(msg.header), x[:3])
 
-    def _marker(self, ns: str, mid: int, mtype: int, stamp) -> Marker:
-        m = Marker()
+    def _marker(self, ns: str, mid: int, mtype: int, stamp):
+        m = M.Marker()
         m.header.frame_id = self.world_frame
         m.header.stamp = stamp
-        m.ns, m.id, m.type, m.action = ns, mid, mtype, Marker.ADD
+        m.ns, m.id, m.type, m.action = ns, mid, mtype, M.Marker.ADD
         m.pose.orientation.w = 1.0
         return m
 
     def tick(self) -> None:
         now = self.get_clock().now().nanoseconds
         stamp = convert.stamp_from_ns(now)
-        arr = MarkerArray()
+        arr = M.MarkerArray()
         markers = []
         for k, got in enumerate(self.latest):
             if got is None:
@@ -76,23 +76,23 @@ class MarkersNode(rt.Node):
             tr = self.trails[k]
             tr.append(_point(p))
             del tr[:-self.trail]
-            s = self._marker("vehicles", k, Marker.SPHERE, stamp)
+            s = self._marker("vehicles", k, M.Marker.SPHERE, stamp)
             s.pose.position = _point(p)
             s.scale.x = s.scale.y = s.scale.z = 0.3
-            s.color = ColorRGBA(r=1.0, g=0.2, b=0.2, a=1.0) if k == 0 else ColorRGBA(r=0.2, g=0.4, b=1.0, a=1.0)
+            s.color = M.ColorRGBA(r=1.0, g=0.2, b=0.2, a=1.0) if k == 0 else M.ColorRGBA(r=0.2, g=0.4, b=1.0, a=1.0)
             markers.append(s)
-            t = self._marker("trails", k, Marker.LINE_STRIP, stamp)
+            t = self._marker("trails", k, M.Marker.LINE_STRIP, stamp)
             t.scale.x = 0.03
-            t.color = ColorRGBA(r=0.6, g=0.6, b=0.6, a=0.8)
+            t.color = M.ColorRGBA(r=0.6, g=0.6, b=0.6, a=0.8)
             t.points = list(tr)
             markers.append(t)
         if self.latest[0] is not None:
-            c = self._marker("formation_circle", 0, Marker.LINE_STRIP, stamp)
+            c = self._marker("formation_circle", 0, M.Marker.LINE_STRIP, stamp)
             p0 = self.latest[0][1]
             ang = np.linspace(0.0, 2 * math.pi, 65)
             c.points = [_point(p0 + self.sc.radius * np.array([math.cos(a), math.sin(a), 0.0])) for a in ang]
             c.scale.x = 0.02
-            c.color = ColorRGBA(r=0.1, g=0.8, b=0.1, a=0.8)
+            c.color = M.ColorRGBA(r=0.1, g=0.8, b=0.1, a=0.8)
             markers.append(c)
         arr.markers = markers
         self.pub.publish(arr)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_dynamics.config import ConfigError, load_fields, resolve
+from tsquad_msgs_py.params_file import ConfigError, load_fields, resolve
 from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
 
 from .formation_metrics import WINDOW_START_S
@@ -231,6 +231,14 @@ def leader_reference(scenario: Scenario, t) -> np.ndarray:
     return r
 
 
-def scenario_path(name_or_path: str | os.PathLike) -> Path:
-    """Where ``load_scenario`` would look for ``name_or_path``."""
-    return resolve(name_or_path, "scenarios")
+def declare_scenario(node) -> Scenario:
+    """Declare ``scenario`` / ``followers`` / ``radius_m`` on a node and load the scenario.
+
+    ``node``: anything with rclpy's ``declare_parameter``. A bad file or value raises
+    ConfigError naming the file and field."""
+    def value(name, default, description):
+        return node.declare_parameter(name, default, description).value
+    name = value("scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
+    followers = value("followers", 0, "override the scenario's follower count (0: the file's)")
+    radius = value("radius_m", 0.0, "override the formation radius R, m (0: the file's)")
+    return with_overrides(load_scenario(name), followers or None, radius or None)

@@ -15,14 +15,17 @@ from rclpy: an integer value is accepted for a double parameter (``-p rate:=1000
 from __future__ import annotations
 
 import enum
-import re
 from dataclasses import dataclass
 
-import yaml
+from .params_file import ConfigError, load_sections, node_matches  # noqa: F401 (node_matches re-exported)
 
 
-class ParameterError(ValueError):
-    pass
+class ParameterError(ConfigError):
+    """A parameter declaration or override is wrong (a ConfigError: exit code 2 in a node)."""
+
+    def __init__(self, message: str):
+        ValueError.__init__(self, message)
+        self.path, self.field = None, None
 
 
 class ParameterTypeError(ParameterError, TypeError):
@@ -133,65 +136,11 @@ class ParameterDescriptor:
     dynamic_typing: bool = False
 
 
-# --- params files ---------------------------------------------------------------------------
-
-def _flatten(prefix: str, d: dict, out: dict):
-    for k, v in d.items():
-        key = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, dict):
-            _flatten(key, v, out)
-        else:
-            out[key] = v
-
+# --- params files: tsquad_msgs_py.params_file is the one reader (same matching offline) -------
 
 def load_params_file(path: str) -> list[tuple[str, dict]]:
-    """[(node pattern, {param: value})] in file order."""
-    try:
-        with open(path, "r", encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except OSError as exc:
-        raise ParameterError(f"cannot read params file {path}: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"params file {path} is not valid YAML: {exc}") from None
-    if doc is None:
-        return []
-    if not isinstance(doc, dict):
-        raise ParameterError(f"params file {path}: top level must be a mapping of node names")
-    out: list = []
-
-    def walk(ns: str, node: dict):
-        for key, val in node.items():
-            key = str(key)
-            if key == "ros__parameters":
-                if not isinstance(val, dict):
-                    raise ParameterError(f"params file {path}: ros__parameters of {ns!r} must be a mapping")
-                flat: dict = {}
-                _flatten("", val, flat)
-                out.append((ns if ns.startswith("/") else "/" + ns, flat))
-            elif isinstance(val, dict):
-                walk((ns.rstrip("/") + "/" + key.strip("/")) if ns else key, val)
-            else:
-                raise ParameterError(
-                    f"params file {path}: entry {key!r} under {ns or '/'!r} is neither a node nor ros__parameters")
-
-    walk("", doc)
-    return out
-
-
-def _pattern_regex(pattern: str) -> re.Pattern:
-    parts = []
-    for tok in pattern.strip("/").split("/"):
-        if tok == "**":
-            parts.append(r"(?:/[^/]+)*")
-        else:
-            parts.append("/" + re.escape(tok).replace(r"\*", "[^/]*"))
-    return re.compile("^" + "".join(parts) + "$")
-
-
-def node_matches(pattern: str, fqn: str) -> bool:
-    if pattern == fqn:
-        return True
-    return bool(_pattern_regex(pattern).match(fqn))
+    """[(node pattern, {param: value})] in file order (``params_file.load_sections``)."""
+    return load_sections(path)
 
 
 def overrides_for(fqn: str, node_name: str, sources) -> dict:

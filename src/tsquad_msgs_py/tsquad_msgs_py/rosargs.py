@@ -6,9 +6,15 @@ from dataclasses import dataclass, field
 
 import yaml
 
+from .params_file import ConfigError
 
-class RosArgsError(ValueError):
-    pass
+
+class RosArgsError(ConfigError):
+    """Malformed ``--ros-args`` (a ConfigError: a node exits with code 2)."""
+
+    def __init__(self, message: str):
+        ValueError.__init__(self, message)
+        self.path, self.field = None, None
 
 
 @dataclass

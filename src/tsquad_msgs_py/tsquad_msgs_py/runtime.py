@@ -49,9 +49,10 @@ def init(args=None, *, context=None, domain_id=None, runtime: str | None = None)
         raise RosArgsError(f"unknown ROS arguments: {' '.join(ros_args.unknown)}")
     name = _select.resolve(runtime or ros_args.runtime)
     from . import msg as _msg
-    if _msg.RUNTIME != name:
+    bound = _msg.bind(name)
+    if bound != name:
         raise RuntimeError(
-            f"tsquad_msgs_py.msg was imported for the {_msg.RUNTIME!r} runtime but init() selected {name!r}; "
+            f"tsquad_msgs_py.msg is bound to the {bound!r} runtime but init() selected {name!r}; "
             f"set {_select.ENV_VAR}={name} in the environment before starting the process")
     if name == "standalone":
         from . import standalone as backend

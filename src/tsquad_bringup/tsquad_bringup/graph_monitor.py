@@ -5,9 +5,9 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import Clock, MarkerArray, MultiDOFJointTrajectory, Odometry, PoseStamped, WrenchStamped
+from tsquad_msgs_py import msg as M
 
-from tsquad_dynamics.graph_common import stamp_ns
+from tsquad_msgs_py.nodekit import stamp_ns
 from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures
@@ -21,7 +21,7 @@ RECORD_QOS_RCLPY = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 class GraphMonitor(rt.Node):
     def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher"):
         super().__init__(node_name)
-        from .graph_metrics import load_rates
+        from tsquad_bringup.graph_metrics import load_rates
         self.rate_hz = load_rates().odom_hz
         self.step_ns = int(round(1e9 / self.rate_hz))
         self.n = n_vehicles
@@ -32,18 +32,18 @@ class GraphMonitor(rt.Node):
         qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
         for k in range(n_vehicles):
             ns = f"/quad{k}"
-            self.subs.append(self.create_subscription(Odometry, f"{ns}/odom",
+            self.subs.append(self.create_subscription(M.Odometry, f"{ns}/odom",
                                                       lambda m, k=k: self._odom(k, m), qos))
-            self.subs.append(self.create_subscription(MultiDOFJointTrajectory, f"{ns}/reference",
+            self.subs.append(self.create_subscription(M.MultiDOFJointTrajectory, f"{ns}/reference",
                                                       lambda m, k=k: self._ref(k, m), qos))
             if recorder is not None:
-                self.create_subscription(WrenchStamped, f"{ns}/cmd_wrench",
+                self.create_subscription(M.WrenchStamped, f"{ns}/cmd_wrench",
                                          lambda m, t=f"{ns}/cmd_wrench": self._record(t, m), qos)
-                self.create_subscription(PoseStamped, f"{ns}/pose",
+                self.create_subscription(M.PoseStamped, f"{ns}/pose",
                                          lambda m, t=f"{ns}/pose": self._record(t, m), qos)
         if recorder is not None:
-            self.create_subscription(MarkerArray, "/markers", lambda m: self._record("/markers", m), qos)
-            self.create_subscription(Clock, "/clock", lambda m: self._record("/clock", m), qos)
+            self.create_subscription(M.MarkerArray, "/markers", lambda m: self._record("/markers", m), qos)
+            self.create_subscription(M.Clock, "/clock", lambda m: self._record("/clock", m), qos)
 
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -106,7 +106,7 @@ class GraphMonitor(rt.Node):
 
     def result(self, sc, ops: str, wall_s: float):
         """The flight as a ``fleet_sim.SimResult`` on the tick grid (gaps interpolated)."""
-        from .fleet_sim import SimResult
+        from tsquad_formation.fleet_sim import SimResult
         last = min(max(o) for o in self.odom) if all(self.odom) else 0
         ticks = np.arange(0, last + 1, self.step_ns, dtype=np.int64)
         T, N = ticks.size, self.n

@@ -1,21 +1,27 @@
-"""Reading the project's ``config/*.yaml`` files (ROS 2 params-file format).
+"""The one reader of the project's params files (``config/*.yaml``, ROS 2 params-file format).
 
 Every parameter file is a ROS 2 params file::
 
-    /**:
+    /**:                      # every node
       ros__parameters:
-        mass_kg: 0.486
+        quad: {mass_kg: 0.486}    # nested keys become "quad.mass_kg"
+    /**/controller:           # every node named controller, in any namespace
+      ros__parameters: {odom_timeout_s: 0.1}
+    /quad1/controller:        # one node by fully qualified name
+      ros__parameters: {ops: uniform}
 
-so the same file feeds ``ros2 run ... --ros-args --params-file`` and the offline
-simulator.  This module reads the ``ros__parameters`` of one node section
-(``/**`` by default), flattens nested mappings into dotted names the way ROS 2
-does, and validates values with errors that name the file and the field.
-No ROS import.
+so the same file feeds ``ros2 run ... --ros-args --params-file``, both runtimes (the standalone
+runtime's parameter overrides, :mod:`tsquad_msgs_py.params`) and the offline simulators. Which
+sections apply to a node follows rcl: every section whose name matches the node's fully
+qualified name (``*`` one name, ``**`` any number of namespace levels), in file order, later
+entries winning. Values are validated with errors that name the file and the field
+(:class:`Fields`). No ROS import.
 """
 from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -43,7 +49,7 @@ def config_dir() -> Path:
 
     Order: ``$TSQUAD_CONFIG_DIR``; the ``config/`` folder of the source tree
     this package was imported from (editable and symlink installs); ``config/``
-    in the current directory or one of its parents; ``share/tsquad_formation/config``
+    in the current directory or one of its parents; ``share/tsquad_bringup/config``
     of an installed workspace (``$AMENT_PREFIX_PATH``, then this Python's prefix).
     """
     env = os.environ.get("TSQUAD_CONFIG_DIR")
@@ -57,7 +63,7 @@ def config_dir() -> Path:
                 return candidate
     prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     for prefix in (*prefixes, sys.prefix):
-        candidate = Path(prefix) / "share" / "tsquad_formation" / "config"
+        candidate = Path(prefix) / "share" / "tsquad_bringup" / "config"
         if (candidate / "quadrotor.yaml").is_file():
             return candidate
     raise ConfigError(None, None, "cannot find the config/ directory; set TSQUAD_CONFIG_DIR")
@@ -81,45 +87,103 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
         out[prefix] = value
 
 
-def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, Any]:
-    """Parameters of ``node`` in a ROS 2 params file, flattened to dotted names.
+def load_sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
+    """[(node pattern, {dotted name: value})] of a params file, in file order.
 
-    Sections ``/**`` and ``/*`` (wildcards) are merged first, then the section
-    named ``node`` (with or without its leading slash) overrides them.
+    Nested node keys (``quad1: {controller: {ros__parameters: ...}}``) are joined into one
+    pattern (``/quad1/controller``), as rcl reads them.
 
     Raises
     ------
     ConfigError
-        if the file is missing, not YAML, or has no ``ros__parameters``.
+        if the file is missing, not YAML, or not shaped as a params file (naming the entry).
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(path, None, f"cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(path, None, f"not UTF-8 text: {exc}") from None
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(path, None, f"not valid YAML: {exc}") from None
+    if doc is None:
+        return []
     if not isinstance(doc, Mapping):
         raise ConfigError(path, None, "expected a mapping of node names to {ros__parameters: ...}")
-    wanted = [k for k in ("/**", "/*") if k in doc]
-    for key in (node, node.lstrip("/"), "/" + node.lstrip("/")):
-        if key in doc and key not in wanted:
-            wanted.append(key)
-    if not wanted:
-        raise ConfigError(path, None, f"no '{node}:' section with 'ros__parameters:' "
-                          "(expected a ROS 2 params file)")
+    out: list[tuple[str, dict[str, Any]]] = []
+
+    def walk(ns: str, node: Mapping) -> None:
+        for key, val in node.items():
+            key = str(key)
+            if key == "ros__parameters":
+                if not isinstance(val, Mapping):
+                    raise ConfigError(path, f"{ns or '/'}.ros__parameters", "must be a mapping")
+                flat: dict[str, Any] = {}
+                _flatten("", val, flat)
+                out.append((ns if ns.startswith("/") else "/" + ns, flat))
+            elif isinstance(val, Mapping):
+                walk((ns.rstrip("/") + "/" + key.strip("/")) if ns else key, val)
+            else:
+                raise ConfigError(path, key, f"entry under {ns or '/'!r} is neither a node nor ros__parameters")
+
+    walk("", doc)
+    return out
+
+
+def _pattern_regex(pattern: str) -> re.Pattern:
+    parts = []
+    for tok in pattern.strip("/").split("/"):
+        if tok == "**":
+            parts.append(r"(?:/[^/]+)*")
+        else:
+            parts.append("/" + re.escape(tok).replace(r"\*", "[^/]*"))
+    return re.compile("^" + "".join(parts) + "$")
+
+
+def node_matches(pattern: str, fqn: str) -> bool:
+    """Whether a params-file section ``pattern`` applies to the node ``fqn`` (rcl's rules)."""
+    if pattern == fqn:
+        return True
+    return bool(_pattern_regex(pattern).match(fqn))
+
+
+def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, Any]:
+    """Parameters a params file gives the node ``node`` (a fully qualified name), flattened.
+
+    Every section whose pattern matches ``node`` applies, in file order (later wins). The
+    default ``/**`` reads what the file gives every node (sections ``/**`` and ``/*``).
+
+    Raises
+    ------
+    ConfigError
+        if the file is missing, not YAML, not a params file, or has no section for ``node``.
+    """
+    fqn = "/" + node.lstrip("/")
+    sections = load_sections(path)
     params: dict[str, Any] = {}
-    for key in wanted:
-        section = doc[key]
-        if not isinstance(section, Mapping) or "ros__parameters" not in section:
-            raise ConfigError(path, key, "section has no 'ros__parameters' mapping")
-        body = section["ros__parameters"]
-        if not isinstance(body, Mapping):
-            raise ConfigError(path, f"{key}.ros__parameters", "must be a mapping")
-        _flatten("", body, params)
+    matched = False
+    for pattern, values in sections:
+        if node_matches(pattern, fqn):
+            params.update(values)
+            matched = True
+    if not matched:
+        raise ConfigError(path, None, f"no section for '{fqn}' with 'ros__parameters:' "
+                          "(expected a ROS 2 params file)")
     return params
+
+
+def node_parameters(files, fqn: str) -> dict[str, Any]:
+    """What several params files (applied in order, as ``--params-file`` repeated) give ``fqn``;
+    a file with no section for it contributes nothing."""
+    out: dict[str, Any] = {}
+    for f in files:
+        for pattern, values in load_sections(f):
+            if node_matches(pattern, "/" + fqn.lstrip("/")):
+                out.update(values)
+    return out
 
 
 class Fields:

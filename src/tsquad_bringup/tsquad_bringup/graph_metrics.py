@@ -26,11 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_dynamics.config import config_dir, read_params_file
+from tsquad_msgs_py.params_file import config_dir, read_params_file
 from tsquad_dynamics.model import POS, PSI, VEL
 
-from .fleet_sim import SimResult, initial_state
-from .scenario import Scenario, leader_reference
+from tsquad_formation.fleet_sim import SimResult, initial_state
+from tsquad_formation.scenario import Scenario, leader_reference
 
 
 @dataclass(frozen=True)
@@ -77,10 +77,9 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
     import time
 
     from tsquad_controller.closed_loop import make_closed_loop
-    from tsquad_controller.controller_node import ControllerLogic
-    from tsquad_dynamics.dynamics_node import HeldInputPlant
-
-    from .formation_node import follower_reference
+    from tsquad_controller.logic import ControllerLogic
+    from tsquad_dynamics.plant import HeldInputPlant
+    from tsquad_formation.logic import follower_reference
 
     rates = rates or load_rates()
     duration = sc.duration if duration is None else float(duration)
@@ -175,7 +174,7 @@ def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: di
     """What ``tsquad formation`` writes (its metrics keys, ``plots.plot_all``, ``trajectories.csv``,
     ``metrics.json`` via ``write_json``) for the graph's flight, plus ``agreement`` with the offline
     graph simulation, ``extra`` (timing, CPU, warnings) and ``graph_formation.png``."""
-    from .formation_metrics import formation_metrics
+    from tsquad_formation.formation_metrics import formation_metrics
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -195,8 +194,8 @@ def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: di
                                        "leader_tracking_rms_m", "settle_time_s")}
     m.update(extra)
     try:   # the offline simulator's own plots and CSV, so both commands write the same files
-        from .experiment import write_csv
-        from .plots import plot_all
+        from tsquad_formation.experiment import write_csv
+        from tsquad_formation.plots import plot_all
         m["plots"] = [p.name for p in plot_all(graph, m, out_dir)]
         write_csv(graph, out_dir / "trajectories.csv")
     except Exception as exc:  # noqa: BLE001 - a plotting problem must not lose the flight's metrics
@@ -221,7 +220,7 @@ def plot(out_dir: Path, graph: SimResult, offline: SimResult) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .formation_metrics import formation_errors
+    from tsquad_formation.formation_metrics import formation_errors
 
     sc = graph.scenario
     fig, ax = plt.subplots(1, 2, figsize=(12, 5))

@@ -135,7 +135,7 @@ def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
     for g in groups:
         hosted = [(s.name, s.namespace) for s in specs[:-1] if int(s.namespace[5:]) in g]
         out.append(NodeSpec(f"composed_{g[0]}" + (f"_{g[-1]}" if len(g) > 1 else ""), "/",
-                            "tsquad_formation.composed", files,
+                            "tsquad_bringup.composed_node", files,
                             dict(common, vehicles=g, ops=ops, plant=plant), hosts=hosted))
     return out
 
@@ -145,7 +145,7 @@ def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float 
          "lockstep_topics": [f"/quad{k}/cmd_wrench" for k in range(sc.n_vehicles)]}
     if rtf is not None:
         p["real_time_factor"] = float(rtf)
-    return NodeSpec("clock", "/", "tsquad_formation.clock_node", [cfg / "nodes" / "clock.yaml"], p, sim_time=False)
+    return NodeSpec("clock", "/", "tsquad_bringup.clock_node", [cfg / "nodes" / "clock.yaml"], p, sim_time=False)
 
 
 def clock_readers(specs: list[NodeSpec]) -> int:
@@ -245,9 +245,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         print(f"tsquad launch: {exc}", file=sys.stderr)
         return 2
     os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first imported
-    from tsquad_dynamics.config import ConfigError, config_dir
+    from tsquad_msgs_py.params_file import ConfigError, config_dir
 
-    from .scenario import load_scenario, with_overrides
+    from tsquad_formation.scenario import load_scenario, with_overrides
 
     out_dir = Path(out)
     log_dir = out_dir / "logs"

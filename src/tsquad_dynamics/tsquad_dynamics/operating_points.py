@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsquad_dynamics.config import load_fields
+from tsquad_msgs_py.params_file import load_fields
 from tsquad_dynamics.model import DPHI, DPSI, DTHETA, PHI, PSI, THETA
 
 _ROWS = (("phi", PHI), ("dphi", DPHI), ("theta", THETA), ("dtheta", DTHETA), ("psi", PSI),

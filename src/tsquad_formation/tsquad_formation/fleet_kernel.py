@@ -1,6 +1,6 @@
 """Compiled inner loop of the fleet simulation (numba).
 
-Runs the 1 kHz PDC–LQR + RK4 step of ``tsquad_controller._kernel`` for the whole fleet,
+Runs the 1 kHz PDC–LQR + RK4 step of ``tsquad_controller.kernel`` for the whole fleet,
 the offset law (``offsets.follower_offsets``, same equations, scalar loops) every
 ``steps_per_update`` steps, the follower references of eq. 5.3 every step, and records
 every ``record_every`` steps — all without returning to Python. It returns early when
@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from tsquad_controller import _kernel
+from tsquad_controller import kernel
 
-AVAILABLE = _kernel.AVAILABLE
+AVAILABLE = kernel.AVAILABLE
 
 if AVAILABLE:
     import numba
 
-    _step = _kernel._step
+    step_fleet = kernel.step_fleet
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
     @_jit
@@ -81,16 +81,26 @@ if AVAILABLE:
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
     @_jit
-    def run(x, buf, lref, k0, k_end, dt, spu, rec_every, pairs, m, R, d, katt, krep, tau, max_step, planar,
-            ff_mode, anchor, skin, force, off, ref, rec_pos, rec_vel, rec_yaw, rec_ref, dist,
-            pp, ctrl, Kst, centres, hiv, status):
+    def run(x, lref, k0, k_end, timing, law, verlet, work, rec, consts, status):
         """Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
 
-        lref (K+1, 12): leader reference at every step. Returns the step index reached;
-        x holds the state at that step. Recording slot of step k is k // rec_every.
-        status (2,) int64: set to (k, vehicle) and k returned early if that vehicle's state
-        at step k (or follower offset computed at step k) is not finite; else untouched.
+        lref (K+1, 12): leader reference at every step. The other arguments are tuples:
+        ``timing`` = (dt s, steps per offset update, record every k steps);
+        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode) of the offset law
+        (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference);
+        ``verlet`` = (pairs (P, 2), anchor (N, 3), skin m); ``work`` = (buf (N, 12),
+        force (N, 4), off (N, 4), ref (N, 12), dist (1, 3)) scratch arrays;
+        ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``kernel.pack``.
+        Returns the step index reached; x holds the state at that step. Recording slot of
+        step k is k // rec_every. status (2,) int64: set to (k, vehicle) and k returned early
+        if that vehicle's state at step k (or follower offset computed at step k) is not
+        finite; else untouched.
         """
+        dt, spu, rec_every = timing
+        m, R, d, katt, krep, tau, max_step, planar, ff_mode = law
+        pairs, anchor, skin = verlet
+        buf, force, off, ref, dist = work
+        rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
         half_skin2 = 0.25 * skin * skin
         k = k0
@@ -147,7 +157,7 @@ if AVAILABLE:
                     rec_ref[s, v, 0] = ref[v, 6]
                     rec_ref[s, v, 1] = ref[v, 8]
                     rec_ref[s, v, 2] = ref[v, 10]
-            _step(x, ref, dt, dist, False, pp, ctrl, Kst, centres, hiv, buf)
+            step_fleet(x, ref, dt, dist, False, consts, buf)
             k += 1
             # divergence: the sum of a row is finite iff the row is (short of overflow at
             # 1e308), so a non-finite state is caught right after the step that made it

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
 
 
 def _run(args) -> int:
-    from .launcher import run_launch
+    from tsquad_bringup.launcher import run_launch
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,

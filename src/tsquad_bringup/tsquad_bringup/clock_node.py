@@ -7,7 +7,7 @@ topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the cur
 one (a message stamped ≥ t), or after ``lockstep_timeout_s`` of wall time (counted
 and reported as a late step).  So a loaded machine slows the simulation down instead
 of breaking it, and the multi-process graph computes the same numbers as the offline
-graph simulation (``tsquad_formation.graph_metrics``).
+graph simulation (``tsquad_bringup.graph_metrics``).
 
 Before the first step it waits (event-driven) until ``expect_clock_subscribers``
 readers of /clock and a publisher on every lock-step topic are matched.  It stops
@@ -19,9 +19,9 @@ import sys
 import time
 
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.msg import Clock, WrenchStamped
+from tsquad_msgs_py import msg as M
 
-from tsquad_dynamics.graph_common import declare, require, stamp_ns
+from tsquad_msgs_py.nodekit import declare, require, stamp_ns
 
 CLOCK_QOS = rt.QoSProfile(depth=10)
 
@@ -44,9 +44,9 @@ class ClockNode(rt.Node):
         self.answered = {t: -1 for t in self.topics}
         self.subs = []
         for t in self.topics:
-            self.subs.append(self.create_subscription(WrenchStamped, t, lambda m, k=t: self._answer(k, m),
+            self.subs.append(self.create_subscription(M.WrenchStamped, t, lambda m, k=t: self._answer(k, m),
                                                       rt.QoSProfile(depth=10)))
-        self.pub = self.create_publisher(Clock, "/clock", CLOCK_QOS)
+        self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
         self.k = 0
         self.late_steps = 0
         self.finished = False
@@ -69,7 +69,7 @@ class ClockNode(rt.Node):
 
     def publish_step(self) -> int:
         t = self.k * self.step_ns
-        msg = Clock()
+        msg = M.Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(t, 1_000_000_000)
         self.pub.publish(msg)
         return t
@@ -119,7 +119,7 @@ class ClockNode(rt.Node):
 
 
 def main(args=None) -> int:
-    from tsquad_dynamics import graph_common as gc
+    from tsquad_msgs_py import nodekit as gc
 
     def factory():
         node = ClockNode()

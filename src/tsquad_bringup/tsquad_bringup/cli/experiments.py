@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from .closed_loop import PLANTS
+from tsquad_controller.closed_loop import PLANTS
 
 OPS_HELP = "operating-point set: original (Tables 3.1-3.3), uniform (Tables 3.5-3.6) or a path"
 
@@ -38,7 +38,7 @@ def _run(fn):
 
 
 def register(sub) -> None:
-    from . import experiments as ex
+    from tsquad_controller import experiments as ex
 
     p = sub.add_parser("validate", help="PRBS validation of the T-S model against the nonlinear model",
                        description="Feed the same PRBS rotor speeds (eq. 3.18) to the nonlinear and "

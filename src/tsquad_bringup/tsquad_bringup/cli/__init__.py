@@ -12,11 +12,11 @@ import sys
 
 #: every subcommand provider, in help order
 SUBCOMMAND_MODULES = (
-    "tsquad_controller.cli_experiments",  # validate, step, sine
-    "tsquad_formation.cli_compare",       # compare (before formation: it owns the name)
-    "tsquad_formation.cli_formation",     # formation
-    "tsquad_formation.cli_launch",        # launch (the node graph)
-    "tsquad_msgs_py.cli_topic",           # topic list/echo/hz
+    "tsquad_bringup.cli.experiments",  # validate, step, sine
+    "tsquad_bringup.cli.compare",       # compare (before formation: it owns the name)
+    "tsquad_bringup.cli.formation",     # formation
+    "tsquad_bringup.cli.launch",        # launch (the node graph)
+    "tsquad_bringup.cli.topic",           # topic list/echo/hz
 )
 
 
@@ -43,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    from tsquad_dynamics.config import ConfigError
+    from tsquad_msgs_py.params_file import ConfigError
 
     # one place maps the project's expected failures to exit codes for every subcommand
     try:

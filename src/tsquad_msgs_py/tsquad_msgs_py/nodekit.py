@@ -1,4 +1,4 @@
-"""Shared pieces of the tsquad node graph (no numerics): input checks, warnings, spinning.
+"""The node kit: what every tsquad node shell shares (no numerics) — input checks, warnings, spinning.
 
 Every node of the graph (dynamics, controller, leader, formation, markers, clock)
 uses these, so bad input is treated the same way everywhere:
@@ -8,11 +8,12 @@ uses these, so bad input is treated the same way everywhere:
   wrong or whose stamp is stale (older than ``max_age_s`` against the node clock),
   with a rate-limited warning naming the topic and the reason;
 * :func:`run_node` — ``main()`` body of every executable: ``rt.init``, construct
-  (a bad parameter stops the node with an error naming it, exit code 2), spin with
-  a bounded wait so SIGINT/SIGTERM are handled within 0.1 s, shut down cleanly.
+  (a bad parameter or config file — a :class:`~tsquad_msgs_py.params_file.ConfigError` —
+  stops the node with an error naming it, exit code 2; any other exception is a bug and
+  ends it with its traceback, exit code 1), spin with a bounded wait so SIGINT/SIGTERM
+  are handled within 0.1 s, shut down cleanly.
 
-This module lives in the lowest package (tsquad_dynamics) so every node package can
-import it; it imports the runtime only inside functions.
+Part of the runtime package; it imports the runtime only inside functions.
 """
 from __future__ import annotations
 
@@ -47,9 +48,6 @@ class Warner:
         self._last[key] = now
         getattr(self.logger, level)(text + (f" ({extra} more since the last warning)" if extra else ""))
         return True
-
-    def info(self, text: str) -> None:
-        self.logger.info(text)
 
 
 def stamp_ns(header) -> int:
@@ -112,7 +110,7 @@ def declare(node, name: str, default, description: str):
 
 def require(cond: bool, param: str, problem: str, node=None):
     """Raise ConfigError naming the parameter (and the node) when ``cond`` is false."""
-    from .config import ConfigError
+    from .params_file import ConfigError
     if not cond:
         where = f"parameter '{param}'" + (f" of {node.get_fully_qualified_name()}" if node is not None else "")
         raise ConfigError("ROS parameters", where, problem)
@@ -165,14 +163,14 @@ def run_node(factory, args=None, name: str = "node") -> int:
     (the error names it); 1: crashed.
     """
     from tsquad_msgs_py import runtime as rt
-    from .config import ConfigError
+    from .params_file import ConfigError
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()
     argv = list(sys.argv if args is None else args)
     try:
         rt.init(args=argv)
-    except (ValueError, RuntimeError) as exc:
+    except (ConfigError, RuntimeError) as exc:
         print(f"[FATAL] [{name}]: {exc}", file=sys.stderr, flush=True)
         return EXIT_CONFIG
     node = None
@@ -180,7 +178,7 @@ def run_node(factory, args=None, name: str = "node") -> int:
     try:
         try:
             node = factory()
-        except (ConfigError, rt.ParameterError, ValueError, TypeError, FileNotFoundError) as exc:
+        except ConfigError as exc:
             print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
                   file=sys.stderr, flush=True)
             return EXIT_CONFIG
@@ -208,7 +206,7 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
     ``factories``: callables building the nodes; or ``factories_fn()`` returning them
     (called after ``rt.init``, so it may read parameters)."""
     from tsquad_msgs_py import runtime as rt
-    from .config import ConfigError
+    from .params_file import ConfigError
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()
@@ -219,7 +217,7 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
             if factories_fn is not None:
                 factories = factories_fn()
             nodes = [f() for f in factories]
-        except (ConfigError, rt.ParameterError, ValueError, TypeError, FileNotFoundError) as exc:
+        except ConfigError as exc:
             print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
                   file=sys.stderr, flush=True)
             return EXIT_CONFIG

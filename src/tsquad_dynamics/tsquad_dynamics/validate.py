@@ -15,7 +15,17 @@ from tsquad_dynamics.model import STATE_NAMES, f, inputs_from_speeds_sq
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel
 
-from .experiment_config import ValidateConfig
+
+
+@dataclass(frozen=True)
+class ValidateConfig:
+    """PRBS validation settings (``validate.*`` of ``config/experiments.yaml``): horizon and
+    integration step [s], PRBS bit length [s], relative rotor-speed amplitude a, seed."""
+    duration_s: float
+    dt_s: float
+    prbs_bit_s: float
+    prbs_amplitude: float
+    seed: int
 
 
 def prbs_speeds(p: QuadParams, cfg: ValidateConfig) -> tuple[np.ndarray, np.ndarray]:

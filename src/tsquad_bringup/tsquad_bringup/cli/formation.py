@@ -8,7 +8,7 @@ import sys
 
 
 def _formation(args: argparse.Namespace) -> int:
-    from .experiment import run_formation
+    from tsquad_formation.experiment import run_formation
 
     try:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,

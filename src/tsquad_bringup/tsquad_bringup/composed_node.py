@@ -6,7 +6,7 @@ vehicle numbers; [-1] = every vehicle of the scenario) gets dynamics + controlle
 leader (vehicle 0) or formation node (followers) of each; ``with_markers`` adds the markers
 node.  Per-vehicle initial positions come from the scenario (as the launcher sets them).
 
-    python -m tsquad_formation.composed --ros-args --params-file config/quadrotor.yaml ... \
+    python -m tsquad_bringup.composed_node --ros-args --params-file config/quadrotor.yaml ... \
         -p scenario:=x -p vehicles:=[0,1] -p use_sim_time:=true
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ import sys
 
 from tsquad_msgs_py import runtime as rt
 
-from tsquad_dynamics.graph_common import spin_composed
+from tsquad_msgs_py.nodekit import spin_composed
 
 
 def _settings():
@@ -23,8 +23,8 @@ def _settings():
     n = rt.Node("composition")
     vehicles = n.declare_parameter("vehicles", [-1]).value
     markers = n.declare_parameter("with_markers", False).value
-    from .leader_node import scenario_from_params
-    sc = scenario_from_params(n)
+    from tsquad_formation.scenario import declare_scenario
+    sc = declare_scenario(n)
     n.destroy_node()
     return sc, vehicles, markers
 
@@ -33,9 +33,9 @@ def factories():
     from tsquad_controller.controller_node import ControllerNode
     from tsquad_dynamics.dynamics_node import DynamicsNode
 
-    from .formation_node import FormationNode
-    from .leader_node import LeaderNode
-    from .markers_node import MarkersNode
+    from tsquad_formation.formation_node import FormationNode
+    from tsquad_formation.leader_node import LeaderNode
+    from tsquad_formation.markers_node import MarkersNode
 
     sc, vehicles, markers = _settings()
     if list(vehicles) == [-1]:

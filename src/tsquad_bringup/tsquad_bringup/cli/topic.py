@@ -7,7 +7,7 @@ import math
 import sys
 import time
 
-from . import defs, names
+from tsquad_msgs_py import defs, names
 
 
 def register(subparsers) -> None:
@@ -33,7 +33,7 @@ def register(subparsers) -> None:
 
 # --- DDS helpers -------------------------------------------------------------------------
 def _participant():
-    from .standalone.config import domain_id, ensure_cyclonedds_uri
+    from tsquad_msgs_py.standalone.config import domain_id, ensure_cyclonedds_uri
     ensure_cyclonedds_uri()
     from cyclonedds.domain import DomainParticipant
     return DomainParticipant(domain_id())
@@ -87,9 +87,9 @@ def _reader_for(dp, topic: str, timeout: float | None, reliability: str | None):
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
 
-    from . import qos as Q
-    from . import typehash
-    from .idl import message_class
+    from tsquad_msgs_py import qos as Q
+    from tsquad_msgs_py import typehash
+    from tsquad_msgs_py.idl import message_class
     ros_topic = names.expand_topic_name(topic, "tsquad_topic", "/")
     dds = names.ros_to_dds_topic(ros_topic)
     found = _endpoints(dp, 1e9 if timeout is None else timeout, want_topic=dds)
@@ -133,7 +133,7 @@ def _samples(dp, reader, timeout):
 
 
 def cmd_echo(args) -> int:
-    from .echo_format import message_to_yaml
+    from tsquad_msgs_py.echo_format import message_to_yaml
     dp = _participant()
     reader, _ = _reader_for(dp, args.topic, args.timeout, args.qos_reliability)
     if reader is None:

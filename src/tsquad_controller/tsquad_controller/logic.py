@@ -1,0 +1,67 @@
+"""What ``controller_node`` decides, without ROS: reference selection, stale-input handling, hover hold.
+
+The offline simulation of the graph (``tsquad_bringup.graph_metrics.simulate_graph``) runs this
+same class, so the graph and its offline twin choose references and fall back identically.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from tsquad_dynamics.model import PSI, X, Y, Z
+
+from .pdc import PDCController
+
+
+def hold_reference(x: np.ndarray) -> np.ndarray:
+    """Hover hold (12,) at the state's position and yaw: zero velocity, level attitude."""
+    r = np.zeros(12)
+    r[[X, Y, Z, PSI]] = x[[X, Y, Z, PSI]]
+    return r
+
+
+class ReferenceMailbox:
+    """The last few (stamp [ns], reference (12,)) pairs; ``before(t)`` picks the latest strictly before t."""
+
+    def __init__(self, depth: int = 8):
+        self.items: list[tuple[int, np.ndarray]] = []
+        self.depth = depth
+
+    def put(self, stamp: int, ref: np.ndarray) -> None:
+        self.items.append((stamp, ref))
+        self.items.sort(key=lambda it: it[0])
+        del self.items[:-self.depth]
+
+    def before(self, t_ns: int):
+        for stamp, ref in reversed(self.items):
+            if stamp < t_ns:
+                return stamp, ref
+        return None
+
+
+class ControllerLogic:
+    """PDC–LQR (eq. 4.5) on the latest reference stamped before the state, or a hover hold.
+
+    ``command(x, t_ns)`` -> (u (4,), holding: bool). A reference older than
+    ``reference_timeout_ns`` (or none yet) switches to holding hover where the vehicle was
+    when it was lost (``hold_reference``); a fresh one resumes tracking.
+    """
+
+    def __init__(self, ctrl: PDCController, reference_timeout_ns: int):
+        self.ctrl = ctrl
+        self.timeout_ns = reference_timeout_ns
+        self.refs = ReferenceMailbox()
+        self.hold = None       # the hold reference while holding
+
+    def reference_for(self, x: np.ndarray, t_ns: int):
+        """(x_ref (12,), holding: bool) for the state x (12,) at time t [ns]."""
+        got = self.refs.before(t_ns)
+        if got is not None and t_ns - got[0] <= self.timeout_ns:
+            self.hold = None
+            return got[1], False
+        if self.hold is None:
+            self.hold = hold_reference(x)
+        return self.hold, True
+
+    def command(self, x: np.ndarray, t_ns: int):
+        ref, holding = self.reference_for(x, t_ns)
+        return self.ctrl.control(x[None, :], ref[None, :])[0], holding

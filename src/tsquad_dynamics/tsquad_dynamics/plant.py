@@ -1,0 +1,70 @@
+"""The plant of one vehicle in the node graph: a command held over an interval (ZOH), RK4.
+
+``HeldInputPlant`` is what ``dynamics_node`` integrates between ticks and what the offline
+simulation of the graph (``tsquad_bringup.graph_metrics.simulate_graph``) integrates too, so
+graph and offline advance the same equations the same way. No ROS import.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import compiled, model
+from .integrate import rk4_step
+from .params import QuadParams
+
+PLANTS = ("nonlinear", "ts")
+
+
+class HeldInputPlant:
+    """One vehicle's plant, advanced with a command held over the interval (ZOH).
+
+    Parameters
+    ----------
+    p : vehicle parameters (Table 3.4, docs/readings.md §model).
+    plant : ``"nonlinear"`` (eq. 3.2 with rotor saturation) or ``"ts"`` (the T-S model
+        eq. 3.13 with its affine terms, of the operating-point set ``ops``).
+    ops : operating-point set of the ``ts`` plant (``original``, ``uniform`` or a path).
+    backend : ``auto`` | ``numba`` | ``numpy`` (``compiled.choose_backend``).
+
+    ``set_command(u)`` applies the actuator saturation once (``model.saturate``; u (4,),
+    N and N·m/l); ``advance(x, dt, n)`` takes ``n`` RK4 steps of ``dt`` s from x (12,).
+    """
+
+    def __init__(self, p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto"):
+        if plant not in PLANTS:
+            raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+        self.p = p
+        self.plant = plant
+        self.ts = None
+        if plant == "ts":
+            from .linearize import ts_model
+            from .operating_points import load_operating_points
+            self.ts = ts_model(load_operating_points(ops), p)
+        self.backend = compiled.choose_backend(backend, plant)
+        self.pp = compiled.pack_params(p)
+        self.u_applied = np.zeros(4)
+        self.omega_r = 0.0
+        self.set_command(model.hover_input(np.zeros(12), p))
+
+    def set_command(self, u) -> None:
+        ua, om = model.saturate(np.asarray(u, dtype=float).reshape(4), self.p)
+        self.u_applied = np.ascontiguousarray(ua, dtype=float)
+        self.omega_r = float(om)
+
+    def advance(self, x: np.ndarray, dt: float, n: int) -> np.ndarray:
+        """State (12,) after ``n`` RK4 steps of ``dt`` s with the held command."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if n <= 0:
+            return x.copy()
+        if self.backend == "numba":
+            out = np.empty(12)
+            compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
+            return out
+        if self.plant == "ts":
+            fun = lambda s: self.ts.f(s[None, :], self.u_applied[None, :])[0]  # noqa: E731
+        else:
+            fun = lambda s: model.derivatives(s, self.u_applied, self.omega_r, self.p)  # noqa: E731
+        for _ in range(int(n)):
+            x = rk4_step(fun, x, dt)
+        return x
+

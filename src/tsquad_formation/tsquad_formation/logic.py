@@ -1,0 +1,67 @@
+"""What ``formation_node`` decides, without ROS: the follower's reference from its inputs (thesis §5).
+
+``follower_reference`` is the offset law of the offline fleet simulator applied to one
+follower; ``Latest`` keeps each input's last stamped values so the node (and the offline
+simulation of the graph, ``tsquad_bringup.graph_metrics``) uses inputs stamped strictly
+before each tick.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from tsquad_dynamics.model import POS, PSI
+
+from .neighbours import neighbours_of
+from .offsets import follower_offset, follower_references
+
+
+class Latest:
+    """Last few (stamp, value) of one input; ``before(t)`` = latest stamped strictly before t."""
+
+    def __init__(self, depth: int = 3):
+        self.items: list[tuple[int, np.ndarray]] = []
+        self.depth = depth
+
+    def put(self, stamp: int, value: np.ndarray) -> None:
+        self.items.append((stamp, value))
+        if len(self.items) > 1 and self.items[-2][0] > stamp:
+            self.items.sort(key=lambda it: it[0])
+        del self.items[:-self.depth]
+
+    def before(self, t_ns: int):
+        for stamp, v in reversed(self.items):
+            if stamp < t_ns:
+                return stamp, v
+        return None
+
+
+def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
+                       leader_ref: np.ndarray | None, index: int | None = None,
+                       neighbour_indices=None) -> np.ndarray:
+    """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator.
+
+    Only the position (and yaw) of ``own`` and ``neighbours`` are read; ``leader`` is the full
+    state (feed-forward). ``index`` / ``neighbour_indices`` (the followers' numbers, for the
+    tie-break of coincident followers; both or neither) and the scenario's ``planar`` go to
+    ``offsets.follower_offset`` as in ``follower_offsets``."""
+    idx = POS + ([PSI] if sc.use_yaw else [])
+    p_i, p_0 = own[idx], leader[idx]
+    nbs = list(neighbours)
+    P3 = np.vstack([np.asarray(own, dtype=float)[POS][None, :]]
+                   + [np.asarray(nb, dtype=float)[POS][None, :] for nb in nbs])
+    _, rows = neighbours_of(0, P3, sc.sensing_range, return_indices=True)
+    nb = np.asarray([nbs[r - 1][idx] for r in rows], dtype=float).reshape(-1, len(idx))
+    nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
+    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
+                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi)
+    mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
+    return follower_references(leader, off[None, :], mode, leader_ref)[0]
+
+
+def follower_number(ns: str, prefix: str):
+    """k of ``<prefix>k`` (None for a namespace of another form)."""
+    tail = ns.rstrip("/")
+    p = prefix.rstrip("/")
+    if tail.startswith(p) and tail[len(p):].isdigit():
+        return int(tail[len(p):])
+    return None
