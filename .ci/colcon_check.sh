@@ -39,7 +39,8 @@ check() {  # pkg exe
 }
 check tsquad_dynamics dynamics_node
 check tsquad_controller controller_node
-for exe in leader_node formation_node markers_node clock_node composed_node tsquad; do check tsquad_formation "$exe"; done
+for exe in leader_node formation_node markers_node; do check tsquad_formation "$exe"; done
+for exe in clock_node composed_node tsquad; do check tsquad_bringup "$exe"; done
 # every console script declared in a setup.py must be installed there too
 for setup in "$TMP"/ws/src/*/setup.py; do
   pkg="$(basename "$(dirname "$setup")")"
@@ -63,10 +64,13 @@ for pkg in "$TMP"/ws/src/*/; do
 done
 
 # the params files, for installs without --symlink-install
-[ -f "$TMP/ws/install/tsquad_formation/share/tsquad_formation/config/quadrotor.yaml" ] \
-  || { echo "MISSING install/tsquad_formation/share/tsquad_formation/config/"; fail=1; }
-[ -f "$TMP/ws/install/tsquad_formation/share/tsquad_formation/config/scenarios/x.yaml" ] \
-  || { echo "MISSING install/tsquad_formation/share/tsquad_formation/config/scenarios/"; fail=1; }
+[ -f "$TMP/ws/install/tsquad_bringup/share/tsquad_bringup/config/quadrotor.yaml" ] \
+  || { echo "MISSING install/tsquad_bringup/share/tsquad_bringup/config/"; fail=1; }
+[ -f "$TMP/ws/install/tsquad_bringup/share/tsquad_bringup/config/scenarios/x.yaml" ] \
+  || { echo "MISSING install/tsquad_bringup/share/tsquad_bringup/config/scenarios/"; fail=1; }
+# the launch file, for `ros2 launch tsquad_bringup formation.launch.py`
+[ -f "$TMP/ws/install/tsquad_bringup/share/tsquad_bringup/launch/formation.launch.py" ] \
+  || { echo "MISSING install/tsquad_bringup/share/tsquad_bringup/launch/formation.launch.py"; fail=1; }
 
 echo "== package.xml declares what the code imports"
 "$PY" "$ROOT/.ci/check_package_deps.py" "$ROOT" || fail=1

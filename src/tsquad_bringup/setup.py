@@ -28,6 +28,7 @@ setup(
         *_config_files,
     ],
     install_requires=["setuptools"],
+    extras_require={"standalone": ["cyclonedds>=0.10.5"]},   # `tsquad topic` without ROS 2
     zip_safe=True,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",

@@ -27,55 +27,11 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
+from .fleet import NodeSpec, clock_readers, clock_spec, fleet_nodes  # noqa: F401 (NodeSpec re-exported)
 
 EXIT_OK, EXIT_NODE_FAILED, EXIT_INTERRUPTED = 0, 1, 130
-
-
-@dataclass
-class NodeSpec:
-    name: str
-    namespace: str
-    module: str
-    params_files: list
-    params: dict = field(default_factory=dict)
-    sim_time: bool = True
-    #: composed process: the (name, namespace) of the nodes it hosts (no __ns/__node remaps)
-    hosts: list = field(default_factory=list)
-
-    @property
-    def nodes(self) -> list:
-        return self.hosts or [(self.name, self.namespace)]
-
-    @property
-    def fqn(self) -> str:
-        return (self.namespace.rstrip("/") + "/" + self.name) if self.namespace != "/" else "/" + self.name
-
-    def argv(self) -> list[str]:
-        a = [sys.executable, "-m", self.module, "--ros-args"]
-        if not self.hosts:
-            a += ["-r", f"__ns:={self.namespace}", "-r", f"__node:={self.name}"]
-        for f in self.params_files:
-            a += ["--params-file", str(f)]
-        params = dict(self.params)
-        if self.sim_time:
-            params["use_sim_time"] = True
-        for k, v in params.items():
-            a += ["-p", f"{k}:={_yaml_value(v)}"]
-        return a
-
-
-def _yaml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_yaml_value(x) for x in v) + "]"
-    if isinstance(v, float):
-        return repr(float(v))
-    return str(v)
 
 
 def child_env(runtime: str) -> dict:
@@ -87,70 +43,6 @@ def child_env(runtime: str) -> dict:
     env["TSQUAD_PDEATHSIG"] = "1"
     env["PYTHONUNBUFFERED"] = "1"
     return env
-
-
-def graph_specs(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlinear",
-                composition: str = "none") -> list[NodeSpec]:
-    """Every node process of the fleet (without the clock).
-
-    ``composition``: ``none`` (one process per node), ``vehicle`` (one per vehicle),
-    ``fleet`` (every vehicle node in one process) or ``split[:K]`` (the vehicles spread over K
-    processes, default one per CPU core); the markers node is its own process."""
-    quad, ctrl, fleet = cfg / "quadrotor.yaml", cfg / "controller.yaml", cfg / "fleet.yaml"
-    nodes = cfg / "nodes"
-    common = {"scenario": scenario_arg}
-    if sc.notes.get("followers_override"):
-        common["followers"] = int(sc.n)
-    specs = []
-    starts = [sc.leader_start] + list(sc.follower_starts)
-    for k in range(sc.n_vehicles):
-        ns = f"/quad{k}"
-        specs.append(NodeSpec("dynamics", ns, "tsquad_dynamics.dynamics_node",
-                              [quad, fleet, nodes / "dynamics.yaml"],
-                              {"initial_position": [float(v) for v in starts[k]],
-                               "initial_yaw": float(sc.leader_yaw), "plant": plant, "ops": ops}))
-        specs.append(NodeSpec("controller", ns, "tsquad_controller.controller_node",
-                              [quad, ctrl, fleet, nodes / "controller.yaml"], {"ops": ops}))
-        if k == 0:
-            specs.append(NodeSpec("leader", ns, "tsquad_formation.leader_node",
-                                  [fleet, nodes / "leader.yaml"], dict(common)))
-        else:
-            specs.append(NodeSpec("formation", ns, "tsquad_formation.formation_node",
-                                  [fleet, nodes / "formation.yaml"], dict(common, index=k)))
-    specs.append(NodeSpec("markers", "/", "tsquad_formation.markers_node", [fleet, nodes / "markers.yaml"],
-                          dict(common)))
-    if not composition or composition == "none":
-        return specs
-    if composition == "vehicle":
-        groups = [[k] for k in range(sc.n_vehicles)]
-    elif composition == "fleet":
-        groups = [list(range(sc.n_vehicles))]
-    elif composition.startswith("split"):          # split[:K]: K processes (default: one per core)
-        k = int(composition.split(":")[1]) if ":" in composition else (os.cpu_count() or 2)
-        groups = [list(map(int, g)) for g in np.array_split(np.arange(sc.n_vehicles), max(1, k)) if len(g)]
-    else:
-        raise ValueError(f"composition must be none, vehicle, fleet or split[:K], got {composition!r}")
-    out = [specs[-1]]
-    files = [quad, ctrl, fleet] + [nodes / f"{n}.yaml" for n in ("dynamics", "controller", "leader", "formation")]
-    for g in groups:
-        hosted = [(s.name, s.namespace) for s in specs[:-1] if int(s.namespace[5:]) in g]
-        out.append(NodeSpec(f"composed_{g[0]}" + (f"_{g[-1]}" if len(g) > 1 else ""), "/",
-                            "tsquad_bringup.composed_node", files,
-                            dict(common, vehicles=g, ops=ops, plant=plant), hosts=hosted))
-    return out
-
-
-def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:
-    p = {"duration_s": float(duration), "expect_clock_subscribers": int(n_clock_readers),
-         "lockstep_topics": [f"/quad{k}/cmd_wrench" for k in range(sc.n_vehicles)]}
-    if rtf is not None:
-        p["real_time_factor"] = float(rtf)
-    return NodeSpec("clock", "/", "tsquad_bringup.clock_node", [cfg / "nodes" / "clock.yaml"], p, sim_time=False)
-
-
-def clock_readers(specs: list[NodeSpec]) -> int:
-    """/clock readers the graph will have: one per sim-time node (+1 own in dynamics) + the launcher."""
-    return sum(2 if name == "dynamics" else 1 for s in specs if s.sim_time for name, _ in s.nodes) + 1
 
 
 class Child:
@@ -260,7 +152,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     cfg = config_dir()
     dur = float(sc.duration if duration is None else duration)
     scenario_arg = sc.path
-    specs = graph_specs(sc, scenario_arg, ops, cfg, plant, composition)
+    specs = fleet_nodes(sc, scenario_arg, ops, cfg, plant, composition)
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
