@@ -27,7 +27,9 @@ import numpy as np
 from tsquad_msgs_py import LOOPBACK_CONFIG
 
 os.environ.setdefault("CYCLONEDDS_URI", "file://" + LOOPBACK_CONFIG)
-os.environ.setdefault("ROS_DOMAIN_ID", str(201 + os.getpid() % 30))
+if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run holds (lock file)
+    from tsquad_msgs_py.domain import claim_into_environment
+    claim_into_environment(201, 230)
 
 
 def run(tmp: Path, vehicles: int, composition: str, duration: float, latency: bool = False) -> dict:

@@ -21,7 +21,9 @@ sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
-os.environ.setdefault("ROS_DOMAIN_ID", str(201 + os.getpid() % 30))
+if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run holds (lock file)
+    from tsquad_msgs_py.domain import claim_into_environment
+    claim_into_environment(201, 230)
 os.environ["TSQUAD_RUNTIME"] = "standalone"
 
 

@@ -1,13 +1,25 @@
-"""Project-wide test settings: DDS never leaves this machine.
+"""Project-wide test settings: DDS never leaves this machine, and a run has its own domain.
 
 Every test process, and every child it starts, uses the loopback-only Cyclone DDS
 configuration shipped with tsquad_msgs_py (interface lo, no multicast, peer 127.0.0.1),
 whatever CYCLONEDDS_URI the calling shell had.
+
+The ROS_DOMAIN_ID: ``tsquad_msgs_py.domain.claim_into_environment`` takes the lowest domain in
+1..200 whose lock file it can flock (held until this pytest process exits, however it exits)
+and exports it, so every node process a test starts inherits it. Two test runs at once (two
+engineers, CI and a benchmark) never share a domain, and a lone run always gets domain 1.
 """
 import os
 from pathlib import Path
+
+from tsquad_msgs_py.domain import claim_into_environment
 
 _LOOPBACK = (Path(__file__).resolve().parents[1] / "src" / "tsquad_msgs_py" / "tsquad_msgs_py"
              / "cyclonedds_loopback.xml")
 os.environ["CYCLONEDDS_URI"] = "file://" + str(_LOOPBACK)
 os.environ.setdefault("MPLBACKEND", "Agg")
+DOMAIN = claim_into_environment(1, 200)
+
+
+def pytest_report_header(config):
+    return f"ROS_DOMAIN_ID={DOMAIN} (claimed by lock file for this run)"

@@ -2,6 +2,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from tsquad_bringup.cli import main
 
@@ -51,3 +52,13 @@ def test_bad_config_exits_2_naming_file_and_field(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"tsquad step: {bad}: ops.sigma_psi:" in err
     assert not (tmp_path / "out" / "metrics.json").exists()
+
+
+def test_negative_numbers_are_values_as_typed():
+    """`tsquad step --target -2,1,3 --yaw-deg -30`: argparse alone reads -2,1,3 as an option."""
+    from tsquad_bringup.cli import attach_negative_values, build_parser
+    argv = ["step", "--target", "-2,1,3", "--yaw-deg", "-30", "--out", "o"]
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(argv)              # what users hit before
+    a = build_parser().parse_args(attach_negative_values(argv))
+    assert tuple(a.target) == (-2.0, 1.0, 3.0) and a.yaw_deg == -30.0

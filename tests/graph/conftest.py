@@ -1,5 +1,5 @@
-"""Graph tests: loopback-only Cyclone DDS and a ROS_DOMAIN_ID private to this pytest run
-(children inherit both), standalone runtime unless TSQUAD_TEST_RUNTIME says otherwise."""
+"""Graph tests: loopback-only Cyclone DDS and the run's own ROS_DOMAIN_ID (tests/conftest.py;
+children inherit both), standalone runtime unless TSQUAD_TEST_RUNTIME says otherwise."""
 import os
 import sys
 
@@ -11,8 +11,6 @@ sys.path.insert(0, HERE)
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG
-# 1..200, offset from tests/msgs (which uses 1 + pid % 200) so parallel suites do not meet
-os.environ["ROS_DOMAIN_ID"] = str(1 + (os.getpid() + 97) % 200)
 os.environ["TSQUAD_RUNTIME"] = os.environ.get("TSQUAD_TEST_RUNTIME", "standalone")
 
 

@@ -92,8 +92,8 @@ def test_recording_is_ros2_mcap(standalone_run):
     _, _, rec = standalone_run
     with open(rec, "rb") as f:
         r = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert r.get_header().profile == "ros2"       # the MCAP header names the ros2 profile
         s = r.get_summary()
-        assert s.header.profile == "ros2" if hasattr(s, "header") else True
         counts = {c.topic: s.statistics.channel_message_counts[c.id] for c in s.channels.values()}
         schemas = {c.topic: s.schemas[c.schema_id] for c in s.channels.values()}
         for k in range(4):

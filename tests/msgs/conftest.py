@@ -1,5 +1,6 @@
 """Every test (and every child process) uses the loopback-only Cyclone DDS configuration
-and a ROS_DOMAIN_ID private to this pytest run, so nothing leaves the machine and
+and the run's own ROS_DOMAIN_ID (claimed in tests/conftest.py; 1..200 stays inside the
+port range for 120 participant indices), so nothing leaves the machine and
 concurrent test runs of other engineers do not see each other."""
 import os
 import sys
@@ -12,8 +13,6 @@ sys.path.insert(0, HERE)
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG
-# 1..200: stays inside the port range for 120 participant indices (domain 232 would overflow)
-os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 200)
 os.environ["TSQUAD_RUNTIME"] = os.environ.get("TSQUAD_TEST_RUNTIME", "standalone")
 os.environ["PYTHONPATH"] = HERE + os.pathsep + os.environ.get("PYTHONPATH", "")
 

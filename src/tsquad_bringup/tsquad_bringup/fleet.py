@@ -19,6 +19,7 @@ import numpy as np
 
 from tsquad_msgs_py.params_file import node_parameters
 
+
 @dataclass
 class NodeSpec:
     name: str
@@ -54,6 +55,14 @@ class NodeSpec:
             a += ["-p", f"{k}:={_yaml_value(v)}"]
         return a
 
+    def parameters(self) -> dict:
+        """What this node is given: its params files applied for its name, then ``params``."""
+        out = node_parameters(self.params_files, self.fqn)
+        out.update(self.params)
+        if self.sim_time:
+            out["use_sim_time"] = True
+        return out
+
 
 def _yaml_value(v) -> str:
     if isinstance(v, bool):
@@ -63,15 +72,6 @@ def _yaml_value(v) -> str:
     if isinstance(v, float):
         return repr(float(v))
     return str(v)
-
-
-    def parameters(self) -> dict:
-        """What this node is given: its params files applied for its name, then ``params``."""
-        out = node_parameters(self.params_files, self.fqn)
-        out.update(self.params)
-        if self.sim_time:
-            out["use_sim_time"] = True
-        return out
 
 
 def fleet_nodes(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlinear",

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_msgs_py.params_file import config_dir, read_params_file
+from tsquad_msgs_py.params_file import Fields, config_dir, node_parameters
 from tsquad_dynamics.model import POS, PSI, VEL
 
 from tsquad_formation.fleet_sim import SimResult, initial_state
@@ -52,13 +52,23 @@ class GraphRates:
 
 def _node_params(name: str, cfg: Path) -> dict:
     path = cfg / "nodes" / f"{name}.yaml"
-    return read_params_file(path, f"/**/{name}") if path.is_file() else {}
+    return node_parameters([path], f"/quad0/{name}") if path.is_file() else {}
 
 
-def load_rates(cfg: Path | None = None) -> GraphRates:
-    cfg = Path(cfg) if cfg else config_dir()
-    d, c = _node_params("dynamics", cfg), _node_params("controller", cfg)
-    lead, form = _node_params("leader", cfg), _node_params("formation", cfg)
+def load_rates(cfg: Path | None = None, specs=None) -> GraphRates:
+    """The graph's rates: from the fleet description's node parameters (``specs``: what each node
+    is given, params files and overrides, as ``fleet.NodeSpec.parameters``), else from
+    ``config/nodes/*.yaml`` as the nodes of vehicle 0 and 1 would read them."""
+    if specs:
+        by = {}
+        for s in specs:
+            for name, ns in s.nodes:
+                by.setdefault(name, s.parameters() if not s.hosts else node_parameters(s.params_files, f"{ns}/{name}"))
+        d, c, lead, form = (by.get(k, {}) for k in ("dynamics", "controller", "leader", "formation"))
+    else:
+        cfg = Path(cfg) if cfg else config_dir()
+        d, c = _node_params("dynamics", cfg), _node_params("controller", cfg)
+        lead, form = _node_params("leader", cfg), _node_params("formation", cfg)
     return GraphRates(odom_hz=float(d.get("odom_rate_hz", 100.0)), physics_hz=float(d.get("physics_rate_hz", 500.0)),
                       leader_hz=float(lead.get("rate_hz", 50.0)), formation_hz=float(form.get("rate_hz", 50.0)),
                       pose_hz=float(d.get("pose_rate_hz", 50.0)),
@@ -71,26 +81,62 @@ def _fires(t_ns: int, rate_hz: float) -> bool:
     return t_ns > 0 and t_ns % period == 0
 
 
+def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
+    """One ``PDCController`` per vehicle, built from what its ``controller_node`` is given.
+
+    With the fleet description (``specs``) each vehicle's controller reads the parameters of its
+    own node — the params files for ``/quadK/controller`` (node-specific sections included) and
+    the launcher's overrides — exactly as the node does; without, every vehicle gets the
+    ``config/`` defaults of ``make_closed_loop(ops)``. Equal configurations share one controller."""
+    from tsquad_controller.closed_loop import make_closed_loop
+    from tsquad_controller.pdc import PDCController, controller_config_from_fields
+    from tsquad_dynamics.operating_points import load_operating_points
+    from tsquad_dynamics.params import params_from_fields
+
+    if not specs:
+        ctrl = make_closed_loop(ops, plant="nonlinear", backend="numpy").controller
+        return [ctrl] * sc.n_vehicles
+    given = {}
+    for s in specs:
+        for name, ns in s.nodes:
+            if name == "controller":
+                given[ns] = (s.parameters() if not s.hosts else
+                             dict(node_parameters(s.params_files, f"{ns}/controller"), ops=s.params.get("ops", ops)))
+    cache: dict = {}
+    out = []
+    for k in range(sc.n_vehicles):
+        values = given.get(f"/quad{k}", {})
+        key = repr(sorted((n, v) for n, v in values.items() if n.startswith(("quad.", "controller.")) or n == "ops"))
+        if key not in cache:
+            f = Fields(values, f"parameters of /quad{k}/controller")
+            cache[key] = PDCController(params_from_fields(f), load_operating_points(values.get("ops", ops)),
+                                       controller_config_from_fields(f))
+        out.append(cache[key])
+    return out
+
+
 def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None = None,
-                   rates: GraphRates | None = None, plant: str = "nonlinear") -> SimResult:
-    """The offline simulation of the graph (module doc); recorded at every tick."""
+                   rates: GraphRates | None = None, plant: str = "nonlinear", specs=None) -> SimResult:
+    """The offline simulation of the graph (module doc); recorded at every tick.
+
+    ``specs``: the fleet description the graph was launched from (``fleet.fleet_nodes``), so each
+    vehicle's controller and the rates come from the same node parameters as the graph's."""
     import time
 
-    from tsquad_controller.closed_loop import make_closed_loop
     from tsquad_controller.logic import ControllerLogic
     from tsquad_dynamics.plant import HeldInputPlant
     from tsquad_formation.logic import follower_reference
 
-    rates = rates or load_rates()
+    rates = rates or load_rates(specs=specs)
     duration = sc.duration if duration is None else float(duration)
-    ctrl = make_closed_loop(ops, plant="nonlinear", backend="numpy").controller
+    ctrls = vehicle_controllers(sc, ops, specs)
     N = sc.n_vehicles
     step = rates.step_ns
     K = int(round(duration * 1e9 / step))
     sub = int(round(rates.physics_hz / rates.odom_hz))
     dt = 1.0 / rates.physics_hz
-    plants = [HeldInputPlant(ctrl.p, plant) for _ in range(N)]
-    logic = [ControllerLogic(ctrl, int(rates.reference_timeout_s * 1e9)) for _ in range(N)]
+    plants = [HeldInputPlant(c.p, plant, ops) for c in ctrls]
+    logic = [ControllerLogic(c, int(rates.reference_timeout_s * 1e9)) for c in ctrls]
     x = initial_state(sc)
     prev = None          # states of the previous tick (the leader's odometry "stamped before t_k")
     pose = None          # the followers' latest published pose (as states; only position and yaw are read)
@@ -144,15 +190,6 @@ def agreement(graph: SimResult, offline: SimResult) -> dict:
     d = np.linalg.norm(graph.pos[ia] - offline.pos[ib], axis=2)
     return {"agreement": float(np.sqrt(np.mean(d ** 2))), "agreement_max_m": float(d.max()),
             "agreement_samples": int(common.size)}
-
-
-def resample(res: SimResult, t: np.ndarray) -> np.ndarray:
-    """Positions (T, N, 3) of ``res`` linearly interpolated at times ``t``."""
-    out = np.empty((t.size, res.pos.shape[1], 3))
-    for v in range(res.pos.shape[1]):
-        for a in range(3):
-            out[:, v, a] = np.interp(t, res.t, res.pos[:, v, a])
-    return out
 
 
 def _jsonable(d: dict) -> dict:

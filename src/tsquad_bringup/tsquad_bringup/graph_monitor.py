@@ -28,6 +28,8 @@ class GraphMonitor(rt.Node):
         self.rec = recorder
         self.odom: list[dict[int, np.ndarray]] = [dict() for _ in range(n_vehicles)]
         self.refs: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n_vehicles)]
+        #: newest cmd_wrench stamp per vehicle (recorded runs: the last answer of the flight)
+        self.last_cmd: list[int] = [-1] * n_vehicles
         self.subs = []
         qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
         for k in range(n_vehicles):
@@ -38,7 +40,7 @@ class GraphMonitor(rt.Node):
                                                       lambda m, k=k: self._ref(k, m), qos))
             if recorder is not None:
                 self.create_subscription(M.WrenchStamped, f"{ns}/cmd_wrench",
-                                         lambda m, t=f"{ns}/cmd_wrench": self._record(t, m), qos)
+                                         lambda m, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, m), qos)
                 self.create_subscription(M.PoseStamped, f"{ns}/pose",
                                          lambda m, t=f"{ns}/pose": self._record(t, m), qos)
         if recorder is not None:
@@ -52,6 +54,10 @@ class GraphMonitor(rt.Node):
         if self.rec is not None:
             hdr = getattr(msg, "header", None)
             self.rec.write(topic, msg, self._now(), stamp_ns(hdr) if hdr is not None else None)
+
+    def _cmd(self, k: int, topic: str, msg) -> None:
+        self.last_cmd[k] = max(self.last_cmd[k], stamp_ns(msg.header))
+        self._record(topic, msg)
 
     def _odom(self, k: int, msg) -> None:
         s = stamp_ns(msg.header)
@@ -95,6 +101,15 @@ class GraphMonitor(rt.Node):
     def has_tick(self, k: int) -> bool:
         t = k * self.step_ns
         return all(t in o for o in self.odom)
+
+    def missing_final(self, k: int) -> list[str]:
+        """Topics whose final sample of a flight ending at tick ``k`` has not arrived yet: every
+        vehicle's odometry of tick k and, when recording, the command that answers it."""
+        t = k * self.step_ns
+        out = [f"/quad{v}/odom" for v, o in enumerate(self.odom) if t not in o]
+        if self.rec is not None:
+            out += [f"/quad{v}/cmd_wrench" for v, c in enumerate(self.last_cmd) if c < t]
+        return out
 
     def status(self) -> str:
         last = [max(o) if o else None for o in self.odom]

@@ -27,6 +27,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .fleet import NodeSpec, clock_readers, clock_spec, fleet_nodes  # noqa: F401 (NodeSpec re-exported)
@@ -124,22 +125,108 @@ class Progress:
             self.stream.flush()
 
 
+@dataclass
+class Flight:
+    """One ``tsquad launch`` in progress: what was prepared, started and measured."""
+
+    sc: object
+    ops: str
+    runtime: str
+    specs: list
+    cfg: Path
+    out_dir: Path
+    log_dir: Path
+    duration: float
+    env: dict
+    plant: str = "nonlinear"
+    composition: str = "none"
+    record: str | None = None
+    quiet: bool = False
+    children: list = field(default_factory=list)
+    clock: Child | None = None
+    monitor: object = None
+    executor: object = None
+    discovery_s: float = 0.0
+    wall_fly: float = 0.0
+    cpu_pct: dict = field(default_factory=dict)
+    recording_missing: list = field(default_factory=list)
+    t_wall0: float = 0.0
+
+    @property
+    def expected(self) -> set:
+        return {n for s in self.specs for n in s.nodes}
+
+    def say(self, text: str) -> None:
+        if not self.quiet:
+            print(text, file=sys.stderr)
+
+
 def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
                discovery_timeout: float = 60.0, quiet: bool = False, composition: str = "none",
                node_params: dict | None = None) -> int:
-    """Fly the scenario as a node graph; returns the exit code (module doc)."""
+    """Fly the scenario as a node graph; returns the exit code (module doc).
+
+    Stages: ``_prepare`` (runtime, scenario, node list) → ``_spawn`` → ``_discover`` →
+    ``_fly`` (clock, progress) → ``_drain`` (the last samples) → ``_collect`` (metrics, plots)."""
+    flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet)
+    if isinstance(flight, int):
+        return flight
+    from tsquad_msgs_py import runtime as rt
+
+    interrupted = {"flag": False}
+
+    def on_term(signum, frame):
+        interrupted["flag"] = True
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_term)
+    code = EXIT_OK
+    recorder = None
+    try:
+        rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=flight.runtime)
+        if record:
+            from .recorder import McapRecorder
+            recorder = McapRecorder(record, flight.runtime)
+        _spawn(flight, recorder)
+        code = _discover(flight, discovery_timeout)
+        if code == EXIT_OK:
+            code = _fly(flight, real_time_factor)
+        if code == EXIT_OK:
+            _drain(flight)
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+        print("\ntsquad launch: interrupted, stopping every node", file=sys.stderr)
+    finally:
+        stop_all(flight.children)
+        signal.signal(signal.SIGTERM, old_term)
+        if recorder is not None:
+            recorder.close()
+        if rt.ok():
+            if flight.monitor is not None:
+                flight.monitor.destroy_node()
+            rt.shutdown()
+    leftovers = [c.spec.fqn for c in flight.children if c.poll() is None]
+    if leftovers:
+        print(f"tsquad launch: could not stop {leftovers}", file=sys.stderr)
+    if code != EXIT_OK or flight.monitor is None:
+        return code
+    _collect(flight)
+    return EXIT_OK
+
+
+def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet):
+    """Runtime, scenario and the fleet's node list; an exit code (2) on bad input."""
     from tsquad_msgs_py import select as rt_select
     try:
         name = rt_select.resolve(None if runtime == "auto" else runtime)
     except (RuntimeError, ValueError) as exc:
         print(f"tsquad launch: {exc}", file=sys.stderr)
         return 2
-    os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first imported
-    from tsquad_msgs_py.params_file import ConfigError, config_dir
-
+    os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first bound
     from tsquad_formation.scenario import load_scenario, with_overrides
+    from tsquad_msgs_py.params_file import ConfigError, config_dir
 
     out_dir = Path(out)
     log_dir = out_dir / "logs"
@@ -150,172 +237,154 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         print(f"tsquad launch: {exc}", file=sys.stderr)
         return 2
     cfg = config_dir()
-    dur = float(sc.duration if duration is None else duration)
-    scenario_arg = sc.path
-    specs = fleet_nodes(sc, scenario_arg, ops, cfg, plant, composition)
+    specs = fleet_nodes(sc, sc.path, ops, cfg, plant, composition)
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
     env = child_env(name)
     os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
+    return Flight(sc, ops, name, specs, cfg, out_dir, log_dir, float(sc.duration if duration is None else duration),
+                  env, plant, composition, record, quiet)
 
+
+def _spawn(f: Flight, recorder) -> None:
+    """The launcher's own monitor node, then one process per node spec."""
     from tsquad_msgs_py import runtime as rt
+
     from .graph_monitor import GraphMonitor
+    f.t_wall0 = time.monotonic()
+    f.monitor = GraphMonitor(f.sc.n_vehicles, recorder)
+    f.executor = rt.SingleThreadedExecutor()
+    f.executor.add_node(f.monitor)
+    for s in f.specs:
+        f.children.append(Child(s, f.env, f.log_dir))
+    _write_pids(f.log_dir, f.children)
+    f.say(f"tsquad launch: {f.sc.name} ({f.sc.n} followers), ops {f.ops}, {f.duration:g} s, runtime {f.runtime}: "
+          f"{len(f.children)} node processes (logs in {f.log_dir})")
 
-    children: list[Child] = []
-    interrupted = {"flag": False}
 
-    def on_term(signum, frame):
-        interrupted["flag"] = True
-        raise KeyboardInterrupt
+def _discover(f: Flight, timeout: float) -> int:
+    """Wait, on DDS matching events, until every node's topics are matched; EXIT_NODE_FAILED if not."""
+    def dead():
+        return [c for c in f.children if c.poll() is not None]
 
-    old_term = signal.signal(signal.SIGTERM, on_term)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if dead():
+            break
+        f.executor.spin_once(timeout_sec=0.05)
+        # Every node publishes a topic the launcher checks (odom, reference, cmd_wrench, /markers),
+        # so matched publishers prove every node is up. Node names from ros_discovery_info are a
+        # second, weaker check: the standalone runtime's reader can lose a participant's
+        # announcement when another process announces many entities at once (see docs/graph.md).
+        if f.monitor.wait_publishers(0.05) and f.monitor.all_commanders_present():
+            present = set(f.monitor.get_node_names_and_namespaces())
+            if not f.expected <= present:
+                f.say(f"tsquad launch: note: {sorted(f.expected - present)} not (yet) in ros_discovery_info, "
+                      "but their topics are matched")
+            f.discovery_s = time.monotonic() - f.t_wall0
+            f.say(f"tsquad launch: all {len(f.expected)} nodes discovered in {f.discovery_s:.1f} s; starting the clock")
+            return EXIT_OK
+    failure = dead()
+    if failure:
+        for c in failure:
+            print(f"tsquad launch: node {c.spec.fqn} exited with code {c.poll()} during start-up:\n"
+                  f"{c.tail()}", file=sys.stderr)
+    else:
+        missing = f.expected - set(f.monitor.get_node_names_and_namespaces())
+        print(f"tsquad launch: the graph did not come up within {timeout:g} s "
+              f"(missing: {sorted(missing) or 'publishers'})", file=sys.stderr)
+    return EXIT_NODE_FAILED
+
+
+def _fly(f: Flight, real_time_factor: float | None) -> int:
+    """Start the clock and spin until it has flown the duration; EXIT_NODE_FAILED if a node dies."""
+    f.clock = Child(clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor), f.env, f.log_dir)
+    f.children.append(f.clock)
+    _write_pids(f.log_dir, f.children)
+    prog = Progress(f.duration, sys.stderr)
+    t_fly0 = None
+    cpu0 = {}
     code = EXIT_OK
-    failure = None
-    monitor = None
-    recorder = None
-    t_wall0 = time.monotonic()
-    cpu_pct: dict = {}
-    cpu0: dict = {}
-    try:
-        rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=name)
-        if record:
-            from .recorder import McapRecorder
-            recorder = McapRecorder(record, name)
-        monitor = GraphMonitor(sc.n_vehicles, recorder)
-        ex = rt.SingleThreadedExecutor()
-        ex.add_node(monitor)
-        for s in specs:
-            children.append(Child(s, env, log_dir))
-        _write_pids(log_dir, children)
-        if not quiet:
-            print(f"tsquad launch: {sc.name} ({sc.n} followers), ops {ops}, {dur:g} s, runtime {name}: "
-                  f"{len(children)} node processes (logs in {log_dir})", file=sys.stderr)
-
-        def dead():
-            return [c for c in children if c.poll() is not None]
-
-        # --- 2. discovery -------------------------------------------------------------------
-        expected = {n for s in specs for n in s.nodes}
-        deadline = time.monotonic() + discovery_timeout
-        ready = False
-        while time.monotonic() < deadline:
-            if dead():
-                break
-            ex.spin_once(timeout_sec=0.05)
-            # Every node publishes a topic the launcher checks (odom, reference, cmd_wrench, /markers),
-            # so matched publishers prove every node is up. Node names from ros_discovery_info are a
-            # second, weaker check: the standalone runtime's reader can lose a participant's
-            # announcement when another process announces many entities at once (see docs/graph.md).
-            if monitor.wait_publishers(0.05) and monitor.all_commanders_present():
-                present = set(monitor.get_node_names_and_namespaces())
-                if not expected <= present and not quiet:
-                    print(f"tsquad launch: note: {sorted(expected - present)} not (yet) in ros_discovery_info, "
-                          "but their topics are matched", file=sys.stderr)
-                ready = True
-                break
-        if not ready:
-            failure = dead()
+    while True:
+        f.executor.spin_once(timeout_sec=0.05)
+        died = [c for c in f.children if c is not f.clock and c.poll() is not None]
+        if died:
+            for c in died:
+                print(f"\ntsquad launch: node {c.spec.fqn} died (exit code {c.poll()}):\n{c.tail()}",
+                      file=sys.stderr)
             code = EXIT_NODE_FAILED
-            if failure:
-                for c in failure:
-                    print(f"tsquad launch: node {c.spec.fqn} exited with code {c.poll()} during start-up:\n"
-                          f"{c.tail()}", file=sys.stderr)
-            else:
-                missing = expected - set(monitor.get_node_names_and_namespaces())
-                print(f"tsquad launch: the graph did not come up within {discovery_timeout:g} s "
-                      f"(missing: {sorted(missing) or 'publishers'})", file=sys.stderr)
-            return code
-        t_disc = time.monotonic() - t_wall0
-        if not quiet:
-            print(f"tsquad launch: all {len(expected)} nodes discovered in {t_disc:.1f} s; starting the clock",
-                  file=sys.stderr)
-        clock = Child(clock_spec(sc, cfg, dur, clock_readers(specs), real_time_factor), env, log_dir)
-        children.append(clock)
-        _write_pids(log_dir, children)
-        # --- 3./4. fly ----------------------------------------------------------------------
-        prog = Progress(dur, sys.stderr)
-        t_fly0 = None
-        while True:
-            ex.spin_once(timeout_sec=0.05)
-            died = [c for c in children if c is not clock and c.poll() is not None]
-            if died:
-                for c in died:
-                    print(f"\ntsquad launch: node {c.spec.fqn} died (exit code {c.poll()}):\n{c.tail()}",
-                          file=sys.stderr)
+            break
+        t_sim = f.monitor.sim_time()
+        if t_sim > 0 and t_fly0 is None:
+            t_fly0 = time.monotonic()
+            cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in f.children}
+        if not f.quiet and t_fly0 is not None:
+            wall = time.monotonic() - t_fly0
+            prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status())
+        rc = f.clock.poll()
+        if rc is not None:
+            if rc != 0:
+                print(f"\ntsquad launch: the clock stopped with code {rc}:\n{f.clock.tail()}", file=sys.stderr)
                 code = EXIT_NODE_FAILED
-                break
-            t_sim = monitor.sim_time()
-            if t_sim > 0 and t_fly0 is None:
-                t_fly0 = time.monotonic()
-                cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in children}
-            if not quiet and t_fly0 is not None:
-                wall = time.monotonic() - t_fly0
-                prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, monitor.status())
-            rc = clock.poll()
-            if rc is not None:
-                if rc != 0:
-                    print(f"\ntsquad launch: the clock stopped with code {rc}:\n{clock.tail()}", file=sys.stderr)
-                    code = EXIT_NODE_FAILED
-                break
-        # the last tick's odometry may still be in flight
-        last_k = int(round(dur * monitor.rate_hz))
-        end = time.monotonic() + 2.0
-        while code == EXIT_OK and time.monotonic() < end and not monitor.has_tick(last_k):
-            ex.spin_once(timeout_sec=0.05)
-        wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
-        if t_fly0 is not None:
-            cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / max(wall_fly, 1e-9), 2)
-                       for c in children if c.spec.fqn in cpu0 and c.poll() is None}
-        if not quiet:
-            prog.show(monitor.sim_time(), monitor.sim_time() / max(wall_fly, 1e-9), monitor.status(), force=True)
-            prog.done()
-    except KeyboardInterrupt:
-        code = EXIT_INTERRUPTED
-        print("\ntsquad launch: interrupted, stopping every node", file=sys.stderr)
-    finally:
-        stop_all(children)
-        signal.signal(signal.SIGTERM, old_term)
-        if recorder is not None:
-            recorder.close()
-        if rt.ok():
-            if monitor is not None:
-                monitor.destroy_node()
-            rt.shutdown()
-    leftovers = [c.spec.fqn for c in children if c.poll() is None]
-    if leftovers:
-        print(f"tsquad launch: could not stop {leftovers}", file=sys.stderr)
-    if code != EXIT_OK or monitor is None:
-        return code
-    # --- 5. metrics -------------------------------------------------------------------------
+            break
+    f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
+    if t_fly0 is not None:
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / max(f.wall_fly, 1e-9), 2)
+                     for c in f.children if c.spec.fqn in cpu0 and c.poll() is None}
+    if not f.quiet:
+        prog.show(f.monitor.sim_time(), f.monitor.sim_time() / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
+        prog.done()
+    return code
+
+
+def _drain(f: Flight, timeout: float = 10.0) -> None:
+    """Spin until every topic's final sample of the flight has arrived (odometry of the last tick
+    and, when recording, the command answering it), at most ``timeout`` s; names what did not."""
+    last_k = int(round(f.duration * f.monitor.rate_hz))
+    end = time.monotonic() + timeout
+    missing = f.monitor.missing_final(last_k)
+    while missing and time.monotonic() < end:
+        f.executor.spin_once(timeout_sec=0.05)
+        missing = f.monitor.missing_final(last_k)
+    f.recording_missing = missing
+    if missing:
+        print(f"tsquad launch: warning: the final sample (tick {last_k}) of {missing} did not arrive within "
+              f"{timeout:g} s", file=sys.stderr)
+
+
+def _collect(f: Flight) -> None:
+    """metrics.json (formation metrics, agreement with the offline graph simulation, timing), plots."""
     from . import graph_metrics as gm
-    graph = monitor.result(sc, ops, wall_fly)
-    offline = gm.simulate_graph(sc, ops, duration=dur, plant=plant)
+    graph = f.monitor.result(f.sc, f.ops, f.wall_fly)
+    offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
     warn_counts = {}
-    for c in children:
+    for c in f.children:
         try:
             warn_counts[c.spec.fqn] = c.log_path.read_text(errors="replace").count("[WARN]")
         except OSError:
             pass
-    late = _late_steps(clock.log_path)
-    extra = {"runtime": name, "ops": ops, "scenario": sc.name, "nodes": len(expected) + 1, "processes": len(children), "composition": composition,
-             "duration_s": dur, "real_time_factor": dur / wall_fly if wall_fly > 0 else None, "discovery_s": round(t_disc, 3),
-             "late_clock_steps": late, "node_warnings": warn_counts, "cpu_pct_per_process": cpu_pct,
-             "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu_pct.items() if k != "/clock")
-                                             / max(1, len(expected)), 2) if cpu_pct else None),
-             "rates_hz": {"physics": gm.load_rates(cfg).physics_hz, "control": monitor.rate_hz,
-                          "leader_reference": gm.load_rates(cfg).leader_hz,
-                          "formation": gm.load_rates(cfg).formation_hz},
+    rates = gm.load_rates(f.cfg)
+    cpu = f.cpu_pct
+    extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
+             "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
+             "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
+             "discovery_s": round(f.discovery_s, 3), "late_clock_steps": _late_steps(f.clock.log_path),
+             "node_warnings": warn_counts, "cpu_pct_per_process": cpu,
+             "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu.items() if k != "/clock")
+                                             / max(1, len(f.expected)), 2) if cpu else None),
+             "rates_hz": {"physics": rates.physics_hz, "control": f.monitor.rate_hz,
+                          "leader_reference": rates.leader_hz, "formation": rates.formation_hz},
              "agreement_reference": "offline simulation of the graph (graph_metrics.simulate_graph): same "
-                                    "rates, same node functions", "record": str(record) if record else None}
-    metrics = gm.write_outputs(out_dir, graph, offline, extra)
-    if not quiet:
+                                    "rates, same node functions, same node parameters",
+             "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing}
+    metrics = gm.write_outputs(f.out_dir, graph, offline, extra)
+    if not f.quiet:
         keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
                 "settle_time_s", "agreement", "real_time_factor")
         print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
-        print(f"tsquad launch: wrote {out_dir / 'metrics.json'}" + (f" and {record}" if record else ""),
+        print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
-    return EXIT_OK
 
 
 def _late_steps(log_path: Path) -> int | None:

@@ -8,7 +8,7 @@ the benchmark call. Two implementations give the same numbers:
 - ``numba``: the same equations fused into one compiled loop over vehicles (no
   temporaries, no Python overhead per step), used when numba is installed. It is
   what makes one vehicle at 50 k steps/s and 1000 vehicles at 3 M vehicle-steps/s
-  possible; ``tests/test_closed_loop.py`` checks it against the numpy path.
+  possible; ``tests/core/test_controller.py`` checks it against the numpy path.
 """
 from __future__ import annotations
 

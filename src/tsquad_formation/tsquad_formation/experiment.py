@@ -89,18 +89,3 @@ def compare_formation(out_dir: str | os.PathLike, cases=THESIS_CASES, ops_sets=O
                               plots=plots)
             rows.append(m)
     return rows
-
-
-def format_table(rows: list[dict]) -> str:
-    """A Markdown table of ``compare_formation`` rows."""
-    head = "| case | ops | radial RMS (cm) | spacing RMS (cm) | min sep (m) | leader RMS (cm) | settle (s) | ripple (mm) |"
-    lines = [head, "|" + "---|" * 8]
-    def f(v, scale, digits):
-        return "n/a" if v is None else f"{v * scale:.{digits}f}"
-
-    for r in rows:
-        lines.append(f"| {r['case']} | {r['ops']} | {f(r['radial_error_rms_m'], 100, 2)} | "
-                     f"{f(r['spacing_error_rms_m'], 100, 2)} | {f(r['min_separation_m'], 1, 3)} | "
-                     f"{f(r['leader_tracking_rms_m'], 100, 2)} | {f(r['settle_time_s'], 1, 2)} | "
-                     f"{f(r['ripple'], 1000, 2)} |")
-    return "\n".join(lines)

@@ -1,6 +1,6 @@
 """The ``tsquad`` command: one entry point, one subcommand module per job.
 
-Each subcommand lives next to the code it drives and exposes
+Each subcommand module (``tsquad_bringup.cli.<name>``) exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (a callable
 taking the parsed namespace and returning an exit code).
 """
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 #: every subcommand provider, in help order
@@ -40,9 +41,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_NEGATIVE = re.compile(r"^-(\d|\.\d)")
+
+
+def attach_negative_values(argv: list[str]) -> list[str]:
+    """``--target -2,1,3`` -> ``--target=-2,1,3``: argparse takes a value that starts with '-' and
+    is not a plain number for an option, so every option given a negative number (or a list of
+    numbers starting with one) as its next word gets it attached."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("-") and not _NEGATIVE.match(a) and "=" not in a and i + 1 < len(argv) \
+                and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(attach_negative_values(list(sys.argv[1:] if argv is None else argv)))
     from tsquad_msgs_py.params_file import ConfigError
 
     # one place maps the project's expected failures to exit codes for every subcommand

@@ -1,0 +1,52 @@
+"""The fleet description is the one list of nodes: tsquad launch, the launch file and the offline
+graph simulation read each node's parameters from it (node-specific sections included)."""
+import shutil
+
+import numpy as np
+
+
+def _config_with(tmp_path, extra: str):
+    from tsquad_msgs_py.params_file import config_dir
+    cfg = tmp_path / "config"
+    shutil.copytree(config_dir(), cfg)
+    with open(cfg / "nodes" / "controller.yaml", "a") as f:
+        f.write(extra)
+    return cfg
+
+
+def test_a_node_specific_section_reaches_the_offline_graph_simulation(tmp_path):
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.graph_metrics import vehicle_controllers
+    from tsquad_formation.scenario import load_scenario
+    cfg = _config_with(tmp_path, "/quad1/controller:\n  ros__parameters:\n    controller:\n"
+                                 "      R_diag: [4.0, 8.0, 8.0, 4000.0]\n")
+    sc = load_scenario("x")
+    specs = fleet_nodes(sc, sc.path, "original", cfg)
+    ctrls = vehicle_controllers(sc, "original", specs)
+    assert len(ctrls) == sc.n_vehicles
+    np.testing.assert_array_equal(ctrls[1].cfg.R, [4.0, 8.0, 8.0, 4000.0])     # what /quad1/controller is given
+    for k in (0, 2, 3):
+        np.testing.assert_array_equal(ctrls[k].cfg.R, [1.0, 2.0, 2.0, 1000.0])  # config/controller.yaml
+    assert ctrls[0] is ctrls[2]                                               # equal configurations share one
+    # a 4x heavier R gives smaller gains: the section changed the design, not just a field
+    assert np.abs(ctrls[1].K).max() < np.abs(ctrls[0].K).max()
+
+
+def test_every_node_gets_its_params_files_and_overrides():
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_formation.scenario import load_scenario
+    from tsquad_msgs_py.params_file import config_dir
+    sc = load_scenario("x")
+    specs = fleet_nodes(sc, sc.path, "uniform", config_dir())
+    names = sorted((s.namespace, s.name) for s in specs)
+    assert names == sorted([(f"/quad{k}", n) for k in range(4) for n in ("dynamics", "controller")]
+                           + [("/quad0", "leader")] + [(f"/quad{k}", "formation") for k in (1, 2, 3)]
+                           + [("/", "markers")])
+    ctrl = next(s for s in specs if s.fqn == "/quad2/controller")
+    given = ctrl.parameters()
+    assert given["ops"] == "uniform" and given["use_sim_time"] is True
+    assert given["quad.mass_kg"] == 0.486                                       # Table 3.4 via quadrotor.yaml
+    assert given["reference_timeout_s"] == 0.3                                  # nodes/controller.yaml
+    assert all(s.package and s.executable for s in specs)                       # ros2 run / launch_ros names
+    dyn = next(s for s in specs if s.fqn == "/quad3/dynamics")
+    assert dyn.parameters()["initial_position"] == [float(v) for v in sc.follower_starts[2]]
