@@ -1,6 +1,6 @@
 # PDC-LQR controller (thesis ch. 4). The thesis does not give Q and R: these are the
 # project's choice (Bryson-style: 1/max_error^2), tuned so the default step
-# (3, 4, 5) m, 60 deg settles in under 5 s on the nonlinear plant (SPEC section 4).
+# (3, 4, 5) m, 60 deg settles in under 5 s on the nonlinear plant (docs/readings.md §4).
 /**:
   ros__parameters:
     controller:

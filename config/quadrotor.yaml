@@ -11,7 +11,7 @@
       thrust_factor_b: 2.923e-5 # b, N s^2/rad^2, thesis Table 3.4 (= 2.98e-6 * 9.81)
       drag_factor_d: 1.12e-6    # d, N m s^2/rad^2, thesis Table 3.4 (= 1.14e-7 * 9.81)
       # Not in the thesis: taken from the Bouabdallah/Derafa/Mokhtari backstepping
-      # model family (SPEC.md section 2), whose b, d scale matches the thesis's.
+      # model family (docs/readings.md §2), whose b, d scale matches the thesis's.
       Kfax: 5.567e-4            # rotational drag, N m s^2/rad^2 (Bouabdallah/Derafa)
       Kfay: 5.567e-4            # rotational drag, N m s^2/rad^2 (Bouabdallah/Derafa)
       Kfaz: 6.354e-4            # rotational drag, N m s^2/rad^2 (Bouabdallah/Derafa)
@@ -22,4 +22,4 @@
       # Rotor speed limit: project choice, twice the hover speed (about 202 rad/s),
       # so that at most 4x hover thrust (about 19 N, 4 g) is available.
       omega_max_rad_s: 404.0
-      g_m_s2: 9.81              # SPEC.md section 1
+      g_m_s2: 9.81              # docs/readings.md §1

@@ -1,6 +1,6 @@
 # Original operating-point set: thesis Table 3.1 (points), Table 3.2 (centres),
 # Table 3.3 (dispersions). Columns are the 9 local models; rad and rad/s.
-# Table 3.2's c_{3,9} = 1.407 is a typo for 1.047 (op. 9's psi; SPEC.md section 3),
+# Table 3.2's c_{3,9} = 1.407 is a typo for 1.047 (op. 9's psi; docs/readings.md §3),
 # so the centres are the operating points' (phi, theta, psi) and are not repeated here.
 /**:
   ros__parameters:

@@ -1,6 +1,6 @@
 # Uniform operating-point set: thesis Table 3.5 (points), Table 3.6 (centres =
 # the points' phi, theta, psi), sigma = 0.2 rad for every membership (section 3.6).
-# Each point varies phi, theta and psi together (SPEC.md section 3).
+# Each point varies phi, theta and psi together (docs/readings.md §3).
 /**:
   ros__parameters:
     ops:

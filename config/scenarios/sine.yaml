@@ -18,7 +18,7 @@
     # setpoint step limit: |tau F| is clipped to 0.5 m, so a far-away start is never
     # commanded more than 0.5 m away from where it is (LQR tilt stays moderate).
     max_setpoint_step_m: 0.5
-    # eq. 5.13 puts psi into P (adds radians to metres): off, as SPEC section 5 says.
+    # eq. 5.13 puts psi into P (adds radians to metres): off, as docs/readings.md §5 says.
     use_yaw_in_potential: false
     # free: followers take any plane through the leader (the thesis 3-D polygon, n = 3)
     formation_plane: free

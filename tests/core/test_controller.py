@@ -1,4 +1,4 @@
-"""PDC–LQR controller (SPEC section 4): Hurwitz local loops, thesis step and sine targets."""
+"""PDC–LQR controller (docs/readings.md §4): Hurwitz local loops, thesis step and sine targets."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Exact linearisation (SPEC section 3): Jacobians vs finite differences, affine local models."""
+"""Exact linearisation (docs/readings.md §3): Jacobians vs finite differences, affine local models."""
 import numpy as np
 import pytest
 

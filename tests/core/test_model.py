@@ -1,4 +1,4 @@
-"""The nonlinear model (eq. 3.2-3.3, SPEC section 2)."""
+"""The nonlinear model (eq. 3.2-3.3, docs/readings.md §2)."""
 import numpy as np
 
 from tsquad_dynamics.model import (DZ, PHI, f, hover_input, inputs_from_speeds_sq, rotor_speeds_sq,
@@ -6,7 +6,7 @@ from tsquad_dynamics.model import (DZ, PHI, f, hover_input, inputs_from_speeds_s
 
 
 def test_hover_speed_matches_eq_3_18(params):
-    # ω_eq = sqrt(m g / 4 b) ≈ 202 rad/s (SPEC section 2)
+    # ω_eq = sqrt(m g / 4 b) ≈ 202 rad/s (docs/readings.md §2)
     assert abs(params.omega_hover - np.sqrt(0.486 * 9.81 / (4 * 2.923e-5))) < 1e-9
     assert 201 < params.omega_hover < 203
 

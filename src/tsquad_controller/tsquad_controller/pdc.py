@@ -1,4 +1,4 @@
-"""PDC state feedback with LQR local gains (thesis eq. 4.5, SPEC section 4).
+"""PDC state feedback with LQR local gains (thesis eq. 4.5, docs/readings.md §4).
 
 u = u_ff(x) − Σ_i μ_i(ξ) K_i (x − x_ref), with u_ff the tilt-compensated hover
 thrust and the yaw error wrapped to (−π, π].

@@ -1,7 +1,7 @@
 """Reference trajectories for a single vehicle (thesis section 4.4): step and sinusoid.
 
 A reference is a function ``t -> x_ref`` (12,) in the state order of eq. 3.5: desired
-position, velocity, yaw and yaw rate; desired roll and pitch 0 (SPEC section 4).
+position, velocity, yaw and yaw rate; desired roll and pitch 0 (docs/readings.md §4).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Exact linearisation of the nonlinear model at operating points (SPEC section 3, eq. 3.7-3.9).
+"""Exact linearisation of the nonlinear model at operating points (docs/readings.md §3, eq. 3.7-3.9).
 
 A_i = ∂f/∂x and B_i = ∂f/∂u of eq. 3.2 (without saturation, Ω_r = Ω_r(u)) at
 (x_i, u_i), analytic. The thesis's a1…a19 / b1…b6 (eq. 3.10-3.11) approximate these.
@@ -16,7 +16,7 @@ from .operating_points import OperatingPoints
 
 
 def operating_input(x0: np.ndarray, p: QuadParams) -> np.ndarray:
-    """u_i = (m g / (cos φ_i cos θ_i), 0, 0, 0) — SPEC section 3. ``(M, 12)`` -> ``(M, 4)``."""
+    """u_i = (m g / (cos φ_i cos θ_i), 0, 0, 0) — docs/readings.md §3. ``(M, 12)`` -> ``(M, 4)``."""
     return hover_input(x0, p, min_cos=1e-6)
 
 

@@ -1,4 +1,4 @@
-"""Nonlinear quadrotor model (thesis eq. 3.2-3.3, read as SPEC.md section 2 fixes).
+"""Nonlinear quadrotor model (thesis eq. 3.2-3.3, read as docs/readings.md §2 fixes).
 
 State ``x`` is ``(N, 12)``: (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) in rad, rad/s, m, m/s
 (eq. 3.5, world frame ENU, z up). Input ``u`` is ``(N, 4)``: total thrust u1 (N) and
@@ -21,7 +21,7 @@ ANG = [PHI, THETA, PSI]
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap radians to (−π, π] (SPEC section 1)."""
+    """Wrap radians to (−π, π] (docs/readings.md §1)."""
     w = np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
     return np.where(w <= -np.pi, w + 2.0 * np.pi, w)
 
@@ -50,7 +50,7 @@ def inputs_from_speeds_sq(w2: np.ndarray, p: QuadParams) -> np.ndarray:
 
 
 def saturate(u: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
-    """Actuator saturation: clip ω_i² to [0, ω_max²] (SPEC section 2).
+    """Actuator saturation: clip ω_i² to [0, ω_max²] (docs/readings.md §2).
 
     Returns ``(u_applied, omega_r)``: the input the plant receives ``(..., 4)`` and
     the residual rotor speed Ω_r = ω1 − ω2 + ω3 − ω4 (rad/s) of the clipped speeds.
@@ -110,7 +110,7 @@ def derivatives(x: np.ndarray, u: np.ndarray, omega_r: np.ndarray, p: QuadParams
 
 
 def f(x: np.ndarray, u: np.ndarray, p: QuadParams, disturbance: np.ndarray | None = None) -> np.ndarray:
-    """Nonlinear plant ẋ = f(x, sat(u)) — eq. 3.2 with rotor saturation (SPEC section 2).
+    """Nonlinear plant ẋ = f(x, sat(u)) — eq. 3.2 with rotor saturation (docs/readings.md §2).
 
     ``x`` (N, 12), ``u`` (N, 4) commanded input -> (N, 12).
     """
@@ -124,7 +124,7 @@ def f_smooth(x: np.ndarray, u: np.ndarray, p: QuadParams) -> np.ndarray:
 
 
 def hover_input(x: np.ndarray, p: QuadParams, min_cos: float = 0.2) -> np.ndarray:
-    """Tilt-compensated thrust u_ff = (m g /(cos φ cos θ), 0, 0, 0) — SPEC section 4.
+    """Tilt-compensated thrust u_ff = (m g /(cos φ cos θ), 0, 0, 0) — docs/readings.md §4.
 
     The product cos φ cos θ is bounded below by ``min_cos``. ``x`` (N, 12) -> (N, 4).
     """

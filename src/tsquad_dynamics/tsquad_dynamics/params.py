@@ -1,4 +1,4 @@
-"""Quadrotor parameters (thesis Table 3.4 plus the values SPEC.md section 2 supplies)."""
+"""Quadrotor parameters (thesis Table 3.4 plus the values docs/readings.md §2 supplies)."""
 from __future__ import annotations
 
 import math

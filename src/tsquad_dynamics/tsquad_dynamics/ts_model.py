@@ -1,4 +1,4 @@
-"""Takagi-Sugeno fuzzy model of the quadrotor (thesis eq. 3.13-3.17, SPEC section 3).
+"""Takagi-Sugeno fuzzy model of the quadrotor (thesis eq. 3.13-3.17, docs/readings.md §3).
 
 ``ẋ = Σ_i μ_i(ξ) (A_i x + B_i u + d_i)`` with ξ = (φ, θ, ψ) and Gaussian memberships.
 The local matrices come from ``tsquad_dynamics.linearize``; this module only

@@ -1,4 +1,4 @@
-"""PRBS validation of the T-S model against the nonlinear model (thesis section 3.5, SPEC section 3).
+"""PRBS validation of the T-S model against the nonlinear model (thesis section 3.5, docs/readings.md §3).
 
 The same PRBS rotor speeds ω_i = ω_eq (1 ± a) (eq. 3.18) drive both models from
 hover, open loop, and the state trajectories are compared state by state.

@@ -2,7 +2,7 @@
 
 One ``(N, 12)`` state array, N = n + 1, row 0 the leader. Physics and control run at
 1 kHz (``ClosedLoop`` PDC–LQR + RK4, the same equations as ``ClosedLoop.step``); the
-offset law of SPEC §5 runs at ``formation_rate_hz`` (it holds each follower's offset
+offset law of docs/readings.md §5 runs at ``formation_rate_hz`` (it holds each follower's offset
 between updates while the leader's state in eq. 5.3 is read every step); the run is
 recorded at ``record_rate_hz``. Neighbours: all pairs for small fleets, a k-d tree
 Verlet list (range D + skin, rebuilt when a vehicle has moved skin/2) for large ones,

@@ -1,4 +1,4 @@
-"""formation_node: the reference of one follower from the potential field (thesis §5, SPEC §5).
+"""formation_node: the reference of one follower from the potential field (thesis §5, docs/readings.md §5).
 
 Every ``1/rate_hz`` s: o_i = ``offsets.follower_offset`` (attraction to the circle of
 radius R around the leader, repulsion from the sensed followers closer than d, move

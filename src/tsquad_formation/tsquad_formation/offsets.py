@@ -1,4 +1,4 @@
-"""The offset law and the follower references (thesis eq. 5.3, 5.9; SPEC §5).
+"""The offset law and the follower references (thesis eq. 5.3, 5.9; docs/readings.md §5).
 
 Offset of follower i relative to the leader (position only, eq. 5.3 and §5.2):
 

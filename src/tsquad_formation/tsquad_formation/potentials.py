@@ -1,4 +1,4 @@
-"""Artificial potentials of the leader–follower formation (thesis eq. 5.6–5.28, SPEC §5).
+"""Artificial potentials of the leader–follower formation (thesis eq. 5.6–5.28, docs/readings.md §5).
 
 All functions are batched over leading axes: positions ``P`` are ``(..., m)`` with
 m = 3 (x, y, z in m) or m = 4 when the optional yaw component of eq. 5.13 is used.
@@ -64,7 +64,7 @@ def repulsive_potential(p_i: np.ndarray, p_j: np.ndarray, d: float, k_rep: float
 def repulsive_force(p_i: np.ndarray, p_j: np.ndarray, d: float, k_rep: float) -> np.ndarray:
     """F_ij = −∇_{P_i} U_rep = −k_rep (r_ij − d)(P_i − P_j)/r_ij for r_ij < d, else 0.
 
-    Eq. 5.28 with the gradient fixed (SPEC §5). Points from P_j to P_i (pushes i away).
+    Eq. 5.28 with the gradient fixed (docs/readings.md §5). Points from P_j to P_i (pushes i away).
     Coincident vehicles (r_ij = 0) are separated along ±x, by index-free convention:
     the caller gets +x for P_i and must give −x to P_j (``follower_offsets`` does).
     Shape ``(..., m)``.

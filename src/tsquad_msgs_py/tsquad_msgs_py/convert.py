@@ -1,6 +1,6 @@
 """numpy <-> ROS messages, written once for both runtimes.
 
-State (SPEC §1): ``x = (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż)``, world frame ENU,
+State (docs/readings.md §1): ``x = (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż)``, world frame ENU,
 attitude as ZYX Euler angles (R = Rz(ψ)·Ry(θ)·Rx(φ), body→world).
 
 * ``nav_msgs/Odometry`` follows REP-105: pose in ``header.frame_id`` (world),
@@ -94,7 +94,7 @@ def body_rates_to_euler_rates(phi, theta, p, q, r) -> tuple[float, float, float]
 def _state(x) -> np.ndarray:
     x = np.asarray(x, dtype=float).reshape(-1)
     if x.shape != (12,):
-        raise ValueError(f"state must have 12 elements (SPEC §1), got shape {np.shape(x)}")
+        raise ValueError(f"state must have 12 elements (docs/readings.md §1), got shape {np.shape(x)}")
     return x
 
 
