@@ -89,8 +89,16 @@ class ClockNode(rt.Node):
             if end_k is not None and self.k >= end_k:
                 break
             if self.lockstep and self.topics:
-                limit = time.monotonic() + self.timeout
+                # The first step waits longer and is re-sent every 0.1 s: a /clock reader can have
+                # matched this writer on our side before its own side has matched us, and would
+                # miss a single t = 0 (nodes ignore a repeated step, so re-sending is harmless).
+                first = self.k == 0
+                limit = time.monotonic() + (max(self.timeout, 5.0) if first else self.timeout)
+                resend = time.monotonic() + 0.1
                 while rt.ok() and min(self.answered.values()) < t:
+                    if first and time.monotonic() >= resend:
+                        self.publish_step()
+                        resend = time.monotonic() + 0.1
                     left = limit - time.monotonic()
                     if left <= 0:
                         self.late_steps += 1
