@@ -1,4 +1,4 @@
-# clock_node (tsquad_formation): owner of /clock for the simulated fleet.
+# clock_node (tsquad_bringup): owner of /clock for the simulated fleet.
 /**/clock:
   ros__parameters:
     rate_hz: 100.0                # sim-time step = control period (10 ms)

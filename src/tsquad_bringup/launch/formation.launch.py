@@ -35,7 +35,11 @@ def _nodes(context):
     specs = fleet_nodes(sc, sc.path, arg["ops"], config_dir(), arg["plant"])
     if sim_time:
         duration = float(arg["duration"]) or sc.duration
-        specs.append(clock_spec(sc, config_dir(), duration, clock_readers(specs) - 1, None))
+        clock = clock_spec(sc, config_dir(), duration, clock_readers(specs) - 1, None)
+        # every node starts at once here (tsquad launch starts the clock only once the graph is
+        # up): give the clock time to see them all
+        clock.params["discovery_timeout_s"] = 120.0
+        specs.append(clock)
     actions = []
     for s in specs:
         params = dict(s.params)
