@@ -17,7 +17,7 @@ from tsquad_dynamics.params import QuadParams
 if AVAILABLE:  # numba is optional: without it ClosedLoop uses the numpy reference path
     import numba
 
-    from tsquad_dynamics.compiled import deriv, sincos_near
+    from tsquad_dynamics.compiled import rk4_held
 
 
 def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
@@ -148,32 +148,6 @@ if AVAILABLE:
         om = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
         return b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), d * (w1 - w2 + w3 - w4), om
 
-    @_inline
-    def _rk4_held(xv, trig0, u1, u2, u3, u4, om, fx, fy, fz, dt, pp, s, k1, k2, k3, k4, outv):
-        """One RK4 step of eq. 3.2 (``tsquad_dynamics.compiled.deriv``) with the input held."""
-        sf0, cf0, st0, ct0, sp0, cp0 = trig0
-        deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
-        for j in range(12):
-            s[j] = xv[j] + 0.5 * dt * k1[j]
-        sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
-        st, ct = sincos_near(s[2], xv[2], st0, ct0)
-        sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
-        deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k2)
-        for j in range(12):
-            s[j] = xv[j] + 0.5 * dt * k2[j]
-        sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
-        st, ct = sincos_near(s[2], xv[2], st0, ct0)
-        sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
-        deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k3)
-        for j in range(12):
-            s[j] = xv[j] + dt * k3[j]
-        sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
-        st, ct = sincos_near(s[2], xv[2], st0, ct0)
-        sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
-        deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
-        for j in range(12):
-            outv[j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-
     @_jit
     def step_fleet(x, x_ref, dt, dist, has_dist, consts, out):
         """PDC–LQR + saturation + RK4 for every vehicle: x (N, 12) -> out (N, 12), dt s.
@@ -202,5 +176,6 @@ if AVAILABLE:
                 fx, fy, fz = dist[v, 0], dist[v, 1], dist[v, 2]
             else:
                 fx, fy, fz = 0.0, 0.0, 0.0
-            _rk4_held(xv, (sf0, cf0, st0, ct0, sp0, cp0), u1, u2, u3, u4, om, fx, fy, fz, dt, pp,
-                      s, k1, k2, k3, k4, out[v])
+            # RK4 with the input held over the step (eq. 3.2: tsquad_dynamics.compiled, inlined)
+            rk4_held(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, dt, pp,
+                     k1, k2, k3, k4, s, out[v])

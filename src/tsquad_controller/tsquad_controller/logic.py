@@ -19,16 +19,19 @@ def hold_reference(x: np.ndarray) -> np.ndarray:
     return r
 
 
-class ReferenceMailbox:
-    """The last few (stamp [ns], reference (12,)) pairs; ``before(t)`` picks the latest strictly before t."""
+class StampedHistory:
+    """The last ``depth`` (stamp [ns], value) pairs of one input, in stamp order; ``before(t)`` picks
+    the latest stamped strictly before t (so a lock-step graph uses the previous step's inputs).
+    The controller keeps its references in one, the formation node each of its inputs."""
 
     def __init__(self, depth: int = 8):
         self.items: list[tuple[int, np.ndarray]] = []
         self.depth = depth
 
-    def put(self, stamp: int, ref: np.ndarray) -> None:
-        self.items.append((stamp, ref))
-        self.items.sort(key=lambda it: it[0])
+    def put(self, stamp: int, value: np.ndarray) -> None:
+        self.items.append((stamp, value))
+        if len(self.items) > 1 and self.items[-2][0] > stamp:
+            self.items.sort(key=lambda it: it[0])
         del self.items[:-self.depth]
 
     def before(self, t_ns: int):
@@ -49,7 +52,7 @@ class ControllerLogic:
     def __init__(self, ctrl: PDCController, reference_timeout_ns: int):
         self.ctrl = ctrl
         self.timeout_ns = reference_timeout_ns
-        self.refs = ReferenceMailbox()
+        self.refs = StampedHistory()
         self.hold = None       # the hold reference while holding
 
     def reference_for(self, x: np.ndarray, t_ns: int):

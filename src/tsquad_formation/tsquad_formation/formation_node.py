@@ -33,10 +33,13 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
 
-from .logic import Latest, follower_number, follower_reference
+from tsquad_controller.logic import StampedHistory
+
+from .logic import follower_number, follower_reference
 from .scenario import declare_scenario
 
-INPUT_DEPTH = 5
+INPUT_DEPTH = 5          # QoS depth of every input subscription
+INPUT_HISTORY = 3        # stamped values kept per input (StampedHistory)
 
 
 def pose_to_state(msg) -> np.ndarray:
@@ -73,10 +76,10 @@ class FormationNode(rt.Node):
             nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.world_frame, max_age)
-        self.leader = Latest()
-        self.leader_ref = Latest()
-        self.own = Latest()
-        self.nb = {ns: Latest() for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
+        self.leader = StampedHistory(INPUT_HISTORY)
+        self.leader_ref = StampedHistory(INPUT_HISTORY)
+        self.own = StampedHistory(INPUT_HISTORY)
+        self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
         self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)
         self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos)
         nums = [follower_number(ns, prefix) for ns in self.nb]
@@ -101,13 +104,13 @@ class FormationNode(rt.Node):
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def _odom(self, msg, box: Latest) -> None:
+    def _odom(self, msg, box: StampedHistory) -> None:
         x = finite_or_none(convert.odometry_to_state, msg)
         topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
 
-    def _pose(self, msg, box: Latest, topic: str) -> None:
+    def _pose(self, msg, box: StampedHistory, topic: str) -> None:
         x = finite_or_none(pose_to_state, msg)
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
@@ -117,7 +120,7 @@ class FormationNode(rt.Node):
         if self.gate.check("leader reference", msg.header, r, self._now()) is None:
             self.leader_ref.put(stamp_ns(msg.header), r)
 
-    def _fresh(self, box: Latest, t: int):
+    def _fresh(self, box: StampedHistory, t: int):
         got = box.before(t)
         if got is None or t - got[0] > self.timeout_ns:
             return None

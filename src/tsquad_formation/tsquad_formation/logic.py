@@ -1,7 +1,7 @@
 """What ``formation_node`` decides, without ROS: the follower's reference from its inputs (thesis §5).
 
 ``follower_reference`` is the offset law of the offline fleet simulator applied to one
-follower; ``Latest`` keeps each input's last stamped values so the node (and the offline
+follower; ``tsquad_controller.logic.StampedHistory`` keeps each input's last stamped values so the node (and the offline
 simulation of the graph, ``tsquad_bringup.graph_metrics``) uses inputs stamped strictly
 before each tick.
 """
@@ -13,26 +13,6 @@ from tsquad_dynamics.model import POS, PSI
 
 from .neighbours import neighbours_of
 from .offsets import follower_offset, follower_references
-
-
-class Latest:
-    """Last few (stamp, value) of one input; ``before(t)`` = latest stamped strictly before t."""
-
-    def __init__(self, depth: int = 3):
-        self.items: list[tuple[int, np.ndarray]] = []
-        self.depth = depth
-
-    def put(self, stamp: int, value: np.ndarray) -> None:
-        self.items.append((stamp, value))
-        if len(self.items) > 1 and self.items[-2][0] > stamp:
-            self.items.sort(key=lambda it: it[0])
-        del self.items[:-self.depth]
-
-    def before(self, t_ns: int):
-        for stamp, v in reversed(self.items):
-            if stamp < t_ns:
-                return stamp, v
-        return None
 
 
 def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
