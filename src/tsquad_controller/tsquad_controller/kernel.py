@@ -1,9 +1,12 @@
 """Compiled closed-loop step (numba): PDC–LQR (eq. 4.5) + saturation + RK4 of eq. 3.2.
 
-The same equations as ``tsquad_controller.pdc`` and ``tsquad_dynamics.model``,
-written as one scalar loop per vehicle so that a step allocates nothing; the plant
-derivative is ``tsquad_dynamics.compiled.deriv``. ``ClosedLoop`` and the fleet loop of
-``tsquad_formation`` call it; ``AVAILABLE`` is False when numba is not installed.
+The same equations as ``tsquad_controller.pdc`` and ``tsquad_dynamics.model``, as two
+compiled passes over the vehicles: ``pdc_commands`` (memberships, the blended local
+feedback, eq. 4.5) and ``saturate_and_integrate`` (eq. 3.3 inverted and clipped, one RK4
+step of ``tsquad_dynamics.compiled.deriv`` with its stages written out: calling
+``compiled.rk4_held`` per vehicle measured ~25 % slower). ``step_fleet`` runs both;
+``ClosedLoop`` and the fleet loop of ``tsquad_formation`` call it; ``AVAILABLE`` is False
+when numba is not installed.
 """
 from __future__ import annotations
 
@@ -17,7 +20,7 @@ from tsquad_dynamics.params import QuadParams
 if AVAILABLE:  # numba is optional: without it ClosedLoop uses the numpy reference path
     import numba
 
-    from tsquad_dynamics.compiled import rk4_held
+    from tsquad_dynamics.compiled import deriv, sincos_near
 
 
 def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
@@ -70,83 +73,120 @@ if AVAILABLE:
                 a += 2.0 * math.pi
         return a
 
-    @_inline
-    def _pdc(xv, rv, cp0, sp0, cf0, ct0, ctrl, Kst, centres, hiv, e, lw, g):
-        """Eq. 4.5 for one vehicle: u = u_ff - sum_i mu_i K_i (x - x_ref); returns (u1, u2, u3, u4)."""
+    @_jit
+    def pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig):
+        """Eq. 4.5 for every vehicle: U[v] = u_ff − Σ μ_i K_i (x_v − x_ref,v), (N, 4); ``trig`` (N, 6)
+        gets (sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ) of x for the integration stage."""
+        n = x.shape[0]
         nm = centres.shape[0]
-        for j in range(12):
-            e[j] = xv[j] - rv[j]
-        e[4] = _wrap(e[4])
-        psi = _wrap(xv[4])                                   # ξ uses the wrapped yaw
-        best = -1e300
-        for i in range(nm):
-            a0 = xv[0] - centres[i, 0]
-            a1 = xv[2] - centres[i, 1]
-            a2 = psi - centres[i, 2]
-            lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
-            if lw[i] > best:
-                best = lw[i]
-        # memberships as a softmax of log-weights; a model whose weight is below
-        # 1e-16 of the largest adds less than one rounding error and is skipped
-        total = 0.0
-        for i in range(nm):
-            if lw[i] - best > _LOG_EPS:
-                lw[i] = math.exp(lw[i] - best)
-                total += lw[i]
-            else:
-                lw[i] = 0.0
-        # every local feedback K_i e at once: g = K_stackᵀ e (contiguous, vectorises)
-        nq = 4 * nm
-        for q in range(nq):
-            g[q] = Kst[0, q] * e[0]
-        for j in range(1, 12):
-            ej = e[j]
+        g = np.empty(4 * nm)
+        e = np.empty(12)
+        lw = np.empty(nm)
+        for v in range(n):
+            xv = x[v]
+            for j in range(12):
+                e[j] = xv[j] - x_ref[v, j]
+            e[4] = _wrap(e[4])
+            sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
+            st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
+            sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
+            trig[v, 0], trig[v, 1], trig[v, 2], trig[v, 3], trig[v, 4], trig[v, 5] = sf0, cf0, st0, ct0, sp0, cp0
+            psi = _wrap(xv[4])                                   # ξ uses the wrapped yaw
+            best = -1e300
+            for i in range(nm):
+                a0 = xv[0] - centres[i, 0]
+                a1 = xv[2] - centres[i, 1]
+                a2 = psi - centres[i, 2]
+                lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
+                if lw[i] > best:
+                    best = lw[i]
+            # memberships as a softmax of log-weights; a model whose weight is below
+            # 1e-16 of the largest adds less than one rounding error and is skipped
+            total = 0.0
+            for i in range(nm):
+                if lw[i] - best > _LOG_EPS:
+                    lw[i] = math.exp(lw[i] - best)
+                    total += lw[i]
+                else:
+                    lw[i] = 0.0
+            # every local feedback K_i e at once: g = K_stackᵀ e (contiguous, vectorises)
+            nq = 4 * nm
             for q in range(nq):
-                g[q] += Kst[j, q] * ej
-        if ctrl[2] != 0.0:
-            # heading frame: K_i sees (x, ẋ, y, ẏ) errors rotated by ψ_i − ψ
+                g[q] = Kst[0, q] * e[0]
+            for j in range(1, 12):
+                ej = e[j]
+                for q in range(nq):
+                    g[q] += Kst[j, q] * ej
+            if ctrl[2] != 0.0:
+                # heading frame: K_i sees (x, ẋ, y, ẏ) errors rotated by ψ_i − ψ
+                for i in range(nm):
+                    if lw[i] != 0.0:
+                        cr = ctrl[3 + i] * cp0 + ctrl[3 + nm + i] * sp0      # cos(ψ_i − ψ)
+                        sr = ctrl[3 + nm + i] * cp0 - ctrl[3 + i] * sp0      # sin(ψ_i − ψ)
+                        d6 = cr * e[6] - sr * e[8] - e[6]
+                        d7 = cr * e[7] - sr * e[9] - e[7]
+                        d8 = sr * e[6] + cr * e[8] - e[8]
+                        d9 = sr * e[7] + cr * e[9] - e[9]
+                        for q in range(4 * i, 4 * i + 4):
+                            g[q] += Kst[6, q] * d6 + Kst[7, q] * d7 + Kst[8, q] * d8 + Kst[9, q] * d9
+            c = max(cf0 * ct0, ctrl[1])
+            U[v, 0] = ctrl[0] / c
+            U[v, 1] = 0.0
+            U[v, 2] = 0.0
+            U[v, 3] = 0.0
             for i in range(nm):
                 if lw[i] != 0.0:
-                    cr = ctrl[3 + i] * cp0 + ctrl[3 + nm + i] * sp0      # cos(ψ_i − ψ)
-                    sr = ctrl[3 + nm + i] * cp0 - ctrl[3 + i] * sp0      # sin(ψ_i − ψ)
-                    d6 = cr * e[6] - sr * e[8] - e[6]
-                    d7 = cr * e[7] - sr * e[9] - e[7]
-                    d8 = sr * e[6] + cr * e[8] - e[8]
-                    d9 = sr * e[7] + cr * e[9] - e[9]
-                    for q in range(4 * i, 4 * i + 4):
-                        g[q] += Kst[6, q] * d6 + Kst[7, q] * d7 + Kst[8, q] * d8 + Kst[9, q] * d9
-        c = cf0 * ct0
-        if c < ctrl[1]:
-            c = ctrl[1]
-        u1 = ctrl[0] / c
-        u2 = 0.0
-        u3 = 0.0
-        u4 = 0.0
-        for i in range(nm):
-            if lw[i] != 0.0:
-                mu = lw[i] / total
-                u1 -= mu * g[4 * i]
-                u2 -= mu * g[4 * i + 1]
-                u3 -= mu * g[4 * i + 2]
-                u4 -= mu * g[4 * i + 3]
-        return u1, u2, u3, u4
+                    mu = lw[i] / total
+                    for k in range(4):
+                        U[v, k] -= mu * g[4 * i + k]
 
-    @_inline
-    def _saturate(u1, u2, u3, u4, pp):
-        """Eq. 3.3 inverted, w_i^2 clipped to [0, w_max^2]: the applied (u1..u4) and Ω_r."""
+    @_jit
+    def saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out):
+        """Eq. 3.3 inverted with ωᵢ² clipped to [0, ω_max²], then one RK4 step of eq. 3.2 with the
+        applied input held (``tsquad_dynamics.compiled.deriv``): x (N, 12) -> out (N, 12)."""
         b, d, wmax2 = pp[5], pp[6], pp[14] * pp[14]
-        S = u1 / b
-        A_ = u2 / b
-        C_ = u3 / b
-        Y_ = u4 / d
-        odd = 0.5 * (S + Y_)
-        even = 0.5 * (S - Y_)
-        w1 = min(max(0.5 * (odd - C_), 0.0), wmax2)
-        w2 = min(max(0.5 * (even - A_), 0.0), wmax2)
-        w3 = min(max(0.5 * (odd + C_), 0.0), wmax2)
-        w4 = min(max(0.5 * (even + A_), 0.0), wmax2)
-        om = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
-        return b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), d * (w1 - w2 + w3 - w4), om
+        s = np.empty(12)
+        k1 = np.empty(12)
+        k2 = np.empty(12)
+        k3 = np.empty(12)
+        k4 = np.empty(12)
+        for v in range(x.shape[0]):
+            xv = x[v]
+            S = U[v, 0] / b
+            A_ = U[v, 1] / b
+            C_ = U[v, 2] / b
+            Y_ = U[v, 3] / d
+            odd = 0.5 * (S + Y_)
+            even = 0.5 * (S - Y_)
+            w1 = min(max(0.5 * (odd - C_), 0.0), wmax2)
+            w2 = min(max(0.5 * (even - A_), 0.0), wmax2)
+            w3 = min(max(0.5 * (odd + C_), 0.0), wmax2)
+            w4 = min(max(0.5 * (even + A_), 0.0), wmax2)
+            u1, u2, u3, u4 = b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), d * (w1 - w2 + w3 - w4)
+            om = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
+            fx, fy, fz = (dist[v, 0], dist[v, 1], dist[v, 2]) if has_dist else (0.0, 0.0, 0.0)
+            sf0, cf0, st0, ct0, sp0, cp0 = trig[v, 0], trig[v, 1], trig[v, 2], trig[v, 3], trig[v, 4], trig[v, 5]
+            deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
+            for j in range(12):
+                s[j] = xv[j] + 0.5 * dt * k1[j]
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k2)
+            for j in range(12):
+                s[j] = xv[j] + 0.5 * dt * k2[j]
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k3)
+            for j in range(12):
+                s[j] = xv[j] + dt * k3[j]
+            sf, cf = sincos_near(s[0], xv[0], sf0, cf0)
+            st, ct = sincos_near(s[2], xv[2], st0, ct0)
+            sp, cp = sincos_near(s[4], xv[4], sp0, cp0)
+            deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
+            for j in range(12):
+                out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
     @_jit
     def step_fleet(x, x_ref, dt, dist, has_dist, consts, out):
@@ -156,26 +196,7 @@ if AVAILABLE:
         """
         pp, ctrl, Kst, centres, hiv = consts
         n = x.shape[0]
-        nm = centres.shape[0]
-        g = np.empty(4 * nm)
-        e = np.empty(12)
-        lw = np.empty(nm)
-        s = np.empty(12)
-        k1 = np.empty(12)
-        k2 = np.empty(12)
-        k3 = np.empty(12)
-        k4 = np.empty(12)
-        for v in range(n):
-            xv = x[v]
-            sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
-            st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
-            sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
-            u1, u2, u3, u4 = _pdc(xv, x_ref[v], cp0, sp0, cf0, ct0, ctrl, Kst, centres, hiv, e, lw, g)
-            u1, u2, u3, u4, om = _saturate(u1, u2, u3, u4, pp)
-            if has_dist:
-                fx, fy, fz = dist[v, 0], dist[v, 1], dist[v, 2]
-            else:
-                fx, fy, fz = 0.0, 0.0, 0.0
-            # RK4 with the input held over the step (eq. 3.2: tsquad_dynamics.compiled, inlined)
-            rk4_held(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, dt, pp,
-                     k1, k2, k3, k4, s, out[v])
+        U = np.empty((n, 4))
+        trig = np.empty((n, 6))
+        pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig)
+        saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out)
