@@ -40,8 +40,8 @@ def sample(type_name, seed=1, resolve=message_class):
                 return _value(ft.base, counter[0])
             if ft.container == "array":
                 kw[f[0]] = [one() for _ in range(ft.size)]
-            elif ft.container:
-                kw[f[0]] = [one() for _ in range(2)]
+            elif ft.container:    # two elements, or the bound of a bounded sequence if smaller
+                kw[f[0]] = [one() for _ in range(min(2, ft.size) if ft.container == "bounded_sequence" else 2)]
             else:
                 kw[f[0]] = one()
         return cls(**kw)

@@ -67,3 +67,50 @@ def test_bounded_string_and_array_ids():
     assert typehash.field_type_id("string<=256") == 21
     assert typehash.field_type_id("float64[36]") == 59
     assert typehash.field_type_id("geometry_msgs/msg/Point[]") == 145
+
+
+# Issue 14: rcl_interfaces messages, TF, and the service halves, read from the same Jazzy build's
+# share/<pkg>/{msg,srv}/*.json (the service files list <Srv>_Request / <Srv>_Response).
+REFERENCE.update({
+    "rcl_interfaces/msg/ParameterValue": "115fc089a387e23c7ecd3525c9189c379109119d6ab82e8dfbde0fdf6a7f9b68",
+    "rcl_interfaces/msg/Parameter": "ddfe6442cffc462317adb5c92536a7b6dd55858c5c3e1e328165a6b73c2831af",
+    "rcl_interfaces/msg/FloatingPointRange": "e6af23a23c177fee5f3075c8b1e435162a9b63c863d78c06017460b49684262d",
+    "rcl_interfaces/msg/IntegerRange": "f7b7fdc0f65f07702e099218e13288c3963bcb9345bde78b560e6cd19800fc5a",
+    "rcl_interfaces/msg/ParameterDescriptor": "52175dbfda6c51153101d33d2a9da05743f66f02d5ab2ca9ec4709b46b73d704",
+    "rcl_interfaces/msg/SetParametersResult": "cfcc0fb0371ee5159b403960ef4300f8f9d2f1fd6117c8666b7f9654d528a9b1",
+    "rcl_interfaces/msg/ListParametersResult": "237ae3428413dcbcfb452b510c42355f3a2b021dc091afa3e18526d57022f1cd",
+    "rcl_interfaces/msg/ParameterEvent": "043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204",
+    "rcl_interfaces/msg/Log": "e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac",
+    "geometry_msgs/msg/TransformStamped": "0a241f87d04668d94099cbb5ba11691d5ad32c2f29682e4eb5653424bd275206",
+    "tf2_msgs/msg/TFMessage": "e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
+    "rcl_interfaces/srv/ListParameters_Request": "a1b0b5d6b967a5b8ac5bc8563c3ea678f349e312a6a4967227c5a96bc5ce38df",
+    "rcl_interfaces/srv/ListParameters_Response": "31b937b82de3612426be79f231e386259f97e8dc843e3f2845288b4bfa296bdd",
+    "rcl_interfaces/srv/GetParameters_Request": "135a9e1c3d7cebef792f6687d7ddf99949b21a0bd9a320d863a9110a3f5cf4d6",
+    "rcl_interfaces/srv/GetParameters_Response": "9fa773b46e39cc5d02db6224d8fd520bb9caeeffc2b27c96c1e59431baba9f2a",
+    "rcl_interfaces/srv/SetParameters_Request": "130d46386b7e84ea9ecf60608a4d83cbe5e5cb7c6cc5b712b7a4e3a6c254e932",
+    "rcl_interfaces/srv/SetParameters_Response": "7a0e8140a0b8d98308fa81a5403a766e610af29a239caf54b7553227906fc266",
+    "rcl_interfaces/srv/SetParametersAtomically_Request": "db0bd950ed5ed867a0e90b225e44dea382d762c0762ff3e0ee842190042a59e5",
+    "rcl_interfaces/srv/SetParametersAtomically_Response": "31b1a38c5b0b9d893ee24da45f69638f4561c78461d82d52750f429b534502b8",
+    "rcl_interfaces/srv/DescribeParameters_Request": "05dd1c2bc87dec2627105c8070d6f9725c781a4f2ab852975bf105462b82b644",
+    "rcl_interfaces/srv/DescribeParameters_Response": "ad6747319613c6131589e062e095b469a46cc764f7d0f12a001a49e6cd893995",
+    "rcl_interfaces/srv/GetParameterTypes_Request": "87d7ec5ef545d4daa289d500025d31fb2437bc8b8365ca367161c4dac4be33fd",
+    "rcl_interfaces/srv/GetParameterTypes_Response": "ac1335dce67c478e669434f6ac2fbff34fcd529580f272d3006785ba8b54e47f",
+    "std_srvs/srv/Empty_Request": "458eaf200a3f63d9cc53d19436edebc0c140ef4c93ca75d5bd4ce19fd7759e35",
+    "std_srvs/srv/Empty_Response": "0a2858b3f60df644a61d0fa44cfc923a3d3628e0ad9c8ad8534b1a2c92a413dc",
+    "std_srvs/srv/Trigger_Request": "d010825374ce8918e72bfd826c82603e60f45419e932ea976f807b74a863a199",
+    "std_srvs/srv/Trigger_Response": "2d946c21e2fc3f1e9ca6986a8191d85fcc70097a8bb7771a053564bc47009cdf",
+    "std_srvs/srv/SetBool_Request": "c62fbb99d94e1b25e8ef9e109f9581956bb1b3361a45a4e5810c36a90d29932e",
+    "std_srvs/srv/SetBool_Response": "d0814e7f7b4880ab77e9c57426c7aa1562ab69f11eef8e2e968812f9cbd0b059",
+})
+
+
+@pytest.mark.parametrize("name", sorted(n for n in REFERENCE if "/srv/" in n or n.startswith(("rcl_", "tf2_"))))
+def test_issue14_hash_matches_rosidl(name):
+    assert typehash.type_hash(name) == "RIHS01_" + REFERENCE[name]
+
+
+def test_bounded_sequence_carries_its_bound_in_the_hash():
+    # ParameterDescriptor's FloatingPointRange[<=1]: rosidl writes type_id 97 and capacity 1
+    d = typehash.individual_description("rcl_interfaces/msg/ParameterDescriptor")
+    f = {x["name"]: x["type"] for x in d["fields"]}["floating_point_range"]
+    assert (f["type_id"], f["capacity"]) == (97, 1)

@@ -148,3 +148,79 @@ def ros_type_from_dds(dds_name: str) -> str | None:
     if len(parts) != 4 or parts[2] != "dds_" or not parts[3].endswith("_"):
         return None
     return f"{parts[0]}/{parts[1]}/{parts[3][:-1]}"
+
+
+# --- ROS 2 as its users use it (issue 14): parameters, /rosout, TF, services ------------------
+# Appended here (not merged into the table above) so the message table's history stays readable.
+PARAMETER_VALUE = "rcl_interfaces/msg/ParameterValue"
+PARAMETER = "rcl_interfaces/msg/Parameter"
+PARAMETER_DESCRIPTOR = "rcl_interfaces/msg/ParameterDescriptor"
+SET_PARAMETERS_RESULT = "rcl_interfaces/msg/SetParametersResult"
+
+_MORE_MESSAGES: dict[str, list[tuple]] = {
+    # rcl_interfaces (Jazzy): the parameter services, /parameter_events and /rosout
+    PARAMETER_VALUE: [
+        ("type", "uint8"), ("bool_value", "bool"), ("integer_value", "int64"), ("double_value", "float64"),
+        ("string_value", "string"), ("byte_array_value", "byte[]"), ("bool_array_value", "bool[]"),
+        ("integer_array_value", "int64[]"), ("double_array_value", "float64[]"),
+        ("string_array_value", "string[]"),
+    ],
+    PARAMETER: [("name", "string"), ("value", PARAMETER_VALUE)],
+    "rcl_interfaces/msg/FloatingPointRange": [("from_value", "float64"), ("to_value", "float64"), ("step", "float64")],
+    "rcl_interfaces/msg/IntegerRange": [("from_value", "int64"), ("to_value", "int64"), ("step", "uint64")],
+    PARAMETER_DESCRIPTOR: [
+        ("name", "string"), ("type", "uint8"), ("description", "string"), ("additional_constraints", "string"),
+        ("read_only", "bool", False), ("dynamic_typing", "bool", False),
+        ("floating_point_range", "rcl_interfaces/msg/FloatingPointRange[<=1]"),
+        ("integer_range", "rcl_interfaces/msg/IntegerRange[<=1]"),
+    ],
+    SET_PARAMETERS_RESULT: [("successful", "bool"), ("reason", "string")],
+    "rcl_interfaces/msg/ListParametersResult": [("names", "string[]"), ("prefixes", "string[]")],
+    "rcl_interfaces/msg/ParameterEvent": [
+        ("stamp", TIME), ("node", "string"), ("new_parameters", PARAMETER + "[]"),
+        ("changed_parameters", PARAMETER + "[]"), ("deleted_parameters", PARAMETER + "[]"),
+    ],
+    "rcl_interfaces/msg/Log": [
+        ("stamp", TIME), ("level", "uint8"), ("name", "string"), ("msg", "string"), ("file", "string"),
+        ("function", "string"), ("line", "uint32"),
+    ],
+    # tf2_msgs: /tf and /tf_static
+    "geometry_msgs/msg/TransformStamped": [("header", HEADER), ("child_frame_id", "string"), ("transform", TRANSFORM)],
+    "tf2_msgs/msg/TFMessage": [("transforms", "geometry_msgs/msg/TransformStamped[]")],
+}
+
+#: Services: ``pkg/srv/Name`` -> its request and response fields. Each half joins the message
+#: table as ``pkg/srv/Name_Request`` / ``pkg/srv/Name_Response`` (rosidl's names; their RIHS01
+#: hashes are what rmw puts in USER_DATA). An empty half gets rosidl's placeholder member.
+SERVICE_FIELDS: dict[str, tuple[list[tuple], list[tuple]]] = {
+    "rcl_interfaces/srv/ListParameters": (
+        [("prefixes", "string[]"), ("depth", "uint64")],
+        [("result", "rcl_interfaces/msg/ListParametersResult")]),
+    "rcl_interfaces/srv/GetParameters": ([("names", "string[]")], [("values", PARAMETER_VALUE + "[]")]),
+    "rcl_interfaces/srv/SetParameters": (
+        [("parameters", PARAMETER + "[]")], [("results", SET_PARAMETERS_RESULT + "[]")]),
+    "rcl_interfaces/srv/SetParametersAtomically": (
+        [("parameters", PARAMETER + "[]")], [("result", SET_PARAMETERS_RESULT)]),
+    "rcl_interfaces/srv/DescribeParameters": (
+        [("names", "string[]")], [("descriptors", PARAMETER_DESCRIPTOR + "[]")]),
+    "rcl_interfaces/srv/GetParameterTypes": ([("names", "string[]")], [("types", "uint8[]")]),
+    "std_srvs/srv/Empty": ([], []),
+    "std_srvs/srv/Trigger": ([], [("success", "bool"), ("message", "string")]),
+    "std_srvs/srv/SetBool": ([("data", "bool")], [("success", "bool"), ("message", "string")]),
+}
+_EMPTY = [("structure_needs_at_least_one_member", "uint8")]
+
+MESSAGES.update(_MORE_MESSAGES)
+#: ``pkg/srv/Name`` -> (request type name, response type name)
+SERVICES: dict[str, tuple[str, str]] = {}
+for _srv, (_rq, _rs) in SERVICE_FIELDS.items():
+    SERVICES[_srv] = (_srv + "_Request", _srv + "_Response")
+    MESSAGES[_srv + "_Request"] = list(_rq) or list(_EMPTY)
+    MESSAGES[_srv + "_Response"] = list(_rs) or list(_EMPTY)
+PUBLIC += [name for name in _MORE_MESSAGES]
+
+CONSTANTS.update({
+    "rcl_interfaces/msg/Log": {"DEBUG": 10, "INFO": 20, "WARN": 30, "ERROR": 40, "FATAL": 50},
+    "rcl_interfaces/srv/ListParameters_Request": {"DEPTH_RECURSIVE": 0},
+})
+PUBLIC_SERVICES = list(SERVICES)

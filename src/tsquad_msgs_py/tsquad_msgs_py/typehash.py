@@ -43,8 +43,9 @@ def _field_description(name: str, type_str: str) -> dict:
         "name": name,
         "type": {
             "type_id": field_type_id(type_str),
-            # rosidl puts only the array size here (sequence bounds are not hashed)
-            "capacity": ft.size if ft.container == "array" else 0,
+            # array size or sequence bound (rosidl: ParameterDescriptor's FloatingPointRange[<=1]
+            # has capacity 1); unbounded sequences 0
+            "capacity": ft.size if ft.container in ("array", "bounded_sequence") else 0,
             "string_capacity": ft.string_capacity,
             "nested_type_name": ft.base if ft.is_nested else "",
         },

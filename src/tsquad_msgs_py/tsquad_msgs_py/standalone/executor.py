@@ -83,7 +83,7 @@ class SingleThreadedExecutor:
             return
         wanted = {}
         for n in self._nodes:
-            for s in n.subscriptions:
+            for s in (*n.subscriptions, *n.services, *n.clients):   # services: standalone/service.py
                 if s._reader is not None:
                     wanted[id(s)] = s
         for sid, key in list(self._keys.items()):

@@ -5,6 +5,8 @@ import threading
 import time
 
 from .. import names, params as P, qos as Q, typehash
+from ..param_ext import check_range
+from .param_services import publish_event
 from ..clock import Clock, ClockType
 from .logger import Logger
 
@@ -137,7 +139,8 @@ class Node:
     def __init__(self, node_name: str, *, context, namespace: str | None = None, cli_args=None,
                  use_global_arguments: bool = True, parameter_overrides=None,
                  allow_undeclared_parameters: bool = False,
-                 automatically_declare_parameters_from_overrides: bool = False, facade=None, **_ignored):
+                 automatically_declare_parameters_from_overrides: bool = False, facade=None,
+                 start_parameter_services: bool = True, enable_rosout: bool = True, **_ignored):
         from .. import rosargs
         self._context = context
         args = context.args if use_global_arguments else rosargs.RosArgs()
@@ -163,8 +166,12 @@ class Node:
         self.publishers: list = []
         self.subscriptions: list = []
         self.timers: list = []
+        self.services: list = []      # standalone/service.py (the executor waits on them as on subscriptions)
+        self.clients: list = []
         self.generation = 0
         self._executor = None
+        from . import rosout                 # /rosout, as every rclpy node (issue 14)
+        self._logger = rosout.attach(self, self._logger, enable_rosout)
         # parameters
         self._params: dict = {}
         self._descriptors: dict = {}
@@ -176,6 +183,8 @@ class Node:
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
+        from .param_services import ParameterServices   # ~/get_parameters ..., /parameter_events
+        self._parameter_services = ParameterServices(self) if start_parameter_services else None
         self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
         if automatically_declare_parameters_from_overrides:
             for k, (v, _) in self._overrides.items():
@@ -242,6 +251,40 @@ class Node:
             self._executor.wake()
         return t
 
+    def create_service(self, srv_type, srv_name: str, callback, *, qos_profile=None, callback_group=None):
+        from .service import Service, qos_profile_services_default
+        srv = Service(self, srv_type, self.resolve_topic_name(srv_name), callback,
+                      Q.as_profile(qos_profile or qos_profile_services_default))
+        with self._lock:
+            self.services.append(srv)
+        self._changed()
+        return srv
+
+    def create_client(self, srv_type, srv_name: str, *, qos_profile=None, callback_group=None):
+        from .service import Client, qos_profile_services_default
+        cli = Client(self, srv_type, self.resolve_topic_name(srv_name),
+                     Q.as_profile(qos_profile or qos_profile_services_default))
+        with self._lock:
+            self.clients.append(cli)
+        self._changed()
+        return cli
+
+    def destroy_service(self, srv) -> bool:
+        with self._lock:
+            if srv in self.services:
+                self.services.remove(srv)
+        srv.destroy()
+        self._changed()
+        return True
+
+    def destroy_client(self, cli) -> bool:
+        with self._lock:
+            if cli in self.clients:
+                self.clients.remove(cli)
+        cli.destroy()
+        self._changed()
+        return True
+
     def destroy_publisher(self, pub) -> bool:
         with self._lock:
             if pub in self.publishers:
@@ -271,8 +314,10 @@ class Node:
             self._executor.remove_node(self)
         for p in list(self.publishers):
             p.destroy()
-        for s in list(self.subscriptions):
+        for s in list(self.subscriptions) + list(self.services) + list(self.clients):
             s.destroy()
+        self.services.clear()
+        self.clients.clear()
         self.publishers.clear()
         self.subscriptions.clear()
         self.timers.clear()
@@ -281,10 +326,12 @@ class Node:
             self._context.graph.unregister(self)
 
     def _reader_guids(self):
-        return [s._reader.guid for s in self.subscriptions if s._reader is not None]
+        return [s._reader.guid for s in self.subscriptions if s._reader is not None] + \
+            [g for s in (*self.services, *self.clients) for g in s._reader_guids()]
 
     def _writer_guids(self):
-        return [p._writer.guid for p in self.publishers if p._writer is not None]
+        return [p._writer.guid for p in self.publishers if p._writer is not None] + \
+            [g for s in (*self.services, *self.clients) for g in s._writer_guids()]
 
     def get_node_names_and_namespaces(self):
         return self._context.graph.graph_nodes()
@@ -315,6 +362,9 @@ class Node:
         if not ignore_override and name in self._overrides:
             value, origin = self._overrides[name]
         value = P.coerce(name, declared, value, origin) if value is not None else None
+        reason = check_range(name, value, descriptor) if value is not None else None
+        if reason:
+            raise P.ParameterError(f"parameter '{name}' of node '{self._fqn}': {reason} (from {origin})")
         if declared == P.ParameterType.NOT_SET and not descriptor.dynamic_typing and value is not None:
             declared = P.type_of(value)
         descriptor.type = int(declared)
@@ -322,6 +372,8 @@ class Node:
         self._params[name] = P.Parameter(name, declared, value) if value is not None else P.Parameter(name, declared)
         if name == "use_sim_time":
             self._apply_sim_time(bool(value))
+        if value is not None:
+            publish_event(self, new=[self._params[name]])
         return self._params[name]
 
     def declare_parameters(self, namespace: str, parameters):
@@ -355,26 +407,19 @@ class Node:
         self._param_callbacks.append(callback)
 
     def set_parameters(self, parameter_list):
-        results = []
-        for p in parameter_list:
-            if p.name not in self._params and not self._allow_undeclared:
-                raise P.ParameterNotDeclaredError(f"parameter '{p.name}' of node '{self._fqn}' is not declared")
-            desc = self._descriptors.get(p.name, P.ParameterDescriptor(name=p.name))
-            if desc.read_only:
-                raise P.ParameterError(f"parameter '{p.name}' of node '{self._fqn}' is read-only")
-            declared = P.ParameterType(desc.type) if not desc.dynamic_typing else P.ParameterType.NOT_SET
-            value = P.coerce(p.name, declared, p.value, "set_parameters")
-            new = P.Parameter(p.name, declared if declared else P.type_of(value), value)
-            for cb in self._param_callbacks:
-                res = cb([new])
-                if res is not None and not getattr(res, "successful", True):
-                    raise P.ParameterError(f"parameter '{p.name}' rejected: {getattr(res, 'reason', '')}")
-            self._params[p.name] = new
-            self._descriptors.setdefault(p.name, desc)
-            if p.name == "use_sim_time":
-                self._apply_sim_time(bool(value))
-            results.append(True)
-        return results
+        """rclpy's: a SetParametersResult per parameter (read-only, out of range or refused by an
+        on-set callback: successful=False with the reason); a wrong type raises ParameterTypeError,
+        an undeclared name ParameterNotDeclaredError (as the rclpy backend)."""
+        from .param_services import set_parameters
+        return set_parameters(self, parameter_list)
+
+    def set_parameters_atomically(self, parameter_list):
+        from .param_services import set_parameters_atomically
+        return set_parameters_atomically(self, parameter_list)
+
+    def list_parameters(self, prefixes, depth):
+        from .param_services import list_parameters
+        return list_parameters(self, list(prefixes), int(depth))
 
     # --- sim time --------------------------------------------------------------------------
     def _apply_sim_time(self, enabled: bool):
