@@ -201,3 +201,32 @@ def wrench_to_command(msg, l: float) -> np.ndarray:
         raise ValueError("arm length l must be non-zero")
     w = msg.wrench
     return np.array([w.force.z, w.torque.x / l, w.torque.y / l, w.torque.z / l])
+
+
+# --- TF (tf2_msgs/TFMessage on /tf) --------------------------------------------------------
+def state_to_transform(x, stamp_ns: int, frame_id: str = "map", child_frame_id: str = "base_link", msg=None):
+    """12-state -> geometry_msgs/TransformStamped ``frame_id -> child_frame_id``: translation =
+    position, rotation = the ZYX attitude quaternion (the same pose as :func:`state_to_odometry`'s).
+    For ``/tf`` put one per vehicle in a ``TFMessage(transforms=[...])``."""
+    s = _state(x)
+    m = msg if msg is not None else M.TransformStamped()
+    stamp_from_ns(stamp_ns, m.header.stamp)
+    m.header.frame_id = frame_id
+    m.child_frame_id = child_frame_id
+    _set_xyz(m.transform.translation, s[6], s[8], s[10])
+    _set_quat(m.transform.rotation, s[0], s[2], s[4])
+    return m
+
+
+def states_to_tf_message(states, stamp_ns: int, child_frame_ids, frame_id: str = "map", msg=None):
+    """(N, 12) states -> tf2_msgs/TFMessage with one transform per vehicle (reuses ``msg``'s
+    transforms when their count matches, so a 100 Hz broadcaster allocates nothing)."""
+    states = np.asarray(states, dtype=float).reshape(-1, 12)
+    if len(child_frame_ids) != len(states):
+        raise ValueError(f"{len(states)} states but {len(child_frame_ids)} child frame ids")
+    m = msg if msg is not None else M.TFMessage()
+    if len(m.transforms) != len(states):
+        m.transforms = [M.TransformStamped() for _ in states]
+    for t, s, child in zip(m.transforms, states, child_frame_ids):
+        state_to_transform(s, stamp_ns, frame_id, child, msg=t)
+    return m

@@ -132,8 +132,7 @@ class _Node(_RclpyNode):
         if isinstance(descriptor, str):
             descriptor = _Descriptor(description=descriptor)
         elif isinstance(descriptor, P.ParameterDescriptor):
-            descriptor = _Descriptor(description=descriptor.description, read_only=descriptor.read_only,
-                                     dynamic_typing=descriptor.dynamic_typing)
+            descriptor = _descriptor_msg(descriptor)
         if name == "use_sim_time" and self.has_parameter(name):
             return self.get_parameter(name)
         # as the standalone runtime: an integer override (-p rate_hz:=400) of a double parameter
@@ -176,6 +175,33 @@ class _Node(_RclpyNode):
 
     def get_node_names_and_namespaces(self):
         return super().get_node_names_and_namespaces()
+
+    def add_on_set_parameters_callback(self, callback):
+        """As rclpy's, but the callback may return tsquad's ``rt.SetParametersResult`` (or None for
+        success): rclpy puts the result into its service reply, which needs the rcl_interfaces message."""
+        from rcl_interfaces.msg import SetParametersResult
+
+        def wrapped(params):
+            res = callback(params)
+            if res is None:
+                return SetParametersResult(successful=True)
+            if isinstance(res, SetParametersResult):
+                return res
+            return SetParametersResult(successful=bool(res.successful), reason=str(getattr(res, "reason", "") or ""))
+        wrapped.__wrapped__ = callback
+        return super().add_on_set_parameters_callback(wrapped)
+
+
+def _descriptor_msg(d):
+    """tsquad's ParameterDescriptor (short or full, ``param_ext``) -> rcl_interfaces message."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+    return _Descriptor(
+        description=d.description, read_only=d.read_only, dynamic_typing=d.dynamic_typing,
+        additional_constraints=getattr(d, "additional_constraints", "") or "",
+        floating_point_range=[FloatingPointRange(from_value=float(r.from_value), to_value=float(r.to_value),
+                                                 step=float(r.step)) for r in getattr(d, "floating_point_range", [])[:1]],
+        integer_range=[IntegerRange(from_value=int(r.from_value), to_value=int(r.to_value), step=int(r.step))
+                       for r in getattr(d, "integer_range", [])[:1]])
 
 
 def make_node(facade, node_name, namespace, **kwargs):

@@ -23,7 +23,7 @@ from . import select as _select
 from .clock import Clock, ClockType, Duration, Time  # noqa: F401
 from .future import Future  # noqa: F401
 from .params import (  # noqa: F401
-    Parameter, ParameterAlreadyDeclaredError, ParameterDescriptor, ParameterError,
+    Parameter, ParameterAlreadyDeclaredError, ParameterError,
     ParameterNotDeclaredError, ParameterType, ParameterTypeError,
 )
 from .qos import (  # noqa: F401
@@ -32,6 +32,10 @@ from .qos import (  # noqa: F401
     qos_profile_system_default,
 )
 from .rosargs import RosArgsError, remove_ros_args  # noqa: F401
+# issue 14: the full rcl_interfaces descriptor (ranges), SetParametersResult for on-set callbacks
+from .param_ext import (  # noqa: F401,E402
+    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult,
+)
 
 _backend = None     # module: tsquad_msgs_py.standalone or tsquad_msgs_py.rclpy_backend
 _runtime_name = None
@@ -136,6 +140,18 @@ class Node:
 
     def destroy_node(self):
         return self._impl.destroy_node()
+
+    def add_on_set_parameters_callback(self, callback):
+        """``callback(list of Parameter) -> rt.SetParametersResult``; runs before a set (from
+        ``set_parameters`` or the ``~/set_parameters`` services, e.g. ``ros2 param set``) is applied,
+        and refuses it with ``successful=False`` and a ``reason``."""
+        return self._impl.add_on_set_parameters_callback(callback)
+
+    def create_service(self, srv_type, srv_name, callback, **kw):
+        return self._impl.create_service(srv_type, srv_name, callback, **kw)
+
+    def create_client(self, srv_type, srv_name, **kw):
+        return self._impl.create_client(srv_type, srv_name, **kw)
 
 
 def _executor_class(kind):
