@@ -92,9 +92,10 @@ def _wire_class(type_name: str):
     from ..idl import message_class
     ser = codec.serializer(type_name, message_class)
     name = defs.short_name(type_name) + "_Wire"
+    # the IDL layout is the real one (guid, seq, then the payload's members), so that a Cyclone peer
+    # that sends type information (cyclonedds-python does; rmw_cyclonedds_cpp does not) matches
     ns = IdlMeta.__prepare__(name, (IdlStruct,), typename=defs.dds_type_name(type_name))
-    ns["__annotations__"].update({"_guid": t.uint64, "_seq": t.int64})
-    ns["_guid"], ns["_seq"] = 0, 0
+    ns["__annotations__"].update({"guid": t.uint64, "seq": t.int64, **message_class(type_name).__annotations__})
     cls = IdlMeta(name, (IdlStruct,), ns, typename=defs.dds_type_name(type_name))
 
     def serialize(self, buffer=None, endianness=None, use_version_2=None):
