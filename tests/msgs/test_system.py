@@ -35,7 +35,16 @@ def test_default_config_is_loopback_and_locators_are_loopback(tmp_path):
         else:   # rclpy: the participant GUID is the prefix of any of its endpoints' GIDs
             import uuid
             pub = n.create_publisher(__import__("tsquad_msgs_py.msg", fromlist=["x"]).String, "loopy", 1)
-            gid = [i for i in n.get_publishers_info_by_topic("/loopy")][0].endpoint_gid
+            # the graph learns of the node's own publisher asynchronously: poll it, with a deadline
+            import time
+            deadline, infos = time.monotonic() + 10, []
+            while not infos and time.monotonic() < deadline:
+                infos = n.get_publishers_info_by_topic("/loopy")
+                if not infos:
+                    time.sleep(0.01)
+            if not infos:
+                sys.exit("the rclpy graph never listed the node's own publisher on /loopy")
+            gid = infos[0].endpoint_gid
             guid = uuid.UUID(bytes=bytes(gid[:12]) + bytes([0, 0, 1, 0xc1]))
         print(os.environ["CYCLONEDDS_URI"], guid, flush=True)
         sys.stdin.readline()

@@ -99,7 +99,12 @@ class _Logger(_rcutils_logger.RcutilsLogger):
     def get_child(self, name):
         if not name:
             raise ValueError("Child logger name must not be empty.")
-        return _Logger(f"{self.name}.{name}" if self.name else name)
+        child = _Logger(f"{self.name}.{name}" if self.name else name)
+        # as rclpy's get_child: register the sub-logger so its records also reach the node's /rosout
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        if self.name and _rclpy.rclpy_logging_rosout_add_sublogger(self.name, name):
+            child.logger_sublogger_namepair = (self.name, name)
+        return child
 
 
 # the caller of a log call is the first frame outside rclpy's logging files: skip this file too
