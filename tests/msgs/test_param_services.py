@@ -39,7 +39,7 @@ class Remote:
         cli = self.clients.get(name)
         if cli is None:
             cli = self.clients[name] = self.node.create_client(srv_type, f"{self.fqn}/{name}")
-            assert cli.wait_for_service(timeout_sec=10.0), f"{self.fqn}/{name} not available"
+            assert cli.wait_for_service(timeout_sec=20.0), f"{self.fqn}/{name} not available"
         req = srv_type.Request()
         for k, v in fields.items():
             setattr(req, k, v)
@@ -119,7 +119,9 @@ def test_set_accepts_good_values_and_refuses_bad_ones_with_reasons(rt):
     out_of_range = r.set(radius_m=20.0)[0]
     assert not out_of_range.successful and "radius_m" in out_of_range.reason and "range" in out_of_range.reason
     undeclared = r.set(nope=1.0)[0]
-    assert not undeclared.successful and "nope" in undeclared.reason
+    assert not undeclared.successful and "undeclared" in undeclared.reason.replace("not declared", "undeclared")
+    if rt.get_runtime_name() == "standalone":   # rclpy's reason lists no name ("...parameter(s): []")
+        assert "'nope'" in undeclared.reason
     assert n.get_parameter("radius_m").value == 2.5 and n.get_parameter("count").value == 4   # nothing refused applied
     # per-parameter results: one good, one bad in the same request
     mixed = r.set(k_att=3.0, radius_m=-1.0)

@@ -111,6 +111,11 @@ class _Logger(_rcutils_logger.RcutilsLogger):
 _rcutils_logger._internal_callers.append(os.path.realpath(__file__))
 
 
+class _NotDeclared(P.ParameterNotDeclaredError, __import__("rclpy.exceptions").exceptions.ParameterNotDeclaredException):
+    def __init__(self, message):
+        P.ParameterNotDeclaredError.__init__(self, message)
+
+
 class _Node(_RclpyNode):
     def __init__(self, node_name, **kwargs):
         super().__init__(node_name, **kwargs)
@@ -155,13 +160,20 @@ class _Node(_RclpyNode):
                                      _ROS_ARGS.param_sources).get(name, (None, ""))[1]
             raise P.ParameterTypeError(f"parameter '{name}': {exc}" + (f" (from {origin})" if origin else "")) \
                 from None
+        except rx.InvalidParameterValueException as exc:   # e.g. an override outside the descriptor's range
+            origin = P.overrides_for(self.get_fully_qualified_name(), self.get_name(),
+                                     _ROS_ARGS.param_sources).get(name, (None, ""))[1]
+            raise P.ParameterError(f"parameter '{name}' of node '{self.get_fully_qualified_name()}': {exc}"
+                                   + (f" (from {origin})" if origin else "")) from None
 
     def get_parameter(self, name):
         from rclpy import exceptions as rx
         try:
             return super().get_parameter(name)
         except rx.ParameterNotDeclaredException:
-            raise P.ParameterNotDeclaredError(
+            # also an rclpy ParameterNotDeclaredException: rclpy's own ParameterService (get_parameters)
+            # catches that one and answers "not set"; tsquad's class alone crashed the service
+            raise _NotDeclared(
                 f"parameter '{name}' of node '{self.get_fully_qualified_name()}' is not declared") from None
 
     def set_parameters(self, parameter_list):
