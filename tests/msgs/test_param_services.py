@@ -228,3 +228,27 @@ def test_parameters_of_a_node_in_another_process(rt, peer_runtime):
     finally:
         p.kill()
         p.wait()
+
+
+def test_get_parameters_latency_p99_below_100ms(rt):
+    """`ros2 param get`'s call, from this process's client to a node in another process:
+    100 get_parameters round trips once the service is discovered; target p99 < 100 ms."""
+    p = subprocess.Popen([sys.executable, "-c", textwrap.dedent(PEER)], stdout=subprocess.PIPE, text=True,
+                         env=dict(os.environ, TSQUAD_RUNTIME=rt.get_runtime_name()))
+    try:
+        assert p.stdout.readline().split()[0] == "READY"
+        r = Remote(rt, "/quad9/far")
+        r.call("GetParameters", names=["rate_hz"])            # discovery and first call
+        times = []
+        for _ in range(100):
+            t0 = time.perf_counter()
+            v = r.call("GetParameters", names=["rate_hz"]).values[0].double_value
+            times.append(time.perf_counter() - t0)
+            assert v == 100.0
+        times.sort()
+        p50, p99 = times[49] * 1e3, times[98] * 1e3
+        print(f"get_parameters round trip over 100 calls: p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {times[-1] * 1e3:.2f} ms")
+        assert p99 < 100.0, f"p99 {p99:.1f} ms"
+    finally:
+        p.kill()
+        p.wait()
