@@ -198,12 +198,13 @@ def test_out_of_range_override_is_refused_at_declaration():
 
 # --- another process, the other runtime where rclpy exists --------------------------------------------
 PEER = """
+import sys
 from tsquad_msgs_py import runtime as rt
 rt.init([])
-n = rt.Node("far", namespace="/quad9")
+n = rt.Node(sys.argv[1], namespace="/quad9")
 n.declare_parameter("rate_hz", 100.0, "control rate")
-print("READY", rt.get_runtime_name(), flush=True)
 ex = rt.SingleThreadedExecutor(); ex.add_node(n)
+print("READY", rt.get_runtime_name(), flush=True)
 import time; end = time.monotonic() + 30
 while time.monotonic() < end: ex.spin_once(0.2)
 """
@@ -215,11 +216,12 @@ def test_parameters_of_a_node_in_another_process(rt, peer_runtime):
     if peer_runtime == "other" and not select.rclpy_available():
         pytest.skip("rclpy is not importable on this machine (no ROS 2 Jazzy)")
     runtime = other if peer_runtime == "other" else rt.get_runtime_name()
-    p = subprocess.Popen([sys.executable, "-c", textwrap.dedent(PEER)], stdout=subprocess.PIPE, text=True,
-                         env=dict(os.environ, TSQUAD_RUNTIME=runtime))
+    # a node name per test: a killed peer's endpoints stay in the graph until its DDS lease expires
+    p = subprocess.Popen([sys.executable, "-c", textwrap.dedent(PEER), f"far_{peer_runtime}"], stdout=subprocess.PIPE,
+                         text=True, env=dict(os.environ, TSQUAD_RUNTIME=runtime))
     try:
         assert p.stdout.readline().split() == ["READY", runtime]
-        r = Remote(rt, "/quad9/far")
+        r = Remote(rt, f"/quad9/far_{peer_runtime}")
         assert r.call("GetParameters", names=["rate_hz"]).values[0].double_value == 100.0
         assert r.set(rate_hz=250.0)[0].successful
         assert r.call("GetParameters", names=["rate_hz"]).values[0].double_value == 250.0
@@ -233,11 +235,11 @@ def test_parameters_of_a_node_in_another_process(rt, peer_runtime):
 def test_get_parameters_latency_p99_below_100ms(rt):
     """`ros2 param get`'s call, from this process's client to a node in another process:
     100 get_parameters round trips once the service is discovered; target p99 < 100 ms."""
-    p = subprocess.Popen([sys.executable, "-c", textwrap.dedent(PEER)], stdout=subprocess.PIPE, text=True,
-                         env=dict(os.environ, TSQUAD_RUNTIME=rt.get_runtime_name()))
+    p = subprocess.Popen([sys.executable, "-c", textwrap.dedent(PEER), "far_latency"], stdout=subprocess.PIPE,
+                         text=True, env=dict(os.environ, TSQUAD_RUNTIME=rt.get_runtime_name()))
     try:
         assert p.stdout.readline().split()[0] == "READY"
-        r = Remote(rt, "/quad9/far")
+        r = Remote(rt, "/quad9/far_latency")
         r.call("GetParameters", names=["rate_hz"])            # discovery and first call
         times = []
         for _ in range(100):

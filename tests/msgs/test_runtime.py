@@ -220,7 +220,7 @@ dp = DomainParticipant(domain_id())
 r = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
 end = time.monotonic() + 10
 while time.monotonic() < end:
-    eps = [s for s in r.read(200) if s.topic_name == sys.argv[1]]
+    eps = [s for s in r.read(5000) if s.topic_name == sys.argv[1]]   # every endpoint of the domain: nodes now have ~14 more (services, rosout)
     if eps:
         ud = [p for p in eps[0].qos if isinstance(p, Policy.Userdata)]
         print(eps[0].type_name, ud[0].data.decode() if ud else "-")

@@ -133,11 +133,20 @@ def test_plain_dds_client_sees_rmw_cyclonedds_wire(rt):
                    qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;" + typehash.user_data("std_srvs/srv/SetBool_Request"))))
     r = DataReader(dp, Topic(dp, "rr/quad3/wire/armReply", Rep),
                    qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;" + typehash.user_data("std_srvs/srv/SetBool_Response"))))
-    # the service's endpoints: names, types, USER_DATA as rmw_cyclonedds_cpp writes them
-    subs = [s for s in BuiltinDataReader(dp, BuiltinTopicDcpsSubscription).take(200)
-            if s.topic_name == "rq/quad3/wire/armRequest" and s.participant_key != dp.guid]
-    pubs = [s for s in BuiltinDataReader(dp, BuiltinTopicDcpsPublication).take(200)
-            if s.topic_name == "rr/quad3/wire/armReply" and s.participant_key != dp.guid]
+    # the service's endpoints: names, types, USER_DATA as rmw_cyclonedds_cpp writes them (waiting on
+    # the builtin topics' read conditions until discovery has delivered both)
+    any_state = SampleState.Any | ViewState.Any | InstanceState.Any
+    brs = BuiltinDataReader(dp, BuiltinTopicDcpsSubscription)
+    brp = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
+    bws = WaitSet(dp)
+    bws.attach(ReadCondition(brs, any_state))
+    bws.attach(ReadCondition(brp, any_state))
+    subs, pubs = [], []
+    deadline = time.monotonic() + 10
+    while not (subs and pubs) and time.monotonic() < deadline:
+        bws.wait(duration(milliseconds=500))
+        subs += [s for s in brs.take(200) if s.topic_name == "rq/quad3/wire/armRequest" and s.participant_key != dp.guid]
+        pubs += [s for s in brp.take(200) if s.topic_name == "rr/quad3/wire/armReply" and s.participant_key != dp.guid]
     assert len(subs) == 1 and len(pubs) == 1
     assert subs[0].type_name == "std_srvs::srv::dds_::SetBool_Request_"
     assert pubs[0].type_name == "std_srvs::srv::dds_::SetBool_Response_"
@@ -180,7 +189,9 @@ def test_service_endpoints_are_in_ros_discovery_info(rt):
     dp = DomainParticipant(int(os.environ["ROS_DOMAIN_ID"]))
     T = "rmw_dds_common/msg/ParticipantEntitiesInfo"
     rd = DataReader(dp, Topic(dp, "ros_discovery_info", message_class(T)),
-                    qos=Q.to_dds(Q.QoSProfile(depth=1, durability=Q.DurabilityPolicy.TRANSIENT_LOCAL), typehash.user_data(T)))
+                    # keyless topic: one instance for every participant's announcement, so keep more than 1
+                    qos=Q.to_dds(Q.QoSProfile(depth=100, durability=Q.DurabilityPolicy.TRANSIENT_LOCAL),
+                                 typehash.user_data(T)))
     want_r = {bytes(srv._reader.guid.bytes), bytes(cli._reader.guid.bytes)}
     want_w = {bytes(srv._writer.guid.bytes), bytes(cli._writer.guid.bytes)}
     from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
@@ -189,7 +200,7 @@ def test_service_endpoints_are_in_ros_discovery_info(rt):
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
         ws.wait(int(0.5e9))
-        for s in rd.take(10):
+        for s in rd.take(100):
             for n in s.node_entities_info_seq:
                 if n.node_name == "announced":
                     readers = {bytes(g.data) for g in n.reader_gid_seq}

@@ -59,6 +59,8 @@ class SingleThreadedExecutor:
             self._nodes.append(node)
             node._executor = self
             self._generation = None
+        if getattr(node, "_parameter_services", None) is not None:
+            node._parameter_services.start()      # ~/get_parameters ... (standalone/param_services.py)
         self.wake()
         return True
 

@@ -170,14 +170,24 @@ def publish_event(node, new=(), changed=(), deleted=()):
 
 # --- the services ---------------------------------------------------------------------------------
 class ParameterServices:
-    """Created by the standalone Node (``start_parameter_services=True``, rclpy's default)."""
+    """Created by the standalone Node (``start_parameter_services=True``, rclpy's default): the
+    /parameter_events publisher at once, the six services by :meth:`start` when the node is first
+    added to an executor (a node answers only while spun). So the node's own topics are announced
+    to the graph before its 12 service endpoints, which keeps discovery of the data path (a 13-process
+    graph: ~160 more endpoints) as quick as before; the launcher's recording missed t = 0 otherwise."""
 
     def __init__(self, node):
-        from ..srv import standalone_service_class as S
         self.node = node
         Event = _cls("rcl_interfaces/msg/ParameterEvent")
         self._event_type = Event
         self.events = node.create_publisher(Event, "/parameter_events", qos_profile_parameter_events)
+        self.services = []
+
+    def start(self):
+        if self.services:
+            return
+        from ..srv import standalone_service_class as S
+        node = self.node
         qos = Q.qos_profile_parameters
         self.services = [node.create_service(S("rcl_interfaces/srv/" + srv), "~/" + name, cb, qos_profile=qos)
                          for srv, name, cb in (
