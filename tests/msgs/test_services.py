@@ -244,3 +244,26 @@ def test_service_across_runtimes(rt):
     finally:
         p.kill()
         p.wait()
+
+
+@needs_standalone
+def test_malformed_request_is_dropped_with_a_warning_and_the_service_keeps_serving(rt, capfd):
+    from tsquad_msgs_py.standalone import service as S
+    from tsquad_msgs_py.srv import GetParameters
+    with pytest.raises(ValueError, match="GetParameters_Request"):
+        S.unwrap("rcl_interfaces/srv/GetParameters_Request", b"\x00\x01\x00\x00" + b"\x07" * 3)
+    good = S.wrap("rcl_interfaces/srv/GetParameters_Request", 5, 9, GetParameters.Request(names=["abc"])).serialize()
+    with pytest.raises(ValueError, match="GetParameters_Request"):          # cut inside the sequence length
+        S.unwrap("rcl_interfaces/srv/GetParameters_Request", good[:22])
+    assert S.unwrap("rcl_interfaces/srv/GetParameters_Request", good)[:2] == (5, 9)
+    node = rt.Node("robust")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)                       # starts the parameter services
+    srv = next(s for s in node._impl.services if s.service_name == "/robust/get_parameters")
+    assert srv._decode(good[:22]) is None
+    assert "service /robust/get_parameters: dropped a sample" in capfd.readouterr().err
+    cli = node.create_client(GetParameters, "/robust/get_parameters")
+    assert cli.wait_for_service(5.0)
+    fut = cli.call_async(GetParameters.Request(names=["use_sim_time"]))
+    ex.spin_until_future_complete(fut, 5.0)
+    assert [v.type for v in fut.result().values] == [1]

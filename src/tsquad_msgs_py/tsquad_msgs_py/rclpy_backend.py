@@ -137,6 +137,16 @@ class _Node(_RclpyNode):
             lambda: self.count_publishers(sub.topic_name), count, timeout_sec)
         return sub
 
+    def create_service(self, srv_type, srv_name, callback, *, qos_profile=None, **kw):
+        if qos_profile is None:
+            return super().create_service(srv_type, srv_name, callback, **kw)
+        return super().create_service(srv_type, srv_name, callback, qos_profile=_qos(qos_profile), **kw)
+
+    def create_client(self, srv_type, srv_name, *, qos_profile=None, **kw):
+        if qos_profile is None:
+            return super().create_client(srv_type, srv_name, **kw)
+        return super().create_client(srv_type, srv_name, qos_profile=_qos(qos_profile), **kw)
+
     def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
         from rclpy import exceptions as rx
         if isinstance(descriptor, str):
