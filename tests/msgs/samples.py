@@ -29,6 +29,8 @@ def sample(type_name, seed=1, resolve=message_class):
 
     def build(name):
         cls = resolve(name)
+        # rclpy's byte fields hold 1-byte bytes objects (given ints it serializes garbage)
+        rclpy_bytes = getattr(cls, "_ros_type_name", None) is None
         kw = {}
         for f in defs.MESSAGES[name]:
             ft = parse(f[1])
@@ -37,7 +39,8 @@ def sample(type_name, seed=1, resolve=message_class):
                 counter[0] += 1
                 if ft.is_nested:
                     return build(ft.base)
-                return _value(ft.base, counter[0])
+                v = _value(ft.base, counter[0])
+                return bytes([v]) if rclpy_bytes and ft.base == "byte" else v
             if ft.container == "array":
                 kw[f[0]] = [one() for _ in range(ft.size)]
             elif ft.container:    # two elements, or the bound of a bounded sequence if smaller
