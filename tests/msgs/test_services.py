@@ -267,3 +267,23 @@ def test_malformed_request_is_dropped_with_a_warning_and_the_service_keeps_servi
     fut = cli.call_async(GetParameters.Request(names=["use_sim_time"]))
     ex.spin_until_future_complete(fut, 5.0)
     assert [v.type for v in fut.result().values] == [1]
+
+
+def test_blocking_call_while_another_thread_spins(rt):
+    import threading
+    from tsquad_msgs_py.srv import SetBool
+    node = rt.Node("threaded")
+    node.create_service(SetBool, "~/arm", lambda q, r: fill(r, success=q.data, message="spun elsewhere"))
+    cli = node.create_client(SetBool, "/threaded/arm")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    stop = threading.Event()
+    t = threading.Thread(target=lambda: [ex.spin_once(0.05) for _ in iter(stop.is_set, True)], daemon=True)
+    t.start()
+    try:
+        assert cli.wait_for_service(timeout_sec=5.0)
+        r = cli.call(SetBool.Request(data=True), timeout_sec=5.0)
+        assert (r.success, r.message) == (True, "spun elsewhere")
+    finally:
+        stop.set()
+        t.join(5)

@@ -317,6 +317,17 @@ class Client(_Endpoints):
         self._writer.write(wrap(self.out_type, self._guid, seq, request))
         return fut
 
+    def call(self, request, timeout_sec: float | None = None):
+        """rclpy's blocking call: the reply, or None after ``timeout_sec``. As in rclpy, another
+        thread must be spinning this client's node (the caller's thread only waits)."""
+        done = threading.Event()
+        fut = self.call_async(request)
+        fut.add_done_callback(lambda _f: done.set())
+        if not done.wait(timeout_sec):
+            self.remove_pending_request(fut)
+            return None
+        return fut.result()
+
     def _forget(self, seq):
         with self._lock:
             self._pending.pop(seq, None)
