@@ -99,11 +99,21 @@ class _Logger(_rcutils_logger.RcutilsLogger):
     def get_child(self, name):
         if not name:
             raise ValueError("Child logger name must not be empty.")
-        return _Logger(f"{self.name}.{name}" if self.name else name)
+        child = _Logger(f"{self.name}.{name}" if self.name else name)
+        # as rclpy's get_child: register the sub-logger so its records also reach the node's /rosout
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        if self.name and _rclpy.rclpy_logging_rosout_add_sublogger(self.name, name):
+            child.logger_sublogger_namepair = (self.name, name)
+        return child
 
 
 # the caller of a log call is the first frame outside rclpy's logging files: skip this file too
 _rcutils_logger._internal_callers.append(os.path.realpath(__file__))
+
+
+class _NotDeclared(P.ParameterNotDeclaredError, __import__("rclpy.exceptions").exceptions.ParameterNotDeclaredException):
+    def __init__(self, message):
+        P.ParameterNotDeclaredError.__init__(self, message)
 
 
 class _Node(_RclpyNode):
@@ -127,13 +137,22 @@ class _Node(_RclpyNode):
             lambda: self.count_publishers(sub.topic_name), count, timeout_sec)
         return sub
 
+    def create_service(self, srv_type, srv_name, callback, *, qos_profile=None, **kw):
+        if qos_profile is None:
+            return super().create_service(srv_type, srv_name, callback, **kw)
+        return super().create_service(srv_type, srv_name, callback, qos_profile=_qos(qos_profile), **kw)
+
+    def create_client(self, srv_type, srv_name, *, qos_profile=None, **kw):
+        if qos_profile is None:
+            return super().create_client(srv_type, srv_name, **kw)
+        return super().create_client(srv_type, srv_name, qos_profile=_qos(qos_profile), **kw)
+
     def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
         from rclpy import exceptions as rx
         if isinstance(descriptor, str):
             descriptor = _Descriptor(description=descriptor)
         elif isinstance(descriptor, P.ParameterDescriptor):
-            descriptor = _Descriptor(description=descriptor.description, read_only=descriptor.read_only,
-                                     dynamic_typing=descriptor.dynamic_typing)
+            descriptor = _descriptor_msg(descriptor)
         if name == "use_sim_time" and self.has_parameter(name):
             return self.get_parameter(name)
         # as the standalone runtime: an integer override (-p rate_hz:=400) of a double parameter
@@ -151,13 +170,20 @@ class _Node(_RclpyNode):
                                      _ROS_ARGS.param_sources).get(name, (None, ""))[1]
             raise P.ParameterTypeError(f"parameter '{name}': {exc}" + (f" (from {origin})" if origin else "")) \
                 from None
+        except rx.InvalidParameterValueException as exc:   # e.g. an override outside the descriptor's range
+            origin = P.overrides_for(self.get_fully_qualified_name(), self.get_name(),
+                                     _ROS_ARGS.param_sources).get(name, (None, ""))[1]
+            raise P.ParameterError(f"parameter '{name}' of node '{self.get_fully_qualified_name()}': {exc}"
+                                   + (f" (from {origin})" if origin else "")) from None
 
     def get_parameter(self, name):
         from rclpy import exceptions as rx
         try:
             return super().get_parameter(name)
         except rx.ParameterNotDeclaredException:
-            raise P.ParameterNotDeclaredError(
+            # also an rclpy ParameterNotDeclaredException: rclpy's own ParameterService (get_parameters)
+            # catches that one and answers "not set"; tsquad's class alone crashed the service
+            raise _NotDeclared(
                 f"parameter '{name}' of node '{self.get_fully_qualified_name()}' is not declared") from None
 
     def set_parameters(self, parameter_list):
@@ -176,6 +202,33 @@ class _Node(_RclpyNode):
 
     def get_node_names_and_namespaces(self):
         return super().get_node_names_and_namespaces()
+
+    def add_on_set_parameters_callback(self, callback):
+        """As rclpy's, but the callback may return tsquad's ``rt.SetParametersResult`` (or None for
+        success): rclpy puts the result into its service reply, which needs the rcl_interfaces message."""
+        from rcl_interfaces.msg import SetParametersResult
+
+        def wrapped(params):
+            res = callback(params)
+            if res is None:
+                return SetParametersResult(successful=True)
+            if isinstance(res, SetParametersResult):
+                return res
+            return SetParametersResult(successful=bool(res.successful), reason=str(getattr(res, "reason", "") or ""))
+        wrapped.__wrapped__ = callback
+        return super().add_on_set_parameters_callback(wrapped)
+
+
+def _descriptor_msg(d):
+    """tsquad's ParameterDescriptor (short or full, ``param_ext``) -> rcl_interfaces message."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+    return _Descriptor(
+        description=d.description, read_only=d.read_only, dynamic_typing=d.dynamic_typing,
+        additional_constraints=getattr(d, "additional_constraints", "") or "",
+        floating_point_range=[FloatingPointRange(from_value=float(r.from_value), to_value=float(r.to_value),
+                                                 step=float(r.step)) for r in getattr(d, "floating_point_range", [])[:1]],
+        integer_range=[IntegerRange(from_value=int(r.from_value), to_value=int(r.to_value), step=int(r.step))
+                       for r in getattr(d, "integer_range", [])[:1]])
 
 
 def make_node(facade, node_name, namespace, **kwargs):

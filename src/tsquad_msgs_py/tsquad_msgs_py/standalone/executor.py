@@ -59,6 +59,8 @@ class SingleThreadedExecutor:
             self._nodes.append(node)
             node._executor = self
             self._generation = None
+        if getattr(node, "_parameter_services", None) is not None:
+            node._parameter_services.start()      # ~/get_parameters ... (standalone/param_services.py)
         self.wake()
         return True
 
@@ -83,7 +85,7 @@ class SingleThreadedExecutor:
             return
         wanted = {}
         for n in self._nodes:
-            for s in n.subscriptions:
+            for s in (*n.subscriptions, *n.services, *n.clients):   # services: standalone/service.py
                 if s._reader is not None:
                     wanted[id(s)] = s
         for sid, key in list(self._keys.items()):
