@@ -12,10 +12,11 @@ package_name = "tsquad_bringup"
 _here = os.path.dirname(os.path.abspath(__file__))
 _config = os.path.relpath(os.path.join(_here, "..", "..", "config"), _here)
 _config_files = []
-for folder in sorted({os.path.dirname(f) for f in glob(os.path.join(_config, "**", "*.yaml"), recursive=True)}):
+_KINDS = ("*.yaml", "*.rviz")          # params files and the RViz configuration
+for folder in sorted({os.path.dirname(f) for k in _KINDS for f in glob(os.path.join(_config, "**", k), recursive=True)}):
     sub = os.path.relpath(folder, _config)
     dest = os.path.normpath(os.path.join("share", package_name, "config", sub))
-    _config_files.append((dest, sorted(glob(os.path.join(folder, "*.yaml")))))
+    _config_files.append((dest, sorted(f for k in _KINDS for f in glob(os.path.join(folder, k)))))
 
 setup(
     name=package_name,

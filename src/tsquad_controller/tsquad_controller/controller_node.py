@@ -25,13 +25,13 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
-from tsquad_msgs_py.params_file import Fields
+from tsquad_msgs_py.params_file import ConfigError, Fields
 
 from tsquad_dynamics.model import PSI, X, Y, Z
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import declare_quad_params
 
-from .logic import ControllerLogic
+from .logic import ControllerLogic, GainRedesign
 from .pdc import ControllerConfig, PDCController, controller_config_from_fields
 
 ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
@@ -88,8 +88,52 @@ class ControllerNode(rt.Node):
         self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, rt.QoSProfile(depth=REF_DEPTH))
         self.create_timer(1.0 / wd_rate, self.watchdog)
+        self.redesign = GainRedesign()
+        self.add_on_set_parameters_callback(self.on_set_parameters)
         self.get_logger().info(f"PDC-LQR with {ctrl.ops.size} local models ({ctrl.ops.name}), "
                                f"max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
+
+    # --- live retuning -----------------------------------------------------------------------
+    RETUNABLE = ("controller.Q_diag", "controller.R_diag")
+
+    def on_set_parameters(self, params):
+        """New Q/R while flying: refused at once with a reason when they cannot give a stabilising
+        gain (or are malformed), else designed in the background and swapped in whole (``watchdog``
+        polls); the node flies on the old gains until then. Anything else cannot change in flight."""
+        fixed = [p.name for p in params if p.name not in self.RETUNABLE and p.name != "use_sim_time"]
+        if fixed:
+            return rt.SetParametersResult(successful=False, reason=f"{', '.join(fixed)} cannot change in flight "
+                                          f"(retunable: {', '.join(self.RETUNABLE)})")
+        new = {p.name: p.value for p in params if p.name in self.RETUNABLE}
+        if not new:
+            return rt.SetParametersResult(successful=True)
+        if self.redesign.busy:
+            return rt.SetParametersResult(successful=False, reason="a gain design is in progress; try again")
+        old = self.logic.ctrl.cfg
+        values = {"controller.Q_diag": list(old.Q), "controller.R_diag": list(old.R),
+                  "controller.min_cos_tilt": old.min_cos, "controller.rate_hz": old.rate_hz,
+                  "controller.heading_frame": old.heading_frame, **new}
+        try:
+            cfg = controller_config_from_fields(Fields(values, f"parameters of {self.get_fully_qualified_name()}"))
+        except ConfigError as exc:
+            return rt.SetParametersResult(successful=False, reason=str(exc))
+        why = self.redesign.reason(self.logic.ctrl, cfg)
+        if why is not None:
+            return rt.SetParametersResult(successful=False, reason=why)
+        self.redesign.start(self.logic.ctrl, cfg)
+        self.get_logger().info(f"new weights for {', '.join(new)}: designing the local LQR gains")
+        return rt.SetParametersResult(successful=True)
+
+    def _swap_gains(self) -> None:
+        done = self.redesign.poll()
+        if done is None:
+            return
+        ctrl, error = done
+        if ctrl is None:
+            self.get_logger().error(f"gain design failed, flying on the old gains: {error}")
+            return
+        self.logic.ctrl = ctrl          # one assignment: a control step sees old or new gains, never a mix
+        self.get_logger().info(f"new LQR gains in use: max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
 
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -127,6 +171,7 @@ class ControllerNode(rt.Node):
         self.commands += 1
 
     def watchdog(self) -> None:
+        self._swap_gains()
         now = self._now()
         if self.last_odom_ns is None:
             return          # not started yet: nothing to command (the plant waits for a first command)

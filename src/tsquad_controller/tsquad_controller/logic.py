@@ -68,3 +68,47 @@ class ControllerLogic:
     def command(self, x: np.ndarray, t_ns: int):
         ref, holding = self.reference_for(x, t_ns)
         return self.ctrl.control(x[None, :], ref[None, :])[0], holding
+
+
+class GainRedesign:
+    """New local LQR gains for new weights, designed off the control path and swapped in whole.
+
+    ``reason(ctrl, cfg)`` checks at once whether the weights of ``cfg`` (a ``ControllerConfig``)
+    can stabilise every local model of ``ctrl`` (``lqr.lqr_unsolvable_reason``: None if so);
+    ``start(ctrl, cfg)`` designs the new ``PDCController`` in a worker thread (~0.2 s for the nine
+    models of the original set); ``poll()`` returns ``(controller, None)`` or ``(None, error)``
+    once, when the design is done, else None. The caller swaps the controller it uses in one
+    assignment, so a control step sees either the old gains or the new ones, never a mix.
+    """
+
+    def __init__(self):
+        self._thread = None
+        self._result = None
+
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._result is None
+
+    @staticmethod
+    def reason(ctrl: PDCController, cfg) -> str | None:
+        from .lqr import lqr_unsolvable_reason
+        return lqr_unsolvable_reason(ctrl.ts.A, ctrl.ts.B, np.diag(cfg.Q), np.diag(cfg.R))
+
+    def start(self, ctrl: PDCController, cfg) -> None:
+        import threading
+
+        def design():
+            try:
+                self._result = (PDCController(ctrl.p, ctrl.ops, cfg), None)
+            except Exception as exc:  # noqa: BLE001 - reported to the node, which keeps its gains
+                self._result = (None, str(exc))
+
+        self._result = None
+        self._thread = threading.Thread(target=design, name="lqr-redesign", daemon=True)
+        self._thread.start()
+
+    def poll(self):
+        if self._thread is None or self._result is None:
+            return None
+        out, self._thread, self._result = self._result, None, None
+        return out

@@ -17,7 +17,8 @@ process does not fall while the controllers come up.
 
 Topics (relative, so ``-r __ns:=/quadK`` places them):
   sub ``cmd_wrench`` geometry_msgs/WrenchStamped (u1 = force.z [N], torque = l·(u2,u3,u4) [N m])
-  pub ``odom`` nav_msgs/Odometry (odom_rate_hz), ``pose`` geometry_msgs/PoseStamped (pose_rate_hz)
+  pub ``odom`` nav_msgs/Odometry (odom_rate_hz), ``pose`` geometry_msgs/PoseStamped (pose_rate_hz),
+      ``/tf`` tf2_msgs/TFMessage ``world_frame -> body_frame`` (pose_rate_hz, ``publish_tf``)
 """
 from __future__ import annotations
 
@@ -36,7 +37,7 @@ from tsquad_dynamics.plant import PLANTS, HeldInputPlant
 
 #: QoS depths: the published state is reliable, keep-last 50 (a slow recorder loses nothing;
 #: reliable so both reliable and best-effort subscribers match); commands keep the last 1.
-STATE_DEPTH, CMD_DEPTH = 50, 1
+STATE_DEPTH, CMD_DEPTH, TF_DEPTH = 50, 1, 100
 
 
 class DynamicsNode(rt.Node):
@@ -58,6 +59,8 @@ class DynamicsNode(rt.Node):
         max_age = declare(self, "max_stamp_age_s", 0.5, "commands older than this are dropped, s (<=0: no check)")
         self.wait_for_command = declare(self, "wait_for_command", True, "freeze the vehicle until the first command")
         self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
+        self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
+                                  "pose rate (tf2_msgs/TFMessage), for RViz")
         require(self.physics_rate > 0 and math.isfinite(self.physics_rate), "physics_rate_hz", "must be > 0", self)
         require(self.odom_rate > 0 and math.isfinite(self.odom_rate), "odom_rate_hz", "must be > 0", self)
         ratio = self.physics_rate / self.odom_rate
@@ -91,6 +94,11 @@ class DynamicsNode(rt.Node):
         self.odom_pub = self.create_publisher(Odometry, "odom", rt.QoSProfile(depth=STATE_DEPTH))
         self.pose_pub = self.create_publisher(PoseStamped, "pose", rt.QoSProfile(depth=STATE_DEPTH))
         self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH))
+        if self.publish_tf:
+            from tsquad_msgs_py import msg as M
+            # absolute /tf with tf2_ros's broadcaster QoS (reliable, volatile, keep-last 100)
+            self.tf_pub = self.create_publisher(M.TFMessage, "/tf", rt.QoSProfile(depth=TF_DEPTH))
+            self._tf = M.TFMessage(transforms=[M.TransformStamped()])
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.next_tick = 0
         if self.sim_time:
@@ -151,6 +159,9 @@ class DynamicsNode(rt.Node):
             # answer (cmd_wrench) is what lets the clock advance to that step
             convert.state_to_pose_stamped(self.x, stamp, self.world_frame, msg=self._pose)
             self.pose_pub.publish(self._pose)
+            if self.publish_tf:
+                convert.state_to_transform(self.x, stamp, self.world_frame, self.body_frame, msg=self._tf.transforms[0])
+                self.tf_pub.publish(self._tf)
         convert.state_to_odometry(self.x, stamp, self.world_frame, self.body_frame, msg=self._odom)
         self._pub_wall[stamp] = time.monotonic_ns()
         if len(self._pub_wall) > 64:

@@ -31,11 +31,12 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
 
 from tsquad_controller.logic import StampedHistory
 
-from .logic import follower_number, follower_reference
+from .logic import SHAPE_PARAMETERS, follower_number, follower_reference, reshaped
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -94,12 +95,55 @@ class FormationNode(rt.Node):
             for ns, box in self.nb.items():
                 self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", qos)
+        self._live_shape(prefix)
         self.create_timer(1.0 / rate, self.tick)
         self.waiting = None
         self.published = 0
         self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "
                                f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours, {rate:g} Hz, "
                                f"feed-forward '{self.sc.feedforward}'")
+
+    # --- live retuning of the shape: radius_m, k_att, k_rep -------------------------------------
+    def _live_shape(self, prefix: str) -> None:
+        """``ros2 param set <any follower>/formation radius_m 2.0`` re-shapes the whole formation:
+        the node applies it (``on_set_parameters``) and every other formation node of the fleet,
+        which hears the change on ``/parameter_events``, sets the same value on itself."""
+        from tsquad_msgs_py import msg as M
+        self.base_sc = self.sc
+        for name, attr in (("k_att", "k_att"), ("k_rep", "k_rep")):
+            v = declare(self, name, float(getattr(self.sc, attr)), f"{'attraction' if name == 'k_att' else 'repulsion'}"
+                        " gain of the potential field (eq. 5.23/5.28); default the scenario's")
+            self.sc = reshaped(self.sc, self.base_sc, name, v)
+        self.prefix = prefix
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.create_subscription(M.ParameterEvent, "/parameter_events", self._on_parameter_event,
+                                 rt.QoSProfile(depth=100))
+
+    def on_set_parameters(self, params):
+        sc = self.sc
+        for p in params:
+            if p.name == "use_sim_time":
+                continue
+            try:
+                sc = reshaped(sc, self.base_sc, p.name, p.value)
+            except ConfigError as exc:
+                return rt.SetParametersResult(successful=False, reason=str(exc))
+        if sc is not self.sc:
+            self.sc = sc
+            self.get_logger().info(f"formation re-shaped: R = {sc.radius:g} m, d = {sc.spacing:.3f} m, "
+                                   f"k_att = {sc.k_att:g}, k_rep = {sc.k_rep:g}")
+        return rt.SetParametersResult(successful=True)
+
+    def _on_parameter_event(self, ev) -> None:
+        node = ev.node.rstrip("/")
+        if node == self.get_fully_qualified_name() or not node.endswith("/" + self.get_name()):
+            return
+        if follower_number(node.rsplit("/", 1)[0], self.prefix) is None:
+            return                                  # not a formation node of this fleet
+        for p in ev.changed_parameters:
+            if p.name in SHAPE_PARAMETERS and p.value.type == rt.ParameterType.DOUBLE:
+                if self.get_parameter(p.name).value != p.value.double_value:
+                    self.set_parameters([rt.Parameter(p.name, value=float(p.value.double_value))])
 
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds

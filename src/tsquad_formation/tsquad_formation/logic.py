@@ -45,3 +45,30 @@ def follower_number(ns: str, prefix: str):
     if tail.startswith(p) and tail[len(p):].isdigit():
         return int(tail[len(p):])
     return None
+
+
+#: formation-node parameters that may change in flight (the shape of the formation)
+SHAPE_PARAMETERS = ("radius_m", "k_att", "k_rep")
+
+
+def reshaped(sc, base, name: str, value):
+    """The scenario ``sc`` with one shape parameter changed in flight; ConfigError names a bad value.
+
+    ``radius_m``: R (> 0; 0 = the scenario file's, ``base.radius``), with d = 2R sin(π/n)
+    (eq. 5.6) and the sensing range D rescaled as ``scenario.with_overrides`` does;
+    ``k_att`` / ``k_rep``: the attraction / repulsion gains (> 0, eq. 5.23, 5.28)."""
+    from dataclasses import replace
+
+    from tsquad_msgs_py.params_file import ConfigError
+
+    from .scenario import with_overrides
+    v = float(value)
+    if name == "radius_m":
+        R = base.radius if v == 0 else v
+        shaped = with_overrides(base, None, R)
+        return replace(sc, radius=shaped.radius, spacing=shaped.spacing, sensing_range=shaped.sensing_range)
+    if name in ("k_att", "k_rep"):
+        if not (v > 0 and np.isfinite(v)):
+            raise ConfigError("ROS parameters", name, f"must be > 0, got {value!r}")
+        return replace(sc, **{name: v})
+    raise ConfigError("ROS parameters", name, f"cannot change in flight (shape parameters: {SHAPE_PARAMETERS})")
