@@ -5,7 +5,11 @@
 * the largest Odometry rate one subscriber process sustains without loss
   (reliable; reader keep-last 1000; stepped up until a sequence gap appears).
 
-Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ...}``
+* ``decode_us``: in-process decode cost of one valid sample (Odometry, and a
+  10-point MultiDOFJointTrajectory), best of 5 runs of 20,000 decodes: the codec's
+  hot path, measured without DDS so it is stable enough to compare versions.
+
+Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ..., "decode_us": {...}}``
 (latency of the 1 kHz run; per-rate details on the lines above).
 """
 from __future__ import annotations
@@ -107,8 +111,33 @@ def pct(values, q):
     return v[min(len(v) - 1, int(q / 100.0 * len(v)))] / 1e6 if v else float("nan")
 
 
+def decode_us(n: int = 20000, repeats: int = 5) -> dict:
+    """Microseconds per deserialize() of a typical valid sample (best of `repeats`)."""
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint, Odometry, Transform, Twist
+    odom = Odometry()
+    odom.header.frame_id, odom.child_frame_id = "map", "quad1/base_link"
+    odom.pose.pose.position.x = 1.5
+    traj = MultiDOFJointTrajectory()
+    traj.header.frame_id, traj.joint_names = "map", ["quad1"]
+    traj.points = [MultiDOFJointTrajectoryPoint(transforms=[Transform()], velocities=[Twist()],
+                                                accelerations=[Twist()]) for _ in range(10)]
+    out = {}
+    for name, msg in (("Odometry", odom), ("MultiDOFJointTrajectory", traj)):
+        data, de = msg.serialize(), type(msg).deserialize
+        best = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                de(data)
+            best = min(best, time.perf_counter() - t0)
+        out[name] = round(best / n * 1e6, 3)
+    return out
+
+
 def main():
     from tsquad_msgs_py import runtime as rt
+    dec = decode_us()
+    print(f"decode: {dec} us/sample", flush=True)
     rt.init([])
     results = {}
     for rate, secs in ((100.0, 3.0), (1000.0, 5.0)):
@@ -127,7 +156,7 @@ def main():
     rt.shutdown()
     print(json.dumps({"latency_ms": {"p50": round(results[1000.0][0], 4), "p99": round(results[1000.0][1], 4)},
                       "latency_100hz_ms": {"p50": round(results[100.0][0], 4), "p99": round(results[100.0][1], 4)},
-                      "max_rate_hz": best}))
+                      "max_rate_hz": best, "decode_us": dec}))
 
 
 if __name__ == "__main__":
