@@ -10,6 +10,17 @@ encapsulation header; strings and sequences start with a uint32 length
 (strings count the terminating NUL); arrays have no length; structs add no
 padding of their own.  The tests check byte-equality against cyclonedds-python's
 own serializer for every message type.
+
+Decoding is hostile-input safe (issue 12): :func:`decoder` returns ``decode(data)``
+which yields a message or raises :class:`DecodeError` (a ``ValueError``) and nothing
+else.  Every declared length is checked against the bytes that remain before
+anything is sliced or allocated (a sequence of n elements needs at least
+n * minimum-element-size bytes), strings must end in NUL and be valid UTF-8,
+bounded strings/sequences must respect their bound, only the XCDR1 ids CDR_BE
+(0x0000) and CDR_LE (0x0001) are accepted, and at most 3 bytes may follow the
+message (the padding to a multiple of 4 that Cyclone DDS and rmw_cyclonedds_cpp
+append).  So no decoded string or sequence is longer than the sample, and the
+work done is linear in the sample's size.
 """
 from __future__ import annotations
 
@@ -25,6 +36,36 @@ _FMT = {
 }
 HEADER_LE = b"\x00\x01\x00\x00"
 HEADER_BE = b"\x00\x00\x00\x00"
+#: bytes allowed after the last field: padding of the payload to a multiple of 4
+MAX_TRAILING = 3
+_ENCAPSULATIONS = {0x0000: "CDR_BE", 0x0001: "CDR_LE", 0x0002: "PL_CDR_BE", 0x0003: "PL_CDR_LE",
+                   0x0006: "CDR2_BE", 0x0007: "CDR2_LE", 0x0008: "D_CDR2_BE", 0x0009: "D_CDR2_LE",
+                   0x000A: "PL_CDR2_BE", 0x000B: "PL_CDR2_LE"}
+
+
+class DecodeError(ValueError):
+    """A sample that is not a well-formed XCDR1 encoding of its type.
+
+    ``type_name`` (ROS name of the sample's type), ``offset`` (byte offset in the
+    sample, counting the 4-byte encapsulation header) and ``reason``."""
+
+    def __init__(self, type_name: str, offset: int, reason: str):
+        self.type_name, self.offset, self.reason = type_name, offset, reason
+        super().__init__(f"malformed {type_name} sample at byte {offset}: {reason}")
+
+    def __reduce__(self):
+        return DecodeError, (self.type_name, self.offset, self.reason)
+
+
+def _fail(type_name, pos, field, reason):
+    return DecodeError(type_name, pos, f"field '{field}': {reason}")
+
+
+def _fail_exc(type_name, pos, field, exc):
+    if isinstance(exc, UnicodeDecodeError):
+        return DecodeError(type_name, pos, f"field '{field}': string is not valid UTF-8 "
+                                           f"(byte 0x{exc.object[exc.start]:02x} at {pos + exc.start})")
+    return DecodeError(type_name, pos, f"field '{field}': truncated, sample ends before the field ({exc})")
 
 
 def _is_fixed(type_name: str) -> bool:
@@ -53,6 +94,7 @@ def _run_structs(items, endian):
 class _Gen:
     def __init__(self, endian: str):
         self.e = endian
+        self.paths: list = []
         self.consts: dict[str, object] = {}
         self.n = 0
 
@@ -147,30 +189,39 @@ class _Gen:
         self.emit_ser_scalar(FieldType(ft.base, ft.string_capacity), el, lines, ind + "    ")
 
     # ---- deserialization -----------------------------------------------------
-    def de_ops(self, type_name, ops):
+    # Every generated de_X(d, pos, end) sets the marker `w` to the index of the field it
+    # is about to read (into the per-function tuple of field paths), checks each declared
+    # length against `end - pos` before slicing, and turns struct.error (a fixed run that
+    # does not fit) and UnicodeDecodeError into DecodeError naming the field.
+    def de_ops(self, type_name, ops, prefix=""):
         """Append ops; return the variable that will hold the object."""
         fields = []
         for f in defs.MESSAGES[type_name]:
             ft = parse(f[1])
+            path = prefix + f[0]
             if ft.container == "" and ft.is_nested:
-                fields.append((f[0], self.de_ops(ft.base, ops)))
+                fields.append((f[0], self.de_ops(ft.base, ops, path + ".")))
                 continue
             v = self.var()
             fields.append((f[0], v))
             if ft.container == "array" and not ft.is_nested and not ft.is_string:
                 ch, size = _FMT[ft.base]
-                ops.append(("prim", (ch, size, ft.size), v))
+                ops.append(("prim", (ch, size, ft.size), v, path))
             elif ft.container == "" and not ft.is_string:
                 ch, size = _FMT[ft.base]
-                ops.append(("prim", (ch, size, 1), v))
+                ops.append(("prim", (ch, size, 1), v, path))
             else:
-                ops.append(("other", ft, v))
+                ops.append(("other", ft, v, path))
         obj = self.var("o")
         cls = self.const(None, "C")
         self.consts[cls] = ("class", type_name)
         body = ", ".join(f"'{name}': {v}" for name, v in fields)
         ops.append(("build", f"{obj} = NEW({cls}); {obj}.__dict__.update({{{body}}})"))
         return obj
+
+    def mark(self, lines, ind, path):
+        self.paths.append(path)
+        lines.append(f"{ind}w = {len(self.paths) - 1}")
 
     def emit_de_ops(self, ops, lines, ind):
         run, deferred = [], []
@@ -180,6 +231,8 @@ class _Gen:
                 structs = self.const(_run_structs([r[1] for r in run], self.e), "S")
                 st = self.var("st")
                 vals = self.var("t")
+                first, last = run[0][3], run[-1][3]
+                self.mark(lines, ind, first if first == last else f"{first}..{last}")
                 lines.append(f"{ind}{st} = {structs}[(pos - 4) & 7]")
                 lines.append(f"{ind}{vals} = {st}.unpack_from(d, pos); pos += {st}.size")
                 i = 0
@@ -206,45 +259,95 @@ class _Gen:
                     lines.append(ind + op[1])
             else:
                 flush()
-                self.emit_de_other(op[1], op[2], lines, ind)
+                self.emit_de_other(op[1], op[2], op[3], lines, ind)
         flush()
 
     def emit_de_align(self, lines, ind, size):
         if size > 1:
             lines.append(f"{ind}pos += (-(pos - 4)) & {size - 1}")
 
-    def emit_de_scalar(self, ft: FieldType, v, lines, ind):
+    def emit_len(self, lines, ind, n):
+        lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
+
+    def emit_de_scalar(self, ft: FieldType, v, path, lines, ind):
         if ft.is_string:
             n = self.var("n")
             self.emit_de_align(lines, ind, 4)
-            lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
-            lines.append(f"{ind}{v} = bytes(d[pos:pos + {n} - 1]).decode('utf-8'); pos += {n}")
+            self.mark(lines, ind, path)
+            self.emit_len(lines, ind, n)
+            lines.append(f"{ind}if not 0 < {n} <= end - pos: raise FAIL(TN, pos - 4, P[w], 'string length %d "
+                         f"(counting the NUL) but %d bytes left' % ({n}, end - pos))")
+            if ft.string_capacity:
+                lines.append(f"{ind}if {n} > {ft.string_capacity + 1}: raise FAIL(TN, pos - 4, P[w], "
+                             f"'string of %d bytes exceeds its bound {ft.string_capacity}' % ({n} - 1))")
+            lines.append(f"{ind}if d[pos + {n} - 1]: raise FAIL(TN, pos + {n} - 1, P[w], "
+                         f"'string is not NUL-terminated')")
+            lines.append(f"{ind}{v} = d[pos:pos + {n} - 1].decode('utf-8'); pos += {n}")
         elif ft.is_nested:
-            lines.append(f"{ind}{v}, pos = de_{_ident(ft.base)}(d, pos)")
+            lines.append(f"{ind}{v}, pos = de_{_ident(ft.base)}(d, pos, end)")
         else:
-            self.emit_de_ops([("prim", (*_FMT[ft.base], 1), v)], lines, ind)
+            self.emit_de_ops([("prim", (*_FMT[ft.base], 1), v, path)], lines, ind)
 
-    def emit_de_other(self, ft: FieldType, v, lines, ind):
+    def emit_de_other(self, ft: FieldType, v, path, lines, ind):
         if ft.container == "":
-            self.emit_de_scalar(ft, v, lines, ind)
+            self.emit_de_scalar(ft, v, path, lines, ind)
             return
         n = self.var("n")
         if ft.container == "array":
             lines.append(f"{ind}{n} = {ft.size}")
         else:
             self.emit_de_align(lines, ind, 4)
-            lines.append(f"{ind}{n} = {self.const(struct.Struct(self.e + 'I'))}.unpack_from(d, pos)[0]; pos += 4")
+            self.mark(lines, ind, path)
+            self.emit_len(lines, ind, n)
+            if ft.container == "bounded_sequence":
+                lines.append(f"{ind}if {n} > {ft.size}: raise FAIL(TN, pos - 4, P[w], "
+                             f"'sequence of %d elements exceeds its bound {ft.size}' % {n})")
         if not ft.is_nested and not ft.is_string:
             ch, size = _FMT[ft.base]
+            if ft.container == "array":
+                raise AssertionError("primitive arrays are part of fixed runs")
+            lines.append(f"{ind}if {n}:")
             if size > 1:
-                lines.append(f"{ind}if {n}: pos += (-(pos - 4)) & {size - 1}")
-            lines.append(f"{ind}{v} = list(struct.unpack_from('{self.e}%d{ch}' % {n}, d, pos)); pos += {n} * {size}")
+                lines.append(f"{ind}    pos += (-(pos - 4)) & {size - 1}")
+            lines.append(f"{ind}    if {n} * {size} > end - pos: raise FAIL(TN, pos - 4, P[w], "
+                         f"'sequence of %d x {size} bytes but %d bytes left' % ({n}, end - pos))")
+            if ch == "B":
+                lines.append(f"{ind}    {v} = list(d[pos:pos + {n}]); pos += {n}")
+            else:
+                lines.append(f"{ind}    {v} = list(struct.unpack_from('{self.e}%d{ch}' % {n}, d, pos)); "
+                             f"pos += {n} * {size}")
+            lines.append(f"{ind}else:")
+            lines.append(f"{ind}    {v} = []")
             return
+        elem = FieldType(ft.base, ft.string_capacity)
+        if ft.container != "array":
+            least = _min_size(elem)
+            lines.append(f"{ind}if {n} * {least} > end - pos: raise FAIL(TN, pos - 4, P[w], "
+                         f"'sequence of %d elements of at least {least} bytes but %d bytes left' % ({n}, end - pos))")
         lines.append(f"{ind}{v} = []")
         el = self.var("e")
         lines.append(f"{ind}for _ in range({n}):")
-        self.emit_de_scalar(FieldType(ft.base, ft.string_capacity), el, lines, ind + "    ")
+        self.emit_de_scalar(elem, el, path, lines, ind + "    ")
         lines.append(f"{ind}    {v}.append({el})")
+
+
+def _min_size(ft: FieldType) -> int:
+    """Fewest bytes one element of `ft` (not a container) can take on the wire (>= 1)."""
+    if ft.is_string:
+        return 5                      # uint32 length + NUL
+    if not ft.is_nested:
+        return _FMT[ft.base][1]
+    total = 0
+    for f in defs.MESSAGES[ft.base]:
+        sub = parse(f[1])
+        one = _min_size(FieldType(sub.base, sub.string_capacity))
+        if sub.container == "array":
+            total += sub.size * one
+        elif sub.container:
+            total += 4
+        else:
+            total += one
+    return max(total, 1)
 
 
 def _ident(type_name: str) -> str:
@@ -263,11 +366,19 @@ def _build(endian: str, resolve_class):
         src += lines
         ops = []
         obj = gen.de_ops(name, ops)
-        lines = [f"def de_{_ident(name)}(d, pos):"]
-        gen.emit_de_ops(ops, lines, "    ")
-        lines.append(f"    return {obj}, pos")
+        gen.paths = []
+        body: list = []
+        gen.emit_de_ops(ops, body, "        ")
+        paths = gen.const(tuple(gen.paths), "P")
+        tn = gen.const(name, "TN")
+        lines = [f"def de_{_ident(name)}(d, pos, end, P={paths}, TN={tn}):",
+                 "    w = 0", "    try:"] + (body or ["        pass"]) + [
+                 "    except (struct.error, UnicodeDecodeError) as exc:",
+                 "        raise FAIL_EXC(TN, pos, P[w], exc) from None",
+                 f"    return {obj}, pos"]
         src += lines
-    ns: dict = {"ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__}
+    ns: dict = {"ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__,
+                "FAIL": _fail, "FAIL_EXC": _fail_exc}
     for k, v in gen.consts.items():
         ns[k] = resolve_class(v[1]) if isinstance(v, tuple) and v and v[0] == "class" else v
     exec(compile("\n".join(src), f"<tsquad_msgs_py.codec{endian}>", "exec"), ns)
@@ -289,6 +400,38 @@ def serializer(type_name, resolve_class):
     return codecs(resolve_class)["<"]["ser_" + _ident(type_name)]
 
 
-def deserializers(type_name, resolve_class):
+def decoder(type_name, resolve_class):
+    """``decode(data) -> message`` for a whole sample (encapsulation header included).
+
+    Raises :class:`DecodeError` for anything that is not a well-formed XCDR1 sample of
+    ``type_name``, and no other exception."""
     c = codecs(resolve_class)
-    return c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
+    de_le, de_be = c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
+
+    def decode(data, _bytes=bytes, _len=len):
+        if type(data) is not _bytes:
+            try:
+                data = _bytes(data)
+            except TypeError:
+                raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes") from None
+        end = _len(data)
+        if end < 4:
+            raise DecodeError(type_name, 0, f"{end} bytes, shorter than the 4-byte encapsulation header")
+        kind = data[1]
+        if data[0] or kind > 1:
+            enc = (data[0] << 8) | kind
+            raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
+                              f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
+        try:
+            msg, pos = (de_le if kind else de_be)(data, 4, end)
+        except DecodeError as exc:
+            if exc.type_name == type_name:
+                raise
+            raise DecodeError(type_name, exc.offset, f"in {exc.type_name}: {exc.reason}") from None
+        if end - pos > MAX_TRAILING:
+            raise DecodeError(type_name, pos, f"{end - pos} bytes after the end of the message "
+                              f"(at most {MAX_TRAILING} padding bytes allowed)")
+        return msg
+
+    decode.__name__ = decode.__qualname__ = "decode_" + _ident(type_name)
+    return decode

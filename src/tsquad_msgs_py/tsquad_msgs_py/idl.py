@@ -109,11 +109,12 @@ def _install_codec(cls, full_name):
             raise TypeError(f"cannot serialize {full_name}: {_explain(self) or exc}") from exc
 
     def deserialize(klass, data, has_header=True, use_version_2=None):
-        if has_header and use_version_2 is None and len(data) >= 4 and data[0] == 0 and data[1] in (0, 1):
-            des = state.get("de")
-            if des is None:
-                des = state["de"] = codec.deserializers(full_name, message_class)
-            return des[0 if data[1] == 1 else 1](data, 4)[0]
+        """A whole XCDR1 sample -> message; raises codec.DecodeError (only) if it is malformed."""
+        if has_header and use_version_2 is None:
+            de = state.get("de")
+            if de is None:
+                de = state["de"] = codec.decoder(full_name, message_class)
+            return de(data)
         return generic_de(klass, data, has_header=has_header, use_version_2=use_version_2)
 
     cls.serialize = serialize
