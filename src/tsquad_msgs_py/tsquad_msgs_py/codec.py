@@ -61,11 +61,11 @@ def _fail(type_name, pos, field, reason):
     return DecodeError(type_name, pos, f"field '{field}': {reason}")
 
 
-def _fail_exc(type_name, pos, field, exc):
+def _fail_exc(type_name, pos, end, field, exc):
     if isinstance(exc, UnicodeDecodeError):
-        return DecodeError(type_name, pos, f"field '{field}': string is not valid UTF-8 "
-                                           f"(byte 0x{exc.object[exc.start]:02x} at {pos + exc.start})")
-    return DecodeError(type_name, pos, f"field '{field}': truncated, sample ends before the field ({exc})")
+        return DecodeError(type_name, pos + exc.start, f"field '{field}': string is not valid UTF-8 "
+                                                       f"(byte 0x{exc.object[exc.start]:02x})")
+    return DecodeError(type_name, min(pos, end), f"field '{field}': truncated, the sample ends at byte {end}")
 
 
 def _is_fixed(type_name: str) -> bool:
@@ -307,10 +307,12 @@ class _Gen:
             if ft.container == "array":
                 raise AssertionError("primitive arrays are part of fixed runs")
             lines.append(f"{ind}if {n}:")
-            if size > 1:
-                lines.append(f"{ind}    pos += (-(pos - 4)) & {size - 1}")
+            # checked before the alignment (so the offset is the length's); a sequence that
+            # fits only without its alignment padding fails in unpack_from (struct.error)
             lines.append(f"{ind}    if {n} * {size} > end - pos: raise FAIL(TN, pos - 4, P[w], "
                          f"'sequence of %d x {size} bytes but %d bytes left' % ({n}, end - pos))")
+            if size > 1:
+                lines.append(f"{ind}    pos += (-(pos - 4)) & {size - 1}")
             if ch == "B":
                 lines.append(f"{ind}    {v} = list(d[pos:pos + {n}]); pos += {n}")
             else:
@@ -374,7 +376,7 @@ def _build(endian: str, resolve_class):
         lines = [f"def de_{_ident(name)}(d, pos, end, P={paths}, TN={tn}):",
                  "    w = 0", "    try:"] + (body or ["        pass"]) + [
                  "    except (struct.error, UnicodeDecodeError) as exc:",
-                 "        raise FAIL_EXC(TN, pos, P[w], exc) from None",
+                 "        raise FAIL_EXC(TN, pos, end, P[w], exc) from None",
                  f"    return {obj}, pos"]
         src += lines
     ns: dict = {"ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__,
