@@ -29,10 +29,25 @@ class Publisher:
         self._write = self._writer.write
 
     def publish(self, msg) -> None:
+        """Publish a message, or (as rclpy) an already serialized sample given as bytes."""
         if type(msg) is not self.msg_type:
+            if isinstance(msg, (bytes, bytearray, memoryview)):
+                self.publish_serialized(bytes(msg))
+                return
             raise TypeError(f"publisher on {self.topic_name} expects {self.msg_type.__name__}, "
                             f"got {type(msg).__name__}")
         self._write(msg)
+
+    def publish_serialized(self, data: bytes) -> None:
+        """Write raw XCDR bytes (encapsulation header included) as one sample, unchecked by tsquad.
+
+        Cyclone DDS itself refuses samples whose structure does not parse (ValueError);
+        what it accepts (e.g. strings that are not UTF-8) goes on the wire as given."""
+        from cyclonedds._clayer import ddspy_write
+        rc = ddspy_write(self._writer._ref, data)
+        if rc < 0:
+            raise ValueError(f"Cyclone DDS refused a {len(data)}-byte serialized sample on "
+                             f"{self.topic_name} (rc {rc}: it does not parse as {_ros_type(self.msg_type)})")
 
     def get_subscription_count(self) -> int:
         return self._writer.get_publication_matched_status().current_count
@@ -61,6 +76,13 @@ class Subscription:
         self._deserialize = msg_type.deserialize
         from cyclonedds._clayer import ddspy_take
         self._take = ddspy_take
+        # malformed input (issue 12): counted here and in the node's input_diagnostics()
+        self.decode_errors = 0
+        self.last_decode_error: str | None = None
+        self._diag = node._input_diag.setdefault(topic, {"malformed": 0, "last_reason": None})
+        self._logger = node._logger
+        self._warned_at = -1e18
+        self._unwarned = 0
 
     def get_publisher_count(self) -> int:
         return self._reader.get_subscription_matched_status().current_count
@@ -73,7 +95,9 @@ class Subscription:
         """Every available sample (up to n) with valid data, deserialized (the codec's fast path).
 
         One ``ddspy_take`` for all of them; no per-sample SampleInfo bookkeeping beyond
-        ``valid_data`` (dispose/unregister notifications carry no data)."""
+        ``valid_data`` (dispose/unregister notifications carry no data).  A sample that
+        does not decode is dropped and counted on its own (:meth:`_take_each`); the good
+        samples taken with it are still returned."""
         reader = self._reader
         if reader is None:
             return []
@@ -82,7 +106,51 @@ class Subscription:
             from cyclonedds.core import DDSException
             raise DDSException(ret, f"Occurred while taking data on {self.topic_name}")
         de = self._deserialize
-        return [de(data) for data, info in ret if info.valid_data]
+        try:
+            return [de(data) for data, info in ret if info.valid_data]
+        except Exception:       # rare: redo this batch one sample at a time
+            return self._take_each(ret)
+
+    def _take_each(self, ret) -> list:
+        from ..codec import DecodeError
+        de = self._deserialize
+        out = []
+        for data, info in ret:
+            if not info.valid_data:
+                continue
+            try:
+                out.append(de(data))
+            except DecodeError as exc:
+                self._malformed(str(exc), info)
+            except Exception as exc:   # a decoder bug must not kill the node either
+                self._malformed(f"decoder failed on a {len(data)}-byte sample: {exc!r}", info)
+        return out
+
+    def _malformed(self, reason: str, info) -> None:
+        """Count a dropped sample; warn at most once per second per subscription."""
+        self.decode_errors += 1
+        self.last_decode_error = reason
+        self._diag["malformed"] += 1
+        self._diag["last_reason"] = reason
+        now = time.monotonic()
+        if now - self._warned_at < 1.0:
+            self._unwarned += 1
+            return
+        more = f" (+{self._unwarned} more since the last warning)" if self._unwarned else ""
+        self._warned_at, self._unwarned = now, 0
+        self._logger.warning(f"dropped malformed sample on {self.topic_name} from writer "
+                             f"{self.writer_guid(info.publication_handle)}: {reason}{more}")
+
+    def writer_guid(self, publication_handle: int) -> str:
+        """GUID of the matched writer behind a sample's publication handle (or the handle)."""
+        try:
+            ep = self._reader.get_matched_publication_data(publication_handle)
+            if ep is not None:
+                b = ep.key.bytes
+                return ".".join(b[i:i + 4].hex() for i in range(0, 16, 4))
+        except Exception:
+            pass
+        return f"handle {publication_handle:#x} (no longer matched)"
 
     def destroy(self):
         self._reader = None
@@ -160,6 +228,8 @@ class Node:
         self._facade = facade
         self._logger = Logger(self._fqn.lstrip("/").replace("/", "."), args.log_level or "info")
         self._lock = threading.RLock()
+        self._input_diag: dict = {}     # topic -> {"malformed": n, "last_reason": str | None}
+        self._destroyed = False
         self.publishers: list = []
         self.subscriptions: list = []
         self.timers: list = []
@@ -266,7 +336,18 @@ class Node:
         self.generation += 1
         return True
 
+    def input_diagnostics(self) -> dict:
+        """tsquad extension: ``{topic: {"malformed": n, "last_reason": str | None}}`` for every
+        topic this node subscribed to, counting the samples dropped because they did not decode."""
+        return {t: dict(d) for t, d in self._input_diag.items()}
+
     def destroy_node(self) -> None:
+        if not self._destroyed:
+            self._destroyed = True
+            bad = {t: d for t, d in self._input_diag.items() if d["malformed"]}
+            if bad:
+                self._logger.warning("input diagnostics: dropped malformed samples: " + "; ".join(
+                    f"{t}: {d['malformed']} (last: {d['last_reason']})" for t, d in bad.items()))
         if self._executor is not None:
             self._executor.remove_node(self)
         for p in list(self.publishers):
