@@ -151,12 +151,16 @@ def bit_flips(data: bytes):
 
 
 def bad_utf8(type_name: str, data: bytes):
-    """(text, mutated) with invalid UTF-8 written over the start of every non-empty string field."""
+    """(text, mutated) with invalid UTF-8 written at every position of every non-empty string field."""
     _, texts, _ = layout(type_name, data)
     for t in texts:
         for bad in BAD_UTF8:
-            if t.size >= len(bad):
-                yield t, data[:t.start] + bad + data[t.start + len(bad):]
+            for at in range(t.start, t.start + t.size - len(bad) + 1):
+                out = data[:at] + bad + data[at + len(bad):]
+                try:        # next to other multi-byte text a pattern can complete a valid character
+                    out[t.start:t.start + t.size].decode("utf-8")
+                except UnicodeDecodeError:
+                    yield t, out
 
 
 def bad_lengths(type_name: str, data: bytes):

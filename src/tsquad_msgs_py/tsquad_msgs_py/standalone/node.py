@@ -42,8 +42,13 @@ class Publisher:
         """Write raw XCDR bytes (encapsulation header included) as one sample, unchecked by tsquad.
 
         Cyclone DDS itself refuses samples whose structure does not parse (ValueError);
-        what it accepts (e.g. strings that are not UTF-8) goes on the wire as given."""
+        what it accepts (e.g. strings that are not UTF-8) goes on the wire as given, padded
+        with zeros to a multiple of 4 bytes like every Cyclone/rmw sample (an unpadded
+        payload makes the RTPS submessage that follows it misaligned, and the receiver
+        drops the whole packet as malformed)."""
         from cyclonedds._clayer import ddspy_write
+        if len(data) & 3:
+            data = data + b"\x00" * (-len(data) & 3)
         rc = ddspy_write(self._writer._ref, data)
         if rc < 0:
             raise ValueError(f"Cyclone DDS refused a {len(data)}-byte serialized sample on "
