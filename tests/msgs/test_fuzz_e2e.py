@@ -104,8 +104,10 @@ def fuzz_node(rt, node, child, junk_pub, send_valid, answers, corpus, junk_per_t
         for _ in range(junk_per_tick):
             if state["i"] >= len(corpus):
                 break
+            item = corpus[state["i"]]
+            pub, raw = item if isinstance(item, tuple) else (junk_pub, item)
             try:
-                junk_pub.publish(corpus[state["i"]])
+                pub.publish(raw)
                 state["sent"] += 1
             except ValueError:            # refused by Cyclone's own parser at the writer
                 state["refused"] += 1
@@ -219,6 +221,47 @@ def test_dynamics_node_survives_malformed_commands(tmp_path, rt):
         assert "first command received" in log
         print(f"\ndynamics: junk sent {sent} (refused {refused}), dropped+counted {dropped}, "
               f"odometry {got / secs:.1f}/s, SIGINT->exit {took:.2f} s")
+    finally:
+        if child.poll() is None:
+            child.signal(signal.SIGKILL)
+            child.proc.wait()
+
+
+@pytest.mark.timeout(300)
+def test_formation_node_survives_malformed_leader_odometry_and_pose(tmp_path, rt):
+    """formation_node (follower 1): junk on the leader's odom and on its own pose, valid
+    leader odometry and own pose at 100 Hz: it keeps publishing references at its 50 Hz."""
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
+    import numpy as np
+    child = start_node(tmp_path, "formation", "/quad1", "tsquad_formation.formation_node",
+                       ["fleet.yaml", "nodes/formation.yaml"], {"scenario": "x", "index": 1})
+    try:
+        node = rt.Node("fuzz_driver")
+        lodom = node.create_publisher(Odometry, "/quad0/odom", 10)
+        pose = node.create_publisher(PoseStamped, "/quad1/pose", 10)
+        refs = []
+        node.create_subscription(MultiDOFJointTrajectory, "/quad1/reference", lambda m: refs.append(1), 100)
+        xl, xo = np.zeros(12), np.zeros(12)
+        xl[10], xo[[6, 10]] = 2.0, [1.0, 2.0]
+
+        def send_valid():
+            now = node.get_clock().now().nanoseconds
+            lodom.publish(convert.state_to_odometry(xl, now, "map", "quad0/base_link"))
+            pose.publish(convert.state_to_pose_stamped(xo, now, "map"))
+        a = malformed_corpus("nav_msgs/msg/Odometry", child="quad0/base_link", limit=600)
+        b = malformed_corpus("geometry_msgs/msg/PoseStamped", limit=600)
+        corpus = [x for pair in zip([(lodom, d) for d in a], [(pose, d) for d in b]) for x in pair]
+        sent, refused, ticks, secs, got, _ = fuzz_node(rt, node, child, None, send_valid, lambda: len(refs),
+                                                      corpus, junk_per_tick=2)
+        assert sent > 100
+        assert got / secs > 0.8 * 50.0, (got, secs)          # its own 50 Hz reference rate
+        code, took, log = stop_and_read_log(child)
+        assert code == 0, log[-3000:]
+        d0 = check_reported(log, "/quad0/odom", guid_text(lodom._writer), sent)
+        d1 = check_reported(log, "/quad1/pose", guid_text(pose._writer), sent)
+        print(f"\nformation: junk sent {sent} (refused {refused}), dropped+counted {d0} + {d1}, "
+              f"references {got / secs:.1f}/s, SIGINT->exit {took:.2f} s")
     finally:
         if child.poll() is None:
             child.signal(signal.SIGKILL)
