@@ -1,0 +1,216 @@
+"""Flood measurement (issue 12): malformed samples at 20,000/s on a vehicle's ``odom`` while real
+odometry flows at 100 Hz, against a real standalone ``controller_node`` process (loopback DDS only).
+
+Phases: (1) baseline, real odometry only, ~3 s; (2) flood, ~10 s: a second process writes junk
+that parses for Cyclone DDS but not for the decoder (strings that are not UTF-8, junk after the
+message: the kinds that reach a node through a Cyclone reader) on the same topic; (3) SIGINT to
+the node while the flood is still on, timed until the process has exited.
+
+Measured: node alive after the flood, control rate (cmd_wrench/s, the controller answers each
+accepted odometry), fraction of real odometry answered (command stamp == odometry stamp), CPU of
+the node process (% of one core, from /proc), junk rate achieved, drops the node reported in its
+shutdown summary, SIGINT-to-exit time (target < 1 s).
+
+    python bench/flood.py [--seconds 10] [--rate 20000]
+
+Last line of output: one JSON object with those figures.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
+from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
+
+os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
+os.environ.setdefault("ROS_DOMAIN_ID", str(171 + os.getpid() % 25))
+os.environ["TSQUAD_RUNTIME"] = "standalone"
+
+NS = "/quad1"
+ODOM_HZ = 100.0
+
+
+def junk_samples() -> list:
+    """Odometry samples the decoder must reject but Cyclone DDS accepts (so they reach the node)."""
+    from tsquad_msgs_py.codec import DecodeError
+    from tsquad_msgs_py.msg import Odometry
+    m = Odometry()
+    m.header.frame_id, m.child_frame_id = "map", "quad1/base_link"
+    m.header.stamp.sec = int(time.time())
+    d = m.serialize()
+    out = []
+    for at in range(16, 19):                       # header.frame_id "map"
+        for bad in (b"\x80", b"\xff", b"\xc3"):
+            out.append(d[:at] + bad + d[at + 1:])
+    for at in range(24, 24 + 14):                  # child_frame_id
+        out.append(d[:at] + b"\xfe" + d[at + 1:])
+    for k in (4, 8, 64):                           # junk after a complete message (the costliest: full decode)
+        out.append(d + b"\x01" * k)
+    for b in out:
+        try:
+            Odometry.deserialize(b)
+            raise AssertionError("junk sample decoded")
+        except DecodeError:
+            pass
+    return out
+
+
+def junk_child(seconds: float, rate: float) -> None:
+    """Publish junk at `rate` for `seconds` in 1 ms batches; report what was written."""
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.msg import Odometry
+    rt.init([])
+    node = rt.Node("flood_junk")
+    pub = node.create_publisher(Odometry, f"{NS}/odom", 10)
+    if not pub.wait_for_subscribers(1, 30.0):
+        print("NOMATCH", flush=True)
+        return
+    samples = junk_samples()
+    print("FLOODING", flush=True)
+    start = time.monotonic()
+    n = refused = 0
+    total = int(rate * seconds)
+    while n < total:
+        due = min(total, int((time.monotonic() - start) * rate) + 1)
+        while n < due:
+            try:
+                pub.publish(samples[n % len(samples)])
+            except ValueError:
+                refused += 1
+            n += 1
+        time.sleep(0.0005)
+    took = time.monotonic() - start
+    print(json.dumps({"junk_written": n - refused, "junk_refused": refused, "junk_seconds": round(took, 3)}),
+          flush=True)
+    rt.shutdown()
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=10.0, help="flood duration, s")
+    ap.add_argument("--rate", type=float, default=20000.0, help="junk samples per second")
+    ap.add_argument("--baseline", type=float, default=3.0, help="real odometry only before the flood, s")
+    a = ap.parse_args()
+
+    import numpy as np
+    from tsquad_dynamics.config import config_dir
+    from tsquad_formation.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.msg import Odometry, WrenchStamped
+
+    cfg = config_dir()
+    logdir = Path(tempfile.mkdtemp(prefix="tsquad_flood_"))
+    spec = NodeSpec("controller", NS, "tsquad_controller.controller_node",
+                    [cfg / "quadrotor.yaml", cfg / "controller.yaml", cfg / "fleet.yaml",
+                     cfg / "nodes" / "controller.yaml"], sim_time=False)
+    child = Child(spec, child_env("standalone"), logdir)
+    rt.init([])
+    node = rt.Node("flood_driver")
+    odom = node.create_publisher(Odometry, f"{NS}/odom", 10)
+    answered = []
+    node.create_subscription(WrenchStamped, f"{NS}/cmd_wrench",
+                             lambda m: answered.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec),
+                             1000)
+    x = np.zeros(12)
+    x[10] = 1.0
+    sent = []
+
+    def tick():
+        now = node.get_clock().now().nanoseconds
+        sent.append(now)
+        odom.publish(convert.state_to_odometry(x, now, "map", "quad1/base_link"))
+    node.create_timer(1.0 / ODOM_HZ, tick)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+
+    def spin_for(seconds, stop=lambda: False):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end and not stop():
+            ex.spin_once(min(0.01, max(0.0, end - time.monotonic())))
+
+    def window(t0_ns, t1_ns):
+        s = [t for t in sent if t0_ns <= t < t1_ns]
+        got = set(answered)
+        return len(s), sum(1 for t in s if t in got)
+
+    # start-up: wait (event: the first commands) until the controller answers
+    spin_for(90, stop=lambda: len(answered) >= 50 or child.poll() is not None)
+    if child.poll() is not None or len(answered) < 50:
+        print(child.tail(40), file=sys.stderr)
+        raise SystemExit("controller_node did not come up")
+    # (1) baseline
+    c0, t0, n0 = cpu_seconds(child.pid), time.monotonic(), node.get_clock().now().nanoseconds
+    spin_for(a.baseline)
+    c1, t1, n1 = cpu_seconds(child.pid), time.monotonic(), node.get_clock().now().nanoseconds
+    spin_for(0.2)                                            # let the last answers of the window arrive
+    b_sent, b_ans = window(n0, n1)
+    # (2) flood: the junk process runs 3 s longer than the window, so SIGINT lands mid-flood
+    junk = subprocess.Popen([sys.executable, __file__, "--junk-child", str(a.seconds + 3.0), str(a.rate)],
+                            stdout=subprocess.PIPE, text=True)
+    line = junk.stdout.readline().strip()
+    if line != "FLOODING":
+        raise SystemExit(f"junk process: {line!r}")
+    spin_for(0.5)                                            # junk reaches the node
+    c2, t2, n2 = cpu_seconds(child.pid), time.monotonic(), node.get_clock().now().nanoseconds
+    spin_for(a.seconds)
+    c3, t3, n3 = cpu_seconds(child.pid), time.monotonic(), node.get_clock().now().nanoseconds
+    alive = child.poll() is None
+    spin_for(0.2)
+    f_sent, f_ans = window(n2, n3)
+    cmds_flood = sum(1 for t in answered if n2 <= t < n3)
+    # (3) SIGINT while the junk still flows
+    ts = time.monotonic()
+    child.signal(signal.SIGINT)
+    try:
+        code = child.proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        code = None
+    shutdown_s = time.monotonic() - ts
+    junk_out = junk.stdout.readline().strip()
+    junk.wait(timeout=60)
+    child.close()
+    rt.shutdown()
+    log = child.log_path.read_text(errors="replace")
+    m = re.search(r"dropped malformed samples: " + re.escape(f"{NS}/odom") + r": (\d+)", log)
+    junk_stats = json.loads(junk_out) if junk_out.startswith("{") else {}
+    junk_rate = junk_stats.get("junk_written", 0) / max(junk_stats.get("junk_seconds", 1.0), 1e-9)
+    result = {
+        "node_alive_after_flood": alive,
+        "exit_code": code,
+        "junk_rate_hz": round(junk_rate),
+        "junk_reported_dropped": int(m.group(1)) if m else 0,
+        "baseline": {"commands_per_s": round(b_ans / (t1 - t0), 1), "answered_fraction": round(b_ans / max(b_sent, 1), 4),
+                     "cpu_percent": round(100 * (c1 - c0) / (t1 - t0), 1)},
+        "flood": {"seconds": round(t3 - t2, 2), "commands_per_s": round(cmds_flood / (t3 - t2), 1),
+                  "answered_fraction": round(f_ans / max(f_sent, 1), 4),
+                  "cpu_percent": round(100 * (c3 - c2) / (t3 - t2), 1)},
+        "sigint_to_exit_s": round(shutdown_s, 3),
+        "tracebacks_in_log": log.count("Traceback"),
+        "log": str(child.log_path),
+    }
+    print(f"baseline: {result['baseline']}\nflood: {result['flood']}\njunk {result['junk_rate_hz']}/s, node "
+          f"reported {result['junk_reported_dropped']} dropped; SIGINT -> exit {shutdown_s:.3f} s (code {code})")
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "--junk-child":
+        junk_child(float(sys.argv[2]), float(sys.argv[3]))
+    else:
+        main()
