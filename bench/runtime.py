@@ -6,8 +6,9 @@
   (reliable; reader keep-last 1000; stepped up until a sequence gap appears).
 
 * ``decode_us``: in-process decode cost of one valid sample (Odometry, and a
-  10-point MultiDOFJointTrajectory), best of 5 runs of 20,000 decodes: the codec's
-  hot path, measured without DDS so it is stable enough to compare versions.
+  10-point MultiDOFJointTrajectory), CPU time, best of 5 runs of 20,000 decodes: the
+  codec's hot path, measured without DDS (and in process CPU time, so other load on a
+  shared machine disturbs it little) so it is stable enough to compare versions.
 
 Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ..., "decode_us": {...}}``
 (latency of the 1 kHz run; per-rate details on the lines above).
@@ -126,10 +127,10 @@ def decode_us(n: int = 20000, repeats: int = 5) -> dict:
         data, de = msg.serialize(), type(msg).deserialize
         best = float("inf")
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             for _ in range(n):
                 de(data)
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.process_time() - t0)
         out[name] = round(best / n * 1e6, 3)
     return out
 
