@@ -86,8 +86,9 @@ class Subscription:
         self.last_decode_error: str | None = None
         self._diag = node._input_diag.setdefault(topic, {"malformed": 0, "last_reason": None})
         self._logger = node._logger
-        self._warned_at = -1e18
-        self._unwarned = 0
+        # [time of the last warning, samples dropped since]: shared by the node's subscriptions
+        # of this topic, so the warning is rate limited per topic
+        self._warn = node._input_warn.setdefault(topic, [-1e18, 0])
 
     def get_publisher_count(self) -> int:
         return self._reader.get_subscription_matched_status().current_count
@@ -132,17 +133,18 @@ class Subscription:
         return out
 
     def _malformed(self, reason: str, info) -> None:
-        """Count a dropped sample; warn at most once per second per subscription."""
+        """Count a dropped sample; warn at most once per second per topic (of this node)."""
         self.decode_errors += 1
         self.last_decode_error = reason
         self._diag["malformed"] += 1
         self._diag["last_reason"] = reason
         now = time.monotonic()
-        if now - self._warned_at < 1.0:
-            self._unwarned += 1
+        w = self._warn
+        if now - w[0] < 1.0:
+            w[1] += 1
             return
-        more = f" (+{self._unwarned} more since the last warning)" if self._unwarned else ""
-        self._warned_at, self._unwarned = now, 0
+        more = f" (+{w[1]} more since the last warning)" if w[1] else ""
+        w[0], w[1] = now, 0
         self._logger.warning(f"dropped malformed sample on {self.topic_name} from writer "
                              f"{self.writer_guid(info.publication_handle)}: {reason}{more}")
 
@@ -234,6 +236,7 @@ class Node:
         self._logger = Logger(self._fqn.lstrip("/").replace("/", "."), args.log_level or "info")
         self._lock = threading.RLock()
         self._input_diag: dict = {}     # topic -> {"malformed": n, "last_reason": str | None}
+        self._input_warn: dict = {}     # topic -> [monotonic time of the last warning, unwarned drops]
         self._destroyed = False
         self.publishers: list = []
         self.subscriptions: list = []
