@@ -80,7 +80,7 @@ def test_bad_sample_in_a_batch_does_not_take_the_good_ones_down(rt):
     assert "/fz/odom" in w and _guid(pub._writer) in w and "header.frame_id" in w and "UTF-8" in w
 
 
-def test_warnings_rate_limited_to_one_per_second_and_summary_at_destroy(rt):
+def test_warnings_rate_limited_to_one_per_second_and_summary_at_destroy(rt, monkeypatch):
     node, sub, pub, ex, got = _setup(rt, "/fz/odom2")
     cap = Capture(node.get_logger())
     for i in range(20):
@@ -88,8 +88,9 @@ def test_warnings_rate_limited_to_one_per_second_and_summary_at_destroy(rt):
     pub.publish(_odom(99))
     assert _spin_until(ex, lambda: got and sub.decode_errors == 20)
     assert len(cap.lines) == 1
-    # after a second the next bad sample warns again and says how many went unreported
-    time.sleep(1.05)   # the rate limit is wall-clock: waiting it out is the behaviour under test
+    # a second later the next bad sample warns again and says how many went unreported
+    real = time.monotonic
+    monkeypatch.setattr(time, "monotonic", lambda: real() + 1.5)   # instead of sleeping 1 s
     pub.publish(_bad_utf8(_odom(100)))
     assert _spin_until(ex, lambda: sub.decode_errors == 21)
     assert len(cap.lines) == 2 and "+19 more" in cap.lines[1]
