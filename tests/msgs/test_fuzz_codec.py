@@ -155,6 +155,15 @@ def test_old_crash_sample_from_the_issue():
         Odometry.deserialize(bad)
 
 
+def test_bytes_like_accepted_and_other_objects_rejected():
+    Odometry = message_class("nav_msgs/msg/Odometry")
+    d = Odometry().serialize()
+    assert Odometry.deserialize(bytearray(d)) == Odometry.deserialize(memoryview(d)) == Odometry()
+    for bad in (1 << 40, None, "x", [0, 1, 0, 0]):      # bytes(1 << 40) would try to allocate 1 TiB
+        with pytest.raises(DecodeError, match="not bytes"):
+            Odometry.deserialize(bad)
+
+
 # --- (b) property-based and volume fuzzing ------------------------------------------------------------
 
 def _bounded_alloc(name, data):

@@ -412,10 +412,9 @@ def decoder(type_name, resolve_class):
 
     def decode(data, _bytes=bytes, _len=len):
         if type(data) is not _bytes:
-            try:
-                data = _bytes(data)
-            except TypeError:
-                raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes") from None
+            if not isinstance(data, (bytearray, memoryview)):   # bytes(n) would allocate n bytes
+                raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
+            data = _bytes(data)
         end = _len(data)
         if end < 4:
             raise DecodeError(type_name, 0, f"{end} bytes, shorter than the 4-byte encapsulation header")
