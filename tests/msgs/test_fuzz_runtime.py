@@ -122,3 +122,19 @@ def test_structurally_broken_samples_are_refused_by_cyclone_at_the_writer(rt):
             pub.publish(bad)
     with pytest.raises(TypeError, match="expects Odometry"):
         pub.publish("not a message")
+
+
+def test_malformed_graph_announcement_does_not_break_the_node_list(rt):
+    """ros_discovery_info is writable by any participant: a bad announcement is skipped."""
+    from tsquad_msgs_py.standalone import discovery
+    node = rt.Node("graph_probe")
+    ctx = node.context
+    good = discovery.message_class(discovery.TYPE)(gid=discovery.gid(ctx.participant.guid))
+    d = good.serialize()
+    bad = d + b"\x05" * 8                                # junk after the announcement
+    from cyclonedds._clayer import ddspy_write
+    assert ddspy_write(ctx.graph._writer._ref, bad) == 0
+    ctx.graph.publish()                                  # and the real announcement after it
+    # same participant: Cyclone delivers both to the graph reader synchronously on write
+    assert ("graph_probe", "/") in node.get_node_names_and_namespaces()
+    assert ctx.graph.malformed == 1

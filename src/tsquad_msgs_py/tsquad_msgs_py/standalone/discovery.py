@@ -35,6 +35,7 @@ class GraphAnnouncer:
         self._reader = DataReader(participant, self._topic, qos=_qos.to_dds(
             _qos.QoSProfile(depth=100, durability=_qos.DurabilityPolicy.TRANSIENT_LOCAL), typehash.user_data(TYPE)))
         self._remote: dict[bytes, object] = {}
+        self.malformed = 0      # ros_discovery_info samples that did not decode
 
     def register(self, node) -> None:
         with self._lock:
@@ -57,10 +58,24 @@ class GraphAnnouncer:
             self._writer.write(Info(gid=gid(self._participant.guid), node_entities_info_seq=nodes))
 
     def graph_nodes(self) -> list[tuple[str, str]]:
-        """(name, namespace) of every node announced on the domain (this process included)."""
-        for s in self._reader.take(256):
-            if getattr(s, "sample_info", None) is not None and s.sample_info.valid_data:
-                self._remote[bytes(s.gid.data)] = s
+        """(name, namespace) of every node announced on the domain (this process included).
+
+        Any participant can write ros_discovery_info: an announcement that does not decode
+        is skipped (and counted in ``malformed``), it does not break the graph query."""
+        from cyclonedds._clayer import ddspy_take
+        from cyclonedds.core import InstanceState, SampleState, ViewState
+        from ..codec import DecodeError
+        ret = ddspy_take(self._reader._ref, SampleState.Any | ViewState.Any | InstanceState.Any, 256)
+        de = message_class(TYPE).deserialize
+        for data, info in ([] if type(ret) is int else ret):
+            if not info.valid_data:
+                continue
+            try:
+                s = de(data)
+            except DecodeError:
+                self.malformed += 1
+                continue
+            self._remote[bytes(s.gid.data)] = s
         out = []
         for info in self._remote.values():
             out += [(n.node_name, n.node_namespace) for n in info.node_entities_info_seq]
