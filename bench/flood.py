@@ -9,7 +9,8 @@ the node while the flood is still on, timed until the process has exited.
 Measured: node alive after the flood, control rate (cmd_wrench/s, the controller answers each
 accepted odometry), fraction of real odometry answered (command stamp == odometry stamp), CPU of
 the node process (% of one core, from /proc), junk rate achieved, drops the node reported in its
-shutdown summary, SIGINT-to-exit time (target < 1 s).
+shutdown summary, SIGINT-to-exit time (target < 1 s) and SIGINT-to-destroy_node (the node's
+own reaction; the rest is interpreter and library teardown).
 
     python bench/flood.py [--seconds 10] [--rate 20000]
 
@@ -175,7 +176,7 @@ def main():
     f_sent, f_ans = window(n2, n3)
     cmds_flood = sum(1 for t in answered if n2 <= t < n3)
     # (3) SIGINT while the junk still flows
-    ts = time.monotonic()
+    ts, ts_wall = time.monotonic(), time.time()
     child.signal(signal.SIGINT)
     try:
         code = child.proc.wait(timeout=30)
@@ -188,6 +189,9 @@ def main():
     rt.shutdown()
     log = child.log_path.read_text(errors="replace")
     m = re.search(r"dropped malformed samples: " + re.escape(f"{NS}/odom") + r": (\d+)", log)
+    # the node's reaction: destroy_node's summary line (log stamps are wall clock)
+    r = re.search(r"\[WARN\] \[([0-9.]+)\] \[[^\]]*\]: input diagnostics", log)
+    react_s = round(float(r.group(1)) - ts_wall, 3) if r else None
     junk_stats = json.loads(junk_out) if junk_out.startswith("{") else {}
     junk_rate = junk_stats.get("junk_written", 0) / max(junk_stats.get("junk_seconds", 1.0), 1e-9)
     result = {
@@ -201,11 +205,13 @@ def main():
                   "answered_fraction": round(f_ans / max(f_sent, 1), 4),
                   "cpu_percent": round(100 * (c3 - c2) / (t3 - t2), 1)},
         "sigint_to_exit_s": round(shutdown_s, 3),
+        "sigint_to_destroy_node_s": react_s,
         "tracebacks_in_log": log.count("Traceback"),
         "log": str(child.log_path),
     }
     print(f"baseline: {result['baseline']}\nflood: {result['flood']}\njunk {result['junk_rate_hz']}/s, node "
-          f"reported {result['junk_reported_dropped']} dropped; SIGINT -> exit {shutdown_s:.3f} s (code {code})")
+          f"reported {result['junk_reported_dropped']} dropped; SIGINT -> destroy_node {react_s} s, -> exit "
+          f"{shutdown_s:.3f} s (code {code})")
     print(json.dumps(result))
 
 
