@@ -43,7 +43,7 @@ class Publisher:
 
         Cyclone DDS itself refuses samples whose structure does not parse (ValueError);
         what it accepts (e.g. strings that are not UTF-8) goes on the wire as given, padded
-        with zeros to a multiple of 4 bytes like every Cyclone/rmw sample (an unpadded
+        with zeros to a multiple of 4 bytes as cyclonedds-python's DataWriter.write does (an unpadded
         payload makes the RTPS submessage that follows it misaligned, and the receiver
         drops the whole packet as malformed)."""
         from cyclonedds._clayer import ddspy_write
@@ -85,7 +85,7 @@ class Subscription:
         self.decode_errors = 0
         self.last_decode_error: str | None = None
         self._diag = node._input_diag.setdefault(topic, {"malformed": 0, "last_reason": None})
-        self._logger = node._logger
+        self._node = node           # its logger at warning time (tests swap node._logger)
         # [time of the last warning, samples dropped since]: shared by the node's subscriptions
         # of this topic, so the warning is rate limited per topic
         self._warn = node._input_warn.setdefault(topic, [-1e18, 0])
@@ -145,7 +145,7 @@ class Subscription:
             return
         more = f" (+{w[1]} more since the last warning)" if w[1] else ""
         w[0], w[1] = now, 0
-        self._logger.warning(f"dropped malformed sample on {self.topic_name} from writer "
+        self._node._logger.warning(f"dropped malformed sample on {self.topic_name} from writer "
                              f"{self.writer_guid(info.publication_handle)}: {reason}{more}")
 
     def writer_guid(self, publication_handle: int) -> str:
