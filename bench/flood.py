@@ -34,7 +34,9 @@ sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
-os.environ.setdefault("ROS_DOMAIN_ID", str(171 + os.getpid() % 25))
+if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run holds (lock file)
+    from tsquad_msgs_py.domain import claim_into_environment
+    claim_into_environment(201, 230)
 os.environ["TSQUAD_RUNTIME"] = "standalone"
 
 NS = "/quad1"
@@ -109,8 +111,8 @@ def main():
     a = ap.parse_args()
 
     import numpy as np
-    from tsquad_dynamics.config import config_dir
-    from tsquad_formation.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py.params_file import config_dir
+    from tsquad_bringup.launcher import Child, NodeSpec, child_env
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.msg import Odometry, WrenchStamped

@@ -65,10 +65,10 @@ def guid_text(writer):
 
 
 def start_node(tmp_path, name, ns, module, files, params=None):
-    from tsquad_dynamics.config import config_dir
-    from tsquad_formation.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py.params_file import config_dir
+    from tsquad_bringup.launcher import Child, NodeSpec, child_env
     cfg = config_dir()
-    spec = NodeSpec(name, ns, module, [cfg / f for f in files], params or {}, sim_time=False)
+    spec = NodeSpec(name, ns, module, [cfg / f for f in files], params=params or {}, sim_time=False)
     env = child_env("standalone")
     return Child(spec, env, tmp_path)
 
