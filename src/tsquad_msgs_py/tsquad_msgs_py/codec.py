@@ -402,6 +402,14 @@ def serializer(type_name, resolve_class):
     return codecs(resolve_class)["<"]["ser_" + _ident(type_name)]
 
 
+def deserializers(type_name, resolve_class):
+    """(little-endian, big-endian) body decoders ``de(data, pos, end) -> (message, pos)`` of one
+    message at byte ``pos`` of ``data`` (no encapsulation header: for payloads inside another
+    frame, e.g. a service request after its request-id header). Raise :class:`DecodeError` only."""
+    c = codecs(resolve_class)
+    return c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
+
+
 def decoder(type_name, resolve_class):
     """``decode(data) -> message`` for a whole sample (encapsulation header included).
 

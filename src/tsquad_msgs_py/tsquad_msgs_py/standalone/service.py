@@ -135,7 +135,7 @@ def unwrap(type_name: str, data: bytes):
     guid, seq = (_HDR if little else _HDR_BE).unpack_from(data, 4)
     de = codec.deserializers(type_name, message_class)[0 if little else 1]
     try:
-        payload, _ = de(data, 20)
+        payload, _ = de(data, 20, len(data))
     except Exception as exc:
         raise ValueError(f"{type_name}: cannot decode sample: {exc}") from exc
     return guid, seq, payload

@@ -1,0 +1,35 @@
+"""Shape parameters changed in flight (formation_node's radius_m, k_att, k_rep)."""
+import math
+
+import pytest
+
+from tsquad_formation.logic import reshaped
+from tsquad_formation.scenario import load_scenario
+from tsquad_msgs_py.params_file import ConfigError
+
+
+def test_a_new_radius_moves_d_and_keeps_the_sensing_ratio():
+    base = load_scenario("x")
+    sc = reshaped(base, base, "radius_m", 2.0)
+    assert sc.radius == 2.0
+    assert sc.spacing == pytest.approx(2 * 2.0 * math.sin(math.pi / 3))     # eq. 5.6, n = 3
+    assert sc.sensing_range / sc.spacing == pytest.approx(base.sensing_range / base.spacing)
+    assert sc.k_att == base.k_att and sc.leader_start.tolist() == base.leader_start.tolist()
+    assert reshaped(sc, base, "radius_m", 0.0).radius == base.radius           # 0: the file's again
+
+
+@pytest.mark.parametrize("name, value, says", [
+    ("radius_m", -1.0, "must be > 0"), ("k_att", 0.0, "must be > 0"), ("k_rep", float("nan"), "must be > 0"),
+    ("followers", 5, "cannot change in flight"),
+])
+def test_bad_or_fixed_values_are_refused_by_name(name, value, says):
+    base = load_scenario("x")
+    with pytest.raises(ConfigError, match=says) as e:
+        reshaped(base, base, name, value)
+    assert name in str(e.value)
+
+
+def test_gains_change_alone():
+    base = load_scenario("x")
+    sc = reshaped(base, base, "k_rep", 2.5)
+    assert sc.k_rep == 2.5 and sc.k_att == base.k_att and sc.radius == base.radius
