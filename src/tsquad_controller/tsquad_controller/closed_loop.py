@@ -47,6 +47,12 @@ class ClosedLoop:
         self.controller = controller
         self.plant = plant
         self.p = plant_params or controller.p
+        if not isinstance(controller, PDCController):
+            # a baseline without a compiled ClosedLoop path (the PID): numpy, stated plainly
+            if backend == "numba":
+                raise ValueError(f"backend 'numba' flies PDCController only, not {type(controller).__name__} "
+                                 "(use backend='numpy' or tsquad_controller.sweep_kernel)")
+            backend = "numpy"
         self.backend = backend = choose_backend(backend, plant)
         #: the compiled kernel's constants (``kernel.pack``), None on the numpy path
         self.consts = None
@@ -95,10 +101,12 @@ class ClosedLoop:
 
 def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str = "quadrotor",
                      controller: str = "controller", backend: str = "auto",
-                     plant_params: QuadParams | None = None) -> ClosedLoop:
+                     plant_params: QuadParams | None = None, kind: str = "pdc") -> ClosedLoop:
     """Build the closed loop from config files (names in ``config/`` or paths).
 
     ``ops``: ``original`` | ``uniform`` | path to an operating-point file.
+    ``kind``: the controller, ``pdc`` (eq. 4.5), ``lqr_hover`` or ``pid``
+    (``tsquad_controller.baselines``; ``ops`` is then unused).
     """
     from tsquad_dynamics.params import load_quad_params
 
@@ -106,5 +114,9 @@ def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str 
     from .pdc import load_controller_config
 
     p = load_quad_params(quad)
+    if kind != "pdc":
+        from .baselines import make_controller
+        ctrl = make_controller(kind, p, load_operating_points(ops), load_controller_config(controller))
+        return ClosedLoop(ctrl, plant=plant, plant_params=plant_params, backend=backend)
     ctrl = PDCController(p, load_operating_points(ops), load_controller_config(controller))
     return ClosedLoop(ctrl, plant=plant, plant_params=plant_params, backend=backend)

@@ -1,0 +1,91 @@
+"""``config/disturbances.yaml``: wind, drag, parameter errors, odometry, actuator — one reader.
+
+``load_disturbances(path)`` returns a ``Disturbances`` (all off as shipped);
+``disturbances_for(spec)`` takes a preset name (``light``, ``moderate``, ``severe``: the
+file with wind on at that MIL-F-8785C W20) or a path. Errors are ``ConfigError`` naming
+the file and field. The ``sweep.*`` keys belong to ``tsquad_controller.sweep``.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+
+from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
+
+from .uncertainty import OdometryNoise, ParamErrors
+from .wind import W20_PRESETS, Gust, WindConfig
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """Everything ``config/disturbances.yaml`` sets except the sweep study."""
+
+    wind: WindConfig = field(default_factory=WindConfig)
+    errors: ParamErrors = field(default_factory=ParamErrors)
+    odometry: OdometryNoise = field(default_factory=OdometryNoise)
+    odometry_seed: int = 0
+    motor_lag_s: float = 0.0
+    delay_s: float = 0.0
+    source: str = "<disturbances>"
+
+    @property
+    def active(self) -> bool:
+        """False when the plant is exactly the undisturbed one."""
+        return bool(self.wind.enabled or self.odometry.active or self.motor_lag_s > 0 or self.delay_s > 0
+                    or any(getattr(self.errors, n) != 0 for n in ("mass", "inertia", "arm_length",
+                                                                  "thrust_factor", "drag_factor")))
+
+
+def disturbances_from_fields(f: Fields) -> Disturbances:
+    starts = f.array("wind.gust_start_s", (None,), [])
+    lengths = f.array("wind.gust_length_m", (None,), [], positive=True)
+    amps = f.array("wind.gust_amplitude_m_s", (None,), [])
+    if not (len(starts) == len(lengths) and len(amps) == 3 * len(starts)):
+        raise f.error("wind.gust_amplitude_m_s", f"need one start and length and 3 amplitudes per gust, got "
+                      f"{len(starts)} starts, {len(lengths)} lengths, {len(amps)} amplitudes")
+    gusts = tuple(Gust(float(s), float(L), tuple(float(a) for a in amps[3 * i:3 * i + 3]))
+                  for i, (s, L) in enumerate(zip(starts, lengths)))
+    wind = WindConfig(
+        enabled=f.bool("wind.enabled", False),
+        mean_m_s=tuple(float(v) for v in f.array("wind.mean_m_s", (3,), [0.0, 0.0, 0.0])),
+        w20_m_s=f.float("wind.w20_m_s", 0.0, nonnegative=True),
+        altitude_m=f.float("wind.altitude_m", 5.0, positive=True),
+        min_airspeed_m_s=f.float("wind.min_airspeed_m_s", 5.0, positive=True),
+        rate_hz=f.float("wind.rate_hz", 100.0, positive=True),
+        seed=f.int("wind.seed", 0, lo=0),
+        correlation=f.str("wind.correlation", "shared", choices=("shared", "independent")),
+        gusts=gusts,
+        drag_model=f.str("drag.model", "rotor", choices=("rotor", "model")),
+        drag_N_s_m=tuple(float(v) for v in f.array("drag.coefficients_N_s_m", (3,), [0.25, 0.25, 0.25],
+                                                   nonnegative=True)),
+    )
+    errs = {}
+    for name in ("mass", "inertia", "arm_length", "thrust_factor", "drag_factor"):
+        errs[name] = f.float(f"errors.{name}", 0.0, lo=-0.95, hi=10.0)
+    odo = OdometryNoise(sigma=tuple(f.array("odometry.sigma", (12,), [0.0] * 12, nonnegative=True)),
+                        bias=tuple(f.array("odometry.bias", (12,), [0.0] * 12, nonnegative=True)),
+                        rate_hz=f.float("odometry.rate_hz", 100.0, positive=True))
+    return Disturbances(wind=wind, errors=ParamErrors(**errs), odometry=odo,
+                        odometry_seed=f.int("odometry.seed", 0, lo=0),
+                        motor_lag_s=f.float("actuator.motor_lag_s", 0.0, nonnegative=True),
+                        delay_s=f.float("actuator.delay_s", 0.0, nonnegative=True), source=f.path)
+
+
+def load_disturbances(path: str | os.PathLike = "disturbances") -> Disturbances:
+    """Read ``config/disturbances.yaml`` (or ``path``); ``ConfigError`` on a bad value."""
+    f = load_fields(path)
+    d = disturbances_from_fields(f)
+    f.finish(allowed_extra=[k for k in f.params if k.startswith("sweep.")])
+    return d
+
+
+def disturbances_for(spec: str | os.PathLike) -> Disturbances:
+    """A preset (``light`` | ``moderate`` | ``severe``: ``config/disturbances.yaml`` with the
+    wind on at that W20) or a params-file path (taken as written)."""
+    name = str(spec)
+    if name in W20_PRESETS:
+        d = load_disturbances()
+        return replace(d, wind=replace(d.wind, enabled=name != "none", w20_m_s=W20_PRESETS[name]))
+    if not os.path.exists(name):
+        raise ConfigError(name, None, f"neither a wind preset ({', '.join(W20_PRESETS)}) nor a file")
+    return load_disturbances(name)
