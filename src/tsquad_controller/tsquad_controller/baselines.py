@@ -55,17 +55,17 @@ class PIDGains:
     v_max_xy: float = 3.0           #: horizontal velocity set-point limit, m/s
     v_max_z: float = 2.0            #: vertical velocity set-point limit, m/s
     tilt_max_deg: float = 40.0      #: tilt set-point limit, deg
-    i_max_vel: float = 3.0          #: clamp of ∫ e_v dt, m
+    i_max_acc: float = 10.0         #: clamp of the integral term K_i,vel ∫ e_v dt, m/s² (≈ g)
     i_max_rate: float = 1.0         #: rate integrator clamp, rad
 
 
 def pid_constants(p: QuadParams, g: PIDGains, min_cos: float = 0.2) -> np.ndarray:
     """The PID's constants as one float64 array (the compiled kernel's layout):
     [m, g, Ix/l, Iy/l, Iz/l, min_cos, kp_pos(3), kp_vel(3), ki_vel(3), kp_att(3), kp_rate(3),
-    ki_rate(3), v_max_xy, v_max_z, tan(tilt_max), i_max_vel, i_max_rate]."""
+    ki_rate(3), v_max_xy, v_max_z, tan(tilt_max), i_max_acc, i_max_rate]."""
     return np.array([p.m, p.g, p.Ix / p.l, p.Iy / p.l, p.Iz / p.l, min_cos, *g.kp_pos, *g.kp_vel, *g.ki_vel,
                      *g.kp_att, *g.kp_rate, *g.ki_rate, g.v_max_xy, g.v_max_z,
-                     math.tan(math.radians(g.tilt_max_deg)), g.i_max_vel, g.i_max_rate], dtype=float)
+                     math.tan(math.radians(g.tilt_max_deg)), g.i_max_acc, g.i_max_rate], dtype=float)
 
 
 class PIDController:
@@ -75,7 +75,7 @@ class PIDController:
     as eq. 3.3), with the equations, per vehicle (all on the design parameters ``p``):
 
     - v_sp = v_ref + K_p,pos (p_ref − p), horizontal norm ≤ v_max_xy, |v_z| ≤ v_max_z;
-    - a_sp = K_p,vel e_v + K_i,vel ∫ e_v dt  (e_v = v_sp − v, integrator clamped);
+    - a_sp = K_p,vel e_v + K_i,vel ∫ e_v dt  (e_v = v_sp − v, |K_i,vel ∫ e_v| ≤ i_max_acc);
       horizontal |a| ≤ g tan(tilt_max);
     - in the yaw frame (a_f, a_l) = R(−ψ) a_xy: θ_d = atan2(a_f, g + a_z),
       φ_d = atan2(−a_l cos θ_d, g + a_z) (eq. 3.2's translational rows inverted);
@@ -125,7 +125,8 @@ class PIDController:
         v_sp[:, :2] *= np.minimum(1.0, vxy / np.maximum(h, 1e-12))[:, None]
         v_sp[:, 2] = np.clip(v_sp[:, 2], -vz, vz)
         e_v = v_sp - vel
-        self.i_vel = np.clip(self.i_vel + e_v * self.dt, -imv, imv)
+        # the integral term K_i ∫ e_v is clamped to ±i_max_acc (anti-windup)
+        self.i_vel = np.clip(self.i_vel + e_v * self.dt, -imv / np.maximum(ki_vel, 1e-12), imv / np.maximum(ki_vel, 1e-12))
         a = kp_vel * e_v + ki_vel * self.i_vel
         ah = np.hypot(a[:, 0], a[:, 1])
         a[:, :2] *= np.minimum(1.0, g * tan_tilt / np.maximum(ah, 1e-12))[:, None]

@@ -36,6 +36,8 @@ SETTINGS = ("band_m", "after_step", "band2_m", "tol_x", "tol_y", "tol_z", "tol_p
 if AVAILABLE:
     import numba
 
+    from tsquad_dynamics.compiled import sincos_near
+
     from .kernel import _pdc, _rk4_held, _wrap
 
     _jit = numba.njit(cache=True, fastmath=True, nogil=True)
@@ -57,10 +59,13 @@ if AVAILABLE:
         ex = vx - xm[7]
         ey = vy - xm[9]
         ez = vz - xm[11]
-        imv = c[27]
-        st[0] = min(max(st[0] + ex * dt, -imv), imv)
-        st[1] = min(max(st[1] + ey * dt, -imv), imv)
-        st[2] = min(max(st[2] + ez * dt, -imv), imv)
+        imv = c[27]     # clamp of the integral term K_i ∫ e_v, m/s²
+        l0 = imv / max(c[12], 1e-12)
+        l1 = imv / max(c[13], 1e-12)
+        l2 = imv / max(c[14], 1e-12)
+        st[0] = min(max(st[0] + ex * dt, -l0), l0)
+        st[1] = min(max(st[1] + ey * dt, -l1), l1)
+        st[2] = min(max(st[2] + ez * dt, -l2), l2)
         ax = c[9] * ex + c[12] * st[0]
         ay = c[10] * ey + c[13] * st[1]
         az = c[11] * ez + c[14] * st[2]
@@ -190,9 +195,9 @@ if AVAILABLE:
                     sn = k // noise_sub
                     for j in range(12):
                         xm[j] = xv[j] + bias[v, j] + noise[v, sn, j]
-                    msf, mcf = math.sin(xm[0]), math.cos(xm[0])
-                    mst, mct = math.sin(xm[2]), math.cos(xm[2])
-                    msp, mcp = math.sin(xm[4]), math.cos(xm[4])
+                    msf, mcf = sincos_near(xm[0], xv[0], sf0, cf0)      # noise is small: addition formulas
+                    mst, mct = sincos_near(xm[2], xv[2], st0, ct0)
+                    msp, mcp = sincos_near(xm[4], xv[4], sp0, cp0)
                 else:
                     for j in range(12):
                         xm[j] = xv[j]

@@ -208,24 +208,33 @@ class DrydenFilters:
             mats.append((Ad, Ld, C * float(s)))
         return cls(np.asarray(sigma, float), np.asarray(L, float), V, dt, mats)
 
-    def sample(self, n_samples: int, rng: np.random.Generator, batch: int = 1) -> np.ndarray:
-        """Stationary turbulence (batch, n_samples, 3) in (u, v, w), m/s.
+    #: standard normals one sample of every filter takes (u: 1 state, v: 2, w: 2)
+    N_STATES = 5
 
-        Each filter starts from its stationary distribution, so there is no start-up transient.
-        """
+    def sample(self, n_samples: int, rng: np.random.Generator, batch: int = 1) -> np.ndarray:
+        """Stationary turbulence (batch, n_samples, 3) in (u, v, w), m/s (``from_normals``)."""
+        return self.from_normals(rng.standard_normal((batch, self.N_STATES)),
+                                 rng.standard_normal((batch, n_samples, self.N_STATES)))
+
+    def from_normals(self, z0: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Turbulence (batch, S, 3) from standard normals: z0 (batch, 5) sets each filter's start
+        from its stationary distribution (no start-up transient), z (batch, S, 5) the innovations."""
+        batch, n_samples = z.shape[0], z.shape[1]
         out = np.empty((batch, n_samples, 3))
+        col = 0
         for c, (Ad, Ld, C) in enumerate(self.mats):
             n = Ad.shape[0]
-            # stationary covariance P = Ad P Adᵀ + Qd (Lyapunov, by iteration-free solve)
+            # stationary covariance: P = Ad P Adᵀ + Qd
             Qd = Ld @ Ld.T
             P = np.linalg.solve(np.eye(n * n) - np.kron(Ad, Ad), Qd.reshape(-1)).reshape(n, n)
             Pw, Pv = np.linalg.eigh(0.5 * (P + P.T))
-            x = rng.standard_normal((batch, n)) @ (Pv * np.sqrt(np.maximum(Pw, 0.0))).T
-            noise = rng.standard_normal((n_samples, batch, n))
-            AdT, LdT, Cv = Ad.T, Ld.T, C[0]
+            x = z0[:, col:col + n] @ (Pv * np.sqrt(np.maximum(Pw, 0.0))).T
+            innov = np.ascontiguousarray(np.moveaxis(z[:, :, col:col + n], 1, 0)) @ Ld.T   # (S, batch, n)
+            AdT, Cv = Ad.T, C[0]
             for k in range(n_samples):
                 out[:, k, c] = x @ Cv
-                x = x @ AdT + noise[k] @ LdT
+                x = x @ AdT + innov[k]
+            col += n
         return out
 
 
@@ -237,26 +246,42 @@ def wind_frame(mean_m_s) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def wind_velocity(cfg: WindConfig, duration_s: float, rng: np.random.Generator, batch: int = 1,
-                  w20_m_s=None) -> tuple[np.ndarray, float]:
+def wind_velocity(cfg: WindConfig, duration_s: float, rng: np.random.Generator | None = None, batch: int = 1,
+                  w20_m_s=None, normals: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, float]:
     """Wind velocity samples (batch, S, 3), world frame, m/s, and their period Δ (s).
 
-    Sample k holds over [k Δ, (k+1) Δ); S = ceil(duration/Δ) + 1. ``w20_m_s`` (batch,)
-    overrides ``cfg.w20_m_s`` per batch member (σ scales linearly with W20, L does not).
+    Mean wind + Dryden turbulence (rotated from (u, v, w) into the world by the mean wind's
+    heading) + gusts. Sample k holds over [k Δ, (k+1) Δ); S = ceil(duration/Δ) + 1.
+    ``w20_m_s`` (batch,) overrides ``cfg.w20_m_s`` per batch member (σ ∝ W20, L does not
+    change). The turbulence's standard normals come from ``rng`` or, given, ``normals`` =
+    (z0 (batch, 5), z (batch, S, 5)) (``wind_normals``), so a case can be re-made alone.
     """
     dt = 1.0 / cfg.rate_hz
-    S = int(math.ceil(duration_s / dt)) + 1
+    S = n_wind_samples(cfg, duration_s)
     t = np.arange(S) * dt
     out = np.broadcast_to(np.asarray(cfg.mean_m_s, float), (batch, S, 3)).copy()
     w20 = np.full(batch, cfg.w20_m_s) if w20_m_s is None else np.broadcast_to(np.asarray(w20_m_s, float), (batch,))
     if np.any(w20 > 0):
         sigma1, L = low_altitude_dryden(cfg.altitude_m, 1.0)
         filt = DrydenFilters.make(sigma1, L, cfg.airspeed, dt)
-        turb = filt.sample(S, rng, batch) * w20[:, None, None]      # σ ∝ W20
+        if normals is None:
+            normals = wind_normals(rng, S, batch)
+        turb = filt.from_normals(*normals) * w20[:, None, None]      # σ ∝ W20
         out += turb @ wind_frame(cfg.mean_m_s).T
     for g in cfg.gusts:
         out += g.velocity(t, cfg.airspeed)[None]
     return out, dt
+
+
+def n_wind_samples(cfg: WindConfig, duration_s: float) -> int:
+    """S, the number of wind samples ``wind_velocity`` makes for ``duration_s``."""
+    return int(math.ceil(duration_s * cfg.rate_hz - 1e-9)) + 1
+
+
+def wind_normals(rng: np.random.Generator, n_samples: int, batch: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """The standard normals of ``wind_velocity``: (z0 (batch, 5), z (batch, S, 5))."""
+    return (rng.standard_normal((batch, DrydenFilters.N_STATES)),
+            rng.standard_normal((batch, n_samples, DrydenFilters.N_STATES)))
 
 
 def drag_force(K_w: np.ndarray, v_wind: np.ndarray) -> np.ndarray:
