@@ -99,8 +99,12 @@ def step_metrics(t: np.ndarray, x: np.ndarray, ref: StepReference, start: np.nda
 
 def step_experiment(ops: str, plant: str, out: str | os.PathLike,
                     target: tuple[float, float, float] | None = None, yaw_deg: float | None = None,
-                    config: str = "experiments") -> dict:
-    """Step response from rest at the origin (section 4.4.1 a / 4.4.2 a): Fig. 4.3/4.4, 4.8/4.9."""
+                    config: str = "experiments", controller: str = "pdc") -> dict:
+    """Step response from rest at the origin (section 4.4.1 a / 4.4.2 a): Fig. 4.3/4.4, 4.8/4.9.
+
+    ``controller``: ``pdc`` (eq. 4.5, the thesis), ``lqr_hover`` or ``pid``
+    (``tsquad_controller.baselines``, issue 11); the metrics then carry ``controller``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_experiment_config(config).step
@@ -109,7 +113,7 @@ def step_experiment(ops: str, plant: str, out: str | os.PathLike,
         ref = replace(ref, position=tuple(float(v) for v in target))
     if yaw_deg is not None:
         ref = replace(ref, yaw=math.radians(yaw_deg))
-    loop = make_closed_loop(ops, plant)
+    loop = make_closed_loop(ops, plant, kind=controller)
     x0 = np.zeros(12)
     traj = simulate(loop, ref, x0, run.duration_s, run.dt_s)
     t, x, r = traj.t, traj.x[:, 0], traj.x_ref[:, 0]
@@ -117,7 +121,9 @@ def step_experiment(ops: str, plant: str, out: str | os.PathLike,
     metrics = {"experiment": "step", "ops": name, "plant": plant, "target_m": list(ref.position),
                "yaw_deg": math.degrees(ref.yaw), "duration_s": run.duration_s, "dt_s": run.dt_s,
                **step_metrics(t, x, ref, x0, loop.controller.closed_loop_max_real_eig)}
-    step_plots(out, t, x, r, f"{plant} plant, {name} operating points")
+    if controller != "pdc":
+        metrics["controller"] = controller
+    step_plots(out, t, x, r, f"{plant} plant, {_what(controller, name)}")
     _write_trajectory_csv(out / "trajectory.csv", t, x, r)
     write_json(out / "metrics.json", metrics)
     return metrics
@@ -131,7 +137,12 @@ def step_plots(out: Path, t, x, r, what: str, kind: str = "Step") -> None:
                        f"{kind} response in 3-D, {what}")
 
 
-def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = "experiments") -> dict:
+def _what(controller: str, ops_name: str) -> str:
+    return f"{ops_name} operating points" if controller == "pdc" else f"{controller} controller"
+
+
+def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = "experiments",
+                    controller: str = "pdc") -> dict:
     """Sinusoidal tracking (section 4.4.1 b / 4.4.2 b): Fig. 4.5/4.6, 4.10/4.11.
 
     ``tracking_rms_m``: RMS of the position error norm after the transient;
@@ -140,7 +151,7 @@ def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_experiment_config(config).sine
-    loop = make_closed_loop(ops, plant)
+    loop = make_closed_loop(ops, plant, kind=controller)
     traj = simulate(loop, run.reference, np.zeros(12), run.duration_s, run.dt_s)
     t, x, r = traj.t, traj.x[:, 0], traj.x_ref[:, 0]
     keep = t >= run.transient_s
@@ -156,7 +167,9 @@ def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = 
                "ripple": ripple(t[keep], err),
                "max_tilt_deg": max_tilt_deg(x),
                "closed_loop_max_real_eig": loop.controller.closed_loop_max_real_eig}
-    step_plots(out, t, x, r, f"{plant} plant, {name} operating points", kind="Sine")
+    if controller != "pdc":
+        metrics["controller"] = controller
+    step_plots(out, t, x, r, f"{plant} plant, {_what(controller, name)}", kind="Sine")
     _write_trajectory_csv(out / "trajectory.csv", t, x, r)
     write_json(out / "metrics.json", metrics)
     return metrics

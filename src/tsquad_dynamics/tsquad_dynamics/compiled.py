@@ -144,3 +144,18 @@ if AVAILABLE:
             rk4_held(out, math.sin(out[0]), math.cos(out[0]), math.sin(out[2]), math.cos(out[2]),
                      math.sin(out[4]), math.cos(out[4]), ua[0], ua[1], ua[2], ua[3], om,
                      0.0, 0.0, 0.0, dt, pp, k1, k2, k3, k4, s, out)
+
+    @_jit
+    def held_rk4_force(x, ua, om, force, dt, n, pp, out):
+        """``held_rk4`` with a world-frame force ``force`` (3,) N held too (wind drag, issue 11)."""
+        k1 = np.empty(12)
+        k2 = np.empty(12)
+        k3 = np.empty(12)
+        k4 = np.empty(12)
+        s = np.empty(12)
+        for j in range(12):
+            out[j] = x[j]
+        for _ in range(n):
+            rk4_held(out, math.sin(out[0]), math.cos(out[0]), math.sin(out[2]), math.cos(out[2]),
+                     math.sin(out[4]), math.cos(out[4]), ua[0], ua[1], ua[2], ua[3], om,
+                     force[0], force[1], force[2], dt, pp, k1, k2, k3, k4, s, out)

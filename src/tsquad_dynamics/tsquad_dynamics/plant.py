@@ -51,19 +51,36 @@ class HeldInputPlant:
         self.u_applied = np.ascontiguousarray(ua, dtype=float)
         self.omega_r = float(om)
 
-    def advance(self, x: np.ndarray, dt: float, n: int) -> np.ndarray:
-        """State (12,) after ``n`` RK4 steps of ``dt`` s with the held command."""
+    def advance(self, x: np.ndarray, dt: float, n: int, force: np.ndarray | None = None) -> np.ndarray:
+        """State (12,) after ``n`` RK4 steps of ``dt`` s with the held command.
+
+        ``force``: optional world-frame force (3,), N, held over the interval too — e.g. the
+        wind drag ``tsquad_dynamics.wind.drag_force(K_w, v_wind)`` with this plant built on
+        ``wind.with_drag(p, K_w)``, so that the total drag is −K_w ⊙ (v − v_w). None (the
+        default) is exactly the windless plant.
+        """
         x = np.ascontiguousarray(x, dtype=float)
         if n <= 0:
             return x.copy()
+        if force is not None:
+            force = np.ascontiguousarray(np.reshape(force, 3), dtype=float)
         if self.backend == "numba":
             out = np.empty(12)
-            compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
+            if force is None:
+                compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
+            else:
+                compiled.held_rk4_force(x, self.u_applied, self.omega_r, force, float(dt), int(n), self.pp, out)
             return out
         if self.plant == "ts":
-            fun = lambda s: self.ts.f(s[None, :], self.u_applied[None, :])[0]  # noqa: E731
+            if force is None:
+                fun = lambda s: self.ts.f(s[None, :], self.u_applied[None, :])[0]  # noqa: E731
+            else:
+                def fun(s):
+                    xd = self.ts.f(s[None, :], self.u_applied[None, :])[0]
+                    xd[[7, 9, 11]] += force / self.p.m
+                    return xd
         else:
-            fun = lambda s: model.derivatives(s, self.u_applied, self.omega_r, self.p)  # noqa: E731
+            fun = lambda s: model.derivatives(s, self.u_applied, self.omega_r, self.p, force)  # noqa: E731
         for _ in range(int(n)):
             x = rk4_step(fun, x, dt)
         return x

@@ -46,7 +46,7 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
-                  plots: bool = True, csv: bool = True) -> dict:
+                  plots: bool = True, csv: bool = True, wind=None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -54,14 +54,21 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     NaN are written as null, so ``settle_time_s: null`` means never settled). Raises
     ``FloatingPointError`` if the flight diverges. Returns the metrics dict (see
     ``formation_metrics``) plus ``case``, ``ops``, ``scenario_file``. ``followers``
-    / ``radius`` override the file's n / R (random starts when n changes).
+    / ``radius`` override the file's n / R (random starts when n changes). ``wind``: a
+    ``tsquad_dynamics.wind.WindConfig`` (``fleet_sim.simulate``); None flies in still air and
+    the metrics are as without it.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = with_overrides(sc, followers=followers, radius=radius)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    result = simulate(sc, ops, progress=progress)
+    result = simulate(sc, ops, progress=progress, wind=wind)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path, **formation_metrics(result)}
+    if wind is not None and wind.enabled:
+        metrics["wind"] = {"w20_m_s": wind.w20_m_s, "mean_m_s": list(wind.mean_m_s), "altitude_m": wind.altitude_m,
+                           "airspeed_m_s": wind.airspeed, "correlation": wind.correlation, "seed": wind.seed,
+                           "drag_model": wind.drag_model, "drag_N_s_m": list(wind.drag_N_s_m),
+                           "gusts": len(wind.gusts)}
     metrics["sensing_range_m"] = sc.sensing_range
     metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
     if plots:

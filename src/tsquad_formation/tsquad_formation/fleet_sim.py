@@ -57,7 +57,7 @@ def initial_state(sc: Scenario) -> np.ndarray:
 
 
 def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed_loop=None,
-             backend: str = "auto") -> SimResult:
+             backend: str = "auto", wind=None) -> SimResult:
     """Fly the scenario with the operating-point set ``ops`` (``original``|``uniform``|path).
 
     ``backend``: ``"numba"`` (compiled loop: ``fleet_kernel``, dynamics by
@@ -65,6 +65,13 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     ``ClosedLoop(..., backend="numpy").step`` — numpy controller and plant, ~200× slower)
     or ``"auto"``. ``closed_loop`` is re-made with the backend's dynamics if it has the
     other one. Raises ``FloatingPointError`` if the state diverges.
+
+    ``wind``: a ``tsquad_dynamics.wind.WindConfig`` with ``enabled`` (None or disabled: the
+    flight is exactly the windless one). All vehicles fly in one turbulence field:
+    ``correlation: shared`` gives every vehicle the same wind velocity (the limit of
+    separations ≪ the Dryden scales, L_u ≈ 37 m at 5 m altitude, vs ≈ 1.5 m spacing),
+    ``independent`` one independent realisation per vehicle (seeded by ``wind.seed``); the
+    drag is −K_w ⊙ (v − v_w) (``tsquad_dynamics.wind``).
     """
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
@@ -73,6 +80,16 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
+    wind_v = None
+    if wind is not None and wind.enabled:
+        from tsquad_dynamics.wind import wind_velocity, with_drag
+
+        K_w = wind.drag_coefficients(cl.p)
+        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=with_drag(cl.p, K_w), backend=backend)
+        rng = np.random.default_rng(wind.seed)
+        nw = 1 if wind.correlation == "shared" else sc.n_vehicles
+        w, wdt = wind_velocity(wind, sc.duration, rng, batch=nw)
+        wind_v = (np.ascontiguousarray(w), max(1, int(round(wdt / DT))), np.ascontiguousarray(K_w, dtype=float))
     if cl.backend != backend:
         cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
     n_steps = int(round(sc.duration / DT))
@@ -103,9 +120,9 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     try:
         if backend == "numba":
             rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref,
-                                  bar)
+                                  bar, wind_v)
         else:
-            _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar)
+            _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar, wind_v)
         wall = time.perf_counter() - t0
         if not np.all(np.isfinite(x)):
             _diverged(sc, n_steps, x)
@@ -116,7 +133,8 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds)
 
 
-def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar) -> int:
+def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
+               wind_v=None) -> int:
     N = sc.n_vehicles
     n = sc.n
     brute = n <= BRUTE_FORCE_MAX
@@ -143,8 +161,16 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
         k_end = min(n_steps, k + chunk)
         law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
                float(sc.max_step), bool(sc.planar), ff_mode)
-        k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
-                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts, status)
+        if wind_v is None:
+            k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
+                                     (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
+                                     status)
+        else:
+            if dist.shape[0] != N:
+                dist = np.zeros((N, 3))
+            k_new = fleet_kernel.run_wind(x, lref, k, k_end, (float(DT), spu, rec_every), law,
+                                          (pairs, anchor, float(skin)), (buf, force, off, ref, dist),
+                                          (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts, status, *wind_v)
         if status[0] >= 0:
             _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
         if bar is not None and k_new > k:
@@ -171,7 +197,8 @@ def _diverged(sc: Scenario, k: int, x: np.ndarray, vehicle: int | None = None, r
                              f"{what} (scenario {sc.name!r})")
 
 
-def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar) -> None:
+def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
+               wind_v=None) -> None:
     idx = POS + ([PSI] if m == 4 else [])
     off = np.zeros((sc.n, m))
     ref = np.zeros((sc.n_vehicles, 12))
@@ -191,6 +218,10 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             rec_ref[s] = ref[:, POS]
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
             _diverged(sc, k, x, ref=ref)
-        x[...] = cl.step(x, ref, DT)
+        dist = None
+        if wind_v is not None:
+            w, sub, K_w = wind_v
+            dist = K_w * w[np.minimum(np.arange(sc.n_vehicles), w.shape[0] - 1), k // sub]
+        x[...] = cl.step(x, ref, DT, disturbance=dist)
         if bar is not None and (k + 1) % 1000 == 0:
             bar.update(1.0)

@@ -28,6 +28,13 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
     p.add_argument("--out", required=True, help="output folder for plots, trajectory.csv and metrics.json")
 
 
+def _controller(p: argparse.ArgumentParser) -> None:
+    from tsquad_controller.baselines import CONTROLLERS
+    p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
+                   help="pdc: the thesis's PDC-LQR (eq. 4.5); lqr_hover: one LQR designed at hover; "
+                   "pid: cascaded position-velocity-attitude-rate PID (docs/robustness.md) (default: pdc)")
+
+
 def _run(fn):
     def wrapped(args):
         metrics = fn(args)     # ConfigError / FloatingPointError: exit codes 2 / 3 from tsquad's main
@@ -53,9 +60,12 @@ def register(sub) -> None:
                    help="target position in m (default from config/experiments.yaml: 3,4,5)")
     p.add_argument("--yaw-deg", type=float, default=None, metavar="PSI",
                    help="target yaw in degrees (default 60)")
-    p.set_defaults(func=_run(lambda a: ex.step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg)))
+    _controller(p)
+    p.set_defaults(func=_run(lambda a: ex.step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg,
+                                                          controller=a.controller)))
 
     p = sub.add_parser("sine", help="sinusoidal tracking (thesis section 4.4.1 b)",
                        description="Track r(t) = A sin(wt + phi) on x, y, z (config/experiments.yaml).")
     _common(p)
-    p.set_defaults(func=_run(lambda a: ex.sine_experiment(a.ops, a.plant, a.out)))
+    _controller(p)
+    p.set_defaults(func=_run(lambda a: ex.sine_experiment(a.ops, a.plant, a.out, controller=a.controller)))

@@ -10,9 +10,17 @@ import sys
 def _formation(args: argparse.Namespace) -> int:
     from tsquad_formation.experiment import run_formation
 
+    wind = None
+    if args.wind:
+        from tsquad_dynamics.disturbances import disturbances_for
+
+        wind = disturbances_for(args.wind).wind      # ConfigError: exit 2 from tsquad's main
+        if args.wind_correlation:
+            from dataclasses import replace
+            wind = replace(wind, correlation=args.wind_correlation)
     try:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
-                          progress=not args.no_progress, plots=not args.no_plots)
+                          progress=not args.no_progress, plots=not args.no_plots, wind=wind)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -36,6 +44,11 @@ def register(subparsers) -> None:
     p.add_argument("--followers", type=int, default=None, help="number of followers (random seeded starts)")
     p.add_argument("--radius", type=float, default=None, help="formation radius R, m")
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--wind", default=None, metavar="PRESET|FILE",
+                   help="fly in wind: light | moderate | severe (MIL-F-8785C W20, config/disturbances.yaml "
+                   "otherwise) or a disturbances params file (default: still air)")
+    p.add_argument("--wind-correlation", choices=("shared", "independent"), default=None,
+                   help="one turbulence velocity for all vehicles (shared, default) or one field each")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_formation)
