@@ -190,12 +190,13 @@ def case_inputs(case: Case, cfg: SweepConfig, design: QuadParams, wind_cfg: Wind
     return d
 
 
-def _reference(experiment: str, exp_cfg) -> tuple[np.ndarray, float, dict]:
-    """(ref (R, 12), duration s, metric settings) of the step or the sine."""
+def _reference(experiment: str, exp_cfg, step_duration_s: float | None = None) -> tuple[np.ndarray, float, dict]:
+    """(ref (R, 12), duration s, metric settings) of the step (``step_duration_s`` long, default
+    the experiment's) or the sine."""
     if experiment == "step":
         run = exp_cfg.step
         ref = run.reference(0.0)[None]
-        return ref, run.duration_s, {}
+        return ref, step_duration_s or run.duration_s, {}
     run = exp_cfg.sine
     t = np.arange(int(round(run.duration_s / DT)) + 1) * DT
     return np.stack([run.reference(tk) for tk in t]), run.duration_s, {"rms_from_s": run.transient_s}
@@ -222,7 +223,7 @@ def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, d
     experiment = cases[0].experiment
     if any(c.experiment != experiment for c in cases):
         raise ValueError("a batch flies one experiment")
-    ref, duration, extra = _reference(experiment, exp_cfg)
+    ref, duration, extra = _reference(experiment, exp_cfg, cfg.duration_s)
     n_steps = int(round(duration / DT))
     N = len(cases)
     x = np.zeros((N, 12))
@@ -315,7 +316,7 @@ def run_study(out: str | os.PathLike, study: str = "robustness", config: str | o
             if progress:
                 progress(f"{_label(kind, ops)}: {len(batch)} {experiment} cases")
             cols, wall = run_batch(batch, kind, ops, cfg, design, wind_cfg, exp_cfg, ctrl_cfg)
-            dur = exp_cfg.step.duration_s if experiment == "step" else exp_cfg.sine.duration_s
+            dur = cfg.duration_s if experiment == "step" else exp_cfg.sine.duration_s
             steps_total += len(batch) * int(round(dur / DT))
             wall_total += wall
             for j, c in enumerate(batch):
@@ -488,7 +489,7 @@ def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) ->
         ax.boxplot(data, showfliers=True)
         ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7, rotation=15)
         ax.set_title(title, fontsize=9)
-        ax.set_yscale("log")
+        ax.set_yscale("symlog", linthresh=0.01)
         ax.grid(alpha=0.3)
     fig.suptitle("Distributions over the grid (±30 % mass × W20 0..moderate, nuisances drawn)", fontsize=10)
     fig.tight_layout()
