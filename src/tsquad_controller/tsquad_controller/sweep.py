@@ -48,13 +48,19 @@ from . import kernel, sweep_kernel
 from .baselines import CONTROLLERS, PIDGains, lqr_hover_controller, make_controller, pid_constants
 from .experiment_config import load_experiment_config
 from .pdc import load_controller_config
+from .references import StepReference
 from .results import markdown_table, write_csv, write_json
 
 STUDIES = ("robustness",)
 #: the (controller, operating-point set) combinations of the study; the baselines use no set
 COMBOS = (("pdc", "original"), ("pdc", "uniform"), ("lqr_hover", None), ("pid", None))
 DT = 1e-3
-_STUDY_ID = {"grid_step": 1, "grid_sine": 2, "moderate_step": 3, "mass_stability": 4, "nominal": 5}
+_STUDY_ID = {"grid_step": 1, "grid_sine": 2, "moderate_step": 3, "mass_stability": 4, "nominal": 5,
+             "mass_stability_small": 6}
+#: the small step of the mass-stability study: 1 m on each axis, yaw held at 0
+SMALL_STEP_M = (1.0, 1.0, 1.0)
+#: duration of the mass-stability flights, s (long enough for a slow integral mode to settle)
+STABILITY_DURATION_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -132,7 +138,9 @@ def all_cases(cfg: SweepConfig) -> list[Case]:
     cases = grid_cases(cfg, "grid_step", "step", cfg.seeds_per_cell)
     cases += grid_cases(cfg, "grid_sine", "sine", max(1, cfg.seeds_per_cell // 4))
     cases += [Case("moderate_step", "step", 0.0, mod, (0, r), False) for r in range(cfg.seeds_per_cell)]
-    cases += [Case("mass_stability", "step", float(me), 0.0, (i, 0), False, wind=False)
+    cases += [Case("mass_stability", "step_long", float(me), 0.0, (i, 0), False, wind=False)
+              for i, me in enumerate(cfg.stability_mass_errors)]
+    cases += [Case("mass_stability_small", "step_small", float(me), 0.0, (i, 0), False, wind=False)
               for i, me in enumerate(cfg.stability_mass_errors)]
     cases += [Case("nominal", exp, 0.0, 0.0, (0, 0), False, wind=False) for exp in ("step", "sine")]
     return cases
@@ -193,10 +201,11 @@ def case_inputs(case: Case, cfg: SweepConfig, design: QuadParams, wind_cfg: Wind
 def _reference(experiment: str, exp_cfg, step_duration_s: float | None = None) -> tuple[np.ndarray, float, dict]:
     """(ref (R, 12), duration s, metric settings) of the step (``step_duration_s`` long, default
     the experiment's) or the sine."""
-    if experiment == "step":
+    if experiment in ("step", "step_long", "step_small"):
         run = exp_cfg.step
-        ref = run.reference(0.0)[None]
-        return ref, step_duration_s or run.duration_s, {}
+        r = run.reference if experiment != "step_small" else StepReference(SMALL_STEP_M, 0.0)
+        dur = STABILITY_DURATION_S if experiment != "step" else (step_duration_s or run.duration_s)
+        return r(0.0)[None], dur, {}
     run = exp_cfg.sine
     t = np.arange(int(round(run.duration_s / DT)) + 1) * DT
     return np.stack([run.reference(tk) for tk in t]), run.duration_s, {"rms_from_s": run.transient_s}
@@ -206,7 +215,7 @@ def metric_settings(cfg: SweepConfig, experiment: str, ref: np.ndarray, x0: np.n
                     duration_s: float = 10.0) -> np.ndarray:
     """The ``sweep_kernel.SETTINGS`` array."""
     tol = [-1.0] * 4
-    if experiment == "step":
+    if experiment != "sine":
         r = ref[-1]
         for i, idx in enumerate((6, 8, 10)):
             step = abs(r[idx] - x0[idx])
@@ -214,6 +223,8 @@ def metric_settings(cfg: SweepConfig, experiment: str, ref: np.ndarray, x0: np.n
         yaw = abs(r[PSI] - x0[PSI])
         tol[3] = 0.02 * yaw if yaw > 0 else -1.0
     after = min(cfg.success_after_s, duration_s)
+    if experiment != "sine":
+        rms_from_s = after            # step: RMS of ‖e‖ over the success window
     return np.array([cfg.success_band_m, round(after / DT), 0.1, *tol, round(rms_from_s / DT)], dtype=float)
 
 
@@ -316,7 +327,7 @@ def run_study(out: str | os.PathLike, study: str = "robustness", config: str | o
             if progress:
                 progress(f"{_label(kind, ops)}: {len(batch)} {experiment} cases")
             cols, wall = run_batch(batch, kind, ops, cfg, design, wind_cfg, exp_cfg, ctrl_cfg)
-            dur = cfg.duration_s if experiment == "step" else exp_cfg.sine.duration_s
+            dur = _reference(experiment, exp_cfg, cfg.duration_s)[1]
             steps_total += len(batch) * int(round(dur / DT))
             wall_total += wall
             for j, c in enumerate(batch):
@@ -362,16 +373,19 @@ def summarise(rows: list[dict], cfg: SweepConfig, combos=COMBOS) -> dict:
         grid = _sel(rows, study="grid_step", **sel)
         gsine = _sel(rows, study="grid_sine", **sel)
         mod = _sel(rows, study="moderate_step", **sel)
-        mass = sorted(_sel(rows, study="mass_stability", **sel), key=lambda r: r["mass_error"])
-        up = [r for r in mass if r["mass_error"] >= 0]
-        down = [r for r in reversed(mass) if r["mass_error"] <= 0]
-        def reach(seq):
+        def reach(study, sign):
+            """The mass error farthest from 0 (on one side) up to which every flight is stable."""
+            mass = sorted(_sel(rows, study=study, **sel), key=lambda r: sign * r["mass_error"])
             best = None
-            for r in seq:
+            for r in mass:
+                if sign * r["mass_error"] < 0:
+                    continue
                 if not r["stable"]:
                     break
                 best = r["mass_error"]
             return best
+        mass = sorted(_sel(rows, study="mass_stability", **sel), key=lambda r: r["mass_error"])
+        mass_s = sorted(_sel(rows, study="mass_stability_small", **sel), key=lambda r: r["mass_error"])
         s10 = np.array([r["settle_10cm_s"] for r in mod])
         cells = {}
         for r in grid:
@@ -388,12 +402,19 @@ def summarise(rows: list[dict], cfg: SweepConfig, combos=COMBOS) -> dict:
                                                     if r["w20_m_s"] == max(cfg.w20_m_s)])),
             "grid_step_settling_time_median_s": float(np.median([r["settling_time_s"] for r in grid])),
             "grid_sine_tracking_rms_median_m": float(np.median([r["tracking_rms_m"] for r in gsine])),
-            "largest_mass_error_stable": reach(up), "most_negative_mass_error_stable": reach(down),
+            "largest_mass_error_stable": reach("mass_stability", 1), "most_negative_mass_error_stable":
+            reach("mass_stability", -1),
+            "largest_mass_error_stable_small_step": reach("mass_stability_small", 1),
+            "most_negative_mass_error_stable_small_step": reach("mass_stability_small", -1),
             "mass_stability": {f"{r['mass_error']:+.2f}": bool(r["stable"]) for r in mass},
+            "mass_stability_small_step": {f"{r['mass_error']:+.2f}": bool(r["stable"]) for r in mass_s},
+            "mass_stability_final_error_m": {f"{r['mass_error']:+.2f}": r["final_error_m"] for r in mass},
             "moderate_step": {"n": len(mod), "settled_10cm_within_5s": float(np.mean(s10 <= 5.0)),
                               "settle_10cm_median_s": float(np.median(s10)),
                               "settle_10cm_max_s": float(np.max(s10)),
                               "max_error_after_5s_median_m": float(np.median([r["max_error_after_m"] for r in mod])),
+                              "max_error_after_5s_max_m": float(np.max([r["max_error_after_m"] for r in mod])),
+                              "rms_error_after_5s_median_m": float(np.median([r["tracking_rms_m"] for r in mod])),
                               "diverged": int(sum(r["diverged"] for r in mod))},
             "success_grid": {f"{k[0]:+.2f}/{k[1]:.2f}": float(np.mean([r["success"] for r in v]))
                              for k, v in sorted(cells.items())},
@@ -413,12 +434,16 @@ def _pct(v) -> str:
     return "none" if v is None else f"{100 * v:+.0f} %"
 
 
+def _range(lo, hi) -> str:
+    return "none" if lo is None or hi is None else f"{100 * lo:+.0f} … {100 * hi:+.0f} %"
+
+
 def comparison_markdown(summary: dict) -> str:
     c = summary["config"]
     lines = [
         "| controller | ops | step settling [s] | sine tracking RMS [m] | success, ±30 % mass × W20 ≤ moderate "
-        "| success at moderate | largest mass error stabilised | most negative | moderate step: in 10 cm by 5 s "
-        "| median 10 cm settle [s] |",
+        "| success at moderate | mass errors stabilised, default step | 1 m step, ψ = 0 "
+        "| moderate step: in 10 cm by 5 s | its max ‖e‖ after 5 s, median (worst) [m] |",
         "|" + "---|" * 10]
     for lab, r in summary["combinations"].items():
         m = r["moderate_step"]
@@ -426,8 +451,10 @@ def comparison_markdown(summary: dict) -> str:
             f"| {r['controller']} | {r['ops'] or '—'} | {_fmt(r['nominal_step_settling_time_s'])} | "
             f"{_fmt(r['nominal_sine_tracking_rms_m'], 4)} | {_fmt(r['success_rate'], 0, 100)} % | "
             f"{_fmt(r['success_rate_moderate'], 0, 100)} % | "
-            f"{_pct(r['largest_mass_error_stable'])} | {_pct(r['most_negative_mass_error_stable'])} | "
-            f"{_fmt(m['settled_10cm_within_5s'], 0, 100)} % of {m['n']} | {_fmt(m['settle_10cm_median_s'])} |")
+            f"{_range(r['most_negative_mass_error_stable'], r['largest_mass_error_stable'])} | "
+            f"{_range(r['most_negative_mass_error_stable_small_step'], r['largest_mass_error_stable_small_step'])} | "
+            f"{_fmt(m['settled_10cm_within_5s'], 0, 100)} % of {m['n']} | "
+            f"{_fmt(m['max_error_after_5s_median_m'])} ({_fmt(m['max_error_after_5s_max_m'])}) |")
     lines += ["", f"{c['n_cases']} cases; seed {c['seed']}, {c['seeds_per_cell']} per grid cell; success: "
               f"‖p − p_ref‖ ≤ {c['success_band_m']} m from {c['success_after_s']} s on, tilt < 80°; nuisances ± "
               + ", ".join(f"{k} {100 * v:.0f} %" for k, v in c["ranges"].items())
