@@ -7,7 +7,8 @@ parameter errors (±30 % mass, ±10 % inertia, ±5 % thrust factor, ±10 % drag 
 moderate Dryden turbulence (MIL-F-8785C, W20 = 30 kt) on the rotor-drag model, odometry noise
 and bias, 20 ms motor lag and 5 ms delay (``config/disturbances.yaml`` sweep section). One
 core (the kernel is single-threaded). Times the kernel only (case generation is reported
-separately). Prints a line per repetition and, last, one JSON object:
+separately), best of ``--repeats``, per wall second and per CPU second of the process (on a
+shared machine the wall figure is what the scheduler left us). Prints a line per repetition and, last, one JSON object:
 {"vehicle_steps_per_s": ..., "cases_per_s": ..., ...}. Target (issue 11): >= 2,000,000 at N >= 1000.
 """
 from __future__ import annotations
@@ -53,15 +54,17 @@ def main(argv=None) -> int:
     design, ctrl_cfg = load_quad_params(), load_controller_config()
     n_steps = int(round(args.seconds / sweep.DT))
     sweep.run_batch(cases[:2], args.controller, args.ops, cfg, design, wind_cfg, exp, ctrl_cfg)   # compile
-    best, gen = float("inf"), 0.0
+    best, best_cpu, gen = float("inf"), float("inf"), 0.0
     for r in range(args.repeats):
         t0 = time.perf_counter()
         cols, wall = sweep.run_batch(cases, args.controller, args.ops, cfg, design, wind_cfg, exp, ctrl_cfg)
         gen = time.perf_counter() - t0 - wall
         best = min(best, wall)
+        best_cpu = min(best_cpu, cols["kernel_cpu_s"])
         print(f"repeat {r}: kernel {wall:.3f} s ({args.cases * n_steps / wall:,.0f} vehicle-steps/s), "
               f"case generation {gen:.3f} s; success {np.mean(cols['success']):.2f}", file=sys.stderr)
     print(json.dumps({"vehicle_steps_per_s": round(args.cases * n_steps / best),
+                      "vehicle_steps_per_cpu_s": round(args.cases * n_steps / best_cpu),
                       "cases_per_s": round(args.cases / best * args.seconds / 10.0, 1),
                       "cases_per_s_note": "cases of the 10 s default step per second (kernel)",
                       "n_cases": args.cases, "simulated_s_per_case": args.seconds,

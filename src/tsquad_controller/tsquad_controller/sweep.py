@@ -259,7 +259,7 @@ def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, d
     pidc = pid_constants(design, PIDGains(), ctrl_cfg.min_cos)
     mset = metric_settings(cfg, experiment, ref, x[0], extra.get("rms_from_s", 0.0), duration)
     mout = np.zeros((N, len(sweep_kernel.METRICS)))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sweep_kernel.run_batch(x, np.ascontiguousarray(ref), 1 if kind == "pid" else 0, pdc, pidc, pack_params(design),
                            pp, wind, int(round(wind_cfg_dt(wind_cfg) / DT)), has_wind, noise, int(round(ODOMETRY_DT / DT)), bias,
                            has_noise,
@@ -267,6 +267,7 @@ def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, d
     wall = time.perf_counter() - t0
     cols = derive(mout, x, n_steps, cfg)
     cols["errors"] = errs
+    cols["kernel_cpu_s"] = time.process_time() - c0
     return cols, wall
 
 
@@ -320,7 +321,7 @@ def run_study(out: str | os.PathLike, study: str = "robustness", config: str | o
     for i, c in enumerate(cases):
         groups.setdefault((c.experiment,), []).append(i)
     rows = []
-    steps_total, wall_total = 0, 0.0
+    steps_total, wall_total, cpu_total = 0, 0.0, 0.0
     for kind, ops in combos:
         for (experiment,), idx in groups.items():
             batch = [cases[i] for i in idx]
@@ -330,6 +331,7 @@ def run_study(out: str | os.PathLike, study: str = "robustness", config: str | o
             dur = _reference(experiment, exp_cfg, cfg.duration_s)[1]
             steps_total += len(batch) * int(round(dur / DT))
             wall_total += wall
+            cpu_total += cols.pop("kernel_cpu_s")
             for j, c in enumerate(batch):
                 e = cols["errors"][j]
                 rows.append({"study": c.study, "controller": kind, "ops": ops or "", "experiment": experiment,
@@ -341,9 +343,11 @@ def run_study(out: str | os.PathLike, study: str = "robustness", config: str | o
     header = list(rows[0].keys())
     write_csv(out / "cases.csv", header, ([r[h] for h in header] for r in rows))
     summary = summarise(rows, cfg, combos)
-    summary["throughput"] = {"vehicle_steps": steps_total, "kernel_wall_s": wall_total,
+    summary["throughput"] = {"vehicle_steps": steps_total, "kernel_wall_s": wall_total, "kernel_cpu_s": cpu_total,
                              "vehicle_steps_per_s": steps_total / wall_total if wall_total > 0 else None,
-                             "note": "one core, compiled kernel only (case generation excluded); shared machine"}
+                             "vehicle_steps_per_cpu_s": steps_total / cpu_total if cpu_total > 0 else None,
+                             "note": "one core, compiled kernel only (case generation excluded); per wall second "
+                                     "and per CPU second of this process (the machine is shared)"}
     summary["config"] = {"file": str(config), "seed": cfg.seed, "seeds_per_cell": cfg.seeds_per_cell,
                          "mass_errors": list(cfg.mass_errors), "w20_m_s": list(cfg.w20_m_s),
                          "ranges": cfg.ranges, "motor_lag_s": cfg.motor_lag_s, "delay_s": cfg.delay_s,
@@ -460,7 +464,8 @@ def comparison_markdown(summary: dict) -> str:
               + ", ".join(f"{k} {100 * v:.0f} %" for k, v in c["ranges"].items())
               + f"; motor lag {c['motor_lag_s'] * 1000:.0f} ms, delay {c['delay_s'] * 1000:.0f} ms; drag "
               f"{c['drag_model']} {c['drag_N_s_m']} N·s/m; Dryden at h = {c['altitude_m']} m, V = "
-              f"{c['airspeed_m_s']} m/s. Throughput {summary['throughput']['vehicle_steps_per_s']:,.0f} vehicle-steps/s.", ""]
+              f"{c['airspeed_m_s']} m/s. Kernel throughput {summary['throughput']['vehicle_steps_per_s']:,.0f} "
+              f"vehicle-steps per wall second, {summary['throughput']['vehicle_steps_per_cpu_s']:,.0f} per CPU second.", ""]
     return "\n".join(lines)
 
 
@@ -509,16 +514,20 @@ def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) ->
     for ax, (key, title, study) in zip(axes, (("max_error_after_m", "step: max ‖e‖ after 5 s [m]", "grid_step"),
                                               ("settle_10cm_s", "step: 10 cm settle [s]", "grid_step"),
                                               ("tracking_rms_m", "sine: tracking RMS [m]", "grid_sine"))):
-        data = []
+        data, ticks = [], []
         for kind, ops in combos:
             v = np.array([float(r[key]) for r in _sel(rows, study=study, controller=kind, ops=ops or "")])
-            data.append(np.clip(v[np.isfinite(v)], None, 10.0) if np.isfinite(v).any() else np.array([np.nan]))
+            fin = np.isfinite(v)
+            data.append(np.clip(v[fin], 1e-3, None) if fin.any() else np.array([np.nan]))
+            ticks.append(f"{_label(kind, ops)}\n{fin.sum()}/{v.size} finite")
         ax.boxplot(data, showfliers=True)
-        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7, rotation=15)
+        ax.set_xticks(range(1, len(ticks) + 1), ticks, fontsize=7)
         ax.set_title(title, fontsize=9)
-        ax.set_yscale("symlog", linthresh=0.01)
+        if any(np.isfinite(d).any() for d in data):
+            ax.set_yscale("log")
         ax.grid(alpha=0.3)
-    fig.suptitle("Distributions over the grid (±30 % mass × W20 0..moderate, nuisances drawn)", fontsize=10)
+    fig.suptitle("Distributions over the grid (±30 % mass × W20 0..moderate, nuisances drawn); "
+                 "cases that never settle / diverge are left out and counted under each box", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "distributions.png", dpi=110)
     plt.close(fig)
