@@ -11,7 +11,6 @@ from tsquad_controller import kernel, sweep_kernel
 from tsquad_controller.baselines import (PIDController, PIDGains, hover_operating_points, lqr_hover_controller,
                                          make_controller, pid_constants)
 from tsquad_controller.closed_loop import ClosedLoop
-from tsquad_controller.experiments import step_metrics
 from tsquad_controller.pdc import PDCController, load_controller_config
 from tsquad_controller.references import StepReference
 

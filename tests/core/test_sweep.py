@@ -9,7 +9,6 @@ import pytest
 from tsquad_dynamics.disturbances import load_disturbances
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import load_quad_params
-from tsquad_dynamics.wind import W20_PRESETS
 from tsquad_controller import sweep, sweep_kernel
 from tsquad_controller.baselines import make_controller
 from tsquad_controller.closed_loop import make_closed_loop

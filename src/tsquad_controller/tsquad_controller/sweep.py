@@ -37,7 +37,7 @@ import numpy as np
 
 from tsquad_dynamics.compiled import pack_params
 from tsquad_dynamics.disturbances import load_disturbances
-from tsquad_dynamics.model import POS, PSI
+from tsquad_dynamics.model import PSI
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import QuadParams, load_quad_params
 from tsquad_dynamics.uncertainty import ParamErrors, lag_factor, delay_steps
@@ -49,7 +49,7 @@ from .baselines import CONTROLLERS, PIDGains, lqr_hover_controller, make_control
 from .experiment_config import load_experiment_config
 from .pdc import load_controller_config
 from .references import StepReference
-from .results import markdown_table, write_csv, write_json
+from .results import write_csv, write_json
 
 STUDIES = ("robustness",)
 #: the (controller, operating-point set) combinations of the study; the baselines use no set
@@ -231,6 +231,9 @@ def metric_settings(cfg: SweepConfig, experiment: str, ref: np.ndarray, x0: np.n
 def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, design: QuadParams,
               wind_cfg: WindConfig, exp_cfg, ctrl_cfg) -> tuple[dict, float]:
     """Fly ``cases`` (one experiment) with one controller; returns (per-case columns, wall s)."""
+    if not sweep_kernel.AVAILABLE:
+        raise RuntimeError("the robustness sweep runs on the compiled batch kernel: install numba "
+                           "(sweep_kernel.simulate_reference flies one case in numpy)")
     experiment = cases[0].experiment
     if any(c.experiment != experiment for c in cases):
         raise ValueError("a batch flies one experiment")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -15,7 +16,7 @@ def _sweep(args: argparse.Namespace) -> int:
     summary = sweep.run_study(args.out, args.study, config=args.config, combos=combos,
                               seeds_per_cell=args.seeds_per_cell, plots=not args.no_plots,
                               progress=None if args.quiet else (lambda m: print(m, file=sys.stderr)))
-    print((sweep.Path(args.out) / "comparison.md").read_text())
+    print((Path(args.out) / "comparison.md").read_text())
     print(json.dumps({"vehicle_steps_per_s": summary["throughput"]["vehicle_steps_per_s"],
                       "n_cases": summary["config"]["n_cases"]}))
     print(f"wrote {args.out}/cases.csv, metrics.json, comparison.md and plots", file=sys.stderr)
