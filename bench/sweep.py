@@ -44,10 +44,9 @@ def main(argv=None) -> int:
     from tsquad_dynamics.params import load_quad_params
 
     cfg = sweep.load_sweep_config()
-    cfg = replace(cfg, success_after_s=min(cfg.success_after_s, 0.5 * args.seconds))
+    cfg = replace(cfg, duration_s=args.seconds, success_after_s=min(cfg.success_after_s, 0.5 * args.seconds))
     wind_cfg = replace(load_disturbances().wind, enabled=True)
     exp = load_experiment_config()
-    exp = replace(exp, step=replace(exp.step, duration_s=args.seconds))
     rng = np.random.default_rng(0)
     cases = [sweep.Case("grid_step", "step", float(rng.uniform(-0.3, 0.3)), W20_PRESETS["moderate"], (i, 0), True)
              for i in range(args.cases)]
