@@ -120,3 +120,22 @@ def test_parameter_errors_and_actuator_models(params):
     with pytest.raises(ValueError, match="mass"):
         ParamErrors(mass=-1.0).apply(params)
     assert lag_factor(0.0, 1e-3) == 0.0 and lag_factor(0.02, 1e-3) == pytest.approx(math.exp(-0.05))
+
+
+def test_formation_wind_is_off_by_default_and_compiled_matches_numpy():
+    from tsquad_formation.fleet_sim import simulate
+    from tsquad_formation.scenario import load_scenario
+
+    sc = load_scenario("x")
+    a, b = simulate(sc), simulate(sc, wind=W.WindConfig(enabled=False))
+    np.testing.assert_array_equal(a.pos, b.pos)                 # a disabled wind is no wind at all
+    short = replace(sc, duration=0.4)
+    for corr in ("shared", "independent"):
+        w = replace(disturbances_for("moderate").wind, correlation=corr, mean_m_s=(3.0, 0.0, 0.0))
+        fast, slow = simulate(short, wind=w, backend="numba"), simulate(short, wind=w, backend="numpy")
+        np.testing.assert_allclose(fast.pos, slow.pos, atol=1e-9)
+        still = simulate(short)
+        moved = np.abs(fast.pos[-1] - still.pos[-1]).max(axis=1)
+        assert np.all(moved > 1e-3)                             # every vehicle feels the wind
+        spread = np.ptp(fast.pos[-1] - still.pos[-1], axis=0).max()
+        assert (spread < 1e-3) == (corr == "shared")            # shared field: pushed alike
