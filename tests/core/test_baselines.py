@@ -122,3 +122,20 @@ def test_compiled_pid_and_pdc_match_numpy_with_every_disturbance_on(params, cfg)
         traj = sweep_kernel.simulate_reference(ctrl, params, plant, np.zeros(12), ref, 1e-3, 800, wind, 10, noise,
                                                10, bias, 0.95, 4)
         np.testing.assert_allclose(x, traj[-1], atol=1e-9, err_msg=kind)
+
+
+def test_hover_lqr_fails_the_60_degree_step_unless_errors_are_rotated_into_the_heading(params, cfg):
+    """docs/robustness.md: the single LQR designed at ψ = 0 loses the default step (60° yaw);
+    with ``heading_frame`` it settles it in < 5 s, as the PDC does."""
+    from dataclasses import replace
+    from tsquad_controller.simulate import simulate
+    from tsquad_controller.experiment_config import load_experiment_config
+    from tsquad_controller.experiments import step_metrics
+    run = load_experiment_config().step
+    out = {}
+    for hf in (False, True):
+        loop = ClosedLoop(lqr_hover_controller(params, replace(cfg, heading_frame=hf)))
+        tr = simulate(loop, run.reference, np.zeros(12), run.duration_s, run.dt_s)
+        out[hf] = step_metrics(tr.t, tr.x[:, 0], run.reference, np.zeros(12), 0.0)
+    assert out[False]["settling_time_s"] == float("inf") and out[False]["max_tilt_deg"] > 90
+    assert out[True]["settling_time_s"] < 5.0 and out[True]["overshoot_pct"] < 5.0
