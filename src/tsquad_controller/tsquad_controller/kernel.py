@@ -73,72 +73,83 @@ if AVAILABLE:
                 a += 2.0 * math.pi
         return a
 
+    @_inline
+    def pdc_one(xv, rv, cp0, sp0, cf0, ct0, ctrl, Kst, centres, hiv, e, lw, g):
+        """Eq. 4.5 for one vehicle: u = u_ff − Σ μ_i K_i (x − x_ref) -> (u1, u2, u3, u4).
+
+        ``xv``, ``rv`` (12,) state and reference; cos/sin of its ψ, cos φ, cos θ; the packed
+        constants; ``e`` (12,), ``lw`` (M,), ``g`` (4M,) scratch. Also the sweep kernel's PDC."""
+        nm = centres.shape[0]
+        for j in range(12):
+            e[j] = xv[j] - rv[j]
+        e[4] = _wrap(e[4])
+        psi = _wrap(xv[4])                                   # ξ uses the wrapped yaw
+        best = -1e300
+        for i in range(nm):
+            a0 = xv[0] - centres[i, 0]
+            a1 = xv[2] - centres[i, 1]
+            a2 = psi - centres[i, 2]
+            lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
+            if lw[i] > best:
+                best = lw[i]
+        # memberships as a softmax of log-weights; a model whose weight is below
+        # 1e-16 of the largest adds less than one rounding error and is skipped
+        total = 0.0
+        for i in range(nm):
+            if lw[i] - best > _LOG_EPS:
+                lw[i] = math.exp(lw[i] - best)
+                total += lw[i]
+            else:
+                lw[i] = 0.0
+        # every local feedback K_i e at once: g = K_stackᵀ e (contiguous, vectorises)
+        nq = 4 * nm
+        for q in range(nq):
+            g[q] = Kst[0, q] * e[0]
+        for j in range(1, 12):
+            ej = e[j]
+            for q in range(nq):
+                g[q] += Kst[j, q] * ej
+        if ctrl[2] != 0.0:
+            # heading frame: K_i sees (x, ẋ, y, ẏ) errors rotated by ψ_i − ψ
+            for i in range(nm):
+                if lw[i] != 0.0:
+                    cr = ctrl[3 + i] * cp0 + ctrl[3 + nm + i] * sp0      # cos(ψ_i − ψ)
+                    sr = ctrl[3 + nm + i] * cp0 - ctrl[3 + i] * sp0      # sin(ψ_i − ψ)
+                    d6 = cr * e[6] - sr * e[8] - e[6]
+                    d7 = cr * e[7] - sr * e[9] - e[7]
+                    d8 = sr * e[6] + cr * e[8] - e[8]
+                    d9 = sr * e[7] + cr * e[9] - e[9]
+                    for q in range(4 * i, 4 * i + 4):
+                        g[q] += Kst[6, q] * d6 + Kst[7, q] * d7 + Kst[8, q] * d8 + Kst[9, q] * d9
+        u1 = ctrl[0] / max(cf0 * ct0, ctrl[1])
+        u2 = 0.0
+        u3 = 0.0
+        u4 = 0.0
+        for i in range(nm):
+            if lw[i] != 0.0:
+                mu = lw[i] / total
+                u1 -= mu * g[4 * i]
+                u2 -= mu * g[4 * i + 1]
+                u3 -= mu * g[4 * i + 2]
+                u4 -= mu * g[4 * i + 3]
+        return u1, u2, u3, u4
+
     @_jit
     def pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig):
-        """Eq. 4.5 for every vehicle: U[v] = u_ff − Σ μ_i K_i (x_v − x_ref,v), (N, 4); ``trig`` (N, 6)
-        gets (sin φ, cos φ, sin θ, cos θ, sin ψ, cos ψ) of x for the integration stage."""
-        n = x.shape[0]
+        """Eq. 4.5 for every vehicle (``pdc_one``): U (N, 4); ``trig`` (N, 6) gets (sin φ, cos φ,
+        sin θ, cos θ, sin ψ, cos ψ) of x for the integration pass."""
         nm = centres.shape[0]
         g = np.empty(4 * nm)
         e = np.empty(12)
         lw = np.empty(nm)
-        for v in range(n):
+        for v in range(x.shape[0]):
             xv = x[v]
-            for j in range(12):
-                e[j] = xv[j] - x_ref[v, j]
-            e[4] = _wrap(e[4])
             sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
             st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
             sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
             trig[v, 0], trig[v, 1], trig[v, 2], trig[v, 3], trig[v, 4], trig[v, 5] = sf0, cf0, st0, ct0, sp0, cp0
-            psi = _wrap(xv[4])                                   # ξ uses the wrapped yaw
-            best = -1e300
-            for i in range(nm):
-                a0 = xv[0] - centres[i, 0]
-                a1 = xv[2] - centres[i, 1]
-                a2 = psi - centres[i, 2]
-                lw[i] = -(a0 * a0 * hiv[i, 0] + a1 * a1 * hiv[i, 1] + a2 * a2 * hiv[i, 2])
-                if lw[i] > best:
-                    best = lw[i]
-            # memberships as a softmax of log-weights; a model whose weight is below
-            # 1e-16 of the largest adds less than one rounding error and is skipped
-            total = 0.0
-            for i in range(nm):
-                if lw[i] - best > _LOG_EPS:
-                    lw[i] = math.exp(lw[i] - best)
-                    total += lw[i]
-                else:
-                    lw[i] = 0.0
-            # every local feedback K_i e at once: g = K_stackᵀ e (contiguous, vectorises)
-            nq = 4 * nm
-            for q in range(nq):
-                g[q] = Kst[0, q] * e[0]
-            for j in range(1, 12):
-                ej = e[j]
-                for q in range(nq):
-                    g[q] += Kst[j, q] * ej
-            if ctrl[2] != 0.0:
-                # heading frame: K_i sees (x, ẋ, y, ẏ) errors rotated by ψ_i − ψ
-                for i in range(nm):
-                    if lw[i] != 0.0:
-                        cr = ctrl[3 + i] * cp0 + ctrl[3 + nm + i] * sp0      # cos(ψ_i − ψ)
-                        sr = ctrl[3 + nm + i] * cp0 - ctrl[3 + i] * sp0      # sin(ψ_i − ψ)
-                        d6 = cr * e[6] - sr * e[8] - e[6]
-                        d7 = cr * e[7] - sr * e[9] - e[7]
-                        d8 = sr * e[6] + cr * e[8] - e[8]
-                        d9 = sr * e[7] + cr * e[9] - e[9]
-                        for q in range(4 * i, 4 * i + 4):
-                            g[q] += Kst[6, q] * d6 + Kst[7, q] * d7 + Kst[8, q] * d8 + Kst[9, q] * d9
-            c = max(cf0 * ct0, ctrl[1])
-            U[v, 0] = ctrl[0] / c
-            U[v, 1] = 0.0
-            U[v, 2] = 0.0
-            U[v, 3] = 0.0
-            for i in range(nm):
-                if lw[i] != 0.0:
-                    mu = lw[i] / total
-                    for k in range(4):
-                        U[v, k] -= mu * g[4 * i + k]
+            U[v, 0], U[v, 1], U[v, 2], U[v, 3] = pdc_one(xv, x_ref[v], cp0, sp0, cf0, ct0, ctrl, Kst, centres,
+                                                         hiv, e, lw, g)
 
     @_jit
     def saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out):

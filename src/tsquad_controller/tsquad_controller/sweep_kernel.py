@@ -3,7 +3,7 @@
 Per vehicle v and physics step k (Δt s), with everything per case:
 
 1. odometry  x_m = x + β_v + n_v[k // noise_sub]              (``uncertainty.OdometryNoise``)
-2. control   u = PDC–LQR (eq. 4.5, ``kernel._pdc``; one model = ``lqr_hover``) or the cascaded
+2. control   u = PDC–LQR (eq. 4.5, ``kernel.pdc_one``; one model = ``lqr_hover``) or the cascaded
    PID (``baselines.PIDController``) on x_m; the PID's integrators are per vehicle
 3. allocation ω²_cmd = eq. 3.3⁻¹(u) with the *design* b, d, clipped to [0, ω_max²]
 4. delay     ω²_del[k] = ω²_cmd[k − D_v] (ring buffer; the first command before that)
@@ -36,9 +36,10 @@ SETTINGS = ("band_m", "after_step", "band2_m", "tol_x", "tol_y", "tol_z", "tol_p
 if AVAILABLE:
     import numba
 
-    from tsquad_dynamics.compiled import sincos_near
+    from tsquad_dynamics.compiled import rk4_held, sincos_near
 
-    from .kernel import _pdc, _rk4_held, _wrap
+    from .kernel import _wrap
+    from .kernel import pdc_one as _pdc
 
     _jit = numba.njit(cache=True, fastmath=True, nogil=True)
     _inline = numba.njit(cache=True, fastmath=True, nogil=True, inline="always")
@@ -243,9 +244,9 @@ if AVAILABLE:
                     fz = Kz * wind[v, sw, 2]
                 else:
                     fx, fy, fz = 0.0, 0.0, 0.0
-                _rk4_held(xv, (sf0, cf0, st0, ct0, sp0, cp0), bp * (w1 + w2 + w3 + w4), bp * (w4 - w2),
-                          bp * (w3 - w1), dp * (w1 - w2 + w3 - w4), om, fx, fy, fz, dt, pv,
-                          s, k1, k2, k3, k4, xv)
+                rk4_held(xv, sf0, cf0, st0, ct0, sp0, cp0, bp * (w1 + w2 + w3 + w4), bp * (w4 - w2),
+                         bp * (w3 - w1), dp * (w1 - w2 + w3 - w4), om, fx, fy, fz, dt, pv,
+                         k1, k2, k3, k4, s, xv)
             o = mout[v]
             o[0], o[1], o[2], o[3], o[4], o[5] = lo_band, lo_b2, lo_x, lo_y, lo_z, lo_p
             o[6], o[7], o[8], o[9], o[10], o[11] = min_c, se2, ne2, emax, div, efin
