@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# The ROS 2 tool check (README "ROS 2 tools"): standalone tsquad nodes driven by the real ROS 2 CLI.
+#   usage: .ci/ros2_tool_check.sh ROS2_ENV_SH        (the env.sh that ../shared/ros2-jazzy/setup.sh printed)
+# Starts dynamics_node, controller_node and formation_node of /quad1 on the standalone runtime (the
+# project's .venv), then runs ros2 param list/get/set/dump, ros2 service list -t / call, ros2 topic echo
+# /rosout and /tf against them and checks what they print. Loopback only; every node is stopped at exit.
+set -uo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+ROS_ENV="$1"
+VPY="${TSQUAD_VENV:-$ROOT/.venv}/bin/python"
+LOG="$(mktemp -d -t tsquad_ros2check_XXXXXX)"
+DOMAIN="$("$VPY" -c 'from tsquad_msgs_py.domain import claim_domain; print(claim_domain(150, 199))')"
+export ROS_DOMAIN_ID="$DOMAIN"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done; sleep 1
+            for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done; rm -rf "$LOG"; }
+trap cleanup EXIT
+C="$ROOT/config"
+start() {  # name module args...
+  local name="$1"; shift
+  ( unset PYTHONPATH AMENT_PREFIX_PATH CYCLONEDDS_URI; cd "$ROOT"
+    TSQUAD_RUNTIME=standalone exec "$VPY" -m "$@" ) > "$LOG/$name.log" 2>&1 &
+  pids+=("$!")
+}
+start dynamics tsquad_dynamics.dynamics_node --ros-args -r __ns:=/quad1 --params-file "$C/quadrotor.yaml" \
+  --params-file "$C/fleet.yaml" --params-file "$C/nodes/dynamics.yaml" -p "initial_position:=[0.5, -1.4, 2.0]"
+start controller tsquad_controller.controller_node --ros-args -r __ns:=/quad1 --params-file "$C/quadrotor.yaml" \
+  --params-file "$C/controller.yaml" --params-file "$C/fleet.yaml" --params-file "$C/nodes/controller.yaml"
+start formation tsquad_formation.formation_node --ros-args -r __ns:=/quad1 --params-file "$C/fleet.yaml" \
+  --params-file "$C/nodes/formation.yaml" -p scenario:=x -p index:=1
+set +u; source "$ROS_ENV"; set -u
+fail=0
+check() {  # description, expected text, command...
+  local what="$1" want="$2"; shift 2
+  local out
+  out="$(timeout 60 "$@" 2>&1)"
+  if grep -qF -- "$want" <<<"$out"; then echo "ok   $what"; else
+    echo "FAIL $what: expected '$want' in:"; sed 's/^/     /' <<<"$out" | head -20; fail=1; fi
+}
+# wait for the nodes (event: the node list has them), at most 120 s
+for _ in $(seq 120); do
+  n="$(timeout 20 ros2 node list --no-daemon 2>/dev/null | grep -c '^/quad1/')" || true
+  [ "${n:-0}" -ge 3 ] && break; sleep 1
+done
+check "ros2 node list"               "/quad1/formation"       ros2 node list --no-daemon
+check "ros2 param list"              "radius_m"               ros2 param list --no-daemon /quad1/formation
+check "ros2 param get"               "Double value is: 1.0"   ros2 param get --no-daemon /quad1/formation k_att
+check "ros2 param set"               "Set parameter successful" ros2 param set --no-daemon /quad1/formation radius_m 2.0
+check "ros2 param get (after set)"   "Double value is: 2.0"   ros2 param get --no-daemon /quad1/formation radius_m
+check "ros2 param set refused"       "Setting parameter failed" ros2 param set --no-daemon /quad1/formation radius_m -1.0
+check "ros2 param describe"          "potential field"        ros2 param describe --no-daemon /quad1/formation k_rep
+check "ros2 param dump"              "Q_diag"                 ros2 param dump --no-daemon /quad1/controller
+check "ros2 service list -t"         "/quad1/controller/set_parameters [rcl_interfaces/srv/SetParameters]" \
+                                                              ros2 service list --no-daemon -t
+check "ros2 service call"            "double_value=1.0"       ros2 service call /quad1/formation/get_parameters \
+                                                              rcl_interfaces/srv/GetParameters "{names: [k_rep]}"
+# /rosout keeps records 10 s (lifespan): listen first, then make the formation node log one
+timeout 60 ros2 topic echo --once /rosout > "$LOG/rosout.txt" 2>&1 &
+echo_pid=$!
+sleep 3   # the echo's subscription must exist before the record is written (no event to await from bash)
+timeout 60 ros2 param set --no-daemon /quad1/formation radius_m 1.5 > /dev/null 2>&1
+wait "$echo_pid"
+check "ros2 topic echo /rosout"      "name: quad1.formation"  cat "$LOG/rosout.txt"
+check "ros2 topic echo /tf"          "child_frame_id: quad1/base_link" ros2 topic echo --once /tf
+[ "$fail" = 0 ] && echo "ros2 tool check: OK" || { echo "ros2 tool check: FAILED"; for f in "$LOG"/*.log; do echo "== $f"; tail -n 5 "$f"; done; }
+exit "$fail"
