@@ -51,15 +51,21 @@ def test_late_subscriber_gets_earlier_records(rt):
 
 
 def test_level_from_command_line_filters_rosout_too():
-    from tsquad_msgs_py import runtime as rt
-    rt.init(["prog", "--ros-args", "--log-level", "debug"])
-    try:
-        n = rt.Node("chatty")
-        n.get_logger().debug("debug shown")
-        recs = collect(rt, rt.Node("ear"), lambda g: any(r.name == "chatty" for r in g))
-        assert [(r.level, r.msg) for r in recs if r.name == "chatty"] == [(10, "debug shown")]
-    finally:
-        rt.shutdown()
+    """In its own process: --log-level is process-global, and on rclpy rcl keeps debug logging on after
+    shutdown, where the next node's initialisation logs to /rosout before it exists (segfault)."""
+    import subprocess
+    import sys
+    code = ("from test_rosout import collect\n"
+            "from tsquad_msgs_py import runtime as rt\n"
+            "rt.init(['prog', '--ros-args', '--log-level', 'debug'])\n"
+            "n = rt.Node('chatty')\n"
+            "n.get_logger().debug('debug shown')\n"
+            "recs = collect(rt, rt.Node('ear'), lambda g: any(r.name == 'chatty' for r in g))\n"
+            "print('RESULT', [(r.level, r.msg) for r in recs if r.name == 'chatty'])\n"
+            "rt.shutdown()\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       cwd=os.path.dirname(os.path.abspath(__file__)))
+    assert "RESULT [(10, 'debug shown')]" in r.stdout, r.stdout[-2000:] + r.stderr[-2000:]
 
 
 @needs_standalone
