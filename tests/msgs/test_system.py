@@ -115,13 +115,18 @@ def test_runtime_flag_and_bad_values():
 
 
 def test_init_override_conflicting_with_bound_messages_is_explained():
+    # importing binds nothing (the message module binds on first use); once the classes are the
+    # standalone ones, init() for rclpy must refuse and say why
     r = run_py("""
-        from tsquad_msgs_py import runtime as rt
+        from tsquad_msgs_py import msg, runtime as rt
+        msg.Odometry
         try:
             rt.init([], runtime='rclpy')
         except RuntimeError as e:
             print('ERR', e)""", {"TSQUAD_RUNTIME": "standalone"})
     assert "ERR" in r.stdout
+    if select.rclpy_available():
+        assert "bound to the 'standalone' runtime" in r.stdout
 
 
 @pytest.mark.skipif(not select.rclpy_available(), reason="rclpy is not importable on this machine (no ROS 2 Jazzy)")
