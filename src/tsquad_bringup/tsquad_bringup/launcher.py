@@ -358,19 +358,23 @@ def _collect(f: Flight) -> None:
     from . import graph_metrics as gm
     graph = f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
-    warn_counts = {}
+    warn_counts, malformed = {}, {}
     for c in f.children:
         try:
-            warn_counts[c.spec.fqn] = c.log_path.read_text(errors="replace").count("[WARN]")
+            text = c.log_path.read_text(errors="replace")
         except OSError:
-            pass
+            continue
+        warn_counts[c.spec.fqn] = text.count("[WARN]")
+        bad = malformed_counts(text)
+        if bad:
+            malformed[c.spec.fqn] = bad
     rates = gm.load_rates(f.cfg)
     cpu = f.cpu_pct
     extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
              "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
              "discovery_s": round(f.discovery_s, 3), "late_clock_steps": _late_steps(f.clock.log_path),
-             "node_warnings": warn_counts, "cpu_pct_per_process": cpu,
+             "node_warnings": warn_counts, "malformed_samples": malformed, "cpu_pct_per_process": cpu,
              "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu.items() if k != "/clock")
                                              / max(1, len(f.expected)), 2) if cpu else None),
              "rates_hz": {"physics": rates.physics_hz, "control": f.monitor.rate_hz,
@@ -385,6 +389,17 @@ def _collect(f: Flight) -> None:
         print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
+
+
+def malformed_counts(log_text: str) -> dict:
+    """{topic: dropped malformed samples} from a node's shutdown diagnostic (standalone runtime:
+    ``input diagnostics: dropped malformed samples: /quad1/odom: 12 (last: ...); ...``)."""
+    import re
+    out: dict = {}
+    for line in re.findall(r"input diagnostics: dropped malformed samples: (.*)", log_text):
+        for topic, n in re.findall(r"(?:^|; )(\S+): (\d+) \(last:", line):
+            out[topic] = out.get(topic, 0) + int(n)
+    return out
 
 
 def _late_steps(log_path: Path) -> int | None:
