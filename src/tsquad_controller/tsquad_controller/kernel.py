@@ -51,8 +51,19 @@ def step(x, x_ref, dt, disturbance, consts, out):
     else:
         dist = np.ascontiguousarray(np.broadcast_to(disturbance, (n, 3)), dtype=float)
         has_dist = True
-    step_fleet(x, x_ref, float(dt), dist, has_dist, consts, out)
+    step_fleet(x, x_ref, float(dt), dist, has_dist, consts, out, work_arrays(n))
     return out
+
+
+_WORK: dict = {}
+
+
+def work_arrays(n: int) -> tuple:
+    """Scratch (U (n, 4), trig (n, 6)) for ``step_fleet``, kept per fleet size so a step allocates nothing."""
+    w = _WORK.get(n)
+    if w is None:
+        w = _WORK[n] = (np.empty((n, 4)), np.empty((n, 6)))
+    return w
 
 
 #: the "no disturbance" force array (1, 3) for ``step_fleet``
@@ -200,14 +211,13 @@ if AVAILABLE:
                 out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
     @_jit
-    def step_fleet(x, x_ref, dt, dist, has_dist, consts, out):
+    def step_fleet(x, x_ref, dt, dist, has_dist, consts, out, work):
         """PDC–LQR + saturation + RK4 for every vehicle: x (N, 12) -> out (N, 12), dt s.
 
-        ``dist`` (N, 3) world force [N] when ``has_dist``; ``consts`` = ``pack(...)``.
+        ``dist`` (N, 3) world force [N] when ``has_dist``; ``consts`` = ``pack(...)``;
+        ``work`` = ``work_arrays(N)`` (scratch, so a step allocates nothing).
         """
         pp, ctrl, Kst, centres, hiv = consts
-        n = x.shape[0]
-        U = np.empty((n, 4))
-        trig = np.empty((n, 6))
+        U, trig = work
         pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig)
         saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out)
