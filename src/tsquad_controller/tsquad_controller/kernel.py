@@ -1,12 +1,10 @@
 """Compiled closed-loop step (numba): PDC–LQR (eq. 4.5) + saturation + RK4 of eq. 3.2.
 
-The same equations as ``tsquad_controller.pdc`` and ``tsquad_dynamics.model``, as two
-compiled passes over the vehicles: ``pdc_commands`` (memberships, the blended local
-feedback, eq. 4.5) and ``saturate_and_integrate`` (eq. 3.3 inverted and clipped, one RK4
-step of ``tsquad_dynamics.compiled.deriv`` with its stages written out: calling
-``compiled.rk4_held`` per vehicle measured ~25 % slower). ``step_fleet`` runs both;
-``ClosedLoop`` and the fleet loop of ``tsquad_formation`` call it; ``AVAILABLE`` is False
-when numba is not installed.
+The same equations as ``tsquad_controller.pdc`` and ``tsquad_dynamics.model``: ``pdc_one``
+(memberships and the blended local feedback of one vehicle, eq. 4.5, inlined; the sweep
+kernel uses it too) and ``step_fleet`` (one loop over the vehicles: ``pdc_one``, the rotor
+saturation, one RK4 step of ``tsquad_dynamics.compiled.deriv``). ``ClosedLoop`` and the fleet
+loop of ``tsquad_formation`` call it; ``AVAILABLE`` is False when numba is not installed.
 """
 from __future__ import annotations
 
@@ -51,19 +49,8 @@ def step(x, x_ref, dt, disturbance, consts, out):
     else:
         dist = np.ascontiguousarray(np.broadcast_to(disturbance, (n, 3)), dtype=float)
         has_dist = True
-    step_fleet(x, x_ref, float(dt), dist, has_dist, consts, out, work_arrays(n))
+    step_fleet(x, x_ref, float(dt), dist, has_dist, *consts, out)
     return out
-
-
-_WORK: dict = {}
-
-
-def work_arrays(n: int) -> tuple:
-    """Scratch (U (n, 4), trig (n, 6)) for ``step_fleet``, kept per fleet size so a step allocates nothing."""
-    w = _WORK.get(n)
-    if w is None:
-        w = _WORK[n] = (np.empty((n, 4)), np.empty((n, 6)))
-    return w
 
 
 #: the "no disturbance" force array (1, 3) for ``step_fleet``
@@ -146,40 +133,26 @@ if AVAILABLE:
         return u1, u2, u3, u4
 
     @_jit
-    def pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig):
-        """Eq. 4.5 for every vehicle (``pdc_one``): U (N, 4); ``trig`` (N, 6) gets (sin φ, cos φ,
-        sin θ, cos θ, sin ψ, cos ψ) of x for the integration pass."""
+    def step_fleet(x, x_ref, dt, dist, has_dist, pp, ctrl, Kst, centres, hiv, out):
+        """PDC–LQR (``pdc_one``, eq. 4.5) + saturation (eq. 3.3 inverted, ωᵢ² clipped to [0, ω_max²])
+        + one RK4 step of eq. 3.2 with the input held, for every vehicle: x (N, 12) -> out (N, 12).
+
+        ``dist`` (N, 3) world force [N] when ``has_dist``; (pp, ctrl, Kst, centres, hiv) = ``pack(...)``.
+        The RK4 stages are written out around ``compiled.deriv``: calling ``compiled.rk4_held`` per
+        vehicle, or splitting the step into passes over the fleet, measured 15–25 % slower.
+        """
         nm = centres.shape[0]
-        g = np.empty(4 * nm)
-        e = np.empty(12)
-        lw = np.empty(nm)
+        g, e, lw = np.empty(4 * nm), np.empty(12), np.empty(nm)
+        s, k1, k2, k3, k4 = np.empty(12), np.empty(12), np.empty(12), np.empty(12), np.empty(12)
+        b, d, wmax2 = pp[5], pp[6], pp[14] * pp[14]
         for v in range(x.shape[0]):
             xv = x[v]
             sf0, cf0 = math.sin(xv[0]), math.cos(xv[0])
             st0, ct0 = math.sin(xv[2]), math.cos(xv[2])
             sp0, cp0 = math.sin(xv[4]), math.cos(xv[4])
-            trig[v, 0], trig[v, 1], trig[v, 2], trig[v, 3], trig[v, 4], trig[v, 5] = sf0, cf0, st0, ct0, sp0, cp0
-            U[v, 0], U[v, 1], U[v, 2], U[v, 3] = pdc_one(xv, x_ref[v], cp0, sp0, cf0, ct0, ctrl, Kst, centres,
-                                                         hiv, e, lw, g)
-
-    @_jit
-    def saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out):
-        """Eq. 3.3 inverted with ωᵢ² clipped to [0, ω_max²], then one RK4 step of eq. 3.2 with the
-        applied input held (``tsquad_dynamics.compiled.deriv``): x (N, 12) -> out (N, 12)."""
-        b, d, wmax2 = pp[5], pp[6], pp[14] * pp[14]
-        s = np.empty(12)
-        k1 = np.empty(12)
-        k2 = np.empty(12)
-        k3 = np.empty(12)
-        k4 = np.empty(12)
-        for v in range(x.shape[0]):
-            xv = x[v]
-            S = U[v, 0] / b
-            A_ = U[v, 1] / b
-            C_ = U[v, 2] / b
-            Y_ = U[v, 3] / d
-            odd = 0.5 * (S + Y_)
-            even = 0.5 * (S - Y_)
+            u1, u2, u3, u4 = pdc_one(xv, x_ref[v], cp0, sp0, cf0, ct0, ctrl, Kst, centres, hiv, e, lw, g)
+            S, A_, C_, Y_ = u1 / b, u2 / b, u3 / b, u4 / d
+            odd, even = 0.5 * (S + Y_), 0.5 * (S - Y_)
             w1 = min(max(0.5 * (odd - C_), 0.0), wmax2)
             w2 = min(max(0.5 * (even - A_), 0.0), wmax2)
             w3 = min(max(0.5 * (odd + C_), 0.0), wmax2)
@@ -187,7 +160,6 @@ if AVAILABLE:
             u1, u2, u3, u4 = b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), d * (w1 - w2 + w3 - w4)
             om = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
             fx, fy, fz = (dist[v, 0], dist[v, 1], dist[v, 2]) if has_dist else (0.0, 0.0, 0.0)
-            sf0, cf0, st0, ct0, sp0, cp0 = trig[v, 0], trig[v, 1], trig[v, 2], trig[v, 3], trig[v, 4], trig[v, 5]
             deriv(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, pp, k1)
             for j in range(12):
                 s[j] = xv[j] + 0.5 * dt * k1[j]
@@ -209,15 +181,3 @@ if AVAILABLE:
             deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
             for j in range(12):
                 out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-
-    @_jit
-    def step_fleet(x, x_ref, dt, dist, has_dist, consts, out, work):
-        """PDC–LQR + saturation + RK4 for every vehicle: x (N, 12) -> out (N, 12), dt s.
-
-        ``dist`` (N, 3) world force [N] when ``has_dist``; ``consts`` = ``pack(...)``;
-        ``work`` = ``work_arrays(N)`` (scratch, so a step allocates nothing).
-        """
-        pp, ctrl, Kst, centres, hiv = consts
-        U, trig = work
-        pdc_commands(x, x_ref, ctrl, Kst, centres, hiv, U, trig)
-        saturate_and_integrate(x, U, trig, dt, dist, has_dist, pp, out)

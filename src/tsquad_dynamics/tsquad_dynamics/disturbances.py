@@ -8,6 +8,8 @@ the file and field. The ``sweep.*`` keys belong to ``tsquad_controller.sweep``.
 from __future__ import annotations
 
 import os
+
+import numpy as np
 from dataclasses import dataclass, field, replace
 
 from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
@@ -89,3 +91,42 @@ def disturbances_for(spec: str | os.PathLike) -> Disturbances:
     if not os.path.exists(name):
         raise ConfigError(name, None, f"neither a wind preset ({', '.join(W20_PRESETS)}) nor a file")
     return load_disturbances(name)
+
+
+class VehicleWind:
+    """One vehicle's wind in the node graph: the world force −K_w ⊙ (v − v_w) minus the drag the
+    plant already has, as ``HeldInputPlant.advance(..., force=)`` takes it.
+
+    ``flown_params(p)`` is the flown vehicle (parameter errors applied, translational drag replaced
+    by K_w when the wind is on); ``force(t_s)`` (3,) N is K_w ⊙ v_w(t), the wind sample holding
+    over [kΔ, (k+1)Δ), precomputed for ``duration_s`` and held at its last value after. Each vehicle
+    draws its own turbulence (seed + ``vehicle``) when ``correlation`` is ``independent``; with
+    ``shared`` every vehicle flies the same time series (one field, no spatial decorrelation).
+    """
+
+    def __init__(self, d: Disturbances, vehicle: int = 0, duration_s: float = 600.0):
+        from .wind import drag_force, wind_velocity
+        self.d = d
+        self.on = bool(d.wind.enabled)
+        self.K_w = None
+        self._v = None
+        if self.on:
+            seed = d.wind.seed + (int(vehicle) if d.wind.correlation == "independent" else 0)
+            v, self.dt = wind_velocity(d.wind, float(duration_s), np.random.default_rng(seed))
+            self._v = v[0]
+            self._drag_force = drag_force
+
+    def flown_params(self, p):
+        from .wind import with_drag
+        flown = self.d.errors.apply(p)
+        if self.on:
+            self.K_w = self.d.wind.drag_coefficients(flown)
+            flown = with_drag(flown, self.K_w)
+        return flown
+
+    def force(self, t_s: float):
+        """(3,) world force, N, at time ``t_s`` (None when the wind is off)."""
+        if not self.on:
+            return None
+        k = min(max(int(t_s / self.dt), 0), len(self._v) - 1)
+        return self._drag_force(self.K_w, self._v[k])

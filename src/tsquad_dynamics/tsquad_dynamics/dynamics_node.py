@@ -59,6 +59,8 @@ class DynamicsNode(rt.Node):
         max_age = declare(self, "max_stamp_age_s", 0.5, "commands older than this are dropped, s (<=0: no check)")
         self.wait_for_command = declare(self, "wait_for_command", True, "freeze the vehicle until the first command")
         self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
+        dist = declare(self, "disturbances", "", "wind and parameter errors of the flown vehicle: '' (none), "
+                       "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
         self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
                                   "pose rate (tf2_msgs/TFMessage), for RViz")
         require(self.physics_rate > 0 and math.isfinite(self.physics_rate), "physics_rate_hz", "must be > 0", self)
@@ -78,7 +80,13 @@ class DynamicsNode(rt.Node):
         self.substeps = int(round(ratio))
         self.dt_phys = 1.0 / self.physics_rate
         self.tick_ns = int(round(1e9 / self.odom_rate))
-        self.plant = HeldInputPlant(self.p, plant, ops)
+        self.wind = self._disturbances(dist)
+        self.plant = HeldInputPlant(self.wind.flown_params(self.p) if self.wind else self.p, plant, ops)
+        if self.wind:
+            w = self.wind
+            self.get_logger().info(f"disturbances '{dist}': wind {'on' if w.on else 'off'}"
+                                   + (f" (W20 {w.d.wind.w20_m_s:.2f} m/s, K_w {w.K_w.tolist()} N s/m)" if w.on else "")
+                                   + f", parameter errors {w.d.errors}")
         self.plant.advance(np.zeros(12), self.dt_phys, 1)   # compile / load the JIT cache now, not mid-flight
         self.x = np.zeros(12)
         self.x[[6, 8, 10]] = init_pos
@@ -109,6 +117,15 @@ class DynamicsNode(rt.Node):
             f"{plant} plant, physics {self.physics_rate:g} Hz ({self.substeps} RK4 steps per tick, "
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
             f"start at {list(init_pos)}")
+
+    def _disturbances(self, spec: str):
+        """``VehicleWind`` of this vehicle from the ``disturbances`` parameter (None: undisturbed)."""
+        if not spec:
+            return None
+        from tsquad_dynamics.disturbances import VehicleWind, disturbances_for
+        ns = self.get_namespace().strip("/")
+        vehicle = int(ns[len(ns.rstrip("0123456789")):] or 0)
+        return VehicleWind(disturbances_for(spec), vehicle)
 
     # --- inputs ----------------------------------------------------------------------------
     def on_command(self, msg) -> None:
@@ -143,7 +160,8 @@ class DynamicsNode(rt.Node):
                 n = self.substeps
                 self.last_t = t_ns - n * step_ns
             if n > 0 and (self.commanded or not self.wait_for_command):
-                new = self.plant.advance(self.x, self.dt_phys, int(n))
+                force = self.wind.force(self.last_t / 1e9) if self.wind else None
+                new = self.plant.advance(self.x, self.dt_phys, int(n), force=force)
                 if np.all(np.isfinite(new)):
                     self.x = new
                 else:

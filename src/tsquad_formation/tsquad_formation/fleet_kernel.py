@@ -102,7 +102,6 @@ if AVAILABLE:
         buf, force, off, ref, dist = work
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
-        work = (np.empty((N, 4)), np.empty((N, 6)))     # kernel.step_fleet's scratch, once
         half_skin2 = 0.25 * skin * skin
         k = k0
         while k < k_end:
@@ -158,7 +157,7 @@ if AVAILABLE:
                     rec_ref[s, v, 0] = ref[v, 6]
                     rec_ref[s, v, 1] = ref[v, 8]
                     rec_ref[s, v, 2] = ref[v, 10]
-            step_fleet(x, ref, dt, dist, False, consts, buf, work)
+            step_fleet(x, ref, dt, dist, False, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
             k += 1
             # divergence: the sum of a row is finite iff the row is (short of overflow at
             # 1e308), so a non-finite state is caught right after the step that made it
@@ -202,7 +201,6 @@ if AVAILABLE:
         nw = wind.shape[0]
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
-        work = (np.empty((N, 4)), np.empty((N, 6)))     # kernel.step_fleet's scratch, once
         half_skin2 = 0.25 * skin * skin
         k = k0
         while k < k_end:
@@ -264,7 +262,7 @@ if AVAILABLE:
                 dist[v, 0] = Kw[0] * wv[0]
                 dist[v, 1] = Kw[1] * wv[1]
                 dist[v, 2] = Kw[2] * wv[2]
-            step_fleet(x, ref, dt, dist, True, consts, buf, work)
+            step_fleet(x, ref, dt, dist, True, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
             k += 1
             # divergence: the sum of a row is finite iff the row is (short of overflow at
             # 1e308), so a non-finite state is caught right after the step that made it
