@@ -257,3 +257,35 @@ def test_malformed_scenario_names_file_and_field(rt_args, tmp_path):
     with pytest.raises(ConfigError) as ei:
         LeaderNode()
     assert "bad.yaml" in str(ei.value) and "radius_m" in str(ei.value)
+
+
+def test_dynamics_node_flies_in_the_configured_wind(rt_args, tmp_path):
+    """A steady 3 m/s east wind (config/disturbances.yaml with the wind on, no turbulence): at hover
+    thrust the vehicle drifts downwind, with the drag force K_w·v_w of the offline model."""
+    import yaml
+    from tsquad_msgs_py.params_file import config_dir
+    doc = yaml.safe_load((config_dir() / "disturbances.yaml").read_text())
+    w = doc["/**"]["ros__parameters"]["wind"]
+    w.update(enabled=True, mean_m_s=[3.0, 0.0, 0.0], w20_m_s=0.0)
+    f = tmp_path / "steady_wind.yaml"
+    f.write_text(yaml.safe_dump(doc))
+    rt = rt_args("-r", "__ns:=/quad7", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[0.0, 0.0, 2.0]",
+                 "-p", f"disturbances:={f}", "-p", "wait_for_command:=false")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import Odometry
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    dyn = DynamicsNode()
+    assert dyn.wind is not None and dyn.wind.on
+    K = float(dyn.wind.K_w[0])
+    np.testing.assert_allclose(dyn.wind.force(1.0), [K * 3.0, 0.0, 0.0])        # −K_w (0 − v_w) at rest
+    probe = rt.Node("probe")
+    got = []
+    probe.create_subscription(Odometry, "/quad7/odom", lambda m: got.append(m), 50)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(dyn)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: len(got) >= 30)
+    s = [convert.odometry_to_state(m) for m in got]
+    t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got])
+    ax = np.polyfit(t - t[0], [x[6] for x in s], 2)[0] * 2                        # x(t) ≈ a t²/2
+    assert ax == pytest.approx(K * 3.0 / dyn.plant.p.m, rel=0.2)                  # F = m a, downwind
