@@ -4,7 +4,8 @@
 #  1. the ROS 2 tool check (.ci/ros2_tool_check.sh): ros2 param / service / topic echo against
 #     standalone tsquad nodes;
 #  2. the rclpy variants of tests/msgs and tests/graph (TSQUAD_TEST_RUNTIME=rclpy), the project's
-#     requirements installed into the ROS venv (numpy < 2, as Jazzy's generated code needs).
+#     requirements installed into the ROS venv (numpy < 2, as Jazzy's generated code needs);
+#  3. the fuzz corpus against an rclpy controller_node, thrown by a standalone peer.
 # Everything it unpacks goes to a temporary directory that is removed at exit.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -32,4 +33,8 @@ echo "== rclpy variants of tests/msgs and tests/graph =="
   cd "$ROOT"
   TSQUAD_TEST_RUNTIME=rclpy PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 TSQUAD_CONFIG_DIR="$ROOT/config" \
     python -m pytest -q -p pytest_timeout -p no:cacheprovider tests/msgs tests/graph
+  echo "== the malformed-input corpus against an rclpy controller_node (junk from a standalone peer) =="
+  TSQUAD_TEST_RUNTIME=standalone TSQUAD_FUZZ_RCLPY_NODES=1 PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 \
+    TSQUAD_CONFIG_DIR="$ROOT/config" python -m pytest -q -p pytest_timeout -p no:cacheprovider \
+    tests/msgs/test_fuzz_e2e.py -k rclpy
 )

@@ -64,12 +64,12 @@ def guid_text(writer):
     return ".".join(b[i:i + 4].hex() for i in range(0, 16, 4))
 
 
-def start_node(tmp_path, name, ns, module, files, params=None):
+def start_node(tmp_path, name, ns, module, files, params=None, runtime="standalone"):
     from tsquad_msgs_py.params_file import config_dir
     from tsquad_bringup.launcher import Child, NodeSpec, child_env
     cfg = config_dir()
     spec = NodeSpec(name, ns, module, [cfg / f for f in files], params=params or {}, sim_time=False)
-    env = child_env("standalone")
+    env = child_env(runtime)
     return Child(spec, env, tmp_path)
 
 
@@ -262,6 +262,50 @@ def test_formation_node_survives_malformed_leader_odometry_and_pose(tmp_path, rt
         d1 = check_reported(log, "/quad1/pose", guid_text(pose._writer), sent)
         print(f"\nformation: junk sent {sent} (refused {refused}), dropped+counted {d0} + {d1}, "
               f"references {got / secs:.1f}/s, SIGINT->exit {took:.2f} s")
+    finally:
+        if child.poll() is None:
+            child.signal(signal.SIGKILL)
+            child.proc.wait()
+
+
+@pytest.mark.skipif(os.environ.get("TSQUAD_FUZZ_RCLPY_NODES") != "1",
+                    reason="needs ROS 2 sourced for the node process (set TSQUAD_FUZZ_RCLPY_NODES=1; "
+                           ".ci/ros2_stage.sh does where ../shared/ros2-jazzy exists)")
+@pytest.mark.timeout(300)
+def test_rclpy_controller_node_survives_the_corpus(tmp_path, rt):
+    """The same corpus against controller_node on rclpy (rmw_cyclonedds_cpp decodes there): it
+    keeps commanding at the control rate, answers the valid odometry and exits cleanly."""
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import Odometry, WrenchStamped
+    import numpy as np
+    child = start_node(tmp_path, "controller", "/quad1", "tsquad_controller.controller_node",
+                       ["quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml"], runtime="rclpy")
+    try:
+        node = rt.Node("fuzz_driver")
+        odom = node.create_publisher(Odometry, "/quad1/odom", 10)
+        stamps_sent, answered = set(), []
+        node.create_subscription(WrenchStamped, "/quad1/cmd_wrench",
+                                 lambda m: answered.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 100)
+        x = np.zeros(12)
+        x[[6, 8, 10]] = [0.0, 0.0, 1.0]
+
+        def send_valid():
+            now = node.get_clock().now().nanoseconds
+            stamps_sent.add(now)
+            odom.publish(convert.state_to_odometry(x, now, "map", "quad1/base_link"))
+        corpus = malformed_corpus("nav_msgs/msg/Odometry")
+        sent, refused, ticks, secs, got, before = fuzz_node(rt, node, child, odom, send_valid,
+                                                            lambda: len(answered), corpus)
+        assert sent > 100, (sent, refused)
+        phase = answered[before:]
+        answered_valid = sum(1 for s in phase if s in stamps_sent)
+        assert got / secs > 0.8 * RATE_HZ, (got, secs)
+        assert answered_valid >= 0.9 * ticks, (answered_valid, ticks)
+        code, took, log = stop_and_read_log(child)
+        assert code == 0, log[-3000:]
+        assert "Traceback" not in log, log[-3000:]
+        print(f"\nrclpy controller: junk sent {sent}, commands {got / secs:.1f}/s, "
+              f"valid odometry answered {answered_valid}/{ticks}, SIGINT->exit {took:.2f} s")
     finally:
         if child.poll() is None:
             child.signal(signal.SIGKILL)
