@@ -513,7 +513,6 @@ def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) ->
         plt.close(fig)
         names.append(name)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-    labels = [_label(k, o) for k, o in combos]
     for ax, (key, title, study) in zip(axes, (("max_error_after_m", "step: max ‖e‖ after 5 s [m]", "grid_step"),
                                               ("settle_10cm_s", "step: 10 cm settle [s]", "grid_step"),
                                               ("tracking_rms_m", "sine: tracking RMS [m]", "grid_sine"))):

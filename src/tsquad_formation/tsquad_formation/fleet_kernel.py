@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from tsquad_controller import kernel
 
 AVAILABLE = kernel.AVAILABLE

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsquad_dynamics.model import DPSI, POS, PSI, VEL
+from tsquad_dynamics.model import POS, PSI, VEL
 
 from . import fleet_kernel
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs

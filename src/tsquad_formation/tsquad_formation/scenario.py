@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_msgs_py.params_file import ConfigError, load_fields, resolve
+from tsquad_msgs_py.params_file import ConfigError, load_fields
 from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
 
 from .formation_metrics import WINDOW_START_S
