@@ -182,10 +182,14 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         raise KeyboardInterrupt
 
     old_term = signal.signal(signal.SIGTERM, on_term)
+    old_int = None
     code = EXIT_OK
     recorder = None
     try:
         rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=flight.runtime)
+        # after init: rclpy installs its own SIGINT handler, which shuts its context down quietly
+        # instead of raising, and the launcher would fly on and exit 0; Ctrl-C must stop every node
+        old_int = signal.signal(signal.SIGINT, on_term)
         if record:
             from .recorder import McapRecorder
             recorder = McapRecorder(record, flight.runtime)
@@ -201,6 +205,8 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     finally:
         stop_all(flight.children)
         signal.signal(signal.SIGTERM, old_term)
+        if old_int is not None:
+            signal.signal(signal.SIGINT, old_int)
         if recorder is not None:
             recorder.close()
         if rt.ok():
