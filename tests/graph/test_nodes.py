@@ -289,3 +289,46 @@ def test_dynamics_node_flies_in_the_configured_wind(rt_args, tmp_path):
     t = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in got])
     ax = np.polyfit(t - t[0], [x[6] for x in s], 2)[0] * 2                        # x(t) ≈ a t²/2
     assert ax == pytest.approx(K * 3.0 / dyn.plant.p.m, rel=0.2)                  # F = m a, downwind
+
+
+@pytest.mark.parametrize("law", ["pid", "lqr_hover"])
+def test_controller_node_flies_the_baseline_laws(rt_args, law):
+    """control_law:=pid|lqr_hover: the node's command equals the baseline's own control (the offline
+    studies' controller), and Q/R retuning is refused for the PID, which has no LQR design."""
+    rt = rt_args("-r", "__ns:=/quad8", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
+                 "-p", f"control_law:={law}")
+    from tsquad_controller.baselines import PIDController
+    from tsquad_controller.controller_node import ControllerNode
+    from tsquad_controller.pdc import PDCController
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
+    ctl = ControllerNode()
+    assert isinstance(ctl.logic.ctrl, PIDController if law == "pid" else PDCController)
+    if law == "pid":
+        assert ctl.logic.ctrl.dt == pytest.approx(0.01)                 # integrates at the 100 Hz odometry rate
+        r = ctl.on_set_parameters([rt.Parameter("controller.R_diag", value=[2.0, 4.0, 4.0, 2000.0])])
+        assert not r.successful and "pid" in r.reason
+    else:
+        assert ctl.logic.ctrl.ops.size == 1                             # one model, at hover
+    probe = rt.Node("probe")
+    cmds = []
+    probe.create_subscription(WrenchStamped, "/quad8/cmd_wrench", lambda m: cmds.append(m), 50)
+    odom = probe.create_publisher(Odometry, "/quad8/odom", 10)
+    ref = probe.create_publisher(MultiDOFJointTrajectory, "/quad8/reference", 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(ctl)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: odom.get_subscription_count() >= 1 and ref.get_subscription_count() >= 1)
+    now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
+    x = np.zeros(12)
+    x[[6, 8, 10]] = [0.0, 0.0, 2.0]
+    r = x.copy()
+    r[10] = 3.0
+    ref.publish(convert.reference_to_trajectory(r, now(), "map"))
+    assert spin_until(ex, lambda: len(ctl.logic.refs.items) >= 1)
+    twin = (PIDController(ctl.logic.ctrl.p, ctl.logic.ctrl.cfg) if law == "pid" else ctl.logic.ctrl)
+    odom.publish(convert.state_to_odometry(x, now(), "map", "quad8/base_link"))
+    assert spin_until(ex, lambda: len(cmds) >= 1)
+    u = convert.wrench_to_command(cmds[-1], ctl.p.l)
+    np.testing.assert_allclose(u, twin.control(x[None, :], r[None, :])[0], atol=1e-9)
+    assert u[0] > ctl.p.m * ctl.p.g                                      # 1 m below the reference: climb

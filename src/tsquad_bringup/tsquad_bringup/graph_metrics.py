@@ -89,7 +89,10 @@ def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
     the launcher's overrides — exactly as the node does; without, every vehicle gets the
     ``config/`` defaults of ``make_closed_loop(ops)``. Equal configurations share one controller."""
     from tsquad_controller.closed_loop import make_closed_loop
-    from tsquad_controller.pdc import PDCController, controller_config_from_fields
+    from dataclasses import replace
+
+    from tsquad_controller.baselines import make_controller
+    from tsquad_controller.pdc import controller_config_from_fields
     from tsquad_dynamics.operating_points import load_operating_points
     from tsquad_dynamics.params import params_from_fields
 
@@ -106,11 +109,16 @@ def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
     out = []
     for k in range(sc.n_vehicles):
         values = given.get(f"/quad{k}", {})
-        key = repr(sorted((n, v) for n, v in values.items() if n.startswith(("quad.", "controller.")) or n == "ops"))
-        if key not in cache:
-            f = Fields(values, f"parameters of /quad{k}/controller")
-            cache[key] = PDCController(params_from_fields(f), load_operating_points(values.get("ops", ops)),
-                                       controller_config_from_fields(f))
+        kind = values.get("control_law", "pdc")
+        key = repr(sorted((n, v) for n, v in values.items()
+                          if n.startswith(("quad.", "controller.")) or n in ("ops", "control_law", "control_rate_hz")))
+        if key not in cache or kind == "pid":           # the PID has state: one per vehicle
+            f = Fields({n: v for n, v in values.items() if n.startswith(("quad.", "controller."))},
+                       f"parameters of /quad{k}/controller")
+            cfg = controller_config_from_fields(f)
+            if kind == "pid":
+                cfg = replace(cfg, rate_hz=float(values.get("control_rate_hz", 100.0)))
+            cache[key] = make_controller(kind, params_from_fields(f), load_operating_points(values.get("ops", ops)), cfg)
         out.append(cache[key])
     return out
 

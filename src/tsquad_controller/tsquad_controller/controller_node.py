@@ -19,6 +19,7 @@ returns:
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 
 import numpy as np
 
@@ -31,15 +32,17 @@ from tsquad_dynamics.model import PSI, X, Y, Z
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import declare_quad_params
 
+from .baselines import CONTROLLERS, make_controller
 from .logic import ControllerLogic, GainRedesign
 from .pdc import ControllerConfig, PDCController, controller_config_from_fields
 
 ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
 
 
-def build_controller(node) -> PDCController:
-    """Declare ``quad.*``, ``controller.*`` and ``ops`` (defaults: ``QuadParams()``, ``ControllerConfig()``)
-    and build the PDC–LQR controller the offline simulator builds from the same params files."""
+def build_controller(node):
+    """Declare ``quad.*``, ``controller.*``, ``ops`` and ``controller`` (defaults: ``QuadParams()``,
+    ``ControllerConfig()``, pdc) and build the controller the offline simulator builds from the same
+    params files (``baselines.make_controller``: PDC–LQR, the hover LQR or the cascaded PID)."""
     p = declare_quad_params(node)
     d = ControllerConfig()
     values = {
@@ -54,7 +57,13 @@ def build_controller(node) -> PDCController:
     }
     cfg = controller_config_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))
     ops = declare(node, "ops", "original", "operating-point set: original, uniform or a path (config/ops)")
-    return PDCController(p, load_operating_points(ops), cfg)
+    kind = declare(node, "control_law", "pdc", "control law: pdc (eq. 4.5), lqr_hover (one LQR designed at hover) "
+                   "or pid (cascaded position-attitude-rate PID); docs/robustness.md")
+    rate = declare(node, "control_rate_hz", 100.0, "rate this node controls at (the odometry rate): the PID's "
+                   "integration period")
+    require(kind in CONTROLLERS, "control_law", f"must be one of {CONTROLLERS}, got {kind!r}", node)
+    require(rate > 0, "control_rate_hz", "must be > 0", node)
+    return make_controller(kind, p, load_operating_points(ops), replace(cfg, rate_hz=float(rate)) if kind == "pid" else cfg)
 
 
 class ControllerNode(rt.Node):
@@ -90,8 +99,12 @@ class ControllerNode(rt.Node):
         self.create_timer(1.0 / wd_rate, self.watchdog)
         self.redesign = GainRedesign()
         self.add_on_set_parameters_callback(self.on_set_parameters)
-        self.get_logger().info(f"PDC-LQR with {ctrl.ops.size} local models ({ctrl.ops.name}), "
-                               f"max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
+        kind = self.get_parameter("control_law").value
+        if isinstance(ctrl, PDCController):
+            self.get_logger().info(f"{'PDC-LQR' if kind == 'pdc' else 'LQR at hover'} with {ctrl.ops.size} local "
+                                   f"models ({ctrl.ops.name}), max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
+        else:
+            self.get_logger().info(f"cascaded PID (baseline, docs/robustness.md) at {1.0 / ctrl.dt:g} Hz")
 
     # --- live retuning -----------------------------------------------------------------------
     RETUNABLE = ("controller.Q_diag", "controller.R_diag")
@@ -107,6 +120,9 @@ class ControllerNode(rt.Node):
         new = {p.name: p.value for p in params if p.name in self.RETUNABLE}
         if not new:
             return rt.SetParametersResult(successful=True)
+        if not isinstance(self.logic.ctrl, PDCController):
+            return rt.SetParametersResult(successful=False, reason="Q and R weigh the LQR designs; this node flies "
+                                          f"'{self.logic.ctrl.name}'")
         if self.redesign.busy:
             return rt.SetParametersResult(successful=False, reason="a gain design is in progress; try again")
         old = self.logic.ctrl.cfg

@@ -25,6 +25,8 @@ def register(subparsers) -> None:
     p.add_argument("--composition", default="none", metavar="{none,vehicle,fleet,split[:K]}",
                    help="processes: one per node (none), one per vehicle, the whole fleet in one, or the "
                    "vehicles spread over K processes (split, default K = CPU cores)")
+    p.add_argument("--controller", choices=("pdc", "lqr_hover", "pid"), default="pdc",
+                   help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
@@ -34,4 +36,5 @@ def _run(args) -> int:
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,
-                      composition=args.composition)
+                      composition=args.composition,
+                      node_params={"controller": {"control_law": args.controller}} if args.controller != "pdc" else None)
