@@ -332,3 +332,39 @@ def test_controller_node_flies_the_baseline_laws(rt_args, law):
     u = convert.wrench_to_command(cmds[-1], ctl.p.l)
     np.testing.assert_allclose(u, twin.control(x[None, :], r[None, :])[0], atol=1e-9)
     assert u[0] > ctl.p.m * ctl.p.g                                      # 1 m below the reference: climb
+
+
+def test_dynamics_node_reports_noisy_odometry_and_lags_its_rotors(rt_args, tmp_path):
+    """disturbances with odometry noise, a motor lag and a delay: the published odometry scatters with
+    the configured σ around the true state, and the node integrates through the actuator model."""
+    import yaml
+    from tsquad_msgs_py.params_file import config_dir
+    doc = yaml.safe_load((config_dir() / "disturbances.yaml").read_text())
+    body = doc["/**"]["ros__parameters"]
+    body["odometry"]["sigma"] = [0.0] * 10 + [0.01, 0.0]               # z only, 1 cm
+    body["actuator"].update(motor_lag_s=0.02, delay_s=0.01)
+    f = tmp_path / "noisy.yaml"
+    f.write_text(yaml.safe_dump(doc))
+    rt = rt_args("-r", "__ns:=/quad9", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[0.0, 0.0, 2.0]",
+                 "-p", f"disturbances:={f}")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import Odometry, WrenchStamped
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    dyn = DynamicsNode()
+    assert dyn.sensor is not None and dyn.actuators is not None and dyn.actuators.D == 5
+    probe = rt.Node("probe")
+    got = []
+    probe.create_subscription(Odometry, "/quad9/odom", lambda m: got.append(m), 200)
+    cmd = probe.create_publisher(WrenchStamped, "/quad9/cmd_wrench", 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(dyn)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: len(got) >= 60)                     # frozen (no command yet): true z = 2
+    z = np.array([convert.odometry_to_state(m)[10] for m in got[-60:]])
+    assert np.all(dyn.x[10] == 2.0) and (z - 2.0 - dyn.sensor.bias[10]).std() == pytest.approx(0.01, rel=0.35)
+    now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
+    cmd.publish(convert.command_to_wrench([dyn.p.m * dyn.p.g * 1.3, 0, 0, 0], dyn.p.l, now(), "quad9/base_link"))
+    assert spin_until(ex, lambda: dyn.commanded)
+    assert spin_until(ex, lambda: dyn.x[10] > 2.0 + 1e-4, timeout=5.0)  # 1.3 m g through the actuators: climbing
+    # the first command counts as held before (the sweep's convention); the lag and delay act on changes
+    assert dyn.plant.u_applied[0] == pytest.approx(dyn.p.m * dyn.p.g * 1.3)

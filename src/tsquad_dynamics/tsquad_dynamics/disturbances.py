@@ -107,6 +107,7 @@ class VehicleWind:
     def __init__(self, d: Disturbances, vehicle: int = 0, duration_s: float = 600.0):
         from .wind import drag_force, wind_velocity
         self.d = d
+        self.vehicle = int(vehicle)
         self.on = bool(d.wind.enabled)
         self.K_w = None
         self._v = None
@@ -130,3 +131,53 @@ class VehicleWind:
             return None
         k = min(max(int(t_s / self.dt), 0), len(self._v) - 1)
         return self._drag_force(self.K_w, self._v[k])
+
+
+class Actuators:
+    """Control delay and first-order motor lag between a command and the rotors, per physics step —
+    the sweep kernel's actuator model (docs/robustness.md), for the node graph.
+
+    Each step the command ``u`` (4,) is allocated to squared rotor speeds on the *design* b, d and
+    clipped to [0, ω_max²] (``uncertainty.allocate``), delayed by D = round(delay/Δt) steps, lagged
+    as w² ← a w² + (1 − a) w²_delayed with a = exp(−Δt/τ), and turned into the *flown* plant's input
+    and Ω_r (``uncertainty.rotor_inputs``). ``step(u)`` -> (u_applied (4,), Ω_r).
+    """
+
+    def __init__(self, design, flown, motor_lag_s: float, delay_s: float, dt: float):
+        from collections import deque
+
+        from .uncertainty import delay_steps, lag_factor
+        self.design, self.flown = design, flown
+        self.a = lag_factor(motor_lag_s, dt)
+        self.D = delay_steps(delay_s, dt)
+        self._line = deque(maxlen=self.D + 1)
+        self._w2 = None
+
+    @property
+    def active(self) -> bool:
+        return self.a > 0 or self.D > 0
+
+    def step(self, u):
+        from .uncertainty import allocate, rotor_inputs
+        c = allocate(np.asarray(u, dtype=float), self.design, self.flown)
+        if not self._line:
+            self._line.extend([c] * (self.D + 1))        # the first command, as if held before
+        self._line.append(c)
+        delayed = self._line[0]
+        self._w2 = delayed.copy() if self._w2 is None else self.a * self._w2 + (1.0 - self.a) * delayed
+        ua, om = rotor_inputs(self._w2, self.flown)
+        return np.asarray(ua, dtype=float), float(om)
+
+
+class OdometrySensor:
+    """What the vehicle's odometry reports: the state plus a bias drawn once and white noise held at
+    ``odometry.rate_hz`` (``uncertainty.OdometryNoise``), seeded per vehicle (seed + vehicle)."""
+
+    def __init__(self, d: Disturbances, vehicle: int = 0, duration_s: float = 600.0):
+        self.noise, self.bias, self.dt = d.odometry.sample(np.random.default_rng(d.odometry_seed + int(vehicle)),
+                                                           float(duration_s))
+        self.noise, self.bias = self.noise[0], self.bias[0]
+
+    def measure(self, x, t_s: float):
+        k = min(max(int(t_s / self.dt), 0), len(self.noise) - 1)
+        return np.asarray(x, dtype=float) + self.bias + self.noise[k]

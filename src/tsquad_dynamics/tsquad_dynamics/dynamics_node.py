@@ -81,7 +81,17 @@ class DynamicsNode(rt.Node):
         self.dt_phys = 1.0 / self.physics_rate
         self.tick_ns = int(round(1e9 / self.odom_rate))
         self.wind = self._disturbances(dist)
-        self.plant = HeldInputPlant(self.wind.flown_params(self.p) if self.wind else self.p, plant, ops)
+        flown = self.wind.flown_params(self.p) if self.wind else self.p
+        self.plant = HeldInputPlant(flown, plant, ops)
+        self.actuators = self.sensor = None
+        self._t_start = None
+        self.u_cmd = None
+        if self.wind:
+            from tsquad_dynamics.disturbances import Actuators, OdometrySensor
+            d = self.wind.d
+            act = Actuators(self.p, flown, d.motor_lag_s, d.delay_s, self.dt_phys)
+            self.actuators = act if act.active else None
+            self.sensor = OdometrySensor(d, self.wind.vehicle) if d.odometry.active else None
         if self.wind:
             w = self.wind
             self.get_logger().info(f"disturbances '{dist}': wind {'on' if w.on else 'off'}"
@@ -118,6 +128,27 @@ class DynamicsNode(rt.Node):
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
             f"start at {list(init_pos)}")
 
+    def _advance(self, n: int, force):
+        """n physics steps: the command held (ZOH), or through the actuator model step by step."""
+        if self.actuators is None or self.u_cmd is None:
+            return self.plant.advance(self.x, self.dt_phys, n, force=force)
+        x = self.x
+        for _ in range(n):
+            self.plant.set_applied(*self.actuators.step(self.u_cmd))
+            x = self.plant.advance(x, self.dt_phys, 1, force=force)
+        return x
+
+    def _measured(self, stamp_ns: int):
+        """The state odometry and pose report (with the configured sensor noise and bias)."""
+        return self.x if self.sensor is None else self.sensor.measure(self.x, self._since_start(stamp_ns))
+
+    def _since_start(self, t_ns: int) -> float:
+        """Seconds since the first tick: where the wind and noise series start (sim time starts at 0;
+        the wall clock at the epoch)."""
+        if self._t_start is None:
+            self._t_start = t_ns
+        return (t_ns - self._t_start) / 1e9
+
     def _disturbances(self, spec: str):
         """``VehicleWind`` of this vehicle from the ``disturbances`` parameter (None: undisturbed)."""
         if not spec:
@@ -134,6 +165,7 @@ class DynamicsNode(rt.Node):
         if self.gate.check(self.resolve_topic_name("cmd_wrench"), msg.header, u, now) is not None:
             return
         self.plant.set_command(u)
+        self.u_cmd = u
         if not self.commanded:
             self.commanded = True
             self.get_logger().info("first command received: flying")
@@ -160,8 +192,8 @@ class DynamicsNode(rt.Node):
                 n = self.substeps
                 self.last_t = t_ns - n * step_ns
             if n > 0 and (self.commanded or not self.wait_for_command):
-                force = self.wind.force(self.last_t / 1e9) if self.wind else None
-                new = self.plant.advance(self.x, self.dt_phys, int(n), force=force)
+                force = self.wind.force(self._since_start(self.last_t)) if self.wind else None
+                new = self._advance(int(n), force)
                 if np.all(np.isfinite(new)):
                     self.x = new
                 else:
@@ -175,12 +207,12 @@ class DynamicsNode(rt.Node):
         if (k + 1) % self.pose_every == 0:
             # before the odometry: the formation nodes read it at the next step, the odometry
             # answer (cmd_wrench) is what lets the clock advance to that step
-            convert.state_to_pose_stamped(self.x, stamp, self.world_frame, msg=self._pose)
+            convert.state_to_pose_stamped(self._measured(stamp), stamp, self.world_frame, msg=self._pose)
             self.pose_pub.publish(self._pose)
             if self.publish_tf:
                 convert.state_to_transform(self.x, stamp, self.world_frame, self.body_frame, msg=self._tf.transforms[0])
                 self.tf_pub.publish(self._tf)
-        convert.state_to_odometry(self.x, stamp, self.world_frame, self.body_frame, msg=self._odom)
+        convert.state_to_odometry(self._measured(stamp), stamp, self.world_frame, self.body_frame, msg=self._odom)
         self._pub_wall[stamp] = time.monotonic_ns()
         if len(self._pub_wall) > 64:
             for k in sorted(self._pub_wall)[:-32]:

@@ -51,6 +51,11 @@ class HeldInputPlant:
         self.u_applied = np.ascontiguousarray(ua, dtype=float)
         self.omega_r = float(om)
 
+    def set_applied(self, u_applied, omega_r: float) -> None:
+        """Set the input the rotors make directly (an actuator model upstream already clipped it)."""
+        self.u_applied = np.ascontiguousarray(np.reshape(u_applied, 4), dtype=float)
+        self.omega_r = float(omega_r)
+
     def advance(self, x: np.ndarray, dt: float, n: int, force: np.ndarray | None = None) -> np.ndarray:
         """State (12,) after ``n`` RK4 steps of ``dt`` s with the held command.
 
