@@ -33,3 +33,16 @@ def test_gains_change_alone():
     base = load_scenario("x")
     sc = reshaped(base, base, "k_rep", 2.5)
     assert sc.k_rep == 2.5 and sc.k_att == base.k_att and sc.radius == base.radius
+
+
+def test_the_formation_flies_with_a_baseline_controller(tmp_path):
+    """`tsquad formation --controller pid`: every vehicle on the cascaded PID, the formation law
+    unchanged; the thesis x case still holds its circle (no collision, radial RMS < 5 cm)."""
+    import dataclasses
+    import json
+
+    from tsquad_formation.experiment import run_formation
+    sc = dataclasses.replace(load_scenario("x"), duration=12.0)
+    m = run_formation(sc, "original", tmp_path, progress=False, plots=False, controller="pid")
+    assert m["controller"] == "pid" and json.loads((tmp_path / "metrics.json").read_text())["controller"] == "pid"
+    assert m["radial_error_rms_m"] < 0.05 and m["min_separation_m"] > 0.5 * min(sc.radius, sc.spacing)

@@ -46,7 +46,7 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
-                  plots: bool = True, csv: bool = True, wind=None) -> dict:
+                  plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc") -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -55,15 +55,22 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     ``FloatingPointError`` if the flight diverges. Returns the metrics dict (see
     ``formation_metrics``) plus ``case``, ``ops``, ``scenario_file``. ``followers``
     / ``radius`` override the file's n / R (random starts when n changes). ``wind``: a
-    ``tsquad_dynamics.wind.WindConfig`` (``fleet_sim.simulate``); None flies in still air and
+    ``tsquad_dynamics.wind.WindConfig`` (``fleet_sim.simulate``); ``controller``: ``pdc``,
+    ``lqr_hover`` or ``pid`` for every vehicle. None flies in still air and
     the metrics are as without it.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = with_overrides(sc, followers=followers, radius=radius)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    result = simulate(sc, ops, progress=progress, wind=wind)
+    cl = None
+    if controller != "pdc":              # a baseline (docs/robustness.md): flown on the numpy path
+        from tsquad_controller.closed_loop import make_closed_loop
+        cl = make_closed_loop(ops, kind=controller)
+    result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path, **formation_metrics(result)}
+    if controller != "pdc":
+        metrics["controller"] = controller
     if wind is not None and wind.enabled:
         metrics["wind"] = {"w20_m_s": wind.w20_m_s, "mean_m_s": list(wind.mean_m_s), "altitude_m": wind.altitude_m,
                            "airspeed_m_s": wind.airspeed, "correlation": wind.correlation, "seed": wind.seed,

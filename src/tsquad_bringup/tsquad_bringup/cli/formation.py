@@ -20,7 +20,8 @@ def _formation(args: argparse.Namespace) -> int:
             wind = replace(wind, correlation=args.wind_correlation)
     try:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
-                          progress=not args.no_progress, plots=not args.no_plots, wind=wind)
+                          progress=not args.no_progress, plots=not args.no_plots, wind=wind,
+                          controller=args.controller)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -49,6 +50,8 @@ def register(subparsers) -> None:
                    "otherwise) or a disturbances params file (default: still air)")
     p.add_argument("--wind-correlation", choices=("shared", "independent"), default=None,
                    help="one turbulence velocity for all vehicles (shared, default) or one field each")
+    p.add_argument("--controller", choices=("pdc", "lqr_hover", "pid"), default="pdc",
+                   help="control law of every vehicle (baselines: docs/robustness.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_formation)
