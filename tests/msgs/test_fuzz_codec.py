@@ -12,6 +12,7 @@ Each type gets >= 100,000 fuzzed samples (MODULE COUNTS is printed at the end wi
 """
 from __future__ import annotations
 
+import os
 import struct
 import tracemalloc
 
@@ -26,7 +27,9 @@ from tsquad_msgs_py.idl import message_class
 
 TYPES = fc.SUBSCRIBED
 COUNTS: dict = {t: 0 for t in TYPES}
-RANDOM_MUTATIONS = 100_000           # per type, on top of the deterministic corpus
+#: per type, on top of the deterministic corpus; .ci/run lowers it for its second and third Python
+#: (TSQUAD_FUZZ_MUTATIONS), where the same code is fuzzed again for interpreter differences only
+RANDOM_MUTATIONS = int(os.environ.get("TSQUAD_FUZZ_MUTATIONS", "100000"))
 HYPOTHESIS = settings(max_examples=1500, deadline=None, derandomize=True, database=None,
                       suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -218,7 +221,7 @@ def test_random_mutations_volume(name):
     samples = [d for _, d in valid(name)]
     specials = [0, 1, 2, 3, 4, 0x7FFFFFFF, 0x80000000, 0xFFFFFFF0, 0xFFFFFFFF]
     decoded = 0
-    batch = 10_000
+    batch = min(10_000, RANDOM_MUTATIONS)
     for start in range(0, RANDOM_MUTATIONS, batch):
         which = rng.integers(0, len(samples), batch)
         op = rng.integers(0, 5, batch)
