@@ -147,13 +147,15 @@ def check_reported(log, topic, writer_guid, sent):
     return dropped
 
 
-@pytest.mark.timeout(300)
-def test_controller_node_survives_malformed_odometry(tmp_path, rt):
+def fuzz_controller(tmp_path, rt, runtime):
+    """controller_node on ``runtime`` fed valid odometry at RATE_HZ with the odometry corpus between:
+    it must hold the control rate, answer the valid odometry and exit 0 on SIGINT. Returns
+    (junk sent, refused by Cyclone, command rate, valid answered, valid sent, SIGINT->exit s, log, writer GUID)."""
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
     import numpy as np
     child = start_node(tmp_path, "controller", "/quad1", "tsquad_controller.controller_node",
-                       ["quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml"])
+                       ["quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml"], runtime=runtime)
     try:
         node = rt.Node("fuzz_driver")
         odom = node.create_publisher(Odometry, "/quad1/odom", 10)
@@ -173,19 +175,25 @@ def test_controller_node_survives_malformed_odometry(tmp_path, rt):
                                                             lambda: len(answered), corpus)
         assert sent > 100, (sent, refused)            # parseable-but-wrong samples did reach the node
         rate = got / secs
-        phase = answered[before:]
-        answered_valid = sum(1 for s in phase if s in stamps_sent)
+        answered_valid = sum(1 for s in answered[before:] if s in stamps_sent)
         assert rate > 0.8 * RATE_HZ, (rate, got, secs)             # control rate held under junk
         assert answered_valid >= 0.9 * ticks, (answered_valid, ticks)   # valid odometry answered
         code, took, log = stop_and_read_log(child)
         assert code == 0, log[-3000:]
-        dropped = check_reported(log, "/quad1/odom", guid_text(odom._writer), sent)
-        print(f"\ncontroller: junk sent {sent} (refused by Cyclone {refused}), dropped+counted {dropped}, "
-              f"commands {rate:.1f}/s, valid odometry answered {answered_valid}/{ticks}, SIGINT->exit {took:.2f} s")
+        assert "Traceback" not in log, log[-3000:]
+        return sent, refused, rate, answered_valid, ticks, took, log, guid_text(odom._writer)
     finally:
         if child.poll() is None:
             child.signal(signal.SIGKILL)
             child.proc.wait()
+
+
+@pytest.mark.timeout(300)
+def test_controller_node_survives_malformed_odometry(tmp_path, rt):
+    sent, refused, rate, valid, ticks, took, log, writer = fuzz_controller(tmp_path, rt, "standalone")
+    dropped = check_reported(log, "/quad1/odom", writer, sent)
+    print(f"\ncontroller: junk sent {sent} (refused by Cyclone {refused}), dropped+counted {dropped}, "
+          f"commands {rate:.1f}/s, valid odometry answered {valid}/{ticks}, SIGINT->exit {took:.2f} s")
 
 
 @pytest.mark.timeout(300)
@@ -275,38 +283,6 @@ def test_formation_node_survives_malformed_leader_odometry_and_pose(tmp_path, rt
 def test_rclpy_controller_node_survives_the_corpus(tmp_path, rt):
     """The same corpus against controller_node on rclpy (rmw_cyclonedds_cpp decodes there): it
     keeps commanding at the control rate, answers the valid odometry and exits cleanly."""
-    from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import Odometry, WrenchStamped
-    import numpy as np
-    child = start_node(tmp_path, "controller", "/quad1", "tsquad_controller.controller_node",
-                       ["quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml"], runtime="rclpy")
-    try:
-        node = rt.Node("fuzz_driver")
-        odom = node.create_publisher(Odometry, "/quad1/odom", 10)
-        stamps_sent, answered = set(), []
-        node.create_subscription(WrenchStamped, "/quad1/cmd_wrench",
-                                 lambda m: answered.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 100)
-        x = np.zeros(12)
-        x[[6, 8, 10]] = [0.0, 0.0, 1.0]
-
-        def send_valid():
-            now = node.get_clock().now().nanoseconds
-            stamps_sent.add(now)
-            odom.publish(convert.state_to_odometry(x, now, "map", "quad1/base_link"))
-        corpus = malformed_corpus("nav_msgs/msg/Odometry")
-        sent, refused, ticks, secs, got, before = fuzz_node(rt, node, child, odom, send_valid,
-                                                            lambda: len(answered), corpus)
-        assert sent > 100, (sent, refused)
-        phase = answered[before:]
-        answered_valid = sum(1 for s in phase if s in stamps_sent)
-        assert got / secs > 0.8 * RATE_HZ, (got, secs)
-        assert answered_valid >= 0.9 * ticks, (answered_valid, ticks)
-        code, took, log = stop_and_read_log(child)
-        assert code == 0, log[-3000:]
-        assert "Traceback" not in log, log[-3000:]
-        print(f"\nrclpy controller: junk sent {sent}, commands {got / secs:.1f}/s, "
-              f"valid odometry answered {answered_valid}/{ticks}, SIGINT->exit {took:.2f} s")
-    finally:
-        if child.poll() is None:
-            child.signal(signal.SIGKILL)
-            child.proc.wait()
+    sent, _, rate, valid, ticks, took, _, _ = fuzz_controller(tmp_path, rt, "rclpy")
+    print(f"\nrclpy controller: junk sent {sent}, commands {rate:.1f}/s, "
+          f"valid odometry answered {valid}/{ticks}, SIGINT->exit {took:.2f} s")

@@ -27,6 +27,8 @@ except ImportError:  # pragma: no cover - exercised only where numba is missing
 
 
 BACKENDS = ("auto", "numba", "numpy")
+#: the external force of still air, for ``held_rk4``
+NO_FORCE = np.zeros(3)
 
 
 def choose_backend(requested: str = "auto", plant: str = "nonlinear") -> str:
@@ -130,24 +132,10 @@ if AVAILABLE:
             out[j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
     @_jit
-    def held_rk4(x, ua, om, dt, n, pp, out):
-        """``n`` RK4 steps of ``dt`` from ``x`` (12,) into ``out`` (12,), with the applied
-        input ``ua`` (4,) and residual speed ``om`` held (ZOH), no external force."""
-        k1 = np.empty(12)
-        k2 = np.empty(12)
-        k3 = np.empty(12)
-        k4 = np.empty(12)
-        s = np.empty(12)
-        for j in range(12):
-            out[j] = x[j]
-        for _ in range(n):
-            rk4_held(out, math.sin(out[0]), math.cos(out[0]), math.sin(out[2]), math.cos(out[2]),
-                     math.sin(out[4]), math.cos(out[4]), ua[0], ua[1], ua[2], ua[3], om,
-                     0.0, 0.0, 0.0, dt, pp, k1, k2, k3, k4, s, out)
-
-    @_jit
-    def held_rk4_force(x, ua, om, force, dt, n, pp, out):
-        """``held_rk4`` with a world-frame force ``force`` (3,) N held too (wind drag, issue 11)."""
+    def held_rk4(x, ua, om, force, dt, n, pp, out):
+        """``n`` RK4 steps of ``dt`` from ``x`` (12,) into ``out`` (12,), with the applied input
+        ``ua`` (4,), residual speed ``om`` and world-frame force ``force`` (3,) N held (ZOH;
+        ``NO_FORCE`` in still air)."""
         k1 = np.empty(12)
         k2 = np.empty(12)
         k3 = np.empty(12)

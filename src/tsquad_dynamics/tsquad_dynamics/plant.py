@@ -71,10 +71,8 @@ class HeldInputPlant:
             force = np.ascontiguousarray(np.reshape(force, 3), dtype=float)
         if self.backend == "numba":
             out = np.empty(12)
-            if force is None:
-                compiled.held_rk4(x, self.u_applied, self.omega_r, float(dt), int(n), self.pp, out)
-            else:
-                compiled.held_rk4_force(x, self.u_applied, self.omega_r, force, float(dt), int(n), self.pp, out)
+            compiled.held_rk4(x, self.u_applied, self.omega_r, compiled.NO_FORCE if force is None else force,
+                              float(dt), int(n), self.pp, out)
             return out
         if self.plant == "ts":
             if force is None:

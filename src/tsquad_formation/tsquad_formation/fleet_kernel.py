@@ -79,7 +79,7 @@ if AVAILABLE:
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
     @_jit
-    def run(x, lref, k0, k_end, timing, law, verlet, work, rec, consts, status):
+    def run(x, lref, k0, k_end, timing, law, verlet, work, rec, consts, status, wind, wind_sub, Kw):
         """Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
 
         lref (K+1, 12): leader reference at every step. The other arguments are tuples:
@@ -89,6 +89,10 @@ if AVAILABLE:
         ``verlet`` = (pairs (P, 2), anchor (N, 3), skin m); ``work`` = (buf (N, 12),
         force (N, 4), off (N, 4), ref (N, 12), dist (1, 3)) scratch arrays;
         ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``kernel.pack``.
+        Wind: each vehicle v is pushed by the world force K_w ⊙ wind[min(v, Nw − 1), k // wind_sub] (N)
+        held over step k — ``wind`` (Nw, S, 3) m/s, Nw = 1 (one shared field) or N (one each), or
+        Nw = 0 for still air; ``Kw`` (3,) N·s/m, with ``consts`` packed on the plant's Kft = K_w
+        (``tsquad_dynamics.wind.with_drag``) so the drag is −K_w ⊙ (v − v_w); ``dist`` then (N, 3).
         Returns the step index reached; x holds the state at that step. Recording slot of
         step k is k // rec_every. status (2,) int64: set to (k, vehicle) and k returned early
         if that vehicle's state at step k (or follower offset computed at step k) is not
@@ -100,105 +104,7 @@ if AVAILABLE:
         buf, force, off, ref, dist = work
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
-        half_skin2 = 0.25 * skin * skin
-        k = k0
-        while k < k_end:
-            if k % spu == 0:
-                if skin < 1e300:
-                    for v in range(1, N):
-                        dx = x[v, 6] - anchor[v, 0]
-                        dy = x[v, 8] - anchor[v, 1]
-                        dz = x[v, 10] - anchor[v, 2]
-                        if dx * dx + dy * dy + dz * dz > half_skin2:
-                            return k
-                offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
-                for v in range(1, N):
-                    acc = 0.0
-                    for c in range(m):
-                        acc += off[v, c]
-                    if not math.isfinite(acc):
-                        status[0] = k
-                        status[1] = v
-                        return k
-            # references: the leader's own, the followers' by eq. 5.3
-            for j in range(12):
-                ref[0, j] = lref[k, j]
-            for v in range(1, N):
-                if ff_mode == 0:
-                    src = x[0]
-                else:
-                    src = lref[k]
-                ref[v, 0] = 0.0
-                ref[v, 1] = 0.0
-                ref[v, 2] = 0.0
-                ref[v, 3] = 0.0
-                ref[v, 4] = src[4]
-                ref[v, 5] = src[5]
-                ref[v, 6] = src[6] + off[v, 0]
-                ref[v, 7] = src[7]
-                ref[v, 8] = src[8] + off[v, 1]
-                ref[v, 9] = src[9]
-                ref[v, 10] = src[10] + off[v, 2]
-                ref[v, 11] = src[11]
-                if m == 4:
-                    ref[v, 4] = src[4] + off[v, 3]
-            if k % rec_every == 0:
-                s = k // rec_every
-                for v in range(N):
-                    rec_pos[s, v, 0] = x[v, 6]
-                    rec_pos[s, v, 1] = x[v, 8]
-                    rec_pos[s, v, 2] = x[v, 10]
-                    rec_vel[s, v, 0] = x[v, 7]
-                    rec_vel[s, v, 1] = x[v, 9]
-                    rec_vel[s, v, 2] = x[v, 11]
-                    rec_yaw[s, v] = x[v, 4]
-                    rec_ref[s, v, 0] = ref[v, 6]
-                    rec_ref[s, v, 1] = ref[v, 8]
-                    rec_ref[s, v, 2] = ref[v, 10]
-            step_fleet(x, ref, dt, dist, False, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
-            k += 1
-            # divergence: the sum of a row is finite iff the row is (short of overflow at
-            # 1e308), so a non-finite state is caught right after the step that made it
-            for v in range(N):
-                acc = 0.0
-                for j in range(12):
-                    x[v, j] = buf[v, j]
-                    acc += buf[v, j]
-                if not math.isfinite(acc):
-                    status[0] = k
-                    status[1] = v
-                    return k
-        return k
-
-    @_jit
-    def run_wind(x, lref, k0, k_end, timing, law, verlet, work, rec, consts, status, wind, wind_sub, Kw):
-        """``run`` with wind: the same loop, each vehicle v pushed by the world force
-        K_w ⊙ wind[min(v, Nw − 1), k // wind_sub] (N) held over step k — ``wind`` (Nw, S, 3) m/s,
-        Nw = 1 (one shared field) or N (one per vehicle), ``Kw`` (3,) N·s/m; ``consts`` must be
-        packed with the plant's Kft = K_w (``tsquad_dynamics.wind.with_drag``), so the drag is
-        −K_w ⊙ (v − v_w). ``run`` itself is untouched (and stays the no-wind path).
-
-        Advance x (N, 12) from step k0 to k_end (or the first neighbour-list expiry).
-
-        lref (K+1, 12): leader reference at every step. The other arguments are tuples:
-        ``timing`` = (dt s, steps per offset update, record every k steps);
-        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode) of the offset law
-        (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference);
-        ``verlet`` = (pairs (P, 2), anchor (N, 3), skin m); ``work`` = (buf (N, 12),
-        force (N, 4), off (N, 4), ref (N, 12), dist (1, 3)) scratch arrays;
-        ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``kernel.pack``.
-        Returns the step index reached; x holds the state at that step. Recording slot of
-        step k is k // rec_every. status (2,) int64: set to (k, vehicle) and k returned early
-        if that vehicle's state at step k (or follower offset computed at step k) is not
-        finite; else untouched.
-        """
-        dt, spu, rec_every = timing
-        m, R, d, katt, krep, tau, max_step, planar, ff_mode = law
-        pairs, anchor, skin = verlet
-        buf, force, off, ref, dist = work
         nw = wind.shape[0]
-        rec_pos, rec_vel, rec_yaw, rec_ref = rec
-        N = x.shape[0]
         half_skin2 = 0.25 * skin * skin
         k = k0
         while k < k_end:
@@ -254,13 +160,14 @@ if AVAILABLE:
                     rec_ref[s, v, 0] = ref[v, 6]
                     rec_ref[s, v, 1] = ref[v, 8]
                     rec_ref[s, v, 2] = ref[v, 10]
-            sw = k // wind_sub
-            for v in range(N):
-                wv = wind[min(v, nw - 1), sw]
-                dist[v, 0] = Kw[0] * wv[0]
-                dist[v, 1] = Kw[1] * wv[1]
-                dist[v, 2] = Kw[2] * wv[2]
-            step_fleet(x, ref, dt, dist, True, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
+            if nw > 0:
+                sw = k // wind_sub
+                for v in range(N):
+                    wv = wind[min(v, nw - 1), sw]
+                    dist[v, 0] = Kw[0] * wv[0]
+                    dist[v, 1] = Kw[1] * wv[1]
+                    dist[v, 2] = Kw[2] * wv[2]
+            step_fleet(x, ref, dt, dist, nw > 0, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
             k += 1
             # divergence: the sum of a row is finite iff the row is (short of overflow at
             # 1e308), so a non-finite state is caught right after the step that made it

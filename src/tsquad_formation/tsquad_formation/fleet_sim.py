@@ -145,7 +145,9 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     off = np.zeros((N, 4))
     ref = np.zeros((N, 12))
     buf = np.zeros((N, 12))
-    dist = np.zeros((1, 3))
+    if wind_v is None:                                # still air: a wind with no vehicles
+        wind_v = (np.zeros((0, 1, 3)), 1, np.zeros(3))
+    dist = np.zeros((N if wind_v[0].shape[0] else 1, 3))
     ff_mode = 0 if sc.feedforward == "state" else 1
     chunk = 1000 if bar is not None else n_steps
     k = 0
@@ -161,16 +163,9 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
         k_end = min(n_steps, k + chunk)
         law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
                float(sc.max_step), bool(sc.planar), ff_mode)
-        if wind_v is None:
-            k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
-                                     (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
-                                     status)
-        else:
-            if dist.shape[0] != N:
-                dist = np.zeros((N, 3))
-            k_new = fleet_kernel.run_wind(x, lref, k, k_end, (float(DT), spu, rec_every), law,
-                                          (pairs, anchor, float(skin)), (buf, force, off, ref, dist),
-                                          (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts, status, *wind_v)
+        k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
+                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
+                                 status, *wind_v)
         if status[0] >= 0:
             _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
         if bar is not None and k_new > k:
