@@ -374,7 +374,7 @@ def _collect(f: Flight) -> None:
         bad = malformed_counts(text)
         if bad:
             malformed[c.spec.fqn] = bad
-    rates = gm.load_rates(f.cfg)
+    rates = gm.load_rates(specs=f.specs)          # what the nodes were given, as the offline twin reads it
     cpu = f.cpu_pct
     extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
