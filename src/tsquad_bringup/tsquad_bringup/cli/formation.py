@@ -36,6 +36,7 @@ def _formation(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    from tsquad_controller.baselines import CONTROLLERS
     """Add the ``formation`` subcommand."""
     p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
                               description="Fly a leader and n followers in formation on the nonlinear plant; "
@@ -50,7 +51,7 @@ def register(subparsers) -> None:
                    "otherwise) or a disturbances params file (default: still air)")
     p.add_argument("--wind-correlation", choices=("shared", "independent"), default=None,
                    help="one turbulence velocity for all vehicles (shared, default) or one field each")
-    p.add_argument("--controller", choices=("pdc", "lqr_hover", "pid"), default="pdc",
+    p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every vehicle (baselines: docs/robustness.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")

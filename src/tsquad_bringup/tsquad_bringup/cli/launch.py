@@ -5,6 +5,7 @@ import argparse
 
 
 def register(subparsers) -> None:
+    from tsquad_controller.baselines import CONTROLLERS
     p = subparsers.add_parser(
         "launch", help="fly a scenario as a node graph (one process per node)",
         description="Start dynamics/controller per vehicle, the leader, one formation node per follower, the "
@@ -25,7 +26,7 @@ def register(subparsers) -> None:
     p.add_argument("--composition", default="none", metavar="{none,vehicle,fleet,split[:K]}",
                    help="processes: one per node (none), one per vehicle, the whole fleet in one, or the "
                    "vehicles spread over K processes (split, default K = CPU cores)")
-    p.add_argument("--controller", choices=("pdc", "lqr_hover", "pid"), default="pdc",
+    p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
