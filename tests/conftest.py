@@ -12,6 +12,8 @@ engineers, CI and a benchmark) never share a domain, and a lone run always gets 
 import os
 from pathlib import Path
 
+import pytest
+
 from tsquad_msgs_py.domain import claim_into_environment
 
 _LOOPBACK = (Path(__file__).resolve().parents[1] / "src" / "tsquad_msgs_py" / "tsquad_msgs_py"
@@ -23,3 +25,18 @@ DOMAIN = claim_into_environment(1, 200)
 
 def pytest_report_header(config):
     return f"ROS_DOMAIN_ID={DOMAIN} (claimed by lock file for this run)"
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "long_flight: a multi-process flight of many seconds (netns hosts, faults); "
+        "TSQUAD_SKIP_LONG_FLIGHTS=1 skips them (.ci/run runs them once, under the default Python)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if os.environ.get("TSQUAD_SKIP_LONG_FLIGHTS", "") not in ("", "0"):
+        skip = pytest.mark.skip(reason="long flight: run once per CI, under the default Python "
+                                "(TSQUAD_SKIP_LONG_FLIGHTS is set)")
+        for item in items:
+            if "long_flight" in item.keywords:
+                item.add_marker(skip)
