@@ -41,6 +41,7 @@ class SimResult:
     ref_pos: np.ndarray    # (S, N, 3) m: row 0 the leader's reference, rows 1.. eq. 5.3's r_i
     wall_s: float          # wall time of the simulation loop, s
     neighbour_rebuilds: int = 0
+    comm: dict | None = None   # the network model's settings and what crossed it (fleet_comm.run)
 
     @property
     def real_time_factor(self) -> float:
@@ -57,7 +58,7 @@ def initial_state(sc: Scenario) -> np.ndarray:
 
 
 def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed_loop=None,
-             backend: str = "auto", wind=None) -> SimResult:
+             backend: str = "auto", wind=None, comm=None) -> SimResult:
     """Fly the scenario with the operating-point set ``ops`` (``original``|``uniform``|path).
 
     ``backend``: ``"numba"`` (compiled loop: ``fleet_kernel``, dynamics by
@@ -72,6 +73,11 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     separations ≪ the Dryden scales, L_u ≈ 37 m at 5 m altitude, vs ≈ 1.5 m spacing),
     ``independent`` one independent realisation per vehicle (seeded by ``wind.seed``); the
     drag is −K_w ⊙ (v − v_w) (``tsquad_dynamics.wind``).
+
+    ``comm``: a ``delay.CommSettings`` (None: the law reads the fleet's state at once, as
+    printed): each follower's formation inputs cross a delayed, lossy network at the graph's
+    message rates (``fleet_comm``, compiled loop only); ``SimResult.comm`` then holds the
+    settings and what crossed it (ages, delivered fraction).
     """
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
@@ -117,8 +123,17 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             bar = None
     t0 = time.perf_counter()
     rebuilds = 0
+    comm_stats = None
     try:
-        if backend == "numba":
+        if comm is not None:
+            from . import fleet_comm
+
+            if backend != "numba":
+                raise ValueError("the network model (comm) runs on the compiled loop only (backend numba)")
+            _, _, lacc = sc.trajectory.evaluate(np.arange(n_steps + 1) * DT)
+            comm_stats = fleet_comm.run(cl, sc, comm, x, lref, np.ascontiguousarray(lacc, dtype=float), n_steps,
+                                        DT, rec_every, m, (rec_pos, rec_vel, rec_yaw, rec_ref), bar, wind_v)
+        elif backend == "numba":
             rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref,
                                   bar, wind_v)
         else:
@@ -130,7 +145,7 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         if bar is not None:
             bar.close()
     t = np.arange(n_rec) * rec_every * DT
-    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds)
+    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds, comm_stats)
 
 
 def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
