@@ -6,3 +6,8 @@
     leader_namespace: /quad0
     namespace_prefix: /quad
     odom_timeout_s: 0.2
+    # delay on the formation inputs (docs/delay.md): none = the law as printed, on the newest
+    # inputs as they arrive; predict = each input moved from its stamp to the tick's time
+    # (leader odometry: velocity + acceleration of its two newest; leader reference: velocity,
+    # acceleration, jerk of its two newest; neighbour pose: secant velocity of its two newest)
+    delay_compensation: none

@@ -34,6 +34,7 @@ if AVAILABLE:
 
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
     extrapolate = _jit(delay.extrapolate)
+    extrapolate_jerk = _jit(delay.extrapolate_jerk)
     secant_velocity = _jit(delay.secant_velocity)
     clip_horizon = _jit(delay.clip_horizon)
     record = fleet_kernel.record
@@ -69,8 +70,14 @@ if AVAILABLE:
             out[j] = odom_hist[msg, j]
         if predict:
             h = clip_horizon(age * dt, max_h)
+            prev = last[i, 0, 1]
             for c in range(3):
-                out[6 + 2 * c] = extrapolate(odom_hist[msg, 6 + 2 * c], odom_hist[msg, 7 + 2 * c], 0.0, h)
+                a = 0.0
+                if prev >= 0:
+                    a = secant_velocity(odom_hist[msg, 7 + 2 * c], odom_hist[prev, 7 + 2 * c], msg * p_odom * dt,
+                                        prev * p_odom * dt)
+                out[6 + 2 * c] = extrapolate(odom_hist[msg, 6 + 2 * c], odom_hist[msg, 7 + 2 * c], a, h)
+                out[7 + 2 * c] = odom_hist[msg, 7 + 2 * c] + a * h
         return True
 
     @_jit
@@ -89,17 +96,21 @@ if AVAILABLE:
             out[j] = lref[ks, j]
         if predict:
             h = clip_horizon(age * dt, max_h)
+            prev = last[i, N, 1]
             for c in range(3):
                 a = lacc[ks, c]
-                out[6 + 2 * c] = extrapolate(lref[ks, 6 + 2 * c], lref[ks, 7 + 2 * c], a, h)
-                out[7 + 2 * c] = lref[ks, 7 + 2 * c] + a * h
+                jerk = 0.0
+                if prev >= 0:
+                    jerk = secant_velocity(a, lacc[prev * p_ref, c], ks * dt, prev * p_ref * dt)
+                out[6 + 2 * c] = extrapolate_jerk(lref[ks, 6 + 2 * c], lref[ks, 7 + 2 * c], a, jerk, h)
+                out[7 + 2 * c] = extrapolate(lref[ks, 7 + 2 * c], a, jerk, h)
             out[4] = lref[ks, 4] + lref[ks, 5] * h
         return True
 
     @_jit
     def neighbour_view(i, j, k, dt, p_pose, m, predict, timeout_steps, max_h, last, pose_hist, out):
         """Receiver i's view of follower j at step k into out (m,): the newest pose delivered, with
-        predict its position moved by the secant velocity of the two newest (eq. D3, D1)."""
+        predict its position moved by the secant velocity of its two newest poses (eq. D3, D1)."""
         msg = last[i, j, 0]
         if msg < 0:
             return False
@@ -108,9 +119,11 @@ if AVAILABLE:
             return False
         for c in range(m):
             out[c] = pose_hist[msg, j, c]
+        if not predict:
+            return True
+        h = clip_horizon(age * dt, max_h)
         prev = last[i, j, 1]
-        if predict and prev >= 0:
-            h = clip_horizon(age * dt, max_h)
+        if prev >= 0:
             s1 = msg * p_pose * dt
             s0 = prev * p_pose * dt
             for c in range(3):

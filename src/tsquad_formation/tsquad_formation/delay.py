@@ -9,10 +9,12 @@ scalar functions below with numba) and the delay sweep share:
 
 * the compensation ``predict``: every input extrapolated from its stamp s to the time t
   of the law's update, horizon h = t − s (s), clipped to [0, ``max_horizon``]:
-  the leader's odometry with its world velocity (eq. D1: p̂ = p + v h), the leader's
-  reference with its velocity and acceleration (eq. D2: p̂ = p + v h + ½ a h², v̂ = v + a h,
-  ψ̂ = ψ + ψ̇ h), a neighbour's pose — which carries no velocity — with the secant velocity
-  of its two latest stamped poses (eq. D3: v̂ = (p₁ − p₀)/(s₁ − s₀));
+  the leader's odometry with its world velocity and the acceleration of its two newest
+  velocities (eq. D1: p̂ = p + v h + ½ a h²), the leader's reference with its velocity, its
+  acceleration and the jerk of its two newest accelerations (eq. D2': p̂ = p + v h + ½ a h²
+  + ⅙ j h³, v̂ = v + a h + ½ j h², ψ̂ = ψ + ψ̇ h), a neighbour's pose — which carries no
+  velocity — with the secant velocity of its two newest stamped poses (eq. D3:
+  v̂ = (p₁ − p₀)/(s₁ − s₀));
 * the link model: each message of each link independently delayed by
   U[delay − jitter, delay + jitter] (clipped at 0) and lost with probability ``loss``;
 * per-input age statistics (receive time − stamp) and the delivered fraction, and the one
@@ -42,6 +44,11 @@ def extrapolate(p, v, a, h):
     return p + v * h + 0.5 * a * h * h
 
 
+def extrapolate_jerk(p, v, a, j, h):
+    """Eq. D2': p + v h + ½ a h² + ⅙ j h³ — eq. D2 with the jerk j (m/s³) as well."""
+    return p + v * h + 0.5 * a * h * h + j * h * h * h / 6.0
+
+
 def secant_velocity(p1, p0, s1, s0):
     """Eq. D3: (p1 − p0) / (s1 − s0), the velocity of a pose from its two latest samples
     (positions m, stamps s, s1 the newer); 0 when the stamps do not increase."""
@@ -64,31 +71,72 @@ POS3 = (6, 8, 10)     # x, y, z in the 12-state (tsquad_dynamics.model)
 VEL3 = (7, 9, 11)     # world velocities
 
 
-def predict_state(state: np.ndarray, h: float) -> np.ndarray:
-    """Eq. D1: a copy of the 12-state (odometry: position and world velocity) with the position
-    advanced by velocity × h (s); attitude and velocities kept."""
+def predict_state(state: np.ndarray, h: float, acc=None) -> np.ndarray:
+    """Eq. D1: a copy of the 12-state (odometry: position and world velocity) moved by h (s):
+    position by v h + ½ a h², velocity by a h (``acc`` (3,) m/s², None: 0); attitude kept."""
     out = np.array(state, dtype=float, copy=True)
-    out[list(POS3)] = extrapolate(out[list(POS3)], out[list(VEL3)], 0.0, h)
-    return out
-
-
-def predict_reference(ref: np.ndarray, acc, h: float) -> np.ndarray:
-    """Eq. D2: a copy of the 12-state reference advanced by h (s): position by v h + ½ a h²,
-    velocity by a h, yaw by its rate × h. ``acc`` (3,) m/s² or None (taken as 0)."""
-    out = np.array(ref, dtype=float, copy=True)
     a = np.zeros(3) if acc is None else np.asarray(acc, dtype=float).reshape(3)
     v = out[list(VEL3)]
     out[list(POS3)] = extrapolate(out[list(POS3)], v, a, h)
     out[list(VEL3)] = v + a * h
+    return out
+
+
+def predict_reference(ref: np.ndarray, acc, h: float, jerk=None) -> np.ndarray:
+    """Eq. D2': a copy of the 12-state reference moved by h (s): position by v h + ½ a h² + ⅙ j h³,
+    velocity by a h + ½ j h², yaw by its rate × h. ``acc`` / ``jerk`` (3,) or None (0)."""
+    out = np.array(ref, dtype=float, copy=True)
+    a = np.zeros(3) if acc is None else np.asarray(acc, dtype=float).reshape(3)
+    j = np.zeros(3) if jerk is None else np.asarray(jerk, dtype=float).reshape(3)
+    v = out[list(VEL3)]
+    out[list(POS3)] = extrapolate_jerk(out[list(POS3)], v, a, j, h)
+    out[list(VEL3)] = extrapolate(v, a, j, h)
     out[4] = out[4] + out[5] * h
     return out
+
+
+def _usable(items, t_ns):
+    return [it for it in items if it[0] < t_ns]
+
+
+def predict_leader(items, t_ns: int, max_horizon: float) -> np.ndarray | None:
+    """Eq. D1 on the leader's odometry: the newest state of ``items`` (stamp-ordered
+    [(stamp ns, 12-state)], only stamps < t_ns) moved to t_ns, its acceleration the secant of the
+    two newest velocities (eq. D3 on velocities; odometry carries none). None without a sample."""
+    usable = _usable(items, t_ns)
+    if not usable:
+        return None
+    s1, x1 = usable[-1]
+    acc = None
+    if len(usable) >= 2:
+        s0, x0 = usable[-2]
+        acc = secant_velocity(np.asarray(x1, dtype=float)[list(VEL3)], np.asarray(x0, dtype=float)[list(VEL3)],
+                              s1 * 1e-9, s0 * 1e-9)
+    return predict_state(x1, clip_horizon((t_ns - s1) * 1e-9, max_horizon), acc)
+
+
+def predict_leader_reference(items, acc_items, t_ns: int, max_horizon: float) -> np.ndarray | None:
+    """Eq. D2' on the leader's reference: the newest of ``items`` ([(stamp ns, 12-state)], stamps
+    < t_ns) moved to t_ns with its acceleration (``acc_items``: [(stamp ns, (3,))], the messages'
+    ``accelerations[0]``, same stamps) and the jerk from the two newest accelerations."""
+    usable = _usable(items, t_ns)
+    if not usable:
+        return None
+    s1, r1 = usable[-1]
+    accs = dict((s, a) for s, a in acc_items)
+    a1 = accs.get(s1)
+    jerk = None
+    if a1 is not None and len(usable) >= 2 and usable[-2][0] in accs:
+        s0 = usable[-2][0]
+        jerk = secant_velocity(np.asarray(a1, dtype=float), np.asarray(accs[s0], dtype=float), s1 * 1e-9, s0 * 1e-9)
+    return predict_reference(r1, a1, clip_horizon((t_ns - s1) * 1e-9, max_horizon), jerk)
 
 
 def predict_pose(items, t_ns: int, max_horizon: float) -> np.ndarray | None:
     """Eq. D3 + D1: the newest pose of ``items`` (stamp-ordered [(stamp ns, 12-state)], as
     ``StampedHistory.items``; only stamps < t_ns count) with its position moved to t_ns by the
     secant velocity of the two newest; with one sample, held. None without a sample."""
-    usable = [it for it in items if it[0] < t_ns]
+    usable = _usable(items, t_ns)
     if not usable:
         return None
     s1, x1 = usable[-1]
@@ -99,19 +147,6 @@ def predict_pose(items, t_ns: int, max_horizon: float) -> np.ndarray | None:
         v = secant_velocity(p1, p0, s1 * 1e-9, s0 * 1e-9)
         out[list(POS3)] = extrapolate(p1, v, 0.0, clip_horizon((t_ns - s1) * 1e-9, max_horizon))
     return out
-
-
-def predicted_inputs(leader, leader_ref, leader_acc, neighbour_items, t_ns: int, max_horizon: float):
-    """What ``formation_node`` feeds ``logic.follower_reference`` with ``predict``: each input moved
-    from its stamp to t_ns. ``leader`` / ``leader_ref``: (stamp ns, 12-state) or None;
-    ``leader_acc``: (3,) or None; ``neighbour_items``: per neighbour its stamp-ordered history
-    items. Returns (leader (12,) | None, leader_ref (12,) | None, [neighbour (12,)])."""
-    def h(stamp):
-        return clip_horizon((t_ns - stamp) * 1e-9, max_horizon)
-    lead = None if leader is None else predict_state(leader[1], h(leader[0]))
-    lref = None if leader_ref is None else predict_reference(leader_ref[1], leader_acc, h(leader_ref[0]))
-    nbs = [p for p in (predict_pose(items, t_ns, max_horizon) for items in neighbour_items) if p is not None]
-    return lead, lref, nbs
 
 
 # --- the link model -----------------------------------------------------------------------------
@@ -167,24 +202,31 @@ def graph_comm_settings(delay_s: float = 0.0, jitter_s: float = 0.0, loss: float
                         compensation: str = "none", seed: int = 0, timeout_s: float | None = None,
                         cfg=None) -> CommSettings:
     """``CommSettings`` at the graph's rates, read from the params files the nodes read
-    (config/nodes/{dynamics,leader,formation}.yaml): odometry ``odom_rate_hz``, poses
-    ``pose_rate_hz``, leader reference and law ``rate_hz``, timeout ``odom_timeout_s``
-    (``timeout_s`` overrides it)."""
+    (config/nodes/{dynamics,leader,formation}.yaml, config/fleet.yaml): odometry ``odom_rate_hz``,
+    poses ``pose_rate_hz``, leader reference and law ``rate_hz``; the timeout is the tighter of
+    formation_node's ``odom_timeout_s`` (age at the law's tick) and the input gate's
+    ``max_stamp_age_s`` (age at receipt, which is never larger). ``timeout_s`` overrides both
+    (on the graph: ``-p odom_timeout_s:=T -p max_stamp_age_s:=T`` for the formation nodes)."""
     from pathlib import Path
 
     from tsquad_msgs_py.params_file import config_dir, node_parameters
 
     base = Path(cfg) if cfg else config_dir()
 
-    def params(name, ns):
-        p = base / "nodes" / f"{name}.yaml"
+    def params(name, ns, file=None):
+        p = base / (file or f"nodes/{name}.yaml")
         return node_parameters([p], f"{ns}/{name}") if p.is_file() else {}
     d, lead, form = params("dynamics", "/quad1"), params("leader", "/quad0"), params("formation", "/quad1")
+    if timeout_s is None:
+        timeout_s = float(form.get("odom_timeout_s", 0.2))
+        gate = float(params("formation", "/quad1", "fleet.yaml").get("max_stamp_age_s", 0.5))
+        if gate > 0:
+            timeout_s = min(timeout_s, gate)
     return CommSettings(delay_s=float(delay_s), jitter_s=float(jitter_s), loss=float(loss),
                         compensation=compensation, seed=int(seed),
                         odom_hz=float(d.get("odom_rate_hz", 100.0)), pose_hz=float(d.get("pose_rate_hz", 50.0)),
                         reference_hz=float(lead.get("rate_hz", 50.0)), formation_hz=float(form.get("rate_hz", 50.0)),
-                        timeout_s=float(form.get("odom_timeout_s", 0.2) if timeout_s is None else timeout_s))
+                        timeout_s=float(timeout_s))
 
 
 def link_delays(shape, delay_s: float, jitter_s: float, loss: float, rng: np.random.Generator):

@@ -21,6 +21,16 @@ before each formation tick) of this follower and of every neighbour (parameter
 ``neighbours``; default every other follower of the scenario). The law reads only the
 followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
 messages of the 100 Hz odometry (``position_topic: odom`` restores the old inputs).
+
+Delay (docs/delay.md): ``delay_compensation: none`` feeds the law the newest inputs as they
+are (the law as printed); ``predict`` first moves each from its stamp to the tick's time
+(``delay.predict_leader`` / ``predict_leader_reference`` / ``predict_pose``: the leader's
+odometry with its velocity, the reference with its acceleration, a neighbour's pose with the
+secant velocity of its two newest poses — the pose carries no velocity, and at 50 Hz the
+secant costs no message, where the 100 Hz odometry of every neighbour would double the input
+rate). The age (receive time − stamp) of every neighbour pose as received is kept, and printed
+at shutdown in one line, ``delay.format_age_line`` (``pose age diagnostics: <topic>: received
+N p50_ms … p99_ms … delivered …; …``), which ``delay.parse_age_line`` reads back.
 """
 from __future__ import annotations
 
@@ -36,6 +46,7 @@ from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, r
 
 from tsquad_controller.logic import StampedHistory
 
+from . import delay
 from .logic import SHAPE_PARAMETERS, follower_number, follower_reference, reshaped
 from .scenario import declare_scenario
 
@@ -73,18 +84,24 @@ class FormationNode(rt.Node):
                 f"got {self.index}", self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
         require(pos_topic in ("pose", "odom"), "position_topic", f"must be pose or odom, got {pos_topic!r}", self)
+        self.compensation = declare(self, "delay_compensation", "none", "none: the law on the newest inputs as "
+                                    "they are; predict: each moved from its stamp to now (docs/delay.md)")
+        require(self.compensation in delay.COMPENSATIONS, "delay_compensation",
+                f"must be one of {delay.COMPENSATIONS}, got {self.compensation!r}", self)
         if nbs == [""] or not nbs:
             nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.world_frame, max_age)
         self.leader = StampedHistory(INPUT_HISTORY)
         self.leader_ref = StampedHistory(INPUT_HISTORY)
+        self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
         self.own = StampedHistory(INPUT_HISTORY)
         self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
         self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)
         self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos)
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
+        self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
         if pos_topic == "pose":
             self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)
             for ns, box in self.nb.items():
@@ -151,10 +168,14 @@ class FormationNode(rt.Node):
     def _odom(self, msg, box: StampedHistory) -> None:
         x = finite_or_none(convert.odometry_to_state, msg)
         topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
+        if box is not self.own and box is not self.leader:    # a neighbour (position_topic: odom)
+            self.ages.setdefault("/" + topic.lstrip("/"), delay.AgeStats()).record(stamp_ns(msg.header), self._now())
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
 
     def _pose(self, msg, box: StampedHistory, topic: str) -> None:
+        if box is not self.own:
+            self.ages.setdefault(topic, delay.AgeStats()).record(stamp_ns(msg.header), self._now())
         x = finite_or_none(pose_to_state, msg)
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
@@ -163,6 +184,9 @@ class FormationNode(rt.Node):
         r = finite_or_none(convert.trajectory_to_reference, msg)
         if self.gate.check("leader reference", msg.header, r, self._now()) is None:
             self.leader_ref.put(stamp_ns(msg.header), r)
+            acc = msg.points[0].accelerations[0].linear if msg.points[0].accelerations else None
+            if acc is not None and all(math.isfinite(v) for v in (acc.x, acc.y, acc.z)):
+                self.leader_acc.put(stamp_ns(msg.header), np.array([acc.x, acc.y, acc.z]))
 
     def _fresh(self, box: StampedHistory, t: int):
         got = box.before(t)
@@ -184,19 +208,38 @@ class FormationNode(rt.Node):
         if self.waiting is not None and self.published:
             self.get_logger().info("inputs are back: publishing references again")
         self.waiting = None
+        predict = self.compensation == "predict"
+        horizon = self.timeout_ns * 1e-9
+        if predict:
+            leader = delay.predict_leader(self.leader.items, t, horizon)
         neighbours, nbi = [], []
         for j, b in enumerate(self.nb.values()):
             v = self._fresh(b, t)
             if v is not None:
+                if predict:
+                    v = delay.predict_pose(b.items, t, horizon)
                 neighbours.append(v)
                 if self.nb_indices is not None:
                     nbi.append(self.nb_indices[j])
         lref = self._fresh(self.leader_ref, t)
+        if predict and lref is not None:
+            lref = delay.predict_leader_reference(self.leader_ref.items, self.leader_acc.items, t, horizon)
         ref = follower_reference(self.sc, own, leader, neighbours, lref,
                                  index=self.index if self.nb_indices is not None else None,
                                  neighbour_indices=nbi if self.nb_indices is not None else None)
         self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
         self.published += 1
+
+
+    def age_line(self) -> str:
+        """The shutdown diagnostic of the neighbour poses' ages (``delay.format_age_line``)."""
+        return delay.format_age_line(self.ages)
+
+    def destroy_node(self):
+        if self.ages and not getattr(self, "_ages_logged", False):
+            self._ages_logged = True
+            self.get_logger().info(self.age_line())
+        return super().destroy_node()
 
 
 def main(args=None) -> int:
