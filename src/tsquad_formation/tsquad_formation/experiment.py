@@ -46,7 +46,7 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
-                  plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc") -> dict:
+                  plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -57,7 +57,9 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     / ``radius`` override the file's n / R (random starts when n changes). ``wind``: a
     ``tsquad_dynamics.wind.WindConfig`` (``fleet_sim.simulate``); ``controller``: ``pdc``,
     ``lqr_hover`` or ``pid`` for every vehicle. None flies in still air and
-    the metrics are as without it.
+    the metrics are as without it. ``comm``: a ``delay.CommSettings`` (the formation inputs over a
+    delayed, lossy network, ``fleet_sim.simulate``); metrics.json then has ``comm``: the settings,
+    the modelled neighbour-pose ages {p50, p99} ms and the delivered fraction.
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = with_overrides(sc, followers=followers, radius=radius)
@@ -67,7 +69,7 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     if controller != "pdc":              # a baseline (docs/robustness.md): flown on the numpy path
         from tsquad_controller.closed_loop import make_closed_loop
         cl = make_closed_loop(ops, kind=controller)
-    result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl)
+    result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path, **formation_metrics(result)}
     if controller != "pdc":
         metrics["controller"] = controller
@@ -76,6 +78,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
                            "airspeed_m_s": wind.airspeed, "correlation": wind.correlation, "seed": wind.seed,
                            "drag_model": wind.drag_model, "drag_N_s_m": list(wind.drag_N_s_m),
                            "gusts": len(wind.gusts)}
+    if result.comm is not None:
+        metrics["comm"] = result.comm
     metrics["sensing_range_m"] = sc.sensing_range
     metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
     if plots:

@@ -19,9 +19,10 @@ def _formation(args: argparse.Namespace) -> int:
             from dataclasses import replace
             wind = replace(wind, correlation=args.wind_correlation)
     try:
+        comm = _comm(args)
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           progress=not args.no_progress, plots=not args.no_plots, wind=wind,
-                          controller=args.controller)
+                          controller=args.controller, comm=comm)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -33,6 +34,18 @@ def _formation(args: argparse.Namespace) -> int:
         print(f"tsquad formation: {m['metrics_window_note']}", file=sys.stderr)
     print(f"wrote {args.out}/metrics.json, trajectories.csv and plots", file=sys.stderr)
     return 0
+
+
+def _comm(args):
+    """The network model of ``--comm-*`` (None when every impairment is 0 and no compensation is
+    asked: the law reads the fleet's state at once, exactly as before)."""
+    from tsquad_formation.delay import graph_comm_settings
+
+    asked = (args.comm_delay, args.comm_jitter, args.comm_loss)
+    if not any(asked) and args.delay_compensation is None and args.input_timeout is None:
+        return None
+    return graph_comm_settings(args.comm_delay, args.comm_jitter, args.comm_loss,
+                               args.delay_compensation or "none", args.comm_seed, timeout_s=args.input_timeout)
 
 
 def register(subparsers) -> None:
@@ -53,6 +66,18 @@ def register(subparsers) -> None:
                    help="one turbulence velocity for all vehicles (shared, default) or one field each")
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every vehicle (baselines: docs/robustness.md)")
+    g = p.add_argument_group("network (docs/delay.md): the formation inputs - leader odometry and reference, "
+                             "neighbour poses - per follower and message, at the graph's rates")
+    g.add_argument("--comm-delay", type=float, default=0.0, metavar="S", help="one-way delay, s (default 0)")
+    g.add_argument("--comm-jitter", type=float, default=0.0, metavar="S",
+                   help="delay spread: uniform in delay ± jitter, s (default 0)")
+    g.add_argument("--comm-loss", type=float, default=0.0, metavar="P", help="loss probability per message")
+    g.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
+                   help="none: the law as printed on the newest inputs; predict: each input moved to now")
+    g.add_argument("--comm-seed", type=int, default=0, help="seed of the delays and losses")
+    g.add_argument("--input-timeout", type=float, default=None, metavar="S",
+                   help="inputs older than this are not used, s (default: formation_node's odom_timeout_s, "
+                   "0.2 s; set it above delay + jitter)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.set_defaults(func=_formation)
