@@ -48,6 +48,7 @@ def plot_delay_margin(rows, path, graph_points=None) -> Path:
         a.set_xlabel("one-way delay [ms] (jitter ±20 ms, 10 % loss per message and link)")
         a.grid(True, which="both", alpha=0.4)
     ax[0].legend(fontsize=7, ncol=2)
+    ax[1].legend(fontsize=7, ncol=2)
     ax[0].set_title("offline (lines: dashed as printed, solid predict); graph: markers")
     fig.tight_layout()
     path = Path(path)
