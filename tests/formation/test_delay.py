@@ -210,3 +210,30 @@ def test_margin_is_the_last_delay_of_the_passing_run_from_zero():
     assert m["per_case"]["xy"] == {"none": None, "predict": 100}
     assert m["delay_margin_ms"] == {"none": None, "predict": 100}
     assert m["at_sweep_end"] == []
+
+
+@needs_numba
+def test_overtaking_messages_leave_the_two_newest_stamps_as_a_stamped_history_would():
+    """Jitter larger than the period lets messages overtake: the receiver's view is the two newest
+    *stamps* delivered so far, whatever order they came in (StampedHistory sorts by stamp)."""
+    from tsquad_controller.logic import StampedHistory
+    from tsquad_formation.comm_kernel import deliver
+    arrive = {0: 30, 1: 12, 2: 25, 3: 14, 4: 40}          # message index (stamp order) -> arrival step
+    order = sorted(arrive, key=arrive.get)
+    arr_step = np.full((2, 3, 5), np.iinfo(np.int64).max, dtype=np.int64)
+    arr_msg = np.zeros((2, 3, 5), dtype=np.int64)
+    arr_step[1, 1, :] = [arrive[m] for m in order]
+    arr_msg[1, 1, :] = order
+    count = np.zeros((2, 3), dtype=np.int64)
+    count[1, 1] = 5
+    ptr = np.zeros((2, 3), dtype=np.int64)
+    last = np.full((2, 3, 2), -1, dtype=np.int64)
+    hist = StampedHistory(3)
+    for k in range(45):
+        deliver(1, 1, k, arr_step, arr_msg, count, ptr, last)
+        for m in order:
+            if arrive[m] == k:
+                hist.put(m, np.zeros(1))
+        stamps = [s for s, _ in hist.items]
+        want = (stamps[-1] if stamps else -1, stamps[-2] if len(stamps) > 1 else -1)
+        assert tuple(last[1, 1]) == want, k

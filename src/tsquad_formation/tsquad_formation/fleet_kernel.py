@@ -24,6 +24,12 @@ if AVAILABLE:
 
     step_fleet = kernel.step_fleet
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
+    # the per-step helpers of comm_kernel.run_comm (the same steps as ``run``), inlined at numba IR
+    # level: as plain calls they cost the thesis cases ~35 % of their real-time factor. ``run``
+    # keeps them written out: calling even the inlined helpers measured 4–9 % slower there (CPU
+    # time, xy case, best of 7, alternated with the written-out loop), and the undelayed loop is
+    # the one every experiment flies.
+    _inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
     @_jit
     def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off):
@@ -78,7 +84,7 @@ if AVAILABLE:
             for c in range(m):
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
-    @_jit
+    @_inline
     def offsets_finite(off, m, k, status):
         """False (status = (k, follower)) if a follower's offset computed at step k is not finite."""
         for v in range(1, off.shape[0]):
@@ -91,7 +97,7 @@ if AVAILABLE:
                 return False
         return True
 
-    @_jit
+    @_inline
     def follower_row(ref, v, src, off, m):
         """Eq. 5.3: follower v's reference row from the leader's state or reference src (12,) and
         its offset off[v] (position, and ψ when m = 4); roll and pitch 0."""
@@ -110,7 +116,7 @@ if AVAILABLE:
         if m == 4:
             ref[v, 4] = src[4] + off[v, 3]
 
-    @_jit
+    @_inline
     def record(s, x, ref, rec_pos, rec_vel, rec_yaw, rec_ref):
         """Recording slot s: every vehicle's position, velocity, yaw and position reference."""
         for v in range(x.shape[0]):
@@ -125,7 +131,7 @@ if AVAILABLE:
             rec_ref[s, v, 1] = ref[v, 8]
             rec_ref[s, v, 2] = ref[v, 10]
 
-    @_jit
+    @_inline
     def advance(x, ref, k, dt, buf, dist, wind, wind_sub, Kw, consts, status):
         """Step k -> k + 1 of the whole fleet (wind force held over the step, see ``run``); False
         (status = (k + 1, vehicle)) if a vehicle's new state is not finite."""
@@ -178,6 +184,7 @@ if AVAILABLE:
         buf, force, off, ref, dist = work
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
+        nw = wind.shape[0]
         half_skin2 = 0.25 * skin * skin
         k = k0
         while k < k_end:
@@ -190,8 +197,14 @@ if AVAILABLE:
                         if dx * dx + dy * dy + dz * dz > half_skin2:
                             return k
                 offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
-                if not offsets_finite(off, m, k, status):
-                    return k
+                for v in range(1, N):
+                    acc = 0.0
+                    for c in range(m):
+                        acc += off[v, c]
+                    if not math.isfinite(acc):
+                        status[0] = k
+                        status[1] = v
+                        return k
             # references: the leader's own, the followers' by eq. 5.3
             for j in range(12):
                 ref[0, j] = lref[k, j]
@@ -200,10 +213,51 @@ if AVAILABLE:
                     src = x[0]
                 else:
                     src = lref[k]
-                follower_row(ref, v, src, off, m)
+                ref[v, 0] = 0.0
+                ref[v, 1] = 0.0
+                ref[v, 2] = 0.0
+                ref[v, 3] = 0.0
+                ref[v, 4] = src[4]
+                ref[v, 5] = src[5]
+                ref[v, 6] = src[6] + off[v, 0]
+                ref[v, 7] = src[7]
+                ref[v, 8] = src[8] + off[v, 1]
+                ref[v, 9] = src[9]
+                ref[v, 10] = src[10] + off[v, 2]
+                ref[v, 11] = src[11]
+                if m == 4:
+                    ref[v, 4] = src[4] + off[v, 3]
             if k % rec_every == 0:
-                record(k // rec_every, x, ref, rec_pos, rec_vel, rec_yaw, rec_ref)
-            if not advance(x, ref, k, dt, buf, dist, wind, wind_sub, Kw, consts, status):
-                return k + 1
+                s = k // rec_every
+                for v in range(N):
+                    rec_pos[s, v, 0] = x[v, 6]
+                    rec_pos[s, v, 1] = x[v, 8]
+                    rec_pos[s, v, 2] = x[v, 10]
+                    rec_vel[s, v, 0] = x[v, 7]
+                    rec_vel[s, v, 1] = x[v, 9]
+                    rec_vel[s, v, 2] = x[v, 11]
+                    rec_yaw[s, v] = x[v, 4]
+                    rec_ref[s, v, 0] = ref[v, 6]
+                    rec_ref[s, v, 1] = ref[v, 8]
+                    rec_ref[s, v, 2] = ref[v, 10]
+            if nw > 0:
+                sw = k // wind_sub
+                for v in range(N):
+                    wv = wind[min(v, nw - 1), sw]
+                    dist[v, 0] = Kw[0] * wv[0]
+                    dist[v, 1] = Kw[1] * wv[1]
+                    dist[v, 2] = Kw[2] * wv[2]
+            step_fleet(x, ref, dt, dist, nw > 0, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
             k += 1
+            # divergence: the sum of a row is finite iff the row is (short of overflow at
+            # 1e308), so a non-finite state is caught right after the step that made it
+            for v in range(N):
+                acc = 0.0
+                for j in range(12):
+                    x[v, j] = buf[v, j]
+                    acc += buf[v, j]
+                if not math.isfinite(acc):
+                    status[0] = k
+                    status[1] = v
+                    return k
         return k

@@ -25,10 +25,11 @@ messages of the 100 Hz odometry (``position_topic: odom`` restores the old input
 Delay (docs/delay.md): ``delay_compensation: none`` feeds the law the newest inputs as they
 are (the law as printed); ``predict`` first moves each from its stamp to the tick's time
 (``delay.predict_leader`` / ``predict_leader_reference`` / ``predict_pose``: the leader's
-odometry with its velocity, the reference with its acceleration, a neighbour's pose with the
-secant velocity of its two newest poses — the pose carries no velocity, and at 50 Hz the
-secant costs no message, where the 100 Hz odometry of every neighbour would double the input
-rate). The age (receive time − stamp) of every neighbour pose as received is kept, and printed
+odometry with its velocity and the acceleration of its two newest, the reference with its
+acceleration and the jerk of its two newest, a neighbour's pose with the secant velocity of
+its two newest poses — the pose carries no velocity, and the secant costs no message, where
+every neighbour's 100 Hz odometry would double the neighbour message rate and multiply its
+bytes about ninefold: an Odometry carries two 36-element covariances). The age (receive time − stamp) of every neighbour pose as received is kept, and printed
 at shutdown in one line, ``delay.format_age_line`` (``pose age diagnostics: <topic>: received
 N p50_ms … p99_ms … delivered …; …``), which ``delay.parse_age_line`` reads back.
 """
@@ -229,7 +230,6 @@ class FormationNode(rt.Node):
                                  neighbour_indices=nbi if self.nb_indices is not None else None)
         self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
         self.published += 1
-
 
     def age_line(self) -> str:
         """The shutdown diagnostic of the neighbour poses' ages (``delay.format_age_line``)."""
