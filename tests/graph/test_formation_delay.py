@@ -85,3 +85,17 @@ def test_a_bad_delay_compensation_stops_the_node_naming_it(rt_args):
     with pytest.raises((ConfigError, ValueError)) as ei:
         FormationNode()
     assert "delay_compensation" in str(ei.value)
+
+
+def test_launch_options_reach_the_formation_nodes():
+    """tsquad launch --delay-compensation predict --input-timeout 1.0: both timeouts of every
+    formation node (age at the tick and at the gate) follow, the controllers are untouched."""
+    import argparse
+
+    from tsquad_bringup.cli import launch
+    ap = argparse.ArgumentParser()
+    launch.register(ap.add_subparsers())
+    args = ap.parse_args(["launch", "--delay-compensation", "predict", "--input-timeout", "1.0"])
+    assert launch._node_params(args) == {"formation": {"delay_compensation": "predict", "odom_timeout_s": 1.0,
+                                                       "max_stamp_age_s": 1.0}}
+    assert launch._node_params(ap.parse_args(["launch"])) == {}

@@ -28,6 +28,10 @@ def register(subparsers) -> None:
                    "vehicles spread over K processes (split, default K = CPU cores)")
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every controller_node (baselines: docs/robustness.md)")
+    p.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
+                   help="formation_node delay_compensation (default: config/nodes/formation.yaml, none)")
+    p.add_argument("--input-timeout", type=float, default=None, metavar="S",
+                   help="formation nodes' odom_timeout_s and max_stamp_age_s, s: above the link's delay + jitter")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
@@ -38,4 +42,20 @@ def _run(args) -> int:
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,
                       composition=args.composition,
-                      node_params={"controller": {"control_law": args.controller}} if args.controller != "pdc" else None)
+                      node_params=_node_params(args) or None)
+
+
+def _node_params(args) -> dict:
+    """Per-node parameter overrides from the options: the control law, and the formation nodes'
+    delay compensation and input timeouts (docs/delay.md)."""
+    out: dict = {}
+    if args.controller != "pdc":
+        out["controller"] = {"control_law": args.controller}
+    form = {}
+    if args.delay_compensation is not None:
+        form["delay_compensation"] = args.delay_compensation
+    if args.input_timeout is not None:
+        form["odom_timeout_s"] = form["max_stamp_age_s"] = float(args.input_timeout)
+    if form:
+        out["formation"] = form
+    return out
