@@ -237,3 +237,54 @@ def test_overtaking_messages_leave_the_two_newest_stamps_as_a_stamped_history_wo
         stamps = [s for s, _ in hist.items]
         want = (stamps[-1] if stamps else -1, stamps[-2] if len(stamps) > 1 else -1)
         assert tuple(last[1, 1]) == want, k
+
+
+@needs_numba
+@pytest.mark.parametrize("mode", delay.COMPENSATIONS)
+def test_the_compiled_loop_and_the_nodes_functions_give_the_same_reference(cl, mode):
+    """At a formation tick while the leader moves, with 150 ± 20 ms delay and 10 % loss: follower
+    v's reference in the compiled loop equals ``logic.follower_reference`` (what formation_node
+    publishes) fed, through ``delay.predict_*`` or as received, the same newest two samples per
+    link the loop's receiver holds."""
+    from tsquad_formation import fleet_comm
+    from tsquad_formation.fleet_sim import DT, initial_state
+    from tsquad_formation.logic import follower_reference
+    from tsquad_formation.scenario import leader_reference, load_scenario
+    sc = dataclasses.replace(load_scenario("xy"), duration=7.0)
+    n_steps = int(round(sc.duration / DT))
+    comm = delay.graph_comm_settings(0.15, 0.02, 0.1, mode, seed=2, timeout_s=1.0)
+    lref = np.ascontiguousarray(leader_reference(sc, np.arange(n_steps + 1) * DT))
+    lacc = np.ascontiguousarray(sc.trajectory.evaluate(np.arange(n_steps + 1) * DT)[2])
+    x = initial_state(sc)
+    recs = (np.zeros((n_steps, sc.n_vehicles, 3)), np.zeros((n_steps, sc.n_vehicles, 3)),
+            np.zeros((n_steps, sc.n_vehicles)), np.zeros((n_steps, sc.n_vehicles, 3)))
+    a = fleet_comm.kernel_args(cl, sc, comm, x, lref, lacc, n_steps, DT, 1, 3, recs)
+    k = 6000                                                 # t = 6 s: 1 s into the leader's first move
+    assert k % a["spu"] == 0
+    assert fleet_comm.step_range(a, 0, k + 1) == k + 1
+    periods, last = a["links"][0], a["links"][5]
+    odom_hist, pose_hist = a["hist"]
+    N, t_ns = sc.n_vehicles, k * MS
+    horizon = comm.timeout_s
+
+    def items(i, j, value):
+        p = int(periods[0] if j == 0 else (periods[2] if j == N else periods[1]))
+        return [(int(msg) * p * MS, value(int(msg), int(msg) * p)) for msg in last[i, j, ::-1] if msg >= 0]
+
+    def pose12(j):
+        return lambda msg, _: _state(pose_hist[msg, j, :3], yaw=pose_hist[msg, j, 3])
+    for v in range(1, N):
+        lead = items(v, 0, lambda msg, _: odom_hist[msg].copy())
+        ref_items = items(v, N, lambda _, ks: lref[ks].copy())
+        acc_items = items(v, N, lambda _, ks: lacc[ks].copy())
+        nbs = [items(v, j, pose12(j)) for j in range(1, N) if j != v]
+        assert all(s < t_ns for its in [lead, ref_items] + nbs for s, _ in its)   # every sample is late
+        if mode == "predict":
+            leader = delay.predict_leader(lead, t_ns, horizon)
+            lr = delay.predict_leader_reference(ref_items, acc_items, t_ns, horizon)
+            nb = [delay.predict_pose(its, t_ns, horizon) for its in nbs]
+        else:
+            leader, lr, nb = lead[-1][1], ref_items[-1][1], [its[-1][1] for its in nbs]
+        own = _state(pose_hist[k // periods[1], v, :3], yaw=pose_hist[k // periods[1], v, 3])
+        want = follower_reference(sc, own, leader, nb, lr, index=v, neighbour_indices=[j for j in range(1, N) if j != v])
+        np.testing.assert_allclose(a["work"][3][v], want, rtol=0, atol=1e-9)

@@ -121,6 +121,41 @@ def hover_rows(x: np.ndarray) -> np.ndarray:
     return ref
 
 
+def kernel_args(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_every, m, recs, wind_v=None) -> dict:
+    """Everything ``comm_kernel.run_comm`` takes besides the step range, as a dict of its argument
+    names (``plan`` and ``spu`` added): the draws (``plan_links``), the empty histories, views and
+    work arrays, the follower reference rows preset to their hover hold."""
+    N = sc.n_vehicles
+    rate = comm.formation_hz or sc.formation_rate_hz
+    spu = max(1, int(round(1.0 / (rate * dt))))
+    plan = plan_links(N, n_steps, dt, comm)
+    M_o, M_p = int(plan.n_msgs[0]), int(plan.n_msgs[1])
+    ptr = np.zeros((N, N + 1), dtype=np.int64)
+    last = np.full((N, N + 1, 2), -1, dtype=np.int64)
+    timeout_steps = int(np.floor(comm.timeout_s / dt + 1e-9))
+    if wind_v is None:
+        wind_v = (np.zeros((0, 1, 3)), 1, np.zeros(3))
+    work = (np.zeros((N, 12)), np.zeros((N, 4)), np.zeros((N, 4)), hover_rows(x),
+            np.zeros((N if wind_v[0].shape[0] else 1, 3)), np.zeros(12), np.zeros(12), np.zeros(4),
+            np.zeros((N, 4)), np.zeros(N, dtype=bool))
+    ff_mode = 0 if sc.feedforward == "state" else 1
+    law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
+           float(sc.max_step), bool(sc.planar), ff_mode)
+    return {"x": x, "lref": lref, "lacc": lacc, "timing": (float(dt), spu, rec_every), "law": law,
+            "links": (plan.periods, plan.arr_step, plan.arr_msg, plan.count, ptr, last),
+            "views": (comm.compensation == "predict", timeout_steps, float(comm.timeout_s), np.zeros(N, dtype=bool)),
+            "hist": (np.zeros((M_o, 12)), np.zeros((M_p, N, 4))), "work": work, "rec": recs, "consts": cl.consts,
+            "status": np.full(2, -1, dtype=np.int64), "wind": wind_v[0], "wind_sub": wind_v[1], "Kw": wind_v[2],
+            "plan": plan, "spu": spu, "rate_hz": float(rate)}
+
+
+def step_range(a: dict, k0: int, k_end: int) -> int:
+    """``comm_kernel.run_comm`` over [k0, k_end) with the arguments of ``kernel_args``."""
+    return comm_kernel.run_comm(a["x"], a["lref"], a["lacc"], k0, k_end, a["timing"], a["law"], a["links"],
+                                a["views"], a["hist"], a["work"], a["rec"], a["consts"], a["status"], a["wind"],
+                                a["wind_sub"], a["Kw"])
+
+
 def run(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_every, m, recs, bar, wind_v) -> dict:
     """Fly with ``comm_kernel.run_comm``; x (N, 12) is advanced in place and recs filled.
     Returns ``link_statistics`` plus the settings (``comm`` in metrics.json).
@@ -129,38 +164,14 @@ def run(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_every, m, re
 
     if not comm_kernel.AVAILABLE:
         raise RuntimeError("the network model (--comm-*) needs numba")
-    N = sc.n_vehicles
-    rate = comm.formation_hz or sc.formation_rate_hz
-    spu = max(1, int(round(1.0 / (rate * dt))))
-    plan = plan_links(N, n_steps, dt, comm)
-    M_o, M_p = int(plan.n_msgs[0]), int(plan.n_msgs[1])
-    odom_hist = np.zeros((M_o, 12))
-    pose_hist = np.zeros((M_p, N, 4))
-    ptr = np.zeros((N, N + 1), dtype=np.int64)
-    last = np.full((N, N + 1, 2), -1, dtype=np.int64)
-    live = np.zeros(N, dtype=bool)
-    timeout_steps = int(np.floor(comm.timeout_s / dt + 1e-9))
-    views = (comm.compensation == "predict", timeout_steps, float(comm.timeout_s), live)
-    ref = hover_rows(x)
-    if wind_v is None:
-        wind_v = (np.zeros((0, 1, 3)), 1, np.zeros(3))
-    work = (np.zeros((N, 12)), np.zeros((N, 4)), np.zeros((N, 4)), ref,
-            np.zeros((N if wind_v[0].shape[0] else 1, 3)), np.zeros(12), np.zeros(12), np.zeros(4),
-            np.zeros((N, 4)), np.zeros(N, dtype=bool))
-    ff_mode = 0 if sc.feedforward == "state" else 1
-    law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-           float(sc.max_step), bool(sc.planar), ff_mode)
-    links = (plan.periods, plan.arr_step, plan.arr_msg, plan.count, ptr, last)
-    status = np.full(2, -1, dtype=np.int64)
+    a = kernel_args(cl, sc, comm, x, lref, lacc, n_steps, dt, rec_every, m, recs, wind_v)
     chunk = 1000 if bar is not None else n_steps
     k = 0
     while k < n_steps:
-        k_end = min(n_steps, k + chunk)
-        k_new = comm_kernel.run_comm(x, lref, lacc, k, k_end, (float(dt), spu, rec_every), law, links, views,
-                                     (odom_hist, pose_hist), work, recs, cl.consts, status, *wind_v)
-        if status[0] >= 0:
-            _diverged(sc, int(status[0]), x, int(status[1]), off=work[2][:, :m])
+        k_new = step_range(a, k, min(n_steps, k + chunk))
+        if a["status"][0] >= 0:
+            _diverged(sc, int(a["status"][0]), x, int(a["status"][1]), off=a["work"][2][:, :m])
         if bar is not None:
             bar.update(round((k_new - k) * dt, 3))
         k = k_new
-    return {"settings": comm.as_dict(), "formation_rate_hz": float(rate), **link_statistics(plan, dt)}
+    return {"settings": comm.as_dict(), "formation_rate_hz": a["rate_hz"], **link_statistics(a["plan"], dt)}
