@@ -29,7 +29,7 @@ def register(subparsers) -> None:
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
-                   help="formation_node delay_compensation (default: config/nodes/formation.yaml, none)")
+                   help="formation_node delay_compensation (unset: config/nodes/formation.yaml, none)")
     p.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="formation nodes' odom_timeout_s and max_stamp_age_s, s: above the link's delay + jitter")
     p.add_argument("--out", default="out/launch", help="output directory")
