@@ -105,6 +105,9 @@ class ControllerNode(rt.Node):
                                    f"models ({ctrl.ops.name}), max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
         else:
             self.get_logger().info(f"cascaded PID (baseline, docs/robustness.md) at {1.0 / ctrl.dt:g} Hz")
+        if isinstance(ctrl, PDCController):   # numba (~0.4 s) loads after start-up; numpy law until then
+            import threading
+            threading.Thread(target=ctrl.compile_step, name="pdc-compile", daemon=True).start()
 
     # --- live retuning -----------------------------------------------------------------------
     RETUNABLE = ("controller.Q_diag", "controller.R_diag")

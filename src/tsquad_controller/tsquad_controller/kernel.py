@@ -55,6 +55,30 @@ def step(x, x_ref, dt, disturbance, consts, out):
 
 #: the "no disturbance" force array (1, 3) for ``step_fleet``
 ZERO_FORCE = np.zeros((1, 3))
+
+
+class OneVehiclePDC:
+    """Eq. 4.5 for one vehicle through the compiled ``pdc_one`` (issue 13: ``controller_node``'s
+    per-odometry step, ~2 µs against ~75 µs for ``PDCController.control`` on (1, 12) arrays).
+
+    ``__call__(x, x_ref)``: state and reference (12,) [docs/readings.md §1 order] -> u (4,)
+    (u1 N, u2, u3 N, u4 N·m/l as eq. 3.3), the same numbers as ``PDCController.control`` to
+    1e-12 (``tests/core``). Built from a ``PDCController`` (its gains, centres, dispersions,
+    ``min_cos`` and heading-frame flag); needs numba (``AVAILABLE``).
+    """
+
+    def __init__(self, ctrl):
+        c = ctrl
+        _, self.ctrl, self.Kst, self.centres, self.hiv = pack(c.p, c.p, c.K, c.ops.centres, c.ops.sigmas,
+                                                              c.cfg.min_cos, c.cfg.heading_frame)
+        nm = self.centres.shape[0]
+        self._e, self._lw, self._g = np.empty(12), np.empty(nm), np.empty(4 * nm)
+
+    def __call__(self, x, x_ref) -> np.ndarray:
+        out = np.empty(4)
+        pdc_step(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(x_ref, dtype=float),
+                 self.ctrl, self.Kst, self.centres, self.hiv, self._e, self._lw, self._g, out)
+        return out
 #: log of the relative weight below which a model's contribution is under one ulp
 _LOG_EPS = math.log(1e-16)
 
@@ -131,6 +155,14 @@ if AVAILABLE:
                 u3 -= mu * g[4 * i + 2]
                 u4 -= mu * g[4 * i + 3]
         return u1, u2, u3, u4
+
+    @_jit
+    def pdc_step(xv, rv, ctrl, Kst, centres, hiv, e, lw, g, out):
+        """``pdc_one`` of one vehicle: state ``xv`` and reference ``rv`` (12,) -> ``out`` (4,) (eq. 4.5).
+        ``e`` (12,), ``lw`` (M,), ``g`` (4M,) scratch; constants as ``pack(...)`` gives them."""
+        u1, u2, u3, u4 = pdc_one(xv, rv, math.cos(xv[4]), math.sin(xv[4]), math.cos(xv[0]), math.cos(xv[2]),
+                                 ctrl, Kst, centres, hiv, e, lw, g)
+        out[0], out[1], out[2], out[3] = u1, u2, u3, u4
 
     @_jit
     def step_fleet(x, x_ref, dt, dist, has_dist, pp, ctrl, Kst, centres, hiv, out):

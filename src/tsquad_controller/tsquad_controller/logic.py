@@ -9,8 +9,6 @@ import numpy as np
 
 from tsquad_dynamics.model import PSI, X, Y, Z
 
-from .pdc import PDCController
-
 
 def hold_reference(x: np.ndarray) -> np.ndarray:
     """Hover hold (12,) at the state's position and yaw: zero velocity, level attitude."""
@@ -49,7 +47,7 @@ class ControllerLogic:
     when it was lost (``hold_reference``); a fresh one resumes tracking.
     """
 
-    def __init__(self, ctrl: PDCController, reference_timeout_ns: int):
+    def __init__(self, ctrl, reference_timeout_ns: int):
         self.ctrl = ctrl
         self.timeout_ns = reference_timeout_ns
         self.refs = StampedHistory()
@@ -67,6 +65,9 @@ class ControllerLogic:
 
     def command(self, x: np.ndarray, t_ns: int):
         ref, holding = self.reference_for(x, t_ns)
+        one = getattr(self.ctrl, "control_one", None)       # PDC / hover LQR: the compiled step
+        if one is not None:
+            return one(x, ref), holding
         return self.ctrl.control(x[None, :], ref[None, :])[0], holding
 
 
@@ -90,16 +91,19 @@ class GainRedesign:
         return self._thread is not None and self._result is None
 
     @staticmethod
-    def reason(ctrl: PDCController, cfg) -> str | None:
+    def reason(ctrl, cfg) -> str | None:
         from .lqr import lqr_unsolvable_reason
         return lqr_unsolvable_reason(ctrl.ts.A, ctrl.ts.B, np.diag(cfg.Q), np.diag(cfg.R))
 
-    def start(self, ctrl: PDCController, cfg) -> None:
+    def start(self, ctrl, cfg) -> None:
         import threading
 
         def design():
+            from .pdc import PDCController
             try:
-                self._result = (PDCController(ctrl.p, ctrl.ops, cfg), None)
+                new = PDCController(ctrl.p, ctrl.ops, cfg)
+                new.compile_step()              # the swapped-in controller flies compiled at once
+                self._result = (new, None)
             except Exception as exc:  # noqa: BLE001 - reported to the node, which keeps its gains
                 self._result = (None, str(exc))
 

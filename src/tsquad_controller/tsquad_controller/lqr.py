@@ -1,22 +1,118 @@
-"""Per-model LQR gains (thesis eq. 4.8-4.12) with python-control."""
+"""Per-model LQR gains (thesis eq. 4.8-4.12) with python-control, cached per configuration.
+
+python-control takes ~1 s to import (it pulls in scipy.signal, scipy.stats and matplotlib),
+which was most of a ``controller_node``'s start-up (issue 13). The gains depend only on
+(A_i, B_i, Q, R) — the model, the operating points and the weights — so ``lqr_gains``
+stores each design in a cache file named by the SHA-256 of those arrays and later loads it
+without importing python-control, after checking that the cached P_i solve the ARE of
+*these* matrices and K_i = R⁻¹ B_iᵀ P_i (``gains_solve_are``); a file that fails the check
+is designed afresh and rewritten. Cache directory: ``$TSQUAD_CACHE_DIR`` (``off`` disables
+it), else ``$XDG_CACHE_HOME/tsquad``, else ``~/.cache/tsquad``; the files live in ``lqr/``.
+"""
 from __future__ import annotations
 
-import control
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
 import numpy as np
 
+#: bump when the design or the file layout changes (old files are then never read)
+CACHE_VERSION = b"tsquad-lqr-1"
 
-def lqr_gains(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+
+def cache_dir() -> Path | None:
+    """Where designed gains are kept (module doc), None when caching is off."""
+    env = os.environ.get("TSQUAD_CACHE_DIR", "").strip()
+    if env.lower() == "off":
+        return None
+    if env:
+        return Path(env) / "lqr"
+    base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "tsquad" / "lqr"
+
+
+def design_key(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> str:
+    """SHA-256 (hex) of the design's inputs: shapes and float64 bytes of A, B, Q, R."""
+    h = hashlib.sha256(CACHE_VERSION)
+    for a in (A, B, Q, R):
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        h.update(repr(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def gains_solve_are(A, B, Q, R, K, P, rtol: float = 1e-8) -> bool:
+    """True if every P_i (M, n, n) solves AᵢᵀP + PAᵢ − PBᵢR⁻¹BᵢᵀP + Q = 0 (eq. 4.11) and
+    K_i = R⁻¹BᵢᵀP_i, both to ``rtol`` relative to the size of the terms, and the closed loops are Hurwitz."""
+    try:
+        Rinv = np.linalg.inv(R)
+        for i in range(A.shape[0]):
+            a, b, p, k = A[i], B[i], P[i], K[i]
+            res = a.T @ p + p @ a - p @ b @ Rinv @ b.T @ p + Q
+            scale = max(1.0, np.abs(a.T @ p).max(), np.abs(Q).max())
+            if not np.abs(res).max() <= rtol * scale:
+                return False
+            if not np.abs(k - Rinv @ b.T @ p).max() <= rtol * max(1.0, np.abs(k).max()):
+                return False
+        return closed_loop_max_real_eig(A, B, K) < 0
+    except (ValueError, np.linalg.LinAlgError):
+        return False
+
+
+def _design(A, B, Q, R):
+    import control          # ~1 s: only when a configuration is designed for the first time
+    K = np.empty((A.shape[0], B.shape[2], A.shape[1]))
+    P = np.empty((A.shape[0], A.shape[1], A.shape[1]))
+    for i in range(A.shape[0]):
+        K[i], P[i], _ = control.lqr(A[i], B[i], Q, R)
+    return K, P
+
+
+def _load(path: Path, A, B, Q, R):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            K, P = np.array(z["K"], dtype=float), np.array(z["P"], dtype=float)
+    except (OSError, KeyError, ValueError, EOFError):
+        return None
+    if K.shape != (A.shape[0], B.shape[2], A.shape[1]) or P.shape != (A.shape[0], A.shape[1], A.shape[1]):
+        return None
+    return K if gains_solve_are(A, B, Q, R, K, P) else None
+
+
+def _store(path: Path, K, P) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, K=K, P=P)
+        os.replace(tmp, path)        # atomic: a concurrent reader sees the old file or the new one
+    except OSError:
+        pass                         # a read-only home only costs the design time next start
+
+
+def lqr_gains(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, cache: bool = True) -> np.ndarray:
     """K_i = R⁻¹ B_iᵀ P_i with P_i solving the ARE of (A_i, B_i, Q, R) — eq. 4.11.
 
     ``A`` (M, n, n), ``B`` (M, n, m), ``Q`` (n, n), ``R`` (m, m) -> ``K`` (M, m, n).
-    Raises ``ValueError`` if any closed loop A_i − B_i K_i is not Hurwitz.
+    Raises ``ValueError`` if any closed loop A_i − B_i K_i is not Hurwitz. With ``cache``
+    a verified earlier design of the same arrays is reused (module doc).
     """
-    K = np.empty((A.shape[0], B.shape[2], A.shape[1]))
-    for i in range(A.shape[0]):
-        K[i], _, _ = control.lqr(A[i], B[i], Q, R)
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    Q, R = np.asarray(Q, dtype=float), np.asarray(R, dtype=float)
+    d = cache_dir() if cache else None
+    path = None if d is None else d / (design_key(A, B, Q, R) + ".npz")
+    if path is not None and path.exists():
+        K = _load(path, A, B, Q, R)
+        if K is not None:
+            return K
+    K, P = _design(A, B, Q, R)
     worst = closed_loop_max_real_eig(A, B, K)
     if not worst < 0:
         raise ValueError(f"LQR closed loop not Hurwitz: max Re(eig(A_i - B_i K_i)) = {worst}")
+    if path is not None:
+        _store(path, K, P)
     return K
 
 

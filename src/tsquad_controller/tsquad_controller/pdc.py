@@ -6,6 +6,7 @@ thrust and the yaw error wrapped to (−π, π].
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -94,6 +95,42 @@ class PDCController:
         self._K_horizontal = np.ascontiguousarray(self.K[:, :, [X, DX, Y, DY]])
         #: (12, M*4): e @ K_stack gives every local feedback at once
         self.K_stack = np.ascontiguousarray(self.K.reshape(-1, 12).T)
+        #: the compiled one-vehicle step (``kernel.OneVehiclePDC``): None until built, False if
+        #: numba is missing, "loading" while ``compile_step`` runs in another thread
+        self._fast = None
+        self._fast_lock = threading.Lock()
+
+    def compile_step(self) -> bool:
+        """Build the compiled one-vehicle step (imports numba and loads the cached kernel: ~0.4 s
+        the first time in a process, µs after). True when it is in use, False without numba.
+        ``controller_node`` calls it in a thread after its start-up (so the node is ready
+        before numba is imported); ``control_one`` flies the numpy path until it is done."""
+        with self._fast_lock:
+            if self._fast is None:
+                self._fast = "loading"
+        if self._fast != "loading":
+            return bool(self._fast)
+        try:
+            from . import kernel
+            fast = kernel.OneVehiclePDC(self) if kernel.AVAILABLE else False
+            if fast:
+                fast(np.zeros(12), np.zeros(12))          # the first call loads the compiled code
+        except Exception:       # noqa: BLE001 - the numpy path is always there
+            fast = False
+        self._fast = fast
+        return bool(fast)
+
+    def control_one(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+        """u (4,) for one state and reference (12,) — eq. 4.5, as ``control`` on (1, 12) arrays (equal to
+        1e-12): compiled (``kernel.OneVehiclePDC``) once built, else the numpy path. The first call
+        builds it unless another thread is building it already (then it flies numpy meanwhile)."""
+        fast = self._fast
+        if fast is None:
+            self.compile_step()
+            fast = self._fast
+        if fast is False or fast == "loading":
+            return self.control(np.asarray(x, dtype=float)[None, :], np.asarray(x_ref, dtype=float)[None, :])[0]
+        return fast(x, x_ref)
 
     @property
     def closed_loop_max_real_eig(self) -> float:
