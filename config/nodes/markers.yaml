@@ -4,3 +4,4 @@
     scenario: x
     rate_hz: 10.0
     trail_length: 200             # points per vehicle trail (20 s at 10 Hz)
+    fleet_poses_rate_hz: 10.0     # /fleet/poses: the summary formation nodes pick their neighbours from

@@ -50,3 +50,33 @@ def test_every_node_gets_its_params_files_and_overrides():
     assert all(s.package and s.executable for s in specs)                       # ros2 run / launch_ros names
     dyn = next(s for s in specs if s.fqn == "/quad3/dynamics")
     assert dyn.parameters()["initial_position"] == [float(v) for v in sc.follower_starts[2]]
+
+
+def test_default_layout_is_one_process_per_vehicle_and_large_layouts_get_advice():
+    from tsquad_bringup.fleet import DEFAULT_COMPOSITION, layout_advice, process_count
+    assert DEFAULT_COMPOSITION == "vehicle"
+    assert process_count(41, "none", 2) == 125 and process_count(41, "vehicle", 2) == 43
+    assert process_count(41, "split", 2) == 4 and process_count(41, "fleet", 2) == 3
+    assert layout_advice(4, "none", 2) is None and layout_advice(41, "vehicle", 2) is None
+    text = layout_advice(41, "none", 2)
+    assert "--composition vehicle (43 processes" in text and "--composition split (4 processes" in text
+    assert "--composition vehicle" not in layout_advice(100, "vehicle", 2)
+
+
+def test_per_node_parameters_reach_nodes_in_composed_processes(tmp_path):
+    """--controller pid (and the benchmark's latency log) are per-node-name parameters: in a composed
+    layout they go in a params file with one section per hosted node, which the offline twin reads too."""
+    from tsquad_bringup.launcher import _composed_node_params
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_formation.scenario import load_scenario
+    from tsquad_msgs_py.params_file import config_dir, node_parameters
+    sc = load_scenario("x")
+    specs = fleet_nodes(sc, sc.path, "original", config_dir(), composition="vehicle")
+    _composed_node_params(specs, {"controller": {"control_law": "pid"}, "dynamics": {"latency_log": "l_{ns}.txt"}},
+                          tmp_path)
+    host = next(s for s in specs if ("controller", "/quad2") in s.hosts)
+    assert node_parameters(host.params_files, "/quad2/controller")["control_law"] == "pid"
+    assert node_parameters(host.params_files, "/quad2/dynamics")["latency_log"] == "l_quad2.txt"
+    assert "control_law" not in node_parameters(host.params_files, "/quad2/formation")
+    from tsquad_bringup.graph_metrics import vehicle_controllers
+    assert all(type(c).__name__ == "PIDController" for c in vehicle_controllers(sc, "original", specs))

@@ -42,13 +42,14 @@ def _launch(tmp, runtime):
     if _bound_runtime() in (None, runtime) and os.environ.get("TSQUAD_RUNTIME") in (None, "auto", runtime):
         from tsquad_bringup.launcher import run_launch
         code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
-                          out=str(out), real_time_factor=1.0, quiet=True)
+                          out=str(out), real_time_factor=1.0, quiet=True, composition="none")
         return code, out, rec
     # the messages of a process are bound to one runtime (tsquad_msgs_py.msg is imported once):
     # the launch on the other runtime is its own process
     r = subprocess.run([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--ops",
                         "original", "--followers", "3", "--duration", str(DURATION), "--runtime", runtime,
-                        "--record", str(rec), "--out", str(out), "--real-time-factor", "1.0"],
+                        "--record", str(rec), "--out", str(out), "--real-time-factor", "1.0",
+                        "--composition", "none"],
                        env=dict(os.environ, TSQUAD_RUNTIME=runtime), stdout=subprocess.DEVNULL,
                        stderr=subprocess.PIPE, text=True)
     if r.returncode != 0:
@@ -152,7 +153,8 @@ def test_a_failing_node_gives_exit_code_1(tmp_path):
     """A node dying mid-flight: the launcher stops the rest and exits 1."""
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--duration",
-                          "60", "--runtime", "standalone", "--out", str(out)], stderr=subprocess.PIPE, text=True)
+                          "60", "--runtime", "standalone", "--out", str(out), "--composition", "none"],
+                         stderr=subprocess.PIPE, text=True)
     for line in p.stderr:
         if "starting the clock" in line:
             break

@@ -16,7 +16,8 @@ DURATION, T_SET, R_NEW = 18.0, 5.0, 2.0
 def test_radius_change_reshapes_the_formation_within_5_s_without_collision(tmp_path, rt_args):
     out = tmp_path / "out"
     launcher = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x",
-                                 "--duration", str(DURATION), "--runtime", "standalone", "--out", str(out)],
+                                 "--duration", str(DURATION), "--runtime", "standalone", "--out", str(out),
+                                 "--composition", "none"],
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                                 env=dict(os.environ, TSQUAD_RUNTIME="standalone"))
     try:

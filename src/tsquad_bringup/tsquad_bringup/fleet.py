@@ -127,6 +127,42 @@ def fleet_nodes(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
     return out
 
 
+#: the launcher's default layout: one process per vehicle — the fastest layout that keeps the vehicles
+#: isolated (a crash of one vehicle's process takes no other vehicle down); README "Benchmarks"
+DEFAULT_COMPOSITION = "vehicle"
+#: processes per core beyond which start-up (Python imports, DDS discovery of every pair of
+#: participants) outgrows the launcher's discovery timeout on a laptop-class machine
+PROCESSES_PER_CORE = 24
+
+
+def process_count(n_vehicles: int, composition: str, cores: int | None = None) -> int:
+    """Node processes of a fleet of ``n_vehicles`` in a layout (the clock included)."""
+    cores = cores or os.cpu_count() or 2
+    if composition == "vehicle":
+        groups = n_vehicles
+    elif composition == "fleet":
+        groups = 1
+    elif composition.startswith("split"):
+        groups = min(n_vehicles, int(composition.split(":")[1]) if ":" in composition else cores)
+    else:
+        groups = 3 * n_vehicles
+    return groups + 2                                       # + markers + clock
+
+
+def layout_advice(n_vehicles: int, composition: str, cores: int | None = None) -> str | None:
+    """What to run instead when a layout has more processes than this machine starts in time, or None."""
+    cores = cores or os.cpu_count() or 2
+    n = process_count(n_vehicles, composition, cores)
+    if n <= PROCESSES_PER_CORE * cores:
+        return None
+    alt = [f"--composition vehicle ({process_count(n_vehicles, 'vehicle', cores)} processes, vehicles still isolated)"
+           ] if composition == "none" else []
+    alt.append(f"--composition split ({process_count(n_vehicles, 'split', cores)} processes, one per core; a crash "
+               "takes that process's vehicles down)")
+    return (f"{n} node processes on {cores} cores is more than this machine starts quickly "
+            f"(~{PROCESSES_PER_CORE} per core); use " + " or ".join(alt) + ", or fewer --followers")
+
+
 def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:
     p = {"duration_s": float(duration), "expect_clock_subscribers": int(n_clock_readers),
          "lockstep_topics": [f"/quad{k}/cmd_wrench" for k in range(sc.n_vehicles)]}

@@ -30,7 +30,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .fleet import NodeSpec, clock_readers, clock_spec, fleet_nodes  # noqa: F401 (NodeSpec re-exported)
+from .fleet import (DEFAULT_COMPOSITION, NodeSpec, clock_readers, clock_spec, fleet_nodes,  # noqa: F401
+                    layout_advice)
 
 EXIT_OK, EXIT_NODE_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 
@@ -164,7 +165,7 @@ class Flight:
 def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
-               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = "none",
+               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = DEFAULT_COMPOSITION,
                node_params: dict | None = None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc).
 
@@ -247,10 +248,34 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
+    if node_params and any(s_.hosts for s_ in specs):
+        _composed_node_params(specs, node_params, log_dir)
+    advice = layout_advice(sc.n_vehicles, composition or "none")
+    if advice and not quiet:
+        print(f"tsquad launch: note: {advice}", file=sys.stderr)
     env = child_env(name)
     os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
     return Flight(sc, ops, name, specs, cfg, out_dir, log_dir, float(sc.duration if duration is None else duration),
                   env, plant, composition, record, quiet)
+
+
+def _composed_node_params(specs, node_params: dict, log_dir: Path) -> None:
+    """The per-node-name parameters for nodes hosted in composed processes: a params file with one
+    ``/quadK/<name>`` section per hosted node (``{ns}`` formatted), given to every composed process
+    (so the offline twin reads them from the params files as the nodes do)."""
+    import yaml
+    doc = {}
+    for s_ in specs:
+        for name, ns in (s_.hosts or []):
+            vals = {k: (v.format(ns=ns.strip("/")) if isinstance(v, str) else v)
+                    for k, v in node_params.get(name, {}).items()}
+            if vals:
+                doc[f"{ns.rstrip('/')}/{name}"] = {"ros__parameters": vals}
+    path = log_dir / "node_params.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=True))
+    for s_ in specs:
+        if s_.hosts:
+            s_.params_files.append(path)
 
 
 def _spawn(f: Flight, recorder) -> None:
@@ -298,8 +323,11 @@ def _discover(f: Flight, timeout: float) -> int:
                   f"{c.tail()}", file=sys.stderr)
     else:
         missing = f.expected - set(f.monitor.get_node_names_and_namespaces())
+        advice = layout_advice(f.sc.n_vehicles, f.composition or "none") or (
+            "if the machine is busy, retry when it is quieter, or use --composition split (one process per core)")
         print(f"tsquad launch: the graph did not come up within {timeout:g} s "
-              f"(missing: {sorted(missing) or 'publishers'})", file=sys.stderr)
+              f"(missing: {sorted(missing) or 'publishers'}); {len(f.children)} processes in layout "
+              f"'{f.composition}': {advice}", file=sys.stderr)
     return EXIT_NODE_FAILED
 
 

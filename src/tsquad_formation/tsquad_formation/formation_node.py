@@ -17,8 +17,9 @@ rate-limited warning; without fresh leader or own odometry the node publishes no
 Subscriptions: ``<leader_namespace>/odom`` (the leader's full state: the feed-forward),
 ``<leader_namespace>/reference``, and the ``position_topic`` (default ``pose``: the
 PoseStamped that ``dynamics_node`` publishes at ``pose_rate_hz``, 50 Hz, on the tick just
-before each formation tick) of this follower and of every neighbour (parameter
-``neighbours``; default every other follower of the scenario). The law reads only the
+before each formation tick) of this follower and of the neighbours (parameter ``neighbours``;
+default every other follower of the scenario) that can reach its repulsion range, picked from the
+10 Hz fleet summary ``/fleet/poses`` (``neighbour_set``; ``neighbour_selection: false`` listens to all). The law reads only the
 followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
 messages of the 100 Hz odometry (``position_topic: odom`` restores the old inputs).
 
@@ -49,6 +50,7 @@ from tsquad_controller.logic import StampedHistory
 
 from . import delay
 from .logic import SHAPE_PARAMETERS, follower_number, follower_reference, reshaped
+from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -105,9 +107,7 @@ class FormationNode(rt.Node):
         self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
         if pos_topic == "pose":
             self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)
-            for ns, box in self.nb.items():
-                self.create_subscription(PoseStamped, f"{ns}/pose", lambda m, b=box, t=f"{ns}/pose":
-                                         self._pose(m, b, t), qos)
+            self._select_neighbours(qos)
         else:
             self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)
             for ns, box in self.nb.items():
@@ -118,7 +118,8 @@ class FormationNode(rt.Node):
         self.waiting = None
         self.published = 0
         self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "
-                               f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours, {rate:g} Hz, "
+                               f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours "
+                               f"({len(getattr(self, '_nb_subs', self.nb))} in reach now), {rate:g} Hz, "
                                f"feed-forward '{self.sc.feedforward}'")
 
     # --- live retuning of the shape: radius_m, k_att, k_rep -------------------------------------
@@ -163,6 +164,63 @@ class FormationNode(rt.Node):
                 if self.get_parameter(p.name).value != p.value.double_value:
                     self.set_parameters([rt.Parameter(p.name, value=float(p.value.double_value))])
 
+    # --- which neighbours' poses to listen to (neighbour_set; docs/graph.md "Formation inputs") -----
+    def _select_neighbours(self, qos) -> None:
+        from tsquad_msgs_py.msg import TFMessage
+        on = declare(self, "neighbour_selection", True, "listen only to the followers that can reach the "
+                     "repulsion range (picked from /fleet/poses), else to every neighbour")
+        margin = declare(self, "neighbour_margin_m", DEFAULT_MARGIN_M, "hysteresis margin m of the neighbour "
+                         "selection: enter within min(d, D) + m, leave beyond min(d, D) + 2m, m")
+        self._summary_timeout_ns = int(declare(self, "fleet_poses_timeout_s", 1.0, "no /fleet/poses for this "
+                                               "long: listen to every neighbour, s") * 1e9)
+        require(margin > 0, "neighbour_margin_m", "must be > 0", self)
+        self._qos, self._nb_subs = qos, {}
+        self._ns_of = dict(zip(self.nb_indices or [], self.nb))
+        starts = self.sc.follower_starts
+        self.nbset = None if not (on and self.nb_indices) else NeighbourSet(
+            self.nb_indices, repulsion_reach(self.sc.spacing, self.sc.sensing_range), margin,
+            starts[self.index - 1], {k: starts[k - 1] for k in self.nb_indices if 1 <= k <= len(starts)})
+        for k, ns in zip(self.nb_indices or [None] * len(self.nb), self.nb):
+            if self.nbset is None or k in self.nbset.kept:
+                self._listen(ns, True)
+        if self.nbset is not None:
+            self._summary_ns = None
+            self.create_subscription(TFMessage, "/fleet/poses", self._on_fleet_poses, rt.QoSProfile(depth=1))
+
+    def _listen(self, ns: str, on: bool) -> None:
+        from tsquad_msgs_py.msg import PoseStamped
+        if on and ns not in self._nb_subs:
+            box, t = self.nb[ns], f"{ns}/pose"
+            self._nb_subs[ns] = self.create_subscription(PoseStamped, t, lambda m: self._pose(m, box, t), self._qos)
+        elif not on and ns in self._nb_subs:
+            self.destroy_subscription(self._nb_subs.pop(ns))
+            self.nb[ns].items.clear()
+
+    def _apply(self, added, removed) -> None:
+        for k in added:
+            self._listen(self._ns_of[k], True)
+        for k in removed:
+            self._listen(self._ns_of[k], False)
+
+    def _on_fleet_poses(self, msg) -> None:
+        pos = positions_from_transforms(msg.transforms, self.prefix)
+        own = self.own.items[-1][1][[6, 8, 10]] if self.own.items else pos.get(self.index)
+        if own is None:
+            return
+        self._summary_ns = self._now()
+        seen = self.nbset.violations
+        self._apply(*self.nbset.update(own, pos, repulsion_reach(self.sc.spacing, self.sc.sensing_range)))
+        if self.nbset.violations > seen:
+            self.warner.warn("nbset", f"a follower came within the repulsion range while not listened to "
+                             f"({self.nbset.violations} so far): raise neighbour_margin_m")
+
+    def _check_summary(self, t: int) -> None:
+        if self._summary_ns is None:
+            self._summary_ns = t                 # the timeout counts from the first tick
+        elif t - self._summary_ns > self._summary_timeout_ns and len(self.nbset.kept) < len(self.nb):
+            self._apply(self.nbset.keep_all(), [])
+            self.warner.warn("nbsummary", "no fresh /fleet/poses: listening to every neighbour")
+
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
@@ -197,6 +255,8 @@ class FormationNode(rt.Node):
 
     def tick(self) -> None:
         t = self._now()
+        if getattr(self, "nbset", None) is not None:
+            self._check_summary(t)
         own, leader = self._fresh(self.own, t), self._fresh(self.leader, t)
         missing = "own odometry" if own is None else ("leader odometry" if leader is None else None)
         if missing:

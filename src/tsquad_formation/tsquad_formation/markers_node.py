@@ -6,6 +6,11 @@ circle of radius R around the leader (LINE_STRIP, 64 segments) and each vehicle'
 Subscribes to ``/quadK/pose`` (PoseStamped, ``dynamics_node``'s ``pose_rate_hz``, 50 Hz) of
 every vehicle of the scenario: a 10 Hz drawing needs positions only, at half the messages of
 the 100 Hz odometry.
+
+It also publishes the fleet summary ``/fleet/poses`` (tf2_msgs/TFMessage, ``fleet_poses_rate_hz``,
+10 Hz; one transform map -> quadK/base_link per vehicle, stamped with that vehicle's latest pose):
+the low-rate view from which each ``formation_node`` picks the neighbours whose 50 Hz poses it
+needs (``neighbour_set``; docs/graph.md "Formation inputs").
 """
 from __future__ import annotations
 
@@ -50,11 +55,34 @@ class MarkersNode(rt.Node):
         self.pub = self.create_publisher(M.MarkerArray, "/markers", rt.QoSProfile(depth=MARKER_DEPTH))
         self.create_timer(1.0 / rate, self.tick)
         self._tick_n = 0
+        summary = declare(self, "fleet_poses_rate_hz", 10.0, "rate of the fleet summary /fleet/poses (every "
+                          "vehicle's latest pose, tf2_msgs/TFMessage) the formation nodes select neighbours "
+                          "from, Hz (0: not published)")
+        require(summary >= 0 and math.isfinite(summary), "fleet_poses_rate_hz", "must be >= 0", self)
+        if summary > 0:
+            self._frames = [f"{prefix.strip('/')}{k}/base_link" for k in range(n)]
+            self._summary = M.TFMessage()
+            self.summary_pub = self.create_publisher(M.TFMessage, "/fleet/poses", rt.QoSProfile(depth=1))
+            self.create_timer(1.0 / summary, self.publish_summary)
 
     def _pose(self, k: int, msg) -> None:
         x = finite_or_none(convert.pose_stamped_to_position_euler, msg)
         if self.gate.check(f"quad{k}/pose", msg.header, x, self.get_clock().now().nanoseconds) is None:
-            self.latest[k] = (stamp_ns(msg.header), x[:3])
+            self.latest[k] = (stamp_ns(msg.header), x[:3], x[3:])
+
+    def publish_summary(self) -> None:
+        """``/fleet/poses``: one transform per vehicle with a pose so far, each with its pose's stamp."""
+        have = [k for k, got in enumerate(self.latest) if got is not None]
+        if not have:
+            return
+        if len(self._summary.transforms) != len(have):
+            self._summary.transforms = [M.TransformStamped() for _ in have]
+        for t, k in zip(self._summary.transforms, have):
+            stamp, p, (phi, theta, psi) = self.latest[k]
+            x = np.zeros(12)
+            x[[6, 8, 10]], x[[0, 2, 4]] = p, (phi, theta, psi)
+            convert.state_to_transform(x, stamp, self.world_frame, self._frames[k], msg=t)
+        self.summary_pub.publish(self._summary)
 
     def _marker(self, ns: str, mid: int, mtype: int, stamp):
         m = M.Marker()

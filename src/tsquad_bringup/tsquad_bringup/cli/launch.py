@@ -7,7 +7,7 @@ import argparse
 def register(subparsers) -> None:
     from tsquad_controller.baselines import CONTROLLERS
     p = subparsers.add_parser(
-        "launch", help="fly a scenario as a node graph (one process per node)",
+        "launch", help="fly a scenario as a node graph (one process per vehicle)",
         description="Start dynamics/controller per vehicle, the leader, one formation node per follower, the "
         "markers and the lock-step clock as separate processes, fly the scenario, stop every node and write "
         "metrics.json (formation metrics + 'agreement' with the offline simulation of the graph) and plots. "
@@ -23,9 +23,10 @@ def register(subparsers) -> None:
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
     p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
-    p.add_argument("--composition", default="none", metavar="{none,vehicle,fleet,split[:K]}",
-                   help="processes: one per node (none), one per vehicle, the whole fleet in one, or the "
-                   "vehicles spread over K processes (split, default K = CPU cores)")
+    p.add_argument("--composition", default="vehicle", metavar="{none,vehicle,fleet,split[:K]}",
+                   help="processes: one per node (none), one per vehicle (the fastest layout that keeps "
+                   "vehicles isolated), the whole fleet in one, or the vehicles spread over K processes "
+                   "(split, default K = CPU cores; fastest, but a crash takes the process's vehicles down)")
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
