@@ -1,25 +1,41 @@
-"""Benchmark of the node graph (standalone runtime, lock-step /clock at real time).
+"""Benchmark of the node graph (lock-step /clock at real time, 100 Hz control, 500 Hz physics).
 
-1. control-loop latency: odometry stamp (its publication in dynamics_node) -> the
-   command answering it applied at the plant (received by dynamics_node), wall clock,
-   p50/p99 over every vehicle of a 4-vehicle x flight, one process per node;
-2. CPU per node at 100 Hz control (user+system time of each node process over the
-   flight / wall time), same run;
-3. the largest fleet that holds real time (real-time factor >= 0.97, no late clock step)
-   at 100 Hz control: one process per node, and composed (one process per vehicle and
-   the whole fleet in one process), fleets of 4, 8, 12, 16 vehicles.
+Figure sets (``--set``; one command each, JSON on the last line):
 
-Prints a line per run, then one JSON object on the last line:
-{"latency_ms": {"p50", "p99"}, "cpu_per_node_pct", "max_vehicles_real_time", ...}.
-Usage: python bench/graph.py [--quick] [--duration S]
+* ``targets`` (default, ~6 min on 2 cores): the issue-13 targets —
+  1. control-loop latency: odometry stamp (its publication in dynamics_node) -> the command
+     answering it received by dynamics_node, wall clock, p50/p99 over every vehicle of a
+     4-vehicle x flight one process per node (``latency_ms``), and the same at 16 vehicles
+     (``latency_ms_16``);
+  2. CPU per node of the 4-vehicle run (user+system time of each node process over the flight
+     / wall time, all threads, Cyclone's included);
+  3. the largest fleet holding real time (real-time factor >= 0.97, no late clock step) in the
+     launcher's default layout (``max_vehicles_real_time``; sizes 4, 8, 16, 24, 32) and with the
+     fleet split over the cores (``max_vehicles_real_time_composed``; 16, 24, 32, 40, 48), with the
+     formation metrics of the largest such runs (``formation_at_max``: each against the offline
+     simulation of the same graph, and the separation floor);
+* ``scaling`` (~12 min): messages/s, CPU (all processes, % of one core), CPU per node and
+  real-time factor for 4, 8, 16, 32 vehicles in each layout (none, vehicle, fleet, split), as a
+  markdown table (the README's) and JSON;
+* ``startup`` (~2 min): node ready time (process start -> first log line and every input
+  subscription matched) per node kind, best and worst of 5, and a 41-vehicle (40-follower) fleet
+  in the default layout: time from the launch to the clock starting, and whether it flew;
+* ``all``: the three.
+
+``--runtime rclpy`` runs a set on rclpy (ROS 2 sourced); with ``--runtime both`` (the default
+when rclpy imports) ``targets`` also runs on rclpy in a child process and its figures are printed
+beside the standalone ones (``"rclpy": {...}``). Usage:
+``python bench/graph.py [--set targets|scaling|startup|all] [--runtime standalone|rclpy|both] [--duration S]``
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,62 +47,232 @@ if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run 
     from tsquad_msgs_py.domain import claim_into_environment
     claim_into_environment(201, 230)
 
+LAYOUTS = ("none", "vehicle", "fleet", "split")
 
-def run(tmp: Path, vehicles: int, composition: str, duration: float, latency: bool = False) -> dict:
+
+def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: str, latency: bool = False,
+        timeout: float = 240.0) -> dict:
+    """One flight of the x scenario with ``vehicles`` (leader + followers); its figures as a dict."""
     from tsquad_bringup.launcher import run_launch
-    out = tmp / f"{composition}_{vehicles}"
+    out = tmp / f"{runtime}_{composition}_{vehicles}"
     params = {"dynamics": {"latency_log": str(out / "latency_{ns}.txt")}} if latency else None
     out.mkdir(parents=True, exist_ok=True)
-    code = run_launch("x", followers=vehicles - 1, duration=duration, runtime="standalone", out=str(out),
+    t0 = time.monotonic()
+    code = run_launch("x", followers=vehicles - 1, duration=duration, runtime=runtime, out=str(out),
                       real_time_factor=1.0, quiet=True, composition=composition, node_params=params,
-                      discovery_timeout=240.0)
+                      discovery_timeout=timeout)
     m = json.loads((out / "metrics.json").read_text()) if code == 0 else {}
-    lat = np.concatenate([np.loadtxt(f, ndmin=1) for f in out.glob("latency_*.txt")]) if latency else None
+    lat = (np.concatenate([np.loadtxt(f, ndmin=1) for f in out.glob("latency_*.txt")])
+           if latency and code == 0 else None)
     rtf = m.get("real_time_factor") or 0.0
-    res = {"vehicles": vehicles, "composition": composition, "exit_code": code, "real_time_factor": rtf,
-           "late_clock_steps": m.get("late_clock_steps"), "processes": m.get("processes"),
-           "cpu_per_node_pct": m.get("cpu_pct_per_node_mean"), "agreement_m": m.get("agreement"),
-           "holds_real_time": bool(code == 0 and rtf >= 0.97 and (m.get("late_clock_steps") or 0) == 0)}
+    cpu = m.get("cpu_pct_per_process") or {}
+    res = {"vehicles": vehicles, "composition": composition, "runtime": runtime, "exit_code": code,
+           "real_time_factor": round(rtf, 3), "late_clock_steps": m.get("late_clock_steps"),
+           "processes": m.get("processes"), "discovery_s": m.get("discovery_s"),
+           "cpu_per_node_pct": m.get("cpu_pct_per_node_mean"),
+           # CPU per simulated second (= CPU % at real time): what a busy machine disturbs least
+           "cpu_per_node_pct_at_rt": round(m["cpu_pct_per_node_mean"] / rtf, 2) if m.get("cpu_pct_per_node_mean")
+           and rtf else None,
+           "cpu_total_pct": round(sum(cpu.values()), 1) if cpu else None,
+           "messages_per_s": m.get("messages_per_s"), "agreement_m": m.get("agreement"),
+           "holds_real_time": bool(code == 0 and rtf >= 0.97 and (m.get("late_clock_steps") or 0) == 0),
+           "wall_s": round(time.monotonic() - t0, 1)}
     if lat is not None and lat.size:
-        res["latency_ms"] = {"p50": float(np.percentile(lat, 50)), "p99": float(np.percentile(lat, 99)),
-                             "samples": int(lat.size)}
+        res["latency_ms"] = {"p50": round(float(np.percentile(lat, 50)), 3),
+                             "p99": round(float(np.percentile(lat, 99)), 3), "samples": int(lat.size)}
     if m:
         by_kind: dict = {}
-        for fqn, pct in (m.get("cpu_pct_per_process") or {}).items():
+        for fqn, pct in cpu.items():
             by_kind.setdefault(fqn.rsplit("/", 1)[-1], []).append(pct)
         res["cpu_pct_by_node_kind"] = {k: round(float(np.mean(v)), 2) for k, v in by_kind.items()}
+        res["formation"] = formation_check(m)
     print(json.dumps(res), flush=True)
     return res
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=8.0, help="sim seconds per run")
-    ap.add_argument("--quick", action="store_true", help="only 4 and 8 vehicles")
-    ap.add_argument("--sizes", default=None, help="comma-separated fleet sizes (default 4,8,12,16)")
-    ap.add_argument("--compositions", default="none,vehicle,fleet,split",
-                    help="process layouts to try (tsquad launch --composition)")
-    args = ap.parse_args()
-    sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else ([4, 8] if args.quick else [4, 8, 12, 16])
-    with tempfile.TemporaryDirectory(prefix="tsquad_bench_graph_") as d:
-        tmp = Path(d)
-        base = run(tmp, 4, "none", args.duration, latency=True)
-        best = {}
-        for comp in args.compositions.split(","):
-            best[comp] = 0
-            for n in sizes:
-                r = base if (comp == "none" and n == 4) else run(tmp, n, comp, args.duration)
-                if not r["holds_real_time"]:
-                    break
-                best[comp] = n
-    summary = {
-        "latency_ms": {"p50": round(base["latency_ms"]["p50"], 3), "p99": round(base["latency_ms"]["p99"], 3)},
+def formation_check(m: dict) -> dict:
+    """The flight's formation metrics against the offline simulation of the same graph (same law,
+    rates and starts, no middleware) and the separation floor; ``ok`` when within 1 mm of it and above
+    the floor. (Random starts of a resized fleet have not settled to the 5 cm of a thesis case in a
+    few seconds, in the graph or offline; what the graph must not do is fly worse than its law.)"""
+    off = m.get("offline_graph_sim") or {}
+    keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m")
+    out = {k: m.get(k) for k in keys}
+    out["offline"] = {k: off.get(k) for k in keys}
+    out["separation_floor_m"] = m.get("separation_floor_m")
+    diff = max((abs(m[k] - off[k]) for k in keys if isinstance(m.get(k), float) and isinstance(off.get(k), float)),
+               default=float("inf"))
+    out["max_diff_to_offline_m"] = diff
+    out["within_5cm"] = bool((m.get("radial_error_rms_m") or 1) < 0.05 and (m.get("spacing_error_rms_m") or 1) < 0.05)
+    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= (m.get("separation_floor_m") or 0))
+    return out
+
+
+def largest(tmp, sizes, layout, duration, runtime, first=None) -> tuple[int, dict | None]:
+    """Grow the fleet until a size does not hold real time; (largest that did, its run)."""
+    best, best_run = 0, None
+    for n in sizes:
+        r = first if (first is not None and n == first["vehicles"]) else run(tmp, n, layout, duration, runtime)
+        if not r["holds_real_time"]:
+            break
+        best, best_run = n, r
+    return best, best_run
+
+
+def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
+    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
+    base = run(tmp, 4, "none", duration, runtime, latency=True)
+    r16 = run(tmp, 16, "none", duration, runtime, latency=True)
+    first = r16 if DEFAULT_COMPOSITION == "none" else None
+    best, best_run = largest(tmp, [4, 8, 16, 24, 32], DEFAULT_COMPOSITION, duration, runtime, first)
+    best_c, best_c_run = largest(tmp, [16, 24, 32, 40, 48], "split", duration, runtime)
+    return {
+        "runtime": runtime,
+        "latency_ms": {k: (base.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
+        "latency_ms_16": {k: (r16.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
         "cpu_per_node_pct": base["cpu_per_node_pct"],
+        "cpu_per_node_pct_at_rt": base["cpu_per_node_pct_at_rt"],
         "cpu_pct_by_node_kind": base.get("cpu_pct_by_node_kind"),
-        "max_vehicles_real_time": max(best.values()),
-        "max_vehicles_real_time_by_composition": best,
+        "real_time_factor_16_none": r16["real_time_factor"],
+        "default_composition": DEFAULT_COMPOSITION,
+        "max_vehicles_real_time": best,
+        "max_vehicles_real_time_composed": best_c,
+        "formation_at_max": {DEFAULT_COMPOSITION: best_run and best_run.get("formation"),
+                             "split": best_c_run and best_c_run.get("formation")},
         "control_rate_hz": 100.0, "physics_rate_hz": 500.0, "cores": os.cpu_count(),
     }
+
+
+def set_scaling(tmp: Path, duration: float, runtime: str, sizes=(4, 8, 16, 32)) -> dict:
+    rows = []
+    for layout in LAYOUTS:
+        for n in sizes:
+            rows.append(run(tmp, n, layout, duration, runtime))
+    lines = ["| layout | vehicles | processes | messages/s | CPU, all processes [% of a core] | CPU per node [%] "
+             "| real-time factor | late steps | agreement [m] |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['composition']} | {r['vehicles']} | {r['processes']} | {r['messages_per_s']} | "
+                     f"{r['cpu_total_pct']} | {r['cpu_per_node_pct']} | {r['real_time_factor']} | "
+                     f"{r['late_clock_steps']} | {_fmt(r['agreement_m'])} |")
+    print("\n".join(lines), flush=True)
+    return {"runtime": runtime, "scaling": [{k: r[k] for k in ("composition", "vehicles", "processes",
+                                                             "messages_per_s", "cpu_total_pct", "cpu_per_node_pct",
+                                                             "real_time_factor", "late_clock_steps",
+                                                             "holds_real_time")} for r in rows]}
+
+
+def _fmt(v):
+    return "—" if v is None else f"{v:.1e}"
+
+
+# --- start-up -------------------------------------------------------------------------------------
+def _node_commands(runtime: str):
+    from tsquad_msgs_py.params_file import config_dir
+    c = config_dir()
+    q, f, n = str(c / "quadrotor.yaml"), str(c / "fleet.yaml"), c / "nodes"
+    return {
+        "controller": (["tsquad_controller.controller_node", "-r", "__ns:=/quad1", "--params-file", q,
+                        "--params-file", str(c / "controller.yaml"), "--params-file", f,
+                        "--params-file", str(n / "controller.yaml")], ["/quad1/odom", "/quad1/reference"]),
+        "dynamics": (["tsquad_dynamics.dynamics_node", "-r", "__ns:=/quad1", "--params-file", q, "--params-file", f,
+                      "--params-file", str(n / "dynamics.yaml")], ["/quad1/cmd_wrench"]),
+        "formation": (["tsquad_formation.formation_node", "-r", "__ns:=/quad1", "--params-file", f,
+                       "--params-file", str(n / "formation.yaml"), "-p", "scenario:=x", "-p", "index:=1"],
+                      ["/quad0/odom", "/quad0/reference"]),
+        "leader": (["tsquad_formation.leader_node", "-r", "__ns:=/quad0", "--params-file", f,
+                    "--params-file", str(n / "leader.yaml"), "-p", "scenario:=x"], []),
+    }
+
+
+def node_ready(runtime: str, repeats: int = 5) -> dict:
+    """Process start -> its first log line, and -> every input topic matched (our publishers see its
+    readers), per node kind; the ready time is the later of the two."""
+    from tsquad_msgs_py import msg as M
+    from tsquad_msgs_py import runtime as rt
+    types = {"odom": M.Odometry, "reference": M.MultiDOFJointTrajectory, "cmd_wrench": M.WrenchStamped}
+    node = rt.Node("bench_ready")
+    out = {}
+    env = dict(os.environ, TSQUAD_RUNTIME=runtime)
+    for kind, (argv, inputs) in _node_commands(runtime).items():
+        pubs = [node.create_publisher(types[t.rsplit("/", 1)[-1]], t, 10) for t in inputs]
+        times = []
+        for _ in range(repeats):
+            t0 = time.monotonic()
+            p = subprocess.Popen([sys.executable, "-m", argv[0], "--ros-args", *argv[1:]], env=env,
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            line = p.stdout.readline()
+            t_log = time.monotonic() - t0
+            for pub in pubs:          # event-driven: publication-matched status
+                if hasattr(pub, "wait_for_subscribers"):
+                    pub.wait_for_subscribers(1, 10.0)
+                else:
+                    while pub.get_subscription_count() < 1 and time.monotonic() - t0 < 10:
+                        time.sleep(0.002)
+            t_ready = time.monotonic() - t0
+            p.terminate()
+            p.wait()
+            times.append((t_log, t_ready, "[INFO]" in line))
+        out[kind] = {"first_log_s": [round(min(t[0] for t in times), 3), round(max(t[0] for t in times), 3)],
+                     "ready_s": [round(min(t[1] for t in times), 3), round(max(t[1] for t in times), 3)],
+                     "logged_info": all(t[2] for t in times)}
+        for pub in pubs:
+            node.destroy_publisher(pub)
+        print(json.dumps({kind: out[kind]}), flush=True)
+    node.destroy_node()
+    return out
+
+
+def set_startup(tmp: Path, runtime: str) -> dict:
+    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
+    from tsquad_msgs_py import runtime as rt
+    rt.init(["bench"], runtime=runtime)
+    try:
+        ready = node_ready(runtime)
+    finally:
+        rt.shutdown()
+    big = run(tmp, 41, DEFAULT_COMPOSITION, 4.0, runtime, timeout=120.0)
+    return {"runtime": runtime, "node_ready_s": ready,
+            "fleet_40_followers": {"composition": DEFAULT_COMPOSITION, "processes": big["processes"],
+                                   "up_s": big["discovery_s"], "flew": big["exit_code"] == 0,
+                                   "real_time_factor": big["real_time_factor"]}}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--set", default="targets", choices=("targets", "scaling", "startup", "all"))
+    ap.add_argument("--duration", type=float, default=6.0, help="sim seconds per flight")
+    ap.add_argument("--runtime", default="auto", choices=("auto", "standalone", "rclpy", "both"),
+                    help="auto: both when rclpy imports, else standalone")
+    args = ap.parse_args()
+    runtime = args.runtime
+    if runtime == "auto":
+        try:
+            import rclpy  # noqa: F401
+            runtime = "both"
+        except ImportError:
+            runtime = "standalone"
+    here = "rclpy" if runtime == "rclpy" else "standalone"
+    os.environ["TSQUAD_RUNTIME"] = here
+    t0 = time.monotonic()
+    summary: dict = {}
+    with tempfile.TemporaryDirectory(prefix="tsquad_bench_graph_") as d:
+        tmp = Path(d)
+        if args.set in ("targets", "all"):
+            summary.update(set_targets(tmp, args.duration, here))
+        if args.set in ("scaling", "all"):
+            summary.update(set_scaling(tmp, args.duration, here))
+        if args.set in ("startup", "all"):
+            summary.update(set_startup(tmp, here))
+    if runtime == "both" and args.set in ("targets", "all"):
+        child = subprocess.run([sys.executable, __file__, "--set", "targets", "--runtime", "rclpy",
+                                "--duration", str(args.duration)], capture_output=True, text=True,
+                               env=dict(os.environ, TSQUAD_RUNTIME="rclpy"))
+        lines = child.stdout.strip().splitlines()
+        try:
+            summary["rclpy"] = json.loads(lines[-1])
+        except (IndexError, json.JSONDecodeError):
+            summary["rclpy"] = {"error": f"exit {child.returncode}: {child.stderr[-500:]}"}
+    summary["bench_wall_s"] = round(time.monotonic() - t0, 1)
     print(json.dumps(summary))
     return 0
 

@@ -392,13 +392,14 @@ def _collect(f: Flight) -> None:
     from . import graph_metrics as gm
     graph = f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
-    warn_counts, malformed = {}, {}
+    warn_counts, malformed, taken = {}, {}, 0
     for c in f.children:
         try:
             text = c.log_path.read_text(errors="replace")
         except OSError:
             continue
         warn_counts[c.spec.fqn] = text.count("[WARN]")
+        taken += samples_taken(text)
         bad = malformed_counts(text)
         if bad:
             malformed[c.spec.fqn] = bad
@@ -408,6 +409,7 @@ def _collect(f: Flight) -> None:
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
              "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
              "discovery_s": round(f.discovery_s, 3), "late_clock_steps": _late_steps(f.clock.log_path),
+             "messages_per_s": round(taken / f.wall_fly, 1) if taken and f.wall_fly > 0 else None,
              "node_warnings": warn_counts, "malformed_samples": malformed, "cpu_pct_per_process": cpu,
              "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu.items() if k != "/clock")
                                              / max(1, len(f.expected)), 2) if cpu else None),
@@ -423,6 +425,13 @@ def _collect(f: Flight) -> None:
         print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
+
+
+def samples_taken(log_text: str) -> int:
+    """Samples the nodes of a process took from DDS, from their shutdown lines (standalone runtime:
+    ``inputs: N samples taken on K subscriptions``; 0 on rclpy, which does not count them)."""
+    import re
+    return sum(int(n) for n in re.findall(r"inputs: (\d+) samples taken on", log_text))
 
 
 def malformed_counts(log_text: str) -> dict:

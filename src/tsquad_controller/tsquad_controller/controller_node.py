@@ -97,6 +97,7 @@ class ControllerNode(rt.Node):
         self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
         self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, rt.QoSProfile(depth=REF_DEPTH))
         self.create_timer(1.0 / wd_rate, self.watchdog)
+        self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
         self.redesign = GainRedesign()
         self.add_on_set_parameters_callback(self.on_set_parameters)
         kind = self.get_parameter("control_law").value
@@ -159,16 +160,17 @@ class ControllerNode(rt.Node):
 
     def on_reference(self, msg) -> None:
         ref = finite_or_none(convert.trajectory_to_reference, msg)
-        if self.ref_gate.check(self.resolve_topic_name("reference"), msg.header, ref, self._now()) is not None:
+        if self.ref_gate.check(self._ref_topic, msg.header, ref, self._now()) is not None:
             return
         self.logic.refs.put(stamp_ns(msg.header), ref)
 
     def on_odom(self, msg) -> None:
         x = finite_or_none(convert.odometry_to_state, msg)
-        if self.odom_gate.check(self.resolve_topic_name("odom"), msg.header, x, self._now()) is not None:
+        now = self._now()
+        if self.odom_gate.check(self._odom_topic, msg.header, x, now) is not None:
             return
         t = stamp_ns(msg.header)
-        self.last_odom_ns = self._now()
+        self.last_odom_ns = now
         if self.blind:
             self.blind = False
             self.get_logger().info("odometry is back: closed-loop control resumed")

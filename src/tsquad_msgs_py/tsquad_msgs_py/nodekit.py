@@ -17,6 +17,7 @@ Part of the runtime package; it imports the runtime only inside functions.
 """
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -55,10 +56,19 @@ def stamp_ns(header) -> int:
 
 
 def all_finite(*arrays) -> bool:
+    """True if every element of every array is finite. A float64 ndarray whose sum is finite has only
+    finite elements (an inf or NaN makes the sum inf or NaN), which is ~8x cheaper to find out than
+    ``np.isfinite`` for the (12,) states of the hot path; a non-finite sum (or any other input) gets
+    the exact element-wise check, so a finite array whose sum overflows is still accepted."""
     for a in arrays:
+        if type(a) is np.ndarray and a.dtype == _F64 and math.isfinite(sum(a.ravel().tolist())):
+            continue
         if not np.all(np.isfinite(np.asarray(a, dtype=float))):
             return False
     return True
+
+
+_F64 = np.dtype(np.float64)
 
 
 class InputGate:

@@ -29,6 +29,15 @@ class Publisher:
         t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
         self._writer = DataWriter(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
         self._write = self._writer.write
+        # the hot path: the generated XCDR1 serializer straight into ddspy_write, the bytes that
+        # DataWriter.write would send (same codec, padded to 4) without its two Python wrappers
+        # (~3 µs a message); anything unusual goes through DataWriter.write
+        self._ser = None
+        if getattr(self._writer, "_use_version_2", True) is False:
+            from cyclonedds._clayer import ddspy_write
+            from .. import codec, idl
+            self._ser = codec.serializer(_ros_type(msg_type), idl.message_class)
+            self._header, self._ddspy_write = codec.HEADER_LE, ddspy_write
 
     def publish(self, msg) -> None:
         """Publish a message, or (as rclpy) an already serialized sample given as bytes."""
@@ -38,7 +47,21 @@ class Publisher:
                 return
             raise TypeError(f"publisher on {self.topic_name} expects {self.msg_type.__name__}, "
                             f"got {type(msg).__name__}")
-        self._write(msg)
+        ser = self._ser
+        if ser is None:
+            self._write(msg)
+            return
+        try:
+            buf = ser(msg, bytearray(self._header))
+        except Exception:       # noqa: BLE001 - DataWriter.write raises the explaining TypeError
+            self._write(msg)
+            return
+        if len(buf) & 3:
+            buf += b"\x00" * (-len(buf) & 3)
+        rc = self._ddspy_write(self._writer._ref, bytes(buf))
+        if rc < 0:
+            from cyclonedds.core import DDSException
+            raise DDSException(rc, f"Occurred while writing a sample on {self.topic_name}")
 
     def publish_serialized(self, data: bytes) -> None:
         """Write raw XCDR bytes (encapsulation header included) as one sample, unchecked by tsquad.
@@ -85,6 +108,7 @@ class Subscription:
         self._take = ddspy_take
         # malformed input (issue 12): counted here and in the node's input_diagnostics()
         self.decode_errors = 0
+        self.taken = 0              # samples taken (bench/graph.py's messages/s, from the shutdown log)
         self.last_decode_error: str | None = None
         self._diag = node._input_diag.setdefault(topic, {"malformed": 0, "last_reason": None})
         self._node = node           # its logger at warning time (tests swap node._logger)
@@ -114,6 +138,7 @@ class Subscription:
             from cyclonedds.core import DDSException
             raise DDSException(ret, f"Occurred while taking data on {self.topic_name}")
         de = self._deserialize
+        self.taken += len(ret)
         try:
             return [de(data) for data, info in ret if info.valid_data]
         except Exception:       # rare: redo this batch one sample at a time
@@ -241,6 +266,7 @@ class Node:
         self._input_diag: dict = {}     # topic -> {"malformed": n, "last_reason": str | None}
         self._input_warn: dict = {}     # topic -> [monotonic time of the last warning, unwarned drops]
         self._destroyed = False
+        self._taken_gone = 0            # samples taken by subscriptions destroyed since
         self.publishers: list = []
         self.subscriptions: list = []
         self.timers: list = []
@@ -375,6 +401,7 @@ class Node:
         with self._lock:
             if sub in self.subscriptions:
                 self.subscriptions.remove(sub)
+                self._taken_gone += sub.taken
         sub.destroy()
         self._changed()
         return True
@@ -395,6 +422,9 @@ class Node:
     def destroy_node(self) -> None:
         if not self._destroyed:
             self._destroyed = True
+            if self.subscriptions:
+                taken = self._taken_gone + sum(s.taken for s in self.subscriptions)
+                self._logger.info(f"inputs: {taken} samples taken on {len(self.subscriptions)} subscriptions")
             bad = {t: d for t, d in self._input_diag.items() if d["malformed"]}
             if bad:
                 self._logger.warning("input diagnostics: dropped malformed samples: " + "; ".join(
