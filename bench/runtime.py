@@ -12,6 +12,12 @@
 
 Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ..., "decode_us": {...}}``
 (latency of the 1 kHz run; per-rate details on the lines above).
+
+``--stages`` instead measures what one odometry message costs a ``controller_node`` stage by
+stage (issue 13), in process CPU time (best of 3 runs of 20,000; a busy machine disturbs it
+little): take + decode, conversion, input checks, the control law (compiled and numpy), the
+command, its publication, an idle executor wake-up, and a whole write -> spin_once -> on_odom
+round through a reader of the node's own participant. JSON on the last line (``stages_us``).
 """
 from __future__ import annotations
 
@@ -137,6 +143,70 @@ def decode_us(n: int = 20000, repeats: int = 5) -> dict:
     return out
 
 
+def stages_us(n: int = 20000) -> dict:
+    """Per-stage cost of one odometry message in a controller_node (module doc), µs."""
+    import numpy as np
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.nodekit import finite_or_none
+    from tsquad_msgs_py.params_file import config_dir
+    c = config_dir()
+    files = [a for f in ("quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml")
+             for a in ("--params-file", str(c / f))]
+    rt.init(["bench", "--ros-args", *files])
+    from tsquad_msgs_py.msg import Odometry
+    from tsquad_controller.controller_node import ControllerNode
+    node = ControllerNode(namespace="/bench")
+    getattr(node.logic.ctrl, "compile_step", lambda: None)()      # (absent before issue 13)
+    node.odom_gate.max_age_ns = 0                     # the stamps below are not on the node's clock
+    x = np.zeros(12)
+    x[[6, 8, 10]] = (1.0, 2.0, 3.0)
+    msg = convert.state_to_odometry(x, time.time_ns(), "map", "bench/base_link")
+    data = msg.serialize()
+    state = convert.odometry_to_state(msg)
+    node.logic.refs.put(0, np.zeros(12))
+    u = np.array([9.0, 0.1, 0.1, 0.1])
+    pub = node.create_publisher(Odometry, "odom", 10)
+    sub = next(s_ for s_ in node.subscriptions if s_.topic_name == "/bench/odom")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+
+    def best(fn, k=n):
+        out = float("inf")
+        for _ in range(3):
+            t0 = time.process_time()
+            for _ in range(k):
+                fn()
+            out = min(out, time.process_time() - t0)
+        return round(out / k * 1e6, 2)
+
+    def write_take():
+        pub._writer.write(msg)
+        sub.take()
+
+    def write_spin():
+        pub._writer.write(msg)
+        ex.spin_once(0)
+    ctrl = node.logic.ctrl
+    res = {"decode": best(lambda: Odometry.deserialize(data)),
+           "odometry_to_state": best(lambda: convert.odometry_to_state(msg)),
+           "finite_or_none(odometry_to_state)": best(lambda: finite_or_none(convert.odometry_to_state, msg)),
+           "gate_check": best(lambda: node.odom_gate.check("/bench/odom", msg.header, state, 0)),
+           "control_law_compiled": best(lambda: node.logic.command(state, 5)),
+           "control_law_numpy": best(lambda: ctrl.control(state[None, :], np.zeros((1, 12)))[0], 2000),
+           "command_to_wrench": best(lambda: convert.command_to_wrench(u, 0.2, 10**9, "b", msg=node._cmd)),
+           "publish": best(lambda: node.cmd_pub.publish(node._cmd), 5000),
+           "on_odom": best(lambda: node.on_odom(msg), 5000),
+           "write": best(lambda: pub._writer.write(msg), 5000),
+           "write+take+decode": best(write_take, 5000),
+           "spin_once_idle": best(lambda: ex.spin_once(0), 5000),
+           "write+spin_once+on_odom": best(write_spin, 3000)}
+    ex.shutdown()
+    node.destroy_node()
+    rt.shutdown()
+    return res
+
+
 def main():
     from tsquad_msgs_py import runtime as rt
     dec = decode_us()
@@ -165,5 +235,10 @@ def main():
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "--child":
         publisher(sys.argv[2], float(sys.argv[3]), float(sys.argv[4]))
+    elif "--stages" in sys.argv:
+        st = stages_us()
+        for k, v in st.items():
+            print(f"{k:36s} {v:8.2f} us", flush=True)
+        print(json.dumps({"stages_us": st}))
     else:
         main()
