@@ -368,3 +368,57 @@ def test_dynamics_node_reports_noisy_odometry_and_lags_its_rotors(rt_args, tmp_p
     assert spin_until(ex, lambda: dyn.x[10] > 2.0 + 1e-4, timeout=5.0)  # 1.3 m g through the actuators: climbing
     # the first command counts as held before (the sweep's convention); the lag and delay act on changes
     assert dyn.plant.u_applied[0] == pytest.approx(dyn.p.m * dyn.p.g * 1.3)
+
+
+def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
+    """Issue 13: /fleet/poses decides whose 50 Hz pose the node subscribes to (hysteresis margin m);
+    the reference still equals the law over every neighbour, because the far ones add nothing."""
+    rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "followers:=8", "-p", "index:=1",
+                 "-p", "neighbour_margin_m:=0.5")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped, TFMessage
+    from tsquad_formation.formation_node import FormationNode
+    from tsquad_formation.logic import follower_reference
+    node = FormationNode()
+    reach = min(node.sc.spacing, node.sc.sensing_range)
+    probe = rt.Node("probe")
+    poses = {k: probe.create_publisher(PoseStamped, f"/quad{k}/pose", 10) for k in range(1, 9)}
+    lead = probe.create_publisher(Odometry, "/quad0/odom", 10)
+    summary = probe.create_publisher(TFMessage, "/fleet/poses", 10)
+    got = []
+    probe.create_subscription(MultiDOFJointTrajectory, "/quad1/reference", lambda m: got.append(m), 50)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: summary.get_subscription_count() >= 1 and poses[1].get_subscription_count() >= 1)
+    states = np.zeros((9, 12))
+    states[:, 10] = 2.0
+    states[0, 6] = 1.0                                    # the leader
+    states[1, [6, 8]] = (1.0, -1.5)                       # this follower
+    states[2, [6, 8]] = (1.0 + 0.8 * reach, -1.5)         # in reach
+    states[3, [6, 8]] = (1.0, -1.5 + reach + 0.3)         # within reach + m: listened to, no force
+    for k in range(4, 9):
+        states[k, [6, 8]] = (20.0 + k, 20.0)              # far away
+
+    def publish_summary():
+        t = probe.get_clock().now().nanoseconds
+        summary.publish(convert.states_to_tf_message(states, t, [f"quad{k}/base_link" for k in range(9)], "map"))
+    publish_summary()
+    listened = lambda: {k for k, p in poses.items() if k != 1 and p.get_subscription_count() >= 1}  # noqa: E731
+    assert spin_until(ex, lambda: listened() == {2, 3}), listened()
+    seen = node.nbset.violations          # the first summary may find 2 in reach (the starts are elsewhere)
+    t = probe.get_clock().now().nanoseconds
+    lead.publish(convert.state_to_odometry(states[0], t, "map", "quad0/base_link"))
+    for k, p in poses.items():
+        p.publish(convert.state_to_pose_stamped(states[k], t, "map"))
+    assert spin_until(ex, lambda: any(convert.ns_from_stamp(m.header.stamp) > t for m in got))
+    expect = follower_reference(node.sc, states[1], states[0], list(states[2:]), None,
+                                index=1, neighbour_indices=list(range(2, 9)))
+    np.testing.assert_array_equal(convert.trajectory_to_reference(got[-1]), convert.trajectory_to_reference(
+        convert.reference_to_trajectory(expect, 0, "map")))
+    # follower 6 comes within reach + m, follower 3 leaves beyond reach + 2m: the subscriptions follow
+    states[6, [6, 8]] = (1.0 - reach - 0.2, -1.5)
+    states[3, [6, 8]] = (1.0, -1.5 + reach + 1.5)
+    publish_summary()
+    assert spin_until(ex, lambda: listened() == {2, 6}), listened()
+    assert node.nbset.violations == seen              # 6 was picked up before it came within reach
