@@ -18,7 +18,8 @@ Figure sets (``--set``; one command each, JSON on the last line):
   real-time factor for 4, 8, 16, 32 vehicles in each layout (none, vehicle, fleet, split), as a
   markdown table (the README's) and JSON;
 * ``startup`` (~2 min): node ready time (process start -> first log line and every input
-  subscription matched) per node kind, best and worst of 5, and a 41-vehicle (40-follower) fleet
+  subscription matched) per node kind, best and worst of 5, with the CPU time the process used to
+  its first log line (which a busy machine stretches least), and a 41-vehicle (40-follower) fleet
   in the default layout: time from the launch to the clock starting, and whether it flew;
 * ``all``: the three.
 
@@ -92,8 +93,8 @@ def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: st
 
 def formation_check(m: dict) -> dict:
     """The flight's formation metrics against the offline simulation of the same graph (same law,
-    rates and starts, no middleware) and the separation floor; ``ok`` when within 1 mm of it and above
-    the floor. (Random starts of a resized fleet have not settled to the 5 cm of a thesis case in a
+    rates and starts, no middleware) and the separation floor; ``ok`` when within 1 mm of it (random
+    starts of a resized fleet can begin below the floor, offline too). (Random starts of a resized fleet have not settled to the 5 cm of a thesis case in a
     few seconds, in the graph or offline; what the graph must not do is fly worse than its law.)"""
     off = m.get("offline_graph_sim") or {}
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m")
@@ -104,7 +105,10 @@ def formation_check(m: dict) -> dict:
                default=float("inf"))
     out["max_diff_to_offline_m"] = diff
     out["within_5cm"] = bool((m.get("radial_error_rms_m") or 1) < 0.05 and (m.get("spacing_error_rms_m") or 1) < 0.05)
-    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= (m.get("separation_floor_m") or 0))
+    floor = m.get("separation_floor_m") or 0
+    out["above_separation_floor"] = bool((m.get("min_separation_m") or 0) >= floor)
+    # the graph flies its law: within 1 mm of the offline twin, and no closer approach than it had
+    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= min(floor, off.get("min_separation_m") or 0) - 1e-3)
     return out
 
 
@@ -184,6 +188,16 @@ def _node_commands(runtime: str):
     }
 
 
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a live process (Linux /proc)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            parts = f.read().rsplit(")", 1)[1].split()
+        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
 def node_ready(runtime: str, repeats: int = 5) -> dict:
     """Process start -> its first log line, and -> every input topic matched (our publishers see its
     readers), per node kind; the ready time is the later of the two."""
@@ -202,6 +216,7 @@ def node_ready(runtime: str, repeats: int = 5) -> dict:
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             line = p.stdout.readline()
             t_log = time.monotonic() - t0
+            cpu_log = _cpu_s(p.pid)           # CPU to the first log line: what load does not stretch
             for pub in pubs:          # event-driven: publication-matched status
                 if hasattr(pub, "wait_for_subscribers"):
                     pub.wait_for_subscribers(1, 10.0)
@@ -211,9 +226,10 @@ def node_ready(runtime: str, repeats: int = 5) -> dict:
             t_ready = time.monotonic() - t0
             p.terminate()
             p.wait()
-            times.append((t_log, t_ready, "[INFO]" in line))
+            times.append((t_log, t_ready, "[INFO]" in line, cpu_log))
         out[kind] = {"first_log_s": [round(min(t[0] for t in times), 3), round(max(t[0] for t in times), 3)],
                      "ready_s": [round(min(t[1] for t in times), 3), round(max(t[1] for t in times), 3)],
+                     "cpu_to_first_log_s": [round(min(t[3] for t in times), 3), round(max(t[3] for t in times), 3)],
                      "logged_info": all(t[2] for t in times)}
         for pub in pubs:
             node.destroy_publisher(pub)

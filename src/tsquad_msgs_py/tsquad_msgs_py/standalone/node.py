@@ -422,8 +422,8 @@ class Node:
     def destroy_node(self) -> None:
         if not self._destroyed:
             self._destroyed = True
-            if self.subscriptions:
-                taken = self._taken_gone + sum(s.taken for s in self.subscriptions)
+            taken = self._taken_gone + sum(s.taken for s in self.subscriptions)
+            if taken:
                 self._logger.info(f"inputs: {taken} samples taken on {len(self.subscriptions)} subscriptions")
             bad = {t: d for t, d in self._input_diag.items() if d["malformed"]}
             if bad:
