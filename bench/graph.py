@@ -94,8 +94,8 @@ def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: st
 def formation_check(m: dict) -> dict:
     """The flight's formation metrics against the offline simulation of the same graph (same law,
     rates and starts, no middleware) and the separation floor; ``ok`` when within 1 mm of it (random
-    starts of a resized fleet can begin below the floor, offline too). (Random starts of a resized fleet have not settled to the 5 cm of a thesis case in a
-    few seconds, in the graph or offline; what the graph must not do is fly worse than its law.)"""
+    starts of a resized fleet can begin below the floor, offline too, and have not settled to the 5 cm
+    of a thesis case in a few seconds; what the graph must not do is fly worse than its law)."""
     off = m.get("offline_graph_sim") or {}
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m")
     out = {k: m.get(k) for k in keys}
@@ -108,7 +108,8 @@ def formation_check(m: dict) -> dict:
     floor = m.get("separation_floor_m") or 0
     out["above_separation_floor"] = bool((m.get("min_separation_m") or 0) >= floor)
     # the graph flies its law: within 1 mm of the offline twin, and no closer approach than it had
-    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= min(floor, off.get("min_separation_m") or 0) - 1e-3)
+    closest = min(floor, off.get("min_separation_m") or 0) - 1e-3
+    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= closest)
     return out
 
 

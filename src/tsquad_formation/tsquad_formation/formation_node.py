@@ -19,8 +19,8 @@ Subscriptions: ``<leader_namespace>/odom`` (the leader's full state: the feed-fo
 PoseStamped that ``dynamics_node`` publishes at ``pose_rate_hz``, 50 Hz, on the tick just
 before each formation tick) of this follower and of the neighbours (parameter ``neighbours``;
 default every other follower of the scenario) that can reach its repulsion range, picked from the
-10 Hz fleet summary ``/fleet/poses`` (``neighbour_set``; ``neighbour_selection: false`` listens to all). The law reads only the
-followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
+10 Hz fleet summary ``/fleet/poses`` (``neighbour_set``; ``neighbour_selection: false`` listens to
+all; docs/graph.md "Formation inputs"). The law reads only the followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
 messages of the 100 Hz odometry (``position_topic: odom`` restores the old inputs).
 
 Delay (docs/delay.md): ``delay_compensation: none`` feeds the law the newest inputs as they
