@@ -20,8 +20,9 @@ PoseStamped that ``dynamics_node`` publishes at ``pose_rate_hz``, 50 Hz, on the 
 before each formation tick) of this follower and of the neighbours (parameter ``neighbours``;
 default every other follower of the scenario) that can reach its repulsion range, picked from the
 10 Hz fleet summary ``/fleet/poses`` (``neighbour_set``; ``neighbour_selection: false`` listens to
-all; docs/graph.md "Formation inputs"). The law reads only the followers' positions (and yaw), so the 50 Hz pose carries all it needs at half the
-messages of the 100 Hz odometry (``position_topic: odom`` restores the old inputs).
+all; docs/graph.md "Formation inputs"). The law reads only the followers' positions (and yaw),
+so the 50 Hz pose carries all it needs at half the messages of the 100 Hz odometry
+(``position_topic: odom`` restores the old inputs).
 
 Delay (docs/delay.md): ``delay_compensation: none`` feeds the law the newest inputs as they
 are (the law as printed); ``predict`` first moves each from its stamp to the tick's time
