@@ -381,6 +381,7 @@ def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
     from tsquad_formation.logic import follower_reference
     node = FormationNode()
     reach = min(node.sc.spacing, node.sc.sensing_range)
+    assert node.nbset.margin == 0.5
     probe = rt.Node("probe")
     poses = {k: probe.create_publisher(PoseStamped, f"/quad{k}/pose", 10) for k in range(1, 9)}
     lead = probe.create_publisher(Odometry, "/quad0/odom", 10)
@@ -403,15 +404,23 @@ def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
     def publish_summary():
         t = probe.get_clock().now().nanoseconds
         summary.publish(convert.states_to_tf_message(states, t, [f"quad{k}/base_link" for k in range(9)], "map"))
-    publish_summary()
-    listened = lambda: {k for k, p in poses.items() if k != 1 and p.get_subscription_count() >= 1}  # noqa: E731
-    assert spin_until(ex, lambda: listened() == {2, 3}), listened()
+    # the node's pose subscriptions, and what DDS says of them for the followers no other node listens to
+    # (other nodes of this process's earlier tests may still hold readers of /quad2/pose, /quad3/pose)
+    held = lambda: {int(ns.rsplit("quad", 1)[1]) for ns in node._nb_subs}  # noqa: E731
+    matched = lambda: {k for k, p in poses.items() if k >= 4 and p.get_subscription_count() >= 1}  # noqa: E731
+    listened = lambda: held() if held() & {4, 5, 6, 7, 8} == matched() else None  # noqa: E731
+
+    def fed(want):              # the summary keeps coming, as markers_node's does at 10 Hz
+        publish_summary()
+        return listened() == want
+    assert spin_until(ex, lambda: fed({2, 3})), (held(), matched())
     seen = node.nbset.violations          # the first summary may find 2 in reach (the starts are elsewhere)
     t = probe.get_clock().now().nanoseconds
     lead.publish(convert.state_to_odometry(states[0], t, "map", "quad0/base_link"))
     for k, p in poses.items():
         p.publish(convert.state_to_pose_stamped(states[k], t, "map"))
-    assert spin_until(ex, lambda: any(convert.ns_from_stamp(m.header.stamp) > t for m in got))
+    assert spin_until(ex, lambda: publish_summary() or any(convert.ns_from_stamp(m.header.stamp) > t for m in got))
+    assert listened() == {2, 3}
     expect = follower_reference(node.sc, states[1], states[0], list(states[2:]), None,
                                 index=1, neighbour_indices=list(range(2, 9)))
     np.testing.assert_array_equal(convert.trajectory_to_reference(got[-1]), convert.trajectory_to_reference(
@@ -419,6 +428,5 @@ def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
     # follower 6 comes within reach + m, follower 3 leaves beyond reach + 2m: the subscriptions follow
     states[6, [6, 8]] = (1.0 - reach - 0.2, -1.5)
     states[3, [6, 8]] = (1.0, -1.5 + reach + 1.5)
-    publish_summary()
-    assert spin_until(ex, lambda: listened() == {2, 6}), listened()
+    assert spin_until(ex, lambda: fed({2, 6})), (held(), matched())
     assert node.nbset.violations == seen              # 6 was picked up before it came within reach
