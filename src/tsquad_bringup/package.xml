@@ -12,6 +12,7 @@
   <exec_depend>tsquad_dynamics</exec_depend>
   <exec_depend>tsquad_msgs_py</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>rclpy</exec_depend>
