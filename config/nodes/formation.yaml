@@ -11,3 +11,9 @@
     # (leader odometry: velocity + acceleration of its two newest; leader reference: velocity,
     # acceleration, jerk of its two newest; neighbour pose: secant velocity of its two newest)
     delay_compensation: none
+    # faults (docs/faults.md, tsquad_formation.membership)
+    neighbour_timeout_s: 1.0      # a follower not heard for this long is no longer a member
+    on_dropout: respace           # respace: d = 2R sin(pi/m) for the m members left; keep: hold the full fleet's d
+    keep_clear_m: 1.5             # repulsion range around a silent follower's last known position
+    keep_clear_s: 20.0            # ... for this long after it was last heard
+    leader_timeout_s: 2.0         # leader lost: formation around its last state this long, then hold position

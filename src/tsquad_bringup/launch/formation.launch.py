@@ -6,6 +6,7 @@ namespace and parameters. Arguments:
 
 * ``scenario`` (x, xy, xyz, sine or a scenario file), ``ops`` (original, uniform),
   ``followers`` (0: the scenario's), ``plant`` (nonlinear, ts);
+* each node respawns as ``config/respawn.yaml`` says (launch_ros ``respawn``, ``respawn_delay``);
 * ``use_sim_time`` (default false: every node on the wall clock; true adds ``clock_node``,
   the lock-step ``/clock`` owner, flying ``duration`` s).
 """
@@ -45,8 +46,10 @@ def _nodes(context):
         params = dict(s.params)
         if s.sim_time:
             params["use_sim_time"] = sim_time
+        # respawn / respawn_delay: the fleet description's policy (config/respawn.yaml, docs/faults.md)
         actions.append(Node(package=s.package, executable=s.executable, name=s.name, namespace=s.namespace,
-                            parameters=[str(f) for f in s.params_files] + [params], output="screen"))
+                            parameters=[str(f) for f in s.params_files] + [params], output="screen",
+                            respawn=s.respawn, respawn_delay=s.respawn_delay))
     return actions
 
 

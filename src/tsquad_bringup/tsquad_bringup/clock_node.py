@@ -5,7 +5,9 @@ default) from t = 0, paced to ``real_time_factor`` × the wall clock (0: as fast
 the graph can go).  With ``lockstep`` the next step is published only once every
 topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the current
 one (a message stamped ≥ t), or after ``lockstep_timeout_s`` of wall time (counted
-and reported as a late step).  So a loaded machine slows the simulation down instead
+and reported as a late step; the topics that did not answer are dropped from the lock-step
+set — a dead or frozen vehicle does not stall the fleet — and re-added when they answer a
+step again: ``tsquad_bringup.lockstep``).  So a loaded machine slows the simulation down instead
 of breaking it, and the multi-process graph computes the same numbers as the offline
 graph simulation (``tsquad_bringup.graph_metrics``).
 
@@ -21,7 +23,10 @@ import time
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
+from tsquad_msgs_py.events import event
 from tsquad_msgs_py.nodekit import declare, require, stamp_ns
+
+from tsquad_bringup.lockstep import LockstepSet
 
 CLOCK_QOS = rt.QoSProfile(depth=10)
 
@@ -34,14 +39,16 @@ class ClockNode(rt.Node):
         self.duration = declare(self, "duration_s", 0.0, "stop after this much sim time, s (0: never)")
         self.lockstep = declare(self, "lockstep", True, "wait for every lock-step topic before the next step")
         topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
-        self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s")
+        self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s; "
+                               "a topic still silent then is dropped from lock-step until it answers again")
         self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
         self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
         require(rate > 0, "rate_hz", "must be > 0", self)
         require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
         self.step_ns = int(round(1e9 / rate))
         self.topics = [t for t in topics if t]
-        self.answered = {t: -1 for t in self.topics}
+        self.set = LockstepSet(self.topics)
+        self.answered = self.set.answered
         self.subs = []
         for t in self.topics:
             self.subs.append(self.create_subscription(M.WrenchStamped, t, lambda m, k=t: self._answer(k, m),
@@ -54,9 +61,7 @@ class ClockNode(rt.Node):
         self.wall_start = None
 
     def _answer(self, topic, msg) -> None:
-        s = stamp_ns(msg.header)
-        if s > self.answered[topic]:
-            self.answered[topic] = s
+        self.set.answer(topic, stamp_ns(msg.header))
 
     def wait_for_graph(self) -> bool:
         deadline = time.monotonic() + self.discovery_timeout
@@ -89,23 +94,28 @@ class ClockNode(rt.Node):
             if end_k is not None and self.k >= end_k:
                 break
             if self.lockstep and self.topics:
+                for topic in self.set.readmit(t - self.step_ns):
+                    self.get_logger().info(event(t, "lockstep_readmit", topic, "answers again: back in lock-step"))
                 # The first step waits longer and is re-sent every 0.1 s: a /clock reader can have
                 # matched this writer on our side before its own side has matched us, and would
                 # miss a single t = 0 (nodes ignore a repeated step, so re-sending is harmless).
                 first = self.k == 0
                 limit = time.monotonic() + (max(self.timeout, 5.0) if first else self.timeout)
                 resend = time.monotonic() + 0.1
-                while rt.ok() and min(self.answered.values()) < t:
+                while rt.ok() and self.set.waiting_for(t):
                     if first and time.monotonic() >= resend:
                         self.publish_step()
                         resend = time.monotonic() + 0.1
                     left = limit - time.monotonic()
                     if left <= 0:
                         self.late_steps += 1
+                        late = self.set.drop_late(t)
                         if self.late_steps in (1, 10, 100, 1000):
-                            late = [k for k, v in self.answered.items() if v < t]
                             self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
                                                       f"{self.timeout:g} s; advancing ({self.late_steps} late)")
+                        for topic in late:
+                            self.get_logger().warning(event(t, "lockstep_drop", topic, f"silent for {self.timeout:g} s "
+                                                            "(wall): dropped from lock-step, the fleet flies on"))
                         break
                     executor.spin_once(timeout_sec=min(left, 0.05))
             self.k += 1

@@ -33,6 +33,9 @@ class NodeSpec:
     sim_time: bool = True
     #: composed process: the (name, namespace) of the nodes it hosts (no __ns/__node remaps)
     hosts: list = field(default_factory=list)
+    #: respawn policy (launch_ros names): start it again when it exits, after ``respawn_delay`` s
+    respawn: bool = False
+    respawn_delay: float = 0.0
 
     @property
     def nodes(self) -> list:
@@ -106,6 +109,8 @@ def fleet_nodes(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
                                   params=dict(common, index=k)))
     specs.append(NodeSpec("markers", "/", "tsquad_formation.markers_node", [fleet, nodes / "markers.yaml"],
                           "tsquad_formation", "markers_node", params=dict(common)))
+    for s in specs:
+        apply_respawn(s, cfg)
     if not composition or composition == "none":
         return specs
     if composition == "vehicle":
@@ -161,6 +166,30 @@ def layout_advice(n_vehicles: int, composition: str, cores: int | None = None) -
                "takes that process's vehicles down)")
     return (f"{n} node processes on {cores} cores is more than this machine starts quickly "
             f"(~{PROCESSES_PER_CORE} per core); use " + " or ".join(alt) + ", or fewer --followers")
+
+
+RESPAWN_FILE = "respawn.yaml"
+
+
+def respawn_policy(cfg: Path, fqn: str) -> tuple[bool, float]:
+    """(respawn, respawn_delay) of node ``fqn`` from ``config/respawn.yaml`` (no file or section:
+    no respawn); ConfigError names a malformed value."""
+    from tsquad_msgs_py.params_file import ConfigError
+    path = Path(cfg) / RESPAWN_FILE
+    if not path.is_file():
+        return False, 0.0
+    got = node_parameters([path], fqn)
+    respawn, delay = got.get("respawn", False), got.get("respawn_delay", 0.0)
+    if not isinstance(respawn, bool):
+        raise ConfigError(path, f"{fqn}.respawn", f"must be true or false, got {respawn!r}")
+    if isinstance(delay, bool) or not isinstance(delay, (int, float)) or not delay >= 0:
+        raise ConfigError(path, f"{fqn}.respawn_delay", f"must be a number of seconds >= 0, got {delay!r}")
+    return respawn, float(delay)
+
+
+def apply_respawn(spec: NodeSpec, cfg: Path) -> NodeSpec:
+    spec.respawn, spec.respawn_delay = respawn_policy(cfg, spec.fqn)
+    return spec
 
 
 def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:

@@ -7,7 +7,8 @@ multi-process graph computes on a lock-step ``/clock``:
 * the leader's reference r_0(t) is published at every multiple of the leader period
   (first at one period), each follower's reference at every multiple of the formation
   period from the fleet's states of the previous tick (inputs stamped strictly before
-  t_k) with ``formation_node.follower_reference``;
+  t_k) with ``formation_node``'s ``membership.FollowerDecision`` (members, leader watch,
+  then ``logic.follower_reference``);
 * the controller answers x_k with ``ControllerLogic.command`` (latest reference stamped
   before t_k, else hover hold — ``controller_node``), u_k is held over [t_k, t_k+1) and
   the plant advances with ``dynamics_node.HeldInputPlant`` (RK4 at the physics rate).
@@ -76,6 +77,23 @@ def load_rates(cfg: Path | None = None, specs=None) -> GraphRates:
                       formation_odom_timeout_s=float(form.get("odom_timeout_s", 0.2)))
 
 
+def membership_config(specs=None):
+    """The formation nodes' ``MembershipConfig`` (from the fleet description's first formation node,
+    else config/nodes/formation.yaml)."""
+    from tsquad_formation.membership import MembershipConfig
+    given = None
+    for s in specs or ():
+        for name, ns in s.nodes:
+            if name == "formation" and given is None:
+                given = s.parameters() if not s.hosts else node_parameters(s.params_files, f"{ns}/formation")
+    if given is None:
+        given = _node_params("formation", config_dir())
+    d = MembershipConfig()
+    return MembershipConfig(**{k: type(getattr(d, k))(given.get(k, getattr(d, k)))
+                               for k in ("neighbour_timeout_s", "on_dropout", "keep_clear_m", "keep_clear_s",
+                                         "leader_timeout_s")})
+
+
 def _fires(t_ns: int, rate_hz: float) -> bool:
     period = int(round(1e9 / rate_hz))
     return t_ns > 0 and t_ns % period == 0
@@ -133,7 +151,7 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
 
     from tsquad_controller.logic import ControllerLogic
     from tsquad_dynamics.plant import HeldInputPlant
-    from tsquad_formation.logic import follower_reference
+    from tsquad_formation.membership import FollowerDecision
 
     rates = rates or load_rates(specs=specs)
     duration = sc.duration if duration is None else float(duration)
@@ -149,9 +167,11 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
     prev = None          # states of the previous tick (the leader's odometry "stamped before t_k")
     pose = None          # the followers' latest published pose (as states; only position and yaw are read)
     pose_every = max(1, int(round(rates.odom_hz / rates.pose_hz)))
-    nb_idx = list(range(1, N))
+    pose_t = 0
     lref_hist: list[tuple[int, np.ndarray]] = []
     f_timeout = int(rates.formation_odom_timeout_s * 1e9)
+    mcfg = membership_config(specs)
+    decide = {i: FollowerDecision(sc, i, [j for j in range(1, N) if j != i], mcfg, f_timeout) for i in range(1, N)}
     rec_pos, rec_vel, rec_yaw, rec_ref = (np.zeros((K + 1, N, 3)), np.zeros((K + 1, N, 3)),
                                           np.zeros((K + 1, N)), np.zeros((K + 1, N, 3)))
     t0 = time.perf_counter()
@@ -169,12 +189,12 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
                     lr = r
                     break
             for i in range(1, N):
-                nbs = [pose[j] for j in range(1, N) if j != i]
-                nbi = [j for j in nb_idx if j != i]
-                logic[i].refs.put(t, follower_reference(sc, pose[i], prev[0], nbs, lr, index=i,
-                                                        neighbour_indices=nbi))
+                nbs = {j: (pose_t, pose[j]) for j in range(1, N) if j != i}
+                ref, _ = decide[i].reference(t, pose[i], prev[0], lr, nbs)
+                if ref is not None:
+                    logic[i].refs.put(t, ref)
         if (k + 1) % pose_every == 0:     # dynamics_node publishes pose on this tick (stamp t)
-            pose = x.copy()
+            pose, pose_t = x.copy(), t
         rec_pos[k], rec_vel[k], rec_yaw[k] = x[:, POS], x[:, VEL], x[:, PSI]
         new = np.empty_like(x)
         for v in range(N):

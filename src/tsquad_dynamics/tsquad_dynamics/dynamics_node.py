@@ -15,6 +15,10 @@ otherwise on a wall-clock timer.  Before the first command arrives the vehicle i
 frozen at its initial state (``wait_for_command``), so a fleet started process by
 process does not fall while the controllers come up.
 
+Lost setpoints: no command for ``command_timeout_s`` (after a first one) engages the failsafe of
+``tsquad_dynamics.failsafe`` — hold position level for ``failsafe_hold_s``, then descend at
+``failsafe_descent_m_s`` to ``ground_z_m`` — logged as events, ended by the first fresh command.
+
 Topics (relative, so ``-r __ns:=/quadK`` places them):
   sub ``cmd_wrench`` geometry_msgs/WrenchStamped (u1 = force.z [N], torque = l·(u2,u3,u4) [N m])
   pub ``odom`` nav_msgs/Odometry (odom_rate_hz), ``pose`` geometry_msgs/PoseStamped (pose_rate_hz),
@@ -32,6 +36,9 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
 
+from tsquad_msgs_py.events import event
+
+from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig
 from tsquad_dynamics.params import declare_quad_params
 from tsquad_dynamics.plant import PLANTS, HeldInputPlant
 
@@ -63,6 +70,7 @@ class DynamicsNode(rt.Node):
                        "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
         self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
                                   "pose rate (tf2_msgs/TFMessage), for RViz")
+        self.failsafe = self._declare_failsafe()
         require(self.physics_rate > 0 and math.isfinite(self.physics_rate), "physics_rate_hz", "must be > 0", self)
         require(self.odom_rate > 0 and math.isfinite(self.odom_rate), "odom_rate_hz", "must be > 0", self)
         ratio = self.physics_rate / self.odom_rate
@@ -128,6 +136,35 @@ class DynamicsNode(rt.Node):
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
             f"start at {list(init_pos)}")
 
+    def _declare_failsafe(self) -> CommandFailsafe:
+        d = FailsafeConfig()
+        cfg = FailsafeConfig(
+            command_timeout_s=declare(self, "command_timeout_s", d.command_timeout_s, "no command for this long "
+                                      "(after a first one): failsafe — hold position level, then descend, s"),
+            hold_s=declare(self, "failsafe_hold_s", d.hold_s, "failsafe: hold position this long before descending, s"),
+            descent_m_s=declare(self, "failsafe_descent_m_s", d.descent_m_s, "failsafe: descent rate, m/s"),
+            ground_z_m=declare(self, "ground_z_m", d.ground_z_m, "failsafe: the ground altitude it lands at, m"))
+        bad = cfg.check()
+        if bad is not None:
+            name = {"hold_s": "failsafe_hold_s", "descent_m_s": "failsafe_descent_m_s"}.get(bad[0], bad[0])
+            require(False, name, bad[1], self)
+        return CommandFailsafe(self.p, cfg)
+
+    def _failsafe_step(self, stamp: int) -> None:
+        """After publishing tick ``stamp``: the failsafe's command for the next interval, if it is on."""
+        u, ev = self.failsafe.step(stamp, self.x)
+        if ev is not None:
+            fs = self.failsafe
+            text = {"hold": f"no command for {fs.cfg.command_timeout_s:g} s: failsafe, holding level at "
+                            f"({fs.hold_pos[0]:.2f}, {fs.hold_pos[1]:.2f}, {fs.hold_pos[2]:.2f}) m",
+                    "descend": f"still no command after {fs.cfg.hold_s:g} s of hold: descending at "
+                               f"{fs.cfg.descent_m_s:g} m/s",
+                    "landed": f"landed at z = {self.x[10]:.2f} m"}[ev]
+            self.get_logger().warning(event(stamp, f"failsafe_{ev}", self.get_namespace(), text))
+        if u is not None:
+            self.plant.set_command(u)
+            self.u_cmd = u
+
     def _advance(self, n: int, force):
         """n physics steps: the command held (ZOH), or through the actuator model step by step."""
         if self.actuators is None or self.u_cmd is None:
@@ -166,6 +203,9 @@ class DynamicsNode(rt.Node):
             return
         self.plant.set_command(u)
         self.u_cmd = u
+        if self.failsafe.command(now) == "recovered":
+            self.get_logger().info(event(now, "failsafe_recovered", self.get_namespace(),
+                                         "commands are back: failsafe ended"))
         if not self.commanded:
             self.commanded = True
             self.get_logger().info("first command received: flying")
@@ -218,6 +258,7 @@ class DynamicsNode(rt.Node):
             for k in sorted(self._pub_wall)[:-32]:
                 del self._pub_wall[k]
         self.odom_pub.publish(self._odom)
+        self._failsafe_step(stamp)
 
     def on_shutdown(self) -> None:
         if self.latency_log and self.latencies_ms:

@@ -11,8 +11,13 @@ eq. 5.3; x_0 is the leader's published reference or its state, the scenario's
 Inputs are taken strictly before the tick's time (so on a lock-step clock the node
 sees exactly the fleet state of the previous control step, like the offline graph
 simulation); inputs with NaN/inf, a wrong frame or a stale stamp are dropped with a
-rate-limited warning; without fresh leader or own odometry the node publishes nothing
-(and says so), so the controller falls back to a hover hold.
+rate-limited warning; without its own fresh position the node publishes nothing (and
+says so), so the controller falls back to a hover hold. Members and the leader
+(``tsquad_formation.membership``, docs/faults.md): a neighbour silent for
+``neighbour_timeout_s`` stops counting (``on_dropout``: respace for the members left, or
+keep the spacing), its last position is kept clear of (``keep_clear_m``, ``keep_clear_s``);
+a lost leader: the formation around its last known state for ``leader_timeout_s``, then
+hold. Each change is logged as an event.
 
 Subscriptions: ``<leader_namespace>/odom`` (the leader's full state: the feed-forward),
 ``<leader_namespace>/reference``, and the ``position_topic`` (default ``pose``: the
@@ -49,8 +54,11 @@ from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, r
 
 from tsquad_controller.logic import StampedHistory
 
+from tsquad_msgs_py.events import event
+
 from . import delay
-from .logic import SHAPE_PARAMETERS, follower_number, follower_reference, reshaped
+from .logic import SHAPE_PARAMETERS, follower_number, reshaped
+from .membership import FollowerDecision, MembershipConfig
 from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
 from .scenario import declare_scenario
 
@@ -114,7 +122,9 @@ class FormationNode(rt.Node):
             for ns, box in self.nb.items():
                 self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", qos)
+        self._membership()              # before _live_shape's set-parameters callback refuses new names
         self._live_shape(prefix)
+        self.decision.sc = self.sc
         self.create_timer(1.0 / rate, self.tick)
         self.waiting = None
         self.published = 0
@@ -122,6 +132,28 @@ class FormationNode(rt.Node):
                                f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours "
                                f"({len(getattr(self, '_nb_subs', self.nb))} in reach now), {rate:g} Hz, "
                                f"feed-forward '{self.sc.feedforward}'")
+
+    def _membership(self) -> None:
+        """Members, keep-clear and the lost leader (``membership.FollowerDecision``)."""
+        d = MembershipConfig()
+        cfg = MembershipConfig(
+            neighbour_timeout_s=declare(self, "neighbour_timeout_s", d.neighbour_timeout_s, "a follower not heard "
+                                        "for this long stops counting as a member of the formation, s"),
+            on_dropout=declare(self, "on_dropout", d.on_dropout, "when a member drops out: respace (d for the "
+                               "members left) or keep (hold the spacing of the full fleet)"),
+            keep_clear_m=declare(self, "keep_clear_m", d.keep_clear_m, "range of the repulsion from a silent "
+                                 "follower's last known position, m (0: off)"),
+            keep_clear_s=declare(self, "keep_clear_s", d.keep_clear_s, "keep clear of a silent follower's last "
+                                 "known position for this long after it was last heard, s"),
+            leader_timeout_s=declare(self, "leader_timeout_s", d.leader_timeout_s, "leader lost: keep the "
+                                     "formation around its last known state this long, then hold position, s"))
+        bad = cfg.check()
+        if bad is not None:
+            require(False, bad[0], bad[1], self)
+        keys = self.nb_indices if self.nb_indices is not None else list(range(len(self.nb)))
+        self.nb_keys = dict(zip(self.nb, keys))
+        self.decision = FollowerDecision(self.sc, self.index, keys, cfg, self.timeout_ns,
+                                         indexed=self.nb_indices is not None)
 
     # --- live retuning of the shape: radius_m, k_att, k_rep -------------------------------------
     def _live_shape(self, prefix: str) -> None:
@@ -150,6 +182,8 @@ class FormationNode(rt.Node):
                 return rt.SetParametersResult(successful=False, reason=str(exc))
         if sc is not self.sc:
             self.sc = sc
+            if getattr(self, "decision", None) is not None:
+                self.decision.sc = sc
             self.get_logger().info(f"formation re-shaped: R = {sc.radius:g} m, d = {sc.spacing:.3f} m, "
                                    f"k_att = {sc.k_att:g}, k_rep = {sc.k_rep:g}")
         return rt.SetParametersResult(successful=True)
@@ -259,7 +293,22 @@ class FormationNode(rt.Node):
         if getattr(self, "nbset", None) is not None:
             self._check_summary(t)
         own, leader = self._fresh(self.own, t), self._fresh(self.leader, t)
-        missing = "own odometry" if own is None else ("leader odometry" if leader is None else None)
+        lref = self._fresh(self.leader_ref, t)
+        nbs = {self.nb_keys[ns]: b.before(t) for ns, b in self.nb.items()}
+        if self.compensation == "predict":      # each fresh input moved from its stamp to the tick's time
+            horizon = self.timeout_ns * 1e-9
+            if leader is not None:
+                leader = delay.predict_leader(self.leader.items, t, horizon)
+            if lref is not None:
+                lref = delay.predict_leader_reference(self.leader_ref.items, self.leader_acc.items, t, horizon)
+            for ns, b in self.nb.items():
+                got = nbs[self.nb_keys[ns]]
+                if got is not None and t - got[0] <= self.timeout_ns:
+                    nbs[self.nb_keys[ns]] = (got[0], delay.predict_pose(b.items, t, horizon))
+        ref, events = self.decision.reference(t, own, leader, lref, nbs)
+        for kind, subject in events:
+            self._event(t, kind, subject)
+        missing = "own odometry" if own is None else ("leader odometry" if ref is None else None)
         if missing:
             if self.waiting != missing:
                 self.waiting = missing
@@ -270,27 +319,20 @@ class FormationNode(rt.Node):
         if self.waiting is not None and self.published:
             self.get_logger().info("inputs are back: publishing references again")
         self.waiting = None
-        predict = self.compensation == "predict"
-        horizon = self.timeout_ns * 1e-9
-        if predict:
-            leader = delay.predict_leader(self.leader.items, t, horizon)
-        neighbours, nbi = [], []
-        for j, b in enumerate(self.nb.values()):
-            v = self._fresh(b, t)
-            if v is not None:
-                if predict:
-                    v = delay.predict_pose(b.items, t, horizon)
-                neighbours.append(v)
-                if self.nb_indices is not None:
-                    nbi.append(self.nb_indices[j])
-        lref = self._fresh(self.leader_ref, t)
-        if predict and lref is not None:
-            lref = delay.predict_leader_reference(self.leader_ref.items, self.leader_acc.items, t, horizon)
-        ref = follower_reference(self.sc, own, leader, neighbours, lref,
-                                 index=self.index if self.nb_indices is not None else None,
-                                 neighbour_indices=nbi if self.nb_indices is not None else None)
         self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
         self.published += 1
+
+    def _event(self, t: int, kind: str, subject: str) -> None:
+        m = self.decision.members
+        text = {"member_lost": f"not heard for {m.cfg.neighbour_timeout_s:g} s: no longer a member; formation "
+                               f"of {m.size} ({m.cfg.on_dropout}), keeping clear of its last position",
+                "member_back": f"heard again: a member; formation of {m.size}",
+                "leader_lost": f"leader lost: keeping the formation around its last state for "
+                               f"{m.cfg.leader_timeout_s:g} s",
+                "leader_gone": "leader still lost: holding position in the formation",
+                "leader_back": "leader back: following it again"}.get(kind, "")
+        log = self.get_logger().info if kind.endswith("back") else self.get_logger().warning
+        log(event(t, kind, subject, text))
 
     def age_line(self) -> str:
         """The shutdown diagnostic of the neighbour poses' ages (``delay.format_age_line``)."""

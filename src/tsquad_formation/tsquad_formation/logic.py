@@ -17,13 +17,14 @@ from .offsets import follower_offset, follower_references
 
 def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
                        leader_ref: np.ndarray | None, index: int | None = None,
-                       neighbour_indices=None) -> np.ndarray:
+                       neighbour_indices=None, extra_force=None) -> np.ndarray:
     """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator.
 
     Only the position (and yaw) of ``own`` and ``neighbours`` are read; ``leader`` is the full
     state (feed-forward). ``index`` / ``neighbour_indices`` (the followers' numbers, for the
     tie-break of coincident followers; both or neither) and the scenario's ``planar`` go to
-    ``offsets.follower_offset`` as in ``follower_offsets``."""
+    ``offsets.follower_offset`` as in ``follower_offsets``. ``extra_force`` (m,): a force added to
+    the field's before the step limit (the keep-clear repulsion of ``membership``)."""
     idx = POS + ([PSI] if sc.use_yaw else [])
     p_i, p_0 = own[idx], leader[idx]
     nbs = list(neighbours)
@@ -33,7 +34,8 @@ def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list
     nb = np.asarray([nbs[r - 1][idx] for r in rows], dtype=float).reshape(-1, len(idx))
     nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
     off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
-                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi)
+                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi,
+                          extra_force=extra_force)
     mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
     return follower_references(leader, off[None, :], mode, leader_ref)[0]
 
