@@ -122,7 +122,10 @@ class GraphMonitor(rt.Node):
     def result(self, sc, ops: str, wall_s: float):
         """The flight as a ``fleet_sim.SimResult`` on the tick grid (gaps interpolated)."""
         from tsquad_formation.fleet_sim import SimResult
-        last = min(max(o) for o in self.odom) if all(self.odom) else 0
+        # the end of the flight: the last tick every vehicle still flying reached (a vehicle a fault
+        # took down for good ends earlier and is held at its last position beyond that)
+        ends = [max(o) for o in self.odom if o]
+        last = min(e for e in ends if e >= max(ends) - 1_000_000_000) if len(ends) == self.n else 0
         ticks = np.arange(0, last + 1, self.step_ns, dtype=np.int64)
         T, N = ticks.size, self.n
         pos, vel, yaw, ref = np.zeros((T, N, 3)), np.zeros((T, N, 3)), np.zeros((T, N)), np.zeros((T, N, 3))

@@ -16,8 +16,11 @@ signal, so no child outlives the launcher.  Sequence:
    (the formation metrics of the graph's flight, ``agreement`` with the offline
    simulation of the graph, timing) and plots.
 
-Exit codes: 0 success, 1 a node failed (died, bad parameter, graph never came up),
-130 interrupted (Ctrl-C / SIGTERM).
+Faults (``--fault``/``--faults``, docs/faults.md): ``supervisor.Supervisor`` applies them during
+step 4, respawns nodes by their policy and counts crashes; ``fault_report`` measures them.
+
+Exit codes: 0 success, 1 a node failed (died without a fault or respawn, bad parameter, graph
+never came up), 2 bad input (a malformed fault included), 130 interrupted (Ctrl-C / SIGTERM).
 """
 from __future__ import annotations
 
@@ -48,10 +51,13 @@ def child_env(runtime: str) -> dict:
 
 
 class Child:
-    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path):
+    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path, append: bool = False):
         self.spec = spec
         self.log_path = log_dir / (spec.fqn.strip("/").replace("/", "_") + ".log")
-        self._log = open(self.log_path, "wb")
+        self._log = open(self.log_path, "ab" if append else "wb")
+        if append:                  # a respawned node writes on in the same log
+            self._log.write(f"--- started again at {time.strftime('%H:%M:%S')} ---\n".encode())
+            self._log.flush()
         self.proc = subprocess.Popen(spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
         self.started = time.monotonic()
@@ -82,7 +88,10 @@ class Child:
 
 
 def stop_all(children: list[Child], grace_int: float = 3.0, grace_term: float = 2.0) -> None:
-    """SIGINT → (grace) → SIGTERM → (grace) → SIGKILL, every child in its own process group."""
+    """SIGINT → (grace) → SIGTERM → (grace) → SIGKILL, every child in its own process group
+    (a stopped one is continued first, so it can hear them)."""
+    for c in children:
+        c.signal(signal.SIGCONT)
     for sig, grace in ((signal.SIGINT, grace_int), (signal.SIGTERM, grace_term), (signal.SIGKILL, 5.0)):
         alive = [c for c in children if c.poll() is None]
         if not alive:
@@ -152,6 +161,9 @@ class Flight:
     cpu_pct: dict = field(default_factory=dict)
     recording_missing: list = field(default_factory=list)
     t_wall0: float = 0.0
+    faults: list = field(default_factory=list)
+    hosts: object = None
+    supervisor: object = None
 
     @property
     def expected(self) -> set:
@@ -165,15 +177,22 @@ class Flight:
 def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
-               discovery_timeout: float = 60.0, quiet: bool = False, composition: str = DEFAULT_COMPOSITION,
-               node_params: dict | None = None) -> int:
+               discovery_timeout: float = 60.0, quiet: bool = False, composition: str | None = None,
+               node_params: dict | None = None, faults: list | None = None, faults_files: list | None = None,
+               hosts=None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc).
 
     Stages: ``_prepare`` (runtime, scenario, node list) → ``_spawn`` → ``_discover`` →
     ``_fly`` (clock, progress) → ``_drain`` (the last samples) → ``_collect`` (metrics, plots)."""
+    if composition is None:         # faults kill single nodes: one process per node then (docs/faults.md)
+        composition = "none" if (faults or faults_files) else DEFAULT_COMPOSITION
     flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet)
     if isinstance(flight, int):
         return flight
+    from .fault_report import prepare_faults
+    code = prepare_faults(flight, faults, faults_files, hosts)
+    if code:
+        return code
     from tsquad_msgs_py import runtime as rt
 
     interrupted = {"flag": False}
@@ -214,6 +233,8 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             if flight.monitor is not None:
                 flight.monitor.destroy_node()
             rt.shutdown()
+    if flight.supervisor is not None:
+        flight.supervisor.write_pids()
     leftovers = [c.spec.fqn for c in flight.children if c.poll() is None]
     if leftovers:
         print(f"tsquad launch: could not stop {leftovers}", file=sys.stderr)
@@ -290,6 +311,8 @@ def _spawn(f: Flight, recorder) -> None:
     for s in f.specs:
         f.children.append(Child(s, f.env, f.log_dir))
     _write_pids(f.log_dir, f.children)
+    from .supervisor import Supervisor
+    f.supervisor = Supervisor(f, f.faults, f.hosts, lambda spec: Child(spec, f.env, f.log_dir, append=True))
     f.say(f"tsquad launch: {f.sc.name} ({f.sc.n} followers), ops {f.ops}, {f.duration:g} s, runtime {f.runtime}: "
           f"{len(f.children)} node processes (logs in {f.log_dir})")
 
@@ -342,17 +365,13 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
     code = EXIT_OK
     while True:
         f.executor.spin_once(timeout_sec=0.05)
-        died = [c for c in f.children if c is not f.clock and c.poll() is not None]
-        if died:
-            for c in died:
-                print(f"\ntsquad launch: node {c.spec.fqn} died (exit code {c.poll()}):\n{c.tail()}",
-                      file=sys.stderr)
+        t_sim = f.monitor.sim_time()
+        if f.supervisor.poll(t_sim, f.clock) is not None:     # faults, respawns; a crash without respawn
             code = EXIT_NODE_FAILED
             break
-        t_sim = f.monitor.sim_time()
         if t_sim > 0 and t_fly0 is None:
             t_fly0 = time.monotonic()
-            cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in f.children}
+            cpu0 = {c.pid: _cpu_s(c.pid) for c in f.children}
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
             prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status())
@@ -364,8 +383,8 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             break
     f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
     if t_fly0 is not None:
-        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / max(f.wall_fly, 1e-9), 2)
-                     for c in f.children if c.spec.fqn in cpu0 and c.poll() is None}
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.pid]) / max(f.wall_fly, 1e-9), 2)
+                     for c in f.children if c.pid in cpu0 and c.poll() is None}
     if not f.quiet:
         prog.show(f.monitor.sim_time(), f.monitor.sim_time() / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
         prog.done()
@@ -377,10 +396,16 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
     and, when recording, the command answering it), at most ``timeout`` s; names what did not."""
     last_k = int(round(f.duration * f.monitor.rate_hz))
     end = time.monotonic() + timeout
-    missing = f.monitor.missing_final(last_k)
+    # a vehicle a fault left down has no final sample to wait for
+    up = {c.spec.fqn for c in f.children if c.poll() is None}
+    gone = tuple(f"{s.namespace}/" for s in f.specs if s.name == "dynamics" and s.fqn not in up)
+
+    def missing_final():
+        return [m for m in f.monitor.missing_final(last_k) if not (gone and m.startswith(gone))]
+    missing = missing_final()
     while missing and time.monotonic() < end:
         f.executor.spin_once(timeout_sec=0.05)
-        missing = f.monitor.missing_final(last_k)
+        missing = missing_final()
     f.recording_missing = missing
     if missing:
         print(f"tsquad launch: warning: the final sample (tick {last_k}) of {missing} did not arrive within "
@@ -418,11 +443,19 @@ def _collect(f: Flight) -> None:
              "agreement_reference": "offline simulation of the graph (graph_metrics.simulate_graph): same "
                                     "rates, same node functions, same node parameters",
              "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing}
+    if f.faults or (f.supervisor is not None and (f.supervisor.restarts or f.supervisor.crashes)):
+        from .fault_report import fault_metrics_for
+        extra.update(fault_metrics_for(f, graph))
+    elif f.supervisor is not None:
+        extra.update({"faults": [], "restarts": {}, "crashes": 0})
     metrics = gm.write_outputs(f.out_dir, graph, offline, extra)
     if not f.quiet:
         keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
                 "settle_time_s", "agreement", "real_time_factor")
         print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+        if f.faults:
+            from .fault_report import fault_table
+            print(fault_table(metrics))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
 

@@ -23,16 +23,23 @@ def register(subparsers) -> None:
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
     p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
-    p.add_argument("--composition", default="vehicle", metavar="{none,vehicle,fleet,split[:K]}",
+    p.add_argument("--composition", default=None, metavar="{none,vehicle,fleet,split[:K]}",
                    help="processes: one per node (none), one per vehicle (the fastest layout that keeps "
                    "vehicles isolated), the whole fleet in one, or the vehicles spread over K processes "
-                   "(split, default K = CPU cores; fastest, but a crash takes the process's vehicles down)")
+                   "(split, default K = CPU cores; fastest, but a crash takes the process's vehicles down); "
+                   "default: vehicle, or none with --fault/--faults (faults kill single nodes)")
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
                    help="formation_node delay_compensation (unset: config/nodes/formation.yaml, none)")
     p.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="formation nodes' odom_timeout_s and max_stamp_age_s, s: above the link's delay + jitter")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND:TARGET@T[+D]",
+                   help="inject a fault at sim time T (repeatable): kill:quadK[/NODE]@T, restart:quadK[/NODE]@T, "
+                   "stop:quadK/NODE@T+D (SIGSTOP for D s), partition:quadK@T+D (needs --hosts netns); "
+                   "docs/faults.md")
+    p.add_argument("--faults", action="append", default=[], metavar="FILE.yaml",
+                   help="faults from a file ('faults:' list of the same specs)")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
@@ -42,7 +49,7 @@ def _run(args) -> int:
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,
-                      composition=args.composition,
+                      composition=args.composition, faults=args.fault, faults_files=args.faults,
                       node_params=_node_params(args) or None)
 
 

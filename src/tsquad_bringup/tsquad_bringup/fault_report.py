@@ -1,0 +1,145 @@
+"""The launcher's fault hooks: check the faults before the flight, measure and report them after.
+
+``prepare_faults`` (before anything starts): parse ``--fault``/``--faults``, check them against the
+fleet and the hosts (exit code 2 naming the bad spec). ``fault_metrics_for`` (after the flight):
+``faults``, ``restarts``, ``crashes`` for metrics.json (``fault_metrics``), plus ``faults.csv``,
+``fault_errors.csv`` and ``faults.png`` (formation error over time, faults marked) in the output
+directory; ``fault_table`` is what ``tsquad launch`` prints.
+"""
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .faults import FaultSpecError, LocalHosts, check_hosts, collect_faults, validate
+
+TABLE_COLUMNS = (("kind", "kind"), ("target", "target"), ("at_s", "at [s]"), ("detected_s", "detected [s]"),
+                 ("restarted_s", "restarted [s]"), ("recovered_s", "recovered [s]"),
+                 ("max_radial_error_m", "max radial error [m]"), ("min_separation_m", "min separation [m]"),
+                 ("altitude_loss_m", "altitude loss [m]"))
+
+
+def prepare_faults(flight, specs, files, hosts) -> int:
+    """Set ``flight.faults``/``flight.hosts``; 2 (and the error on stderr) for a bad fault, else 0."""
+    try:
+        faults = collect_faults(specs or (), files or ())
+        if faults and flight.composition not in (None, "", "none"):
+            raise FaultSpecError(f"faults need one process per node (--composition none), not "
+                                 f"--composition {flight.composition}")
+        nodes_of = {k: [s.name for s in flight.specs if s.namespace == f"/quad{k}"]
+                    for k in range(flight.sc.n_vehicles)}
+        validate(faults, nodes_of, flight.duration)
+        hosts = hosts or LocalHosts()
+        check_hosts(faults, hosts)
+    except FaultSpecError as exc:
+        print(f"tsquad launch: {exc}", file=sys.stderr)
+        return 2
+    flight.faults, flight.hosts = faults, hosts
+    return 0
+
+
+def _events(flight) -> list[dict]:
+    from tsquad_msgs_py.events import parse_events
+    out, seen = [], set()
+    for c in flight.children:
+        if c.log_path in seen:
+            continue
+        seen.add(c.log_path)
+        try:
+            out += parse_events(c.log_path.read_text(errors="replace"), c.spec.fqn)
+        except OSError:
+            pass
+    return sorted(out, key=lambda e: e["t_s"])
+
+
+def fault_metrics_for(flight, graph) -> dict:
+    """metrics.json entries of the faults (``fault_metrics`` definitions) and their files."""
+    from . import fault_metrics as fm
+    from .graph_metrics import load_rates, membership_config
+    mon, sup = flight.monitor, flight.supervisor
+    t = graph.t
+    present = np.stack([fm.presence(t, np.array(sorted(o), dtype=float) / 1e9) for o in mon.odom], axis=1)
+    first = {}
+    for a in sup.applied:
+        first.setdefault(a["spec"], a["t_s"])
+    faults_at = [(f, first[f.spec]) for f in flight.faults if f.spec in first]
+    refs = [np.array([s for s, _ in r], dtype=float) / 1e9 for r in mon.refs]
+    cfg = membership_config(flight.specs)
+    rates = load_rates(specs=flight.specs)
+    events = _events(flight)
+    figures, series = fm.measure(faults_at, t, graph.pos, present, flight.sc.radius, flight.sc.n, cfg.on_dropout,
+                                 events, refs, rates.reference_timeout_s, sup.spawned)
+    gaps = fm.longest_gaps([np.array(sorted(o), dtype=float) / 1e9 for o in mon.odom])
+    out_dir = Path(flight.out_dir)
+    _write_csv(out_dir, figures, series)
+    plot_faults(out_dir / "faults.png", series, faults_at, flight.sc.name)
+    rep = sup.report()
+    return {"faults": figures, "restarts": rep["restarts"], "crashes": rep["crashes"],
+            "crash_details": rep["crash_details"], "fault_actions": rep["fault_actions"],
+            "respawns": rep["respawns"], "fault_events": events,
+            "odom_longest_gap_s": {f"/quad{k}": round(g, 3) for k, g in enumerate(gaps)},
+            "fault_settings": {"on_dropout": cfg.on_dropout, "neighbour_timeout_s": cfg.neighbour_timeout_s,
+                               "keep_clear_m": cfg.keep_clear_m, "keep_clear_s": cfg.keep_clear_s,
+                               "leader_timeout_s": cfg.leader_timeout_s, "recovery_band_m": fm.RECOVERY_BAND_M}}
+
+
+def _write_csv(out_dir: Path, figures: list[dict], series: dict) -> None:
+    keys = [k for k, _ in TABLE_COLUMNS] + sorted({k for f in figures for k in f} - {k for k, _ in TABLE_COLUMNS})
+    with open(out_dir / "faults.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for f in figures:
+            w.writerow({k: ("" if f.get(k) is None else f.get(k)) for k in keys})
+    cols = ("t_s", "radial_max_m", "spacing_max_m", "formation_error_m", "members")
+    data = np.column_stack([series[c] for c in cols])
+    np.savetxt(out_dir / "fault_errors.csv", data, delimiter=",", header=",".join(cols), comments="",
+               fmt=["%.3f", "%.5f", "%.5f", "%.5f", "%d"])
+
+
+def fault_table(metrics: dict) -> str:
+    """The faults as a Markdown table (what ``tsquad launch`` prints and the README shows)."""
+    rows = ["| " + " | ".join(h for _, h in TABLE_COLUMNS) + " |", "|" + "---|" * len(TABLE_COLUMNS)]
+    for f in metrics.get("faults", []):
+        cells = []
+        for k, _ in TABLE_COLUMNS:
+            v = f.get(k)
+            cells.append("—" if v is None else (f"{v:.3g}" if isinstance(v, float) and k.endswith("_m") else
+                                                 f"{v:.2f}" if isinstance(v, float) else str(v)))
+        rows.append("| " + " | ".join(cells) + " |")
+    rows.append(f"\nrestarts: {metrics.get('restarts', {})}; crashes: {metrics.get('crashes', 0)}")
+    return "\n".join(rows)
+
+
+def plot_faults(path: Path, series: dict, faults_at: list, name: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .fault_metrics import RECOVERY_BAND_M
+    t = series["t_s"]
+    fig, ax = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    ax[0].plot(t, series["radial_max_m"], lw=1, label="largest radial error |r − R|")
+    ax[0].plot(t, series["spacing_max_m"], lw=1, label="largest spacing error |r_ij − d(m)|")
+    ax[0].axhline(RECOVERY_BAND_M, color="k", ls=":", lw=1, label=f"{RECOVERY_BAND_M * 100:g} cm (recovered)")
+    ax[0].set_yscale("symlog", linthresh=0.01)
+    ax[0].set_ylabel("error [m]")
+    ax[0].set_title(f"{name}: formation errors over the followers present, faults marked")
+    ax[1].step(t, series["members"], where="post", color="tab:green")
+    ax[1].set_ylabel("followers present")
+    ax[1].set_xlabel("t [s] (sim)")
+    for f, at in faults_at:
+        for a in ax:
+            a.axvline(at, color="tab:red", lw=1, alpha=0.7)
+            if f.duration_s:
+                a.axvspan(at, at + f.duration_s, color="tab:red", alpha=0.1)
+        ax[0].annotate(f.spec, (at, 1.0), xycoords=("data", "axes fraction"), rotation=90, fontsize=7,
+                       va="top", ha="right", color="tab:red")
+    ax[0].legend(fontsize=7, loc="upper left")
+    for a in ax:
+        a.grid(True, alpha=0.4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
