@@ -13,6 +13,7 @@ Definitions (metrics.json ``faults[]``, docs/faults.md):
   ``tsquad_msgs_py.events``; for a formation node, when its controller's reference timed out);
   ``recovered_s``: from the fault to the first tick after which the formation error stays below
   ``RECOVERY_BAND_M`` to the end of the window (0: it never left the band; null: never back);
+  ``respaced_s`` the same for the spacing error alone; ``restarted_s`` when a respawn started;
   ``max_radial_error_m``, ``min_separation_m`` (present vehicles, leader included) over the window;
   ``altitude_loss_m``: the target vehicle's largest drop below its altitude at the fault.
 """
@@ -137,7 +138,16 @@ def detected_after(events: list[dict], wanted: list[tuple[str, str]], at_s: floa
     return None if not ts else round(min(ts) - at_s, 3)
 
 
-def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, err, events,
+def reactions(events: list[dict], wanted: list[tuple[str, str]], at_s: float, end_s: float) -> dict:
+    """{event kind: seconds from the fault to its first occurrence} of the reactions in the window."""
+    out: dict = {}
+    for e in events:
+        if (e["kind"], e["subject"]) in wanted and at_s - 1e-6 <= e["t_s"] <= end_s and e["kind"] not in out:
+            out[e["kind"]] = round(e["t_s"] - at_s, 3)
+    return out
+
+
+def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, spacing, err, events,
                   ref_stamps_s=None, reference_timeout_s: float = 0.3, respawns=(), radius: float = 0.0) -> dict:
     """The figures of one fault (module doc). ``fault``: ``faults.Fault``; ``pos`` held where absent."""
     w = (t >= at_s - 1e-9) & (t < end_s - 1e-9) if end_s < t[-1] else (t >= at_s - 1e-9)
@@ -152,7 +162,13 @@ def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, err
             after = rs[rs >= at_s]
             det = round(float(after.min()) - at_s, 3) if after.size else None
     out["detected_s"] = det
+    # every reaction in the window, the recovery too (for a kill/stop: the events a restart would show)
+    seen = reaction_events(fault.kind, fault.vehicle, fault.node)
+    if fault.kind != "restart":
+        seen = seen + reaction_events("restart", fault.vehicle, fault.node)
+    out["reactions"] = reactions(events, seen, at_s, end_s)
     out["recovered_s"] = recovered_after(t, err, w, at_s)
+    out["respaced_s"] = recovered_after(t, spacing, w, at_s)     # the spacing alone (members present)
     out["max_radial_error_m"] = round(float(radial[w].max()), 4) if w.any() else None
     sep = min_separation(pos[w], present[w]) if w.any() else math.inf
     out["min_separation_m"] = round(sep, 4) if math.isfinite(sep) else None
@@ -194,7 +210,7 @@ def measure(faults_at: list, t, pos, present, radius: float, n: int, on_dropout:
     for i, (fault, at_s) in enumerate(faults_at):
         end_s = faults_at[i + 1][1] if i + 1 < len(faults_at) else float(t[-1]) + 1.0
         refs = None if ref_stamps_s is None else ref_stamps_s[fault.vehicle]
-        out.append(fault_figures(fault, at_s, end_s, t, held, present, radial, err, events, refs,
+        out.append(fault_figures(fault, at_s, end_s, t, held, present, radial, spacing, err, events, refs,
                                  reference_timeout_s, respawns, radius))
     return out, {"t_s": t, "radial_max_m": radial, "spacing_max_m": spacing, "formation_error_m": err,
                  "members": members}

@@ -55,7 +55,7 @@ def _events(flight) -> list[dict]:
     return sorted(out, key=lambda e: e["t_s"])
 
 
-def fault_metrics_for(flight, graph) -> dict:
+def fault_metrics_for(flight, graph, offline=None) -> dict:
     """metrics.json entries of the faults (``fault_metrics`` definitions) and their files."""
     from . import fault_metrics as fm
     from .graph_metrics import load_rates, membership_config
@@ -77,7 +77,16 @@ def fault_metrics_for(flight, graph) -> dict:
     _write_csv(out_dir, figures, series)
     plot_faults(out_dir / "faults.png", series, faults_at, flight.sc.name)
     rep = sup.report()
-    return {"faults": figures, "restarts": rep["restarts"], "crashes": rep["crashes"],
+    extra = {}
+    if offline is not None and faults_at:
+        # the offline twin flies no faults: it agrees with the graph up to the first one
+        from dataclasses import replace as _r
+        from .graph_metrics import agreement
+        cut = t < faults_at[0][1]
+        if cut.any():
+            a = agreement(_r(graph, t=t[cut], pos=graph.pos[cut]), offline)
+            extra = {"agreement_before_faults": a["agreement"], "agreement_before_faults_samples": a["agreement_samples"]}
+    return {**extra, "faults": figures, "restarts": rep["restarts"], "crashes": rep["crashes"],
             "crash_details": rep["crash_details"], "fault_actions": rep["fault_actions"],
             "respawns": rep["respawns"], "fault_events": events,
             "odom_longest_gap_s": {f"/quad{k}": round(g, 3) for k, g in enumerate(gaps)},

@@ -445,7 +445,7 @@ def _collect(f: Flight) -> None:
              "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing}
     if f.faults or (f.supervisor is not None and (f.supervisor.restarts or f.supervisor.crashes)):
         from .fault_report import fault_metrics_for
-        extra.update(fault_metrics_for(f, graph))
+        extra.update(fault_metrics_for(f, graph, offline))
     elif f.supervisor is not None:
         extra.update({"faults": [], "restarts": {}, "crashes": 0})
     metrics = gm.write_outputs(f.out_dir, graph, offline, extra)

@@ -1,0 +1,232 @@
+"""The fault decisions without processes: specs, lock-step set, the plant's failsafe, members and leader,
+and the fault figures — each against numbers from the spec (docs/faults.md) or the physics."""
+import math
+
+import numpy as np
+import pytest
+
+from tsquad_bringup import faults as F
+from tsquad_bringup.lockstep import LockstepSet
+
+
+# --- specs --------------------------------------------------------------------------------------------
+def test_specs_parse_into_kind_target_time_and_duration():
+    f = F.parse_fault("stop:quad1/controller@10s+2.5s")
+    assert (f.kind, f.vehicle, f.node, f.at_s, f.duration_s, f.end_s) == ("stop", 1, "controller", 10.0, 2.5, 12.5)
+    g = F.parse_fault("kill:quad2@15")
+    assert (g.kind, g.target, g.node, g.duration_s) == ("kill", "quad2", None, None)
+
+
+@pytest.mark.parametrize("spec, needle", [
+    ("kill:quad2", "KIND:TARGET@T"), ("explode:quad2@3s", "unknown kind 'explode'"),
+    ("kill:drone2@3s", "not quadK"), ("kill:quad1/brain@3s", "unknown node 'brain'"),
+    ("stop:quad1/controller@3s", "needs a duration"), ("kill:quad1@3s+2s", "takes no duration"),
+    ("partition:quad1/controller@3s+1s", "not a node"), ("kill:quad1@-3s", "finite number >= 0"),
+    ("kill:quad1@soon", "not a number of seconds"),
+])
+def test_a_bad_spec_is_refused_naming_it(spec, needle):
+    with pytest.raises(F.FaultSpecError) as ei:
+        F.parse_fault(spec)
+    assert needle in str(ei.value) and spec.split("@")[0] in str(ei.value)
+
+
+def test_validation_against_the_fleet_and_the_order_of_events():
+    nodes = {0: ["dynamics", "controller", "leader"], 1: ["dynamics", "controller", "formation"]}
+    ok = F.collect_faults(["restart:quad1@22s", "kill:quad1@15s"])
+    assert [f.kind for f in ok] == ["kill", "restart"]          # time order
+    F.validate(ok, nodes, 40.0)
+    for specs, needle in ((["restart:quad1@5s"], "restarts nothing"), (["kill:quad0/formation@5s"], "no formation"),
+                          (["kill:quad1@5s", "kill:quad1@6s"], "already down"), (["kill:quad3@5s"], "no vehicle quad3"),
+                          (["stop:quad1/controller@39s+2s"], "after the flight")):
+        with pytest.raises(F.FaultSpecError, match=needle):
+            F.validate(F.collect_faults(specs), nodes, 40.0)
+
+
+def test_faults_file_entries_and_errors_name_the_file_and_entry(tmp_path):
+    p = tmp_path / "f.yaml"
+    p.write_text("faults:\n  - kill:quad2@15s\n  - {kind: stop, target: quad1/controller, at_s: 10, duration_s: 2}\n")
+    got = F.load_faults_file(p)
+    assert [(f.kind, f.target, f.at_s, f.duration_s) for f in got] == [("kill", "quad2", 15.0, None),
+                                                                        ("stop", "quad1/controller", 10.0, 2.0)]
+    p.write_text("faults:\n  - kill:quad2@15s\n  - {kind: stop, target: quad1/controller}\n")
+    with pytest.raises(F.FaultSpecError, match=r"f\.yaml, entry 1"):
+        F.load_faults_file(p)
+
+
+def test_schedule_expands_stop_and_partition_and_local_hosts_refuse_partition():
+    s = F.FaultSchedule(F.collect_faults(["stop:quad1/formation@5s+2s", "kill:quad2@6s"]))
+    assert [(a.op, a.t_s) for a in s.due(5.0)] == [("stop", 5.0)]
+    assert [(a.op, a.t_s) for a in s.due(7.5)] == [("kill", 6.0), ("cont", 7.0)]
+    with pytest.raises(F.FaultSpecError, match="partition needs --hosts netns"):
+        F.check_hosts(F.collect_faults(["partition:quad1@3s+1s"]), F.LocalHosts())
+    with pytest.raises(F.FaultSpecError, match="partition needs --hosts netns"):
+        F.LocalHosts().cut("quad1")
+
+
+# --- lock-step ----------------------------------------------------------------------------------------
+def test_lockstep_drops_a_silent_topic_and_readmits_it_when_it_answers_again():
+    ls = LockstepSet(["/a", "/b"])
+    ls.answer("/a", 10)
+    ls.answer("/b", 10)
+    assert ls.waiting_for(20) == ["/a", "/b"]
+    ls.answer("/a", 20)
+    assert ls.drop_late(20) == ["/b"] and ls.waiting_for(20) == []
+    ls.answer("/a", 30)
+    assert ls.readmit(30) == []              # /b answered nothing since
+    ls.answer("/b", 30)                      # answers the step just published: back in
+    assert ls.readmit(30) == ["/b"] and ls.waiting_for(40) == ["/a", "/b"]
+
+
+# --- the plant's failsafe --------------------------------------------------------------------------
+def test_failsafe_holds_position_then_descends_at_its_rate_and_ends_on_a_command():
+    from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig
+    from tsquad_dynamics.params import QuadParams
+    from tsquad_dynamics.plant import HeldInputPlant
+    p = QuadParams()
+    plant = HeldInputPlant(p)
+    cfg = FailsafeConfig(command_timeout_s=0.3, hold_s=2.0, descent_m_s=0.3)
+    fs = CommandFailsafe(p, cfg)
+    x = np.zeros(12)
+    x[[6, 8, 10]] = (1.0, 2.0, 3.0)
+    x[[7, 9]] = (0.4, -0.2)                  # moving when its controller goes silent
+    fs.command(0)
+    events, z = {}, {}
+    for k in range(1, 1001):                 # 10 s at 100 Hz
+        t = k * 10_000_000
+        u, ev = fs.step(t, x)
+        if ev:
+            events[ev] = t / 1e9
+        if u is not None:
+            plant.set_command(u)
+        x = plant.advance(x, 0.002, 5)
+        z[k] = x[10]
+    assert events["hold"] == pytest.approx(0.31)            # first tick after 0.3 s without a command
+    assert events["descend"] == pytest.approx(2.31)
+    assert abs(z[230] - 3.0) < 0.01                          # held its altitude while holding
+    rate = (z[800] - z[600]) / 2.0                           # then descends at the configured rate
+    assert rate == pytest.approx(-0.3, abs=0.01)
+    assert np.hypot(x[7], x[9]) < 0.01 and abs(x[0]) < 0.01 and abs(x[2]) < 0.01   # stopped, level
+    assert fs.command(10_010_000_000) == "recovered" and fs.step(10_020_000_000, x) == (None, None)
+
+
+# --- members, keep clear, leader ---------------------------------------------------------------------
+def _scenario():
+    from tsquad_formation.scenario import load_scenario
+    return load_scenario("x")
+
+
+def test_a_silent_member_is_dropped_after_the_timeout_and_the_spacing_is_for_the_rest():
+    from tsquad_formation.membership import Membership, MembershipConfig, respaced
+    cfg = MembershipConfig(neighbour_timeout_s=1.0)
+    m = Membership(1, 3, [2, 3], cfg)
+    s = 10_000_000
+    for k in range(0, 101):                   # both heard for 1 s
+        m.heard(2, k * s, np.zeros(3))
+        m.heard(3, k * s, np.ones(3))
+        assert m.update(k * s + s) == []
+    assert m.update(200 * s) == []            # /quad3 silent 0.99 s... still a member at exactly 1.0 s
+    m.heard(2, 200 * s, np.zeros(3))
+    assert m.update(201 * s + 1) == [("member_lost", 3)]
+    assert m.alive == (1, 2) and m.size == 2
+    sc = respaced(_scenario(), m.size)
+    assert sc.spacing == pytest.approx(2 * sc.radius * math.sin(math.pi / 2)) and sc.sensing_range >= sc.spacing
+    assert m.obstacles(201 * s, 200_000_000)[0] == pytest.approx(np.ones(3))   # kept clear of where it was
+    late = m.obstacles(100 * s + 21 * 10 ** 9, 200_000_000)                  # ... for keep_clear_s only
+    assert not any(np.allclose(o, 1.0) for o in late)
+    m.heard(3, 202 * s, np.ones(3))
+    assert m.update(203 * s) == [("member_back", 3)] and m.size == 3
+    keep = Membership(1, 3, [2, 3], MembershipConfig(on_dropout="keep"))
+    keep.update(0)
+    keep.update(2 * 10 ** 9)
+    assert keep.alive == (1,) and keep.size == 3
+
+
+def test_every_follower_derives_the_same_members_from_the_same_poses():
+    from tsquad_formation.membership import Membership, MembershipConfig
+    cfg = MembershipConfig()
+    views = {i: Membership(i, 4, [j for j in (1, 2, 3, 4) if j != i], cfg) for i in (1, 2, 4)}
+    s = 20_000_000
+    for k in range(200):                       # quad3 stops at k = 50; the others hear every pose
+        for i, m in views.items():
+            for j in (1, 2, 3, 4):
+                if j != i and (j != 3 or k < 50):
+                    m.heard(j, k * s, np.zeros(3))
+            m.update(k * s + 10_000_000)
+    assert {m.alive for m in views.values()} == {(1, 2, 4)}
+
+
+def test_leader_lost_then_gone_then_back():
+    from tsquad_formation.membership import LeaderWatch, MembershipConfig
+    w = LeaderWatch(MembershipConfig(leader_timeout_s=2.0))
+    x = np.zeros(12)
+    x[[6, 7]] = (3.0, 0.5)
+    assert w.update(0, x, None) == ("present", None)          # no reference yet: odometry is enough
+    assert w.update(10, x, np.zeros(12)) == ("present", None)
+    assert w.update(20, x, None) == ("lost", "leader_lost")    # its reference stopped
+    assert w.update(2 * 10 ** 9 + 20, None, None) == ("lost", None)
+    assert w.update(2 * 10 ** 9 + 30, None, None) == ("gone", "leader_gone")
+    assert w.update(3 * 10 ** 9, x, np.zeros(12)) == ("present", "leader_back")
+
+
+def test_lost_leader_formation_is_kept_around_its_last_state_at_rest_then_held():
+    from tsquad_formation.membership import FollowerDecision, MembershipConfig
+    sc = _scenario()
+    dec = FollowerDecision(sc, 1, [2, 3], MembershipConfig(leader_timeout_s=1.0), 200_000_000)
+    lead = np.zeros(12)
+    lead[[6, 7, 10]] = (3.0, 0.8, 2.0)                         # moving at 0.8 m/s when lost
+    own = np.zeros(12)
+    own[[6, 8, 10]] = (3.0 - 0.75, -1.3, 2.0)
+    nbs = {2: (0, own + 5.0), 3: (0, own - 5.0)}
+    ref, _ = dec.reference(10_000_000, own, lead, np.zeros(12) + lead, nbs)
+    assert ref[7] == pytest.approx(0.8)
+    ref, ev = dec.reference(20_000_000, own, None, None, nbs)
+    assert ("leader_lost", "leader") in ev and ref[7] == 0.0   # at rest around the last state
+    r = np.linalg.norm(ref[[6, 8, 10]] - lead[[6, 8, 10]])
+    assert abs(r - sc.radius) < abs(np.linalg.norm(own[[6, 8, 10]] - lead[[6, 8, 10]]) - sc.radius) + 1e-9
+    held, ev = dec.reference(1_100_000_000, own, None, None, nbs)
+    assert ("leader_gone", "leader") in ev
+    assert held[[6, 8, 10]] == pytest.approx(ref[[6, 8, 10]]) and not held[[7, 9, 11]].any()
+
+
+def test_keep_clear_pushes_away_from_a_silent_vehicles_last_position():
+    from tsquad_formation.membership import FollowerDecision, MembershipConfig
+    sc = _scenario()
+    dec = FollowerDecision(sc, 1, [2], MembershipConfig(keep_clear_m=1.5), 200_000_000)
+    lead = np.zeros(12)
+    lead[[6, 10]] = (0.0, 2.0)
+    own = np.zeros(12)
+    own[[6, 8, 10]] = (1.5, 0.0, 2.0)                         # on the circle
+    ghost = own.copy()
+    ghost[8] = 0.6                                            # 0.6 m away, then silent
+    dec.reference(10_000_000, own, lead, None, {2: (0, ghost)})
+    ref, _ = dec.reference(400_000_000, own, lead, None, {2: (0, ghost)})   # silent 0.4 s: an obstacle
+    assert ref[8] < -0.1                                      # pushed away (−y), not toward it
+
+
+# --- the figures -------------------------------------------------------------------------------------------
+def test_fault_figures_respace_recovery_and_separation():
+    from tsquad_bringup import fault_metrics as fm
+    R = 1.5
+    t = np.arange(0, 10.0, 0.01)
+    T = t.size
+    pos = np.zeros((T, 4, 3))
+    ang = {1: 0.0, 2: 2 * np.pi / 3, 3: 4 * np.pi / 3}
+    present = np.ones((T, 4), dtype=bool)
+    present[t >= 2.0, 2] = False                              # quad2 gone at 2 s
+    for i, a in ang.items():
+        pos[:, i, :2] = R * np.c_[np.cos(a + 0 * t), np.sin(a + 0 * t)]
+    # quad3 moves from 240° to 180° (opposite quad1) between 3 s and 5 s
+    s = np.clip((t - 3.0) / 2.0, 0, 1)
+    a3 = 4 * np.pi / 3 - s * np.pi / 3
+    pos[:, 3, :2] = R * np.c_[np.cos(a3), np.sin(a3)]
+    fault = F.parse_fault("kill:quad2@2s")
+    events = [{"t_s": 3.0, "kind": "member_lost", "subject": "/quad2", "text": "", "source": "/quad1/formation"}]
+    figs, series = fm.measure([(fault, 2.0)], t, pos, present, R, 3, "respace", events)
+    f = figs[0]
+    assert f["detected_s"] == pytest.approx(1.0)
+    assert series["members"][t < 2.0].min() == 3 and series["members"][t >= 2.0].max() == 2
+    # spacing for 2 followers is 2R: the chord 2R sin(Δ/2) is within 5 cm of it once Δ > 159.3°, which
+    # quad3 (moving 30°/s from 240°) reaches at 3 + 39/30 = 4.30 s, 2.30 s after the fault
+    assert f["recovered_s"] == pytest.approx(2.30, abs=0.015)
+    assert f["min_separation_m"] == pytest.approx(R, abs=1e-6)    # the leader–follower distance
+    assert f["max_radial_error_m"] == pytest.approx(0.0, abs=1e-9)
