@@ -80,3 +80,26 @@ def test_per_node_parameters_reach_nodes_in_composed_processes(tmp_path):
     assert "control_law" not in node_parameters(host.params_files, "/quad2/formation")
     from tsquad_bringup.graph_metrics import vehicle_controllers
     assert all(type(c).__name__ == "PIDController" for c in vehicle_controllers(sc, "original", specs))
+
+
+def test_respawn_policy_per_node_with_a_per_vehicle_override(tmp_path):
+    """config/respawn.yaml reaches every NodeSpec (what tsquad launch and the launch file's launch_ros
+    Node(respawn=..., respawn_delay=...) use); a section for one vehicle overrides the wildcard."""
+    import pytest
+
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_formation.scenario import load_scenario
+    from tsquad_msgs_py.params_file import ConfigError
+    cfg = _config_with(tmp_path, "")
+    with open(cfg / "respawn.yaml", "a") as f:
+        f.write("/quad2/controller:\n  ros__parameters:\n    respawn: false\n    respawn_delay: 2.5\n")
+    sc = load_scenario("x")
+    by = {s.fqn: s for s in fleet_nodes(sc, sc.path, "original", cfg)}
+    assert (by["/quad1/controller"].respawn, by["/quad1/controller"].respawn_delay) == (True, 1.0)
+    assert (by["/quad2/controller"].respawn, by["/quad2/controller"].respawn_delay) == (False, 2.5)
+    assert by["/quad1/formation"].respawn and not by["/quad1/dynamics"].respawn and not by["/quad0/leader"].respawn
+    assert by["/markers"].respawn_delay == 1.0
+    with open(cfg / "respawn.yaml", "a") as f:
+        f.write("/quad3/formation:\n  ros__parameters:\n    respawn: 'yes'\n")
+    with pytest.raises(ConfigError, match=r"/quad3/formation\.respawn"):
+        fleet_nodes(sc, sc.path, "original", cfg)

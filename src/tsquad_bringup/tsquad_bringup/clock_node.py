@@ -43,6 +43,9 @@ class ClockNode(rt.Node):
                                "a topic still silent then is dropped from lock-step until it answers again")
         self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
         self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
+        pauses = declare(self, "pause_at_s", [-1.0], "sim times (s) at which to hold the clock until a Clock "
+                         "message >= that time on /clock_resume (the launcher injecting a fault); < 0: none")
+        self.pause_timeout = declare(self, "pause_timeout_s", 180.0, "wall time to hold a pause at most, s")
         require(rate > 0, "rate_hz", "must be > 0", self)
         require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
         self.step_ns = int(round(1e9 / rate))
@@ -54,6 +57,10 @@ class ClockNode(rt.Node):
             self.subs.append(self.create_subscription(M.WrenchStamped, t, lambda m, k=t: self._answer(k, m),
                                                       rt.QoSProfile(depth=10)))
         self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
+        self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}
+        self.resumed = -1
+        if self.pause_k:
+            self.create_subscription(M.Clock, "/clock_resume", self._resume, rt.QoSProfile(depth=10))
         self.k = 0
         self.late_steps = 0
         self.finished = False
@@ -62,6 +69,19 @@ class ClockNode(rt.Node):
 
     def _answer(self, topic, msg) -> None:
         self.set.answer(topic, stamp_ns(msg.header))
+
+    def _resume(self, msg) -> None:
+        self.resumed = max(self.resumed, msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+    def _pause(self, t: int, executor) -> None:
+        """Hold step t until /clock_resume says go (at most pause_timeout_s); the wall pacing shifts by
+        the pause, so the flight does not rush afterwards."""
+        t0 = time.monotonic()
+        while rt.ok() and self.resumed < t and time.monotonic() - t0 < self.pause_timeout:
+            executor.spin_once(timeout_sec=0.05)
+        if self.resumed < t:
+            self.get_logger().warning(f"pause at t = {t / 1e9:.2f} s: no resume after {self.pause_timeout:g} s; going on")
+        self.wall_start += time.monotonic() - t0
 
     def wait_for_graph(self) -> bool:
         deadline = time.monotonic() + self.discovery_timeout
@@ -93,6 +113,8 @@ class ClockNode(rt.Node):
             t = self.publish_step()
             if end_k is not None and self.k >= end_k:
                 break
+            if self.k in self.pause_k:
+                self._pause(t, executor)
             if self.lockstep and self.topics:
                 for topic in self.set.readmit(t - self.step_ns):
                     self.get_logger().info(event(t, "lockstep_readmit", topic, "answers again: back in lock-step"))

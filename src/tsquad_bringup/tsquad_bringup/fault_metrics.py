@@ -13,7 +13,9 @@ Definitions (metrics.json ``faults[]``, docs/faults.md):
   ``tsquad_msgs_py.events``; for a formation node, when its controller's reference timed out);
   ``recovered_s``: from the fault to the first tick after which the formation error stays below
   ``RECOVERY_BAND_M`` to the end of the window (0: it never left the band; null: never back);
-  ``respaced_s`` the same for the spacing error alone; ``restarted_s`` when a respawn started;
+  ``respaced_s`` the same for the spacing error alone; ``restarted_s`` when a respawn started,
+  ``back_s`` when the restarted part worked again (its first reference, command or pose),
+  ``recovered_after_back_s``;
   ``max_radial_error_m``, ``min_separation_m`` (present vehicles, leader included) over the window;
   ``altitude_loss_m``: the target vehicle's largest drop below its altitude at the fault.
 """
@@ -183,6 +185,19 @@ def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, spa
     out["restarted_s"] = round(min(rs) - at_s, 3) if rs else None
     if out["restarted_s"] is not None and out["recovered_s"] is not None:
         out["recovered_after_restart_s"] = round(out["recovered_s"] - out["restarted_s"], 3)
+    # back: when the restarted part was working again (start-up takes wall time, seconds on a busy machine)
+    back = None
+    if fault.node == "formation" and ref_stamps_s is not None:
+        start = at_s + (out["restarted_s"] or 0.0) if fault.kind != "restart" else at_s
+        rs = np.asarray(ref_stamps_s, dtype=float)
+        later = rs[(rs > start) & (rs <= end_s)] if (fault.kind == "restart" or out["restarted_s"] is not None) else []
+        back = round(float(np.min(later)) - at_s, 3) if len(later) else None
+    else:
+        key = {"controller": "failsafe_recovered", "leader": "leader_back"}.get(fault.node, "member_back")
+        back = out["reactions"].get(key)
+    out["back_s"] = back
+    if back is not None and out["recovered_s"] is not None:
+        out["recovered_after_back_s"] = round(max(0.0, out["recovered_s"] - back), 3)
     if k == 0 and fault.kind in ("kill", "stop", "partition") and det is not None:
         # the followers hold the formation around the leader's last known state: how far they drift
         td = at_s + det

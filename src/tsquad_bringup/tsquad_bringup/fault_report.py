@@ -17,7 +17,7 @@ import numpy as np
 from .faults import FaultSpecError, LocalHosts, check_hosts, collect_faults, validate
 
 TABLE_COLUMNS = (("kind", "kind"), ("target", "target"), ("at_s", "at [s]"), ("detected_s", "detected [s]"),
-                 ("restarted_s", "restarted [s]"), ("recovered_s", "recovered [s]"),
+                 ("restarted_s", "respawned [s]"), ("back_s", "back [s]"), ("recovered_s", "recovered [s]"),
                  ("max_radial_error_m", "max radial error [m]"), ("min_separation_m", "min separation [m]"),
                  ("altitude_loss_m", "altitude loss [m]"))
 

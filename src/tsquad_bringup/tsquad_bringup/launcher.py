@@ -58,6 +58,7 @@ class Child:
         if append:                  # a respawned node writes on in the same log
             self._log.write(f"--- started again at {time.strftime('%H:%M:%S')} ---\n".encode())
             self._log.flush()
+        self.log_mark = self._log.tell()
         self.proc = subprocess.Popen(spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
         self.started = time.monotonic()
@@ -356,7 +357,10 @@ def _discover(f: Flight, timeout: float) -> int:
 
 def _fly(f: Flight, real_time_factor: float | None) -> int:
     """Start the clock and spin until it has flown the duration; EXIT_NODE_FAILED if a node dies."""
-    f.clock = Child(clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor), f.env, f.log_dir)
+    spec = clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor)
+    if f.supervisor.pause_times():          # the clock holds at each fault time until the launcher applied it
+        spec.params["pause_at_s"] = f.supervisor.pause_times()
+    f.clock = Child(spec, f.env, f.log_dir)
     f.children.append(f.clock)
     _write_pids(f.log_dir, f.children)
     prog = Progress(f.duration, sys.stderr)

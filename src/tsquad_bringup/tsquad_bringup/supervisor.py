@@ -2,13 +2,20 @@
 
 ``tsquad launch`` calls ``Supervisor.poll(t_sim)`` on every turn of its flight loop:
 
-* the faults whose sim time has come are applied (``faults.FaultSchedule``): SIGKILL a node or a
+* the faults whose sim time has come are applied (``faults.FaultSchedule``) — exactly at their
+  step: the lock-step clock holds each fault time (``clock_node`` ``pause_at_s``) until the
+  launcher has applied it and says so on ``/clock_resume``: SIGKILL a node or a
   vehicle's nodes, start them again, SIGSTOP/SIGCONT, or cut/heal a vehicle's link through the
   hosts object (``cut(host)``/``heal(host)``);
-* a node that exited is classified: by a fault (expected) or not (a **crash**). A node whose
-  policy says ``respawn`` (``config/respawn.yaml``) is started again ``respawn_delay`` s later —
-  unless its whole vehicle was killed, which stays gone until ``restart:quadK``; a crash of a
-  node without respawn ends the flight (exit code 1), as before;
+* a node a fault killed whose policy says ``respawn`` (``config/respawn.yaml``) is started again
+  ``respawn_delay`` **sim** seconds later — unless its whole vehicle was killed, which stays gone
+  until ``restart:quadK``. The clock holds at that step (and at a ``restart``) until the new
+  process is up: start-up takes wall time that depends on the machine (seconds on a busy one),
+  not on the vehicle, so the node is down for exactly ``respawn_delay`` of sim time, whatever
+  the load (a lock-step simulation slows down instead of changing its result);
+* any other exit is a **crash**: a node with respawn is started again ``respawn_delay`` wall
+  seconds later (launch_ros's semantics, no hold: nobody planned it); a crash of a node without
+  respawn ends the flight (exit code 1), as before;
 * a restarted vehicle re-enters where it was last seen (its dynamics node gets
   ``initial_position``/``initial_yaw`` from the launcher's last odometry of it) and waits frozen
   for its controller's first command (``wait_for_command``).
@@ -27,6 +34,27 @@ from dataclasses import replace
 from .faults import Fault, FaultSchedule, LocalHosts
 
 
+#: wall seconds the clock is held at most for a starting node
+HOLD_TIMEOUT_S = 120.0
+#: wall seconds after a node's first log line before the clock goes on (its DDS endpoints match)
+UP_GRACE_S = 0.5
+
+
+def _up(child) -> bool:
+    """A (re)started node is up once it has logged its first record (the end of its constructor)."""
+    if getattr(child, "up_at", None) is not None:
+        return time.monotonic() - child.up_at >= UP_GRACE_S
+    try:
+        with open(child.log_path, "rb") as fh:
+            fh.seek(getattr(child, "log_mark", 0))
+            text = fh.read().decode(errors="replace")
+    except OSError:
+        return False
+    if "[INFO]" in text or "[WARN]" in text:
+        child.up_at = time.monotonic()
+    return False
+
+
 class Supervisor:
     def __init__(self, flight, faults: list[Fault], hosts=None, child_factory=None):
         self.f = flight
@@ -42,6 +70,38 @@ class Supervisor:
         self.crashes: list[dict] = []
         self.applied: list[dict] = []            # every action: op, fault spec, target, t_s
         self.spawned: list[dict] = []            # every (re)spawn: fqn, t_s, why, pid
+        #: respawns the faults imply, at sim time: (t_s, fqn); the clock pauses there too
+        self.planned: list[tuple[float, str]] = sorted(self._planned_respawns(faults))
+        self.holding: list = []                  # children the clock waits for (started, not yet up)
+        self.hold_since = 0.0
+        self._resume_pub = None
+        self._paused_at = self.pause_times()
+        if self._paused_at and flight.monitor is not None:   # matched long before the first pause
+            from tsquad_msgs_py import msg as M
+            self._resume_pub = flight.monitor.create_publisher(M.Clock, "/clock_resume", 10)
+
+    def _planned_respawns(self, faults):
+        for f in faults:
+            if f.kind == "kill" and f.node is not None:
+                spec = next((s for s in self.f.specs if s.fqn == f"{f.namespace}/{f.node}"), None)
+                if spec is not None and spec.respawn:
+                    yield round(f.at_s + spec.respawn_delay, 6), spec.fqn
+
+    def pause_times(self) -> list[float]:
+        """Sim times of the fault actions and planned respawns (the clock holds there until ``resume``)."""
+        return sorted({round(a.t_s, 6) for a in self.schedule.pending} | {t for t, _ in self.planned})
+
+    def _resume(self, t_sim: float) -> None:
+        from tsquad_msgs_py import msg as M
+        mon = self.f.monitor
+        if mon is None:
+            return
+        if self._resume_pub is None:
+            self._resume_pub = mon.create_publisher(M.Clock, "/clock_resume", 10)
+        m = M.Clock()
+        t = int(round(t_sim * 1e9))
+        m.clock.sec, m.clock.nanosec = divmod(t, 1_000_000_000)
+        self._resume_pub.publish(m)
 
     # --- helpers -----------------------------------------------------------------------------
     def _alive(self, fqn: str):
@@ -58,9 +118,12 @@ class Supervisor:
     def _spec(self, fqn: str):
         return next(s for s in self.f.specs if s.fqn == fqn)
 
-    def _spawn(self, spec, why: str, t_sim: float) -> None:
+    def _spawn(self, spec, why: str, t_sim: float, hold: bool = False) -> None:
         child = self.make_child(spec)
         self.f.children.append(child)
+        if hold:
+            self.holding.append(child)
+            self.hold_since = time.monotonic()
         self.restarts[spec.fqn] = self.restarts.get(spec.fqn, 0) + 1
         self.spawned.append({"node": spec.fqn, "t_s": round(t_sim, 3), "why": why, "pid": child.pid})
         self.f.say(f"tsquad launch: t = {t_sim:.2f} s: {spec.fqn} started again ({why}), pid {child.pid}")
@@ -100,15 +163,15 @@ class Supervisor:
                     self.killed.add(id(c))
                     c.signal(signal.SIGCONT)
                     c.signal(signal.SIGKILL)
-                if fault.node is None or not self._spec(fqn).respawn:
-                    self.node_down.add(fqn)
+                self.node_down.add(fqn)          # respawned (if at all) by the plan, at sim time
         elif op == "restart":
             self.vehicle_down.discard(fault.vehicle)
             self.pending = [p for p in self.pending if p[1].fqn not in targets]
             for fqn in targets:
                 self.node_down.discard(fqn)
+                self.planned = [p for p in self.planned if p[1] != fqn]
                 if self._alive(fqn) is None:
-                    self._spawn(self._reentry_spec(self._spec(fqn)), f"fault {fault.spec}", t_sim)
+                    self._spawn(self._reentry_spec(self._spec(fqn)), f"fault {fault.spec}", t_sim, hold=True)
         elif op in ("stop", "cont"):
             c = self._alive(targets[0])
             if c is not None:
@@ -121,8 +184,20 @@ class Supervisor:
     # --- the loop ------------------------------------------------------------------------------
     def poll(self, t_sim: float, clock=None) -> int | None:
         """Apply due faults, classify exits, respawn; an exit code when the flight must end."""
-        for a in self.schedule.due(t_sim):
-            self._apply(a.op, a.fault, t_sim)
+        due = self.schedule.due(t_sim)
+        for a in due:
+            self._apply(a.op, a.fault, a.t_s if abs(a.t_s - t_sim) < 0.0051 else t_sim)
+        for t_r, fqn in [p for p in self.planned if p[0] <= t_sim + 1e-9]:
+            self.planned.remove((t_r, fqn))
+            if fqn in self.node_down and self._alive(fqn) is None:
+                k = int(fqn.split("/")[1][len("quad"):])
+                if k not in self.vehicle_down:
+                    self.node_down.discard(fqn)
+                    self._spawn(self._spec(fqn), "respawn", t_r, hold=True)
+        self.holding = [c for c in self.holding if not _up(c) and c.poll() is None
+                        and time.monotonic() - self.hold_since < HOLD_TIMEOUT_S]
+        if not self.holding and (due or any(abs(t_sim - p) < 0.0051 for p in self._paused_at)):
+            self._resume(t_sim)
         now = time.monotonic()
         for c in list(self.f.children):
             if c is clock or id(c) in self.handled or c.poll() is None:
@@ -135,7 +210,7 @@ class Supervisor:
                 print(f"\ntsquad launch: node {fqn} died (exit code {c.poll()}) at t = {t_sim:.2f} s, no fault "
                       f"caused it:\n{c.tail()}", file=sys.stderr)
             k = int(c.spec.namespace[len("/quad"):]) if c.spec.namespace.startswith("/quad") else None
-            if c.spec.respawn and k not in self.vehicle_down and fqn not in self.node_down:
+            if not expected and c.spec.respawn and k not in self.vehicle_down and fqn not in self.node_down:
                 self.pending.append((now + c.spec.respawn_delay, c.spec, "respawn"))
             elif not expected:
                 return 1
