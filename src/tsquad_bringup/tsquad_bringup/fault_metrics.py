@@ -2,7 +2,7 @@
 
 Definitions (metrics.json ``faults[]``, docs/faults.md):
 
-* a vehicle is **present** at a tick when the launcher has its odometry within 50 ms of it; an
+* a vehicle is **present** at a tick when the launcher has its odometry from the 50 ms up to it; an
   absent vehicle is held at its last known position (not interpolated across the gap);
 * the **formation error** at a tick is the largest of the present followers' radial errors
   | |P_i − P_0| − R | and spacing errors: with ``on_dropout: respace`` the adjacent pairs on the ring
@@ -13,7 +13,8 @@ Definitions (metrics.json ``faults[]``, docs/faults.md):
   ``tsquad_msgs_py.events``; for a formation node, when its controller's reference timed out);
   ``recovered_s``: from the fault to the first tick after which the formation error stays below
   ``RECOVERY_BAND_M`` to the end of the window (0: it never left the band; null: never back);
-  ``respaced_s`` the same for the spacing error alone; ``restarted_s`` when a respawn started,
+  ``respaced_s`` and ``radial_recovered_s`` the same for the spacing and the radial errors alone;
+  ``restarted_s`` when a respawn started,
   ``back_s`` when the restarted part worked again (its first reference, command or pose),
   ``recovered_after_back_s``;
   ``max_radial_error_m``, ``min_separation_m`` (present vehicles, leader included) over the window;
@@ -32,13 +33,15 @@ PRESENT_TOL_S = 0.05
 
 
 def presence(t_s: np.ndarray, stamps_s: np.ndarray, tol_s: float = PRESENT_TOL_S) -> np.ndarray:
-    """(T,) bool: a sample stamped within ``tol_s`` of each t."""
+    """(T,) bool: a sample stamped within the ``tol_s`` before each t (or at it)."""
     st = np.sort(np.asarray(stamps_s, dtype=float))
     if st.size == 0:
         return np.zeros(len(t_s), dtype=bool)
-    j = np.clip(np.searchsorted(st, t_s), 1, st.size - 1) if st.size > 1 else np.zeros(len(t_s), dtype=int)
-    near = np.minimum(np.abs(st[j] - t_s), np.abs(st[np.maximum(j - 1, 0)] - t_s))
-    return near <= tol_s + 1e-9
+    j = np.searchsorted(st, np.asarray(t_s) + 1e-9, side="right") - 1      # the latest stamp <= t
+    ok = j >= 0
+    out = np.zeros(len(t_s), dtype=bool)
+    out[ok] = np.asarray(t_s)[ok] - st[j[ok]] <= tol_s + 1e-9
+    return out
 
 
 def hold_absent(pos: np.ndarray, present: np.ndarray) -> np.ndarray:
@@ -171,6 +174,7 @@ def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, spa
     out["reactions"] = reactions(events, seen, at_s, end_s)
     out["recovered_s"] = recovered_after(t, err, w, at_s)
     out["respaced_s"] = recovered_after(t, spacing, w, at_s)     # the spacing alone (members present)
+    out["radial_recovered_s"] = recovered_after(t, radial, w, at_s)   # the radial errors alone
     out["max_radial_error_m"] = round(float(radial[w].max()), 4) if w.any() else None
     sep = min_separation(pos[w], present[w]) if w.any() else math.inf
     out["min_separation_m"] = round(sep, 4) if math.isfinite(sep) else None

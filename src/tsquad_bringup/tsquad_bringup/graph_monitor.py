@@ -10,8 +10,10 @@ from tsquad_msgs_py import msg as M
 from tsquad_msgs_py.nodekit import stamp_ns
 from tsquad_dynamics.model import POS, PSI, VEL
 
-#: reliable and deep: the launcher must not miss a sample of the flight it measures
-RECORD_QOS = rt.QoSProfile(depth=200)
+#: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
+#: launcher that stalls for seconds on a loaded machine (seen: 3 s, every vehicle's samples lost past
+#: the 200 of a KEEP_LAST reader) catches up instead of dropping
+RECORD_QOS = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 #: on rclpy a Python callback costs several times the standalone one and the launcher falls behind
 #: ~2000 msg/s on a busy machine: a KEEP_LAST 200 reader then overwrote half the recording.
 #: KEEP_ALL keeps every sample in the reader (memory grows while behind; the writers never block)
