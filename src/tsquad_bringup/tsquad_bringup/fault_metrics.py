@@ -116,7 +116,9 @@ def recovered_after(t: np.ndarray, err: np.ndarray, window: np.ndarray, at_s: fl
     return float(t[bad[-1] + 1] - at_s)
 
 
-#: events that show the fleet reacted to each kind of fault: (fault kind, node) -> [(event kind, subject)]
+#: events that show the fleet reacted to each kind of fault, the one ``detected_s`` reports first:
+#: the other followers dropping a vehicle, the plant's failsafe, the lost leader; the clock's
+#: lock-step drop (on the first late step) only when none of those came
 def reaction_events(kind: str, vehicle: int, node: str | None) -> list[tuple[str, str]]:
     ns = f"/quad{vehicle}"
     lead = [("leader_lost", "leader")] if vehicle == 0 else []
@@ -139,8 +141,12 @@ def reaction_events(kind: str, vehicle: int, node: str | None) -> list[tuple[str
 
 
 def detected_after(events: list[dict], wanted: list[tuple[str, str]], at_s: float, end_s: float):
-    ts = [e["t_s"] for e in events if (e["kind"], e["subject"]) in wanted and at_s - 1e-6 <= e["t_s"] <= end_s]
-    return None if not ts else round(min(ts) - at_s, 3)
+    """Seconds to the first reaction of the first kind in ``wanted`` (priority order) that happened."""
+    for w in wanted:
+        ts = [e["t_s"] for e in events if (e["kind"], e["subject"]) == w and at_s - 1e-6 <= e["t_s"] <= end_s]
+        if ts:
+            return round(min(ts) - at_s, 3)
+    return None
 
 
 def reactions(events: list[dict], wanted: list[tuple[str, str]], at_s: float, end_s: float) -> dict:

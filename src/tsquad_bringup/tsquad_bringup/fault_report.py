@@ -17,7 +17,8 @@ import numpy as np
 from .faults import FaultSpecError, LocalHosts, check_hosts, collect_faults, validate
 
 TABLE_COLUMNS = (("kind", "kind"), ("target", "target"), ("at_s", "at [s]"), ("detected_s", "detected [s]"),
-                 ("restarted_s", "respawned [s]"), ("back_s", "back [s]"), ("recovered_s", "recovered [s]"),
+                 ("back_s", "back [s]"), ("radial_recovered_s", "on the circle [s]"),
+                 ("respaced_s", "spacing < 5 cm [s]"), ("recovered_s", "recovered [s]"),
                  ("max_radial_error_m", "max radial error [m]"), ("min_separation_m", "min separation [m]"),
                  ("altitude_loss_m", "altitude loss [m]"))
 
@@ -119,6 +120,8 @@ def fault_table(metrics: dict) -> str:
                                                  f"{v:.2f}" if isinstance(v, float) else str(v)))
         rows.append("| " + " | ".join(cells) + " |")
     rows.append(f"\nrestarts: {metrics.get('restarts', {})}; crashes: {metrics.get('crashes', 0)}")
+    rows.append("times in s after the fault; on the circle / spacing / recovered: radial, spacing, both < 5 cm "
+                "from then to the next fault (— : not within it); docs/faults.md")
     return "\n".join(rows)
 
 
@@ -129,11 +132,13 @@ def plot_faults(path: Path, series: dict, faults_at: list, name: str) -> None:
 
     from .fault_metrics import RECOVERY_BAND_M
     t = series["t_s"]
+    floor = 1e-4
     fig, ax = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
-    ax[0].plot(t, series["radial_max_m"], lw=1, label="largest radial error |r − R|")
-    ax[0].plot(t, series["spacing_max_m"], lw=1, label="largest spacing error |r_ij − d(m)|")
+    ax[0].plot(t, np.maximum(series["radial_max_m"], floor), lw=1, label="largest radial error |r − R|")
+    ax[0].plot(t, np.maximum(series["spacing_max_m"], floor), lw=1, label="largest spacing error |r_ij − d(m)|")
     ax[0].axhline(RECOVERY_BAND_M, color="k", ls=":", lw=1, label=f"{RECOVERY_BAND_M * 100:g} cm (recovered)")
-    ax[0].set_yscale("symlog", linthresh=0.01)
+    ax[0].set_yscale("log")
+    ax[0].set_ylim(floor, None)
     ax[0].set_ylabel("error [m]")
     ax[0].set_title(f"{name}: formation errors over the followers present, faults marked")
     ax[1].step(t, series["members"], where="post", color="tab:green")
