@@ -65,16 +65,27 @@ def test_schedule_expands_stop_and_partition_and_local_hosts_refuse_partition():
 
 # --- lock-step ----------------------------------------------------------------------------------------
 def test_lockstep_drops_a_silent_topic_and_readmits_it_when_it_answers_again():
+    from tsquad_bringup.lockstep import READMIT_STEPS
     ls = LockstepSet(["/a", "/b"])
     ls.answer("/a", 10)
     ls.answer("/b", 10)
     assert ls.waiting_for(20) == ["/a", "/b"]
     ls.answer("/a", 20)
     assert ls.drop_late(20) == ["/b"] and ls.waiting_for(20) == []
-    ls.answer("/a", 30)
-    assert ls.readmit(30) == []              # /b answered nothing since
-    ls.answer("/b", 30)                      # answers the step just published: back in
-    assert ls.readmit(30) == ["/b"] and ls.waiting_for(40) == ["/a", "/b"]
+    t = 20
+    for _ in range(10):                      # /b answers only every 5th step (a watchdog): stays out
+        t += 10
+        ls.answer("/a", t)
+        if t % 50 == 0:
+            ls.answer("/b", t)
+        assert ls.readmit(t) == [] and ls.waiting_for(t + 10) == ["/a"]
+    got = []
+    for _ in range(READMIT_STEPS):           # answering every step again: back in after READMIT_STEPS
+        t += 10
+        ls.answer("/a", t)
+        ls.answer("/b", t)
+        got += ls.readmit(t)
+    assert got == ["/b"] and ls.waiting_for(t + 10) == ["/a", "/b"]
 
 
 # --- the plant's failsafe --------------------------------------------------------------------------

@@ -3,11 +3,16 @@
 ``clock_node`` publishes step t only after every *active* topic answered the previous step (a
 command stamped ≥ that step). A topic that has not answered after ``lockstep_timeout_s`` of wall
 time is dropped from the active set (the step is counted late and the rest of the fleet flies
-on), and is re-added as soon as it answers a step this clock published again (stamp ≥ the
-previous step), so a vehicle that died, froze or was restarted neither stalls the fleet nor
-stays out of lock-step once it is back.
+on), and is re-added once it has answered ``READMIT_STEPS`` steps in a row again, so a vehicle
+that died, froze or was restarted neither stalls the fleet nor stays out of lock-step once it is
+back — and a controller that only answers now and then (its 20 Hz watchdog, when its plant is
+gone) is not re-added to stall the next step for a whole timeout.
 """
 from __future__ import annotations
+
+
+#: consecutive steps a dropped topic must answer before the clock waits for it again
+READMIT_STEPS = 3
 
 
 class LockstepSet:
@@ -15,6 +20,7 @@ class LockstepSet:
         self.topics = list(topics)
         self.answered = {t: -1 for t in self.topics}
         self.active = set(self.topics)
+        self.streak = {t: 0 for t in self.topics}
 
     def answer(self, topic: str, stamp_ns: int) -> None:
         if stamp_ns > self.answered.get(topic, -1):
@@ -31,10 +37,18 @@ class LockstepSet:
         return late
 
     def readmit(self, prev_t_ns: int) -> list[str]:
-        """Re-add the dropped topics that answered a step ≥ ``prev_t_ns``; returns them."""
-        back = sorted(t for t in self.topics if t not in self.active and self.answered[t] >= prev_t_ns)
+        """Called once per step with the step before: count the dropped topics' answers to it and
+        re-add those that answered ``READMIT_STEPS`` steps in a row; returns them."""
+        back = []
+        for t in self.topics:
+            if t in self.active:
+                continue
+            self.streak[t] = self.streak[t] + 1 if self.answered[t] >= prev_t_ns else 0
+            if self.streak[t] >= READMIT_STEPS:
+                self.streak[t] = 0
+                back.append(t)
         self.active.update(back)
-        return back
+        return sorted(back)
 
     @property
     def dropped(self) -> list[str]:
