@@ -241,3 +241,80 @@ def test_fault_figures_respace_recovery_and_separation():
     assert f["recovered_s"] == pytest.approx(2.30, abs=0.015)
     assert f["min_separation_m"] == pytest.approx(R, abs=1e-6)    # the leader–follower distance
     assert f["max_radial_error_m"] == pytest.approx(0.0, abs=1e-9)
+
+
+# --- supervision (fake processes) ----------------------------------------------------------------------
+class _FakeChild:
+    pid_seq = 1000
+    log_dir = None
+
+    def __init__(self, spec):
+        _FakeChild.pid_seq += 1
+        self.spec, self.pid, self.rc, self.signals = spec, _FakeChild.pid_seq, None, []
+        self.log_path = self.log_dir / f"{self.pid}.log"
+        self.log_path.write_text("")                 # not up until it logs a record
+        self.log_mark = 0
+
+    def poll(self):
+        return self.rc
+
+    def signal(self, sig):
+        import signal as S
+        self.signals.append(sig)
+        if sig == S.SIGKILL:
+            self.rc = -9
+
+    def tail(self):
+        return ""
+
+
+def _supervised(tmp_path, faults=()):
+    from types import SimpleNamespace
+
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.supervisor import Supervisor
+    from tsquad_formation.scenario import load_scenario
+    from tsquad_msgs_py.params_file import config_dir
+    sc = load_scenario("x")
+    specs = fleet_nodes(sc, sc.path, "original", config_dir())
+    _FakeChild.log_dir = tmp_path
+    flight = SimpleNamespace(specs=specs, children=[_FakeChild(s) for s in specs], log_dir=tmp_path, monitor=None,
+                             say=lambda text: None)
+    return flight, Supervisor(flight, F.collect_faults(faults), child_factory=_FakeChild)
+
+
+def _child(flight, fqn):
+    return [c for c in flight.children if c.spec.fqn == fqn][-1]
+
+
+def test_a_crash_is_counted_and_respawned_by_policy_and_a_fault_kill_is_not_a_crash(tmp_path):
+    import signal as S
+    flight, sup = _supervised(tmp_path, ["kill:quad1/controller@5s", "stop:quad3/formation@6s+1s"])
+    assert sup.pause_times() == [5.0, 6.0, 6.0 + 1.0]          # the kill, its respawn (1 s later), stop, cont
+    _child(flight, "/quad2/formation").rc = 1                  # crashes on its own: respawn (wall delay 1 s)
+    assert sup.poll(1.0) is None and sup.crashes[0]["node"] == "/quad2/formation"
+    sup.pending = [(0.0, p[1], p[2]) for p in sup.pending]     # its respawn_delay has passed
+    assert sup.poll(1.1) is None and sup.restarts == {"/quad2/formation": 1}
+    assert sup.poll(5.0) is None and S.SIGKILL in _child(flight, "/quad1/controller").signals
+    assert sup.poll(5.5) is None and len(sup.crashes) == 1     # the fault's exit is no crash, no wall respawn
+    assert "/quad1/controller" not in sup.restarts
+    sup.poll(6.0)                                               # planned respawn at 6.0 (5 + respawn_delay 1)
+    assert sup.restarts["/quad1/controller"] == 1 and sup.holding  # the clock waits for it to come up
+    assert _child(flight, "/quad3/formation").signals[-1] == S.SIGSTOP
+    _child(flight, "/quad0/dynamics").rc = -11                  # no respawn policy: the flight ends
+    assert sup.poll(6.5) == 1 and sup.crashes[-1]["node"] == "/quad0/dynamics"
+
+
+def test_a_killed_vehicle_stays_down_until_restarted_where_it_was_last_seen(tmp_path):
+    from types import SimpleNamespace
+    flight, sup = _supervised(tmp_path, ["kill:quad2@3s", "restart:quad2@8s"])
+    x = np.zeros(12)
+    x[[6, 8, 10, 4]] = (4.0, 1.5, 2.0, 0.3)
+    flight.monitor = SimpleNamespace(odom=[{}, {}, {2_990_000_000: x}, {}],
+                                     create_publisher=lambda *a: SimpleNamespace(publish=lambda m: None))
+    sup.poll(3.0)
+    assert sup.poll(3.5) is None and sup.restarts == {} and not sup.crashes   # no respawn of a vehicle gone
+    sup.poll(8.0)
+    assert sup.restarts == {"/quad2/dynamics": 1, "/quad2/controller": 1, "/quad2/formation": 1}
+    assert _child(flight, "/quad2/dynamics").spec.params["initial_position"] == [4.0, 1.5, 2.0]
+    assert _child(flight, "/quad2/dynamics").spec.params["initial_yaw"] == pytest.approx(0.3)
