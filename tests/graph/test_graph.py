@@ -150,7 +150,9 @@ def test_ctrl_c_stops_every_node_exit_130(tmp_path):
 
 @pytest.mark.timeout(120)
 def test_a_failing_node_gives_exit_code_1(tmp_path):
-    """A node dying mid-flight: the launcher stops the rest and exits 1."""
+    """A node without a respawn policy dying mid-flight, no fault having caused it: the launcher
+    counts a crash, stops the rest and exits 1 (a node with respawn, e.g. a formation node, would be
+    started again: docs/faults.md)."""
     out = tmp_path / "out"
     p = subprocess.Popen([sys.executable, "-m", "tsquad_bringup.cli", "launch", "--scenario", "x", "--duration",
                           "60", "--runtime", "standalone", "--out", str(out), "--composition", "none"],
@@ -159,10 +161,10 @@ def test_a_failing_node_gives_exit_code_1(tmp_path):
         if "starting the clock" in line:
             break
     pids = json.loads((out / "logs" / "pids.json").read_text())
-    os.kill(pids["/quad2/formation"], signal.SIGKILL)
+    os.kill(pids["/quad2/dynamics"], signal.SIGKILL)
     err = p.stderr.read()
     assert p.wait(timeout=30) == 1
-    assert "/quad2/formation died" in err
+    assert "/quad2/dynamics died" in err and "no fault caused it" in err
     assert not [n for n, pid in pids.items() if _alive(pid)]
 
 
