@@ -305,7 +305,10 @@ class FormationNode(rt.Node):
                 got = nbs[self.nb_keys[ns]]
                 if got is not None and t - got[0] <= self.timeout_ns:
                     nbs[self.nb_keys[ns]] = (got[0], delay.predict_pose(b.items, t, horizon))
-        ref, events = self.decision.reference(t, own, leader, lref, nbs)
+        # followers out of reach are not subscribed (neighbour_set): not heard, but not gone either
+        subs = getattr(self, "_nb_subs", None)
+        tracked = None if subs is None else {self.nb_keys[ns] for ns in subs}
+        ref, events = self.decision.reference(t, own, leader, lref, nbs, tracked=tracked)
         for kind, subject in events:
             self._event(t, kind, subject)
         missing = "own odometry" if own is None else ("leader odometry" if ref is None else None)

@@ -78,6 +78,13 @@ class Membership:
             self.last_heard[j] = int(stamp_ns)
             self.last_pos[j] = np.asarray(position, dtype=float)[:3].copy()
 
+    def vouch(self, j: int, t_ns: int) -> None:
+        """Count ``j`` as heard at t without a position: a follower this one does not listen to (out of
+        its repulsion reach, ``neighbour_set``) is not gone for that."""
+        if j in self.last_heard and (self.last_heard[j] is None or t_ns > self.last_heard[j]):
+            self.last_heard[j] = int(t_ns)
+            self.last_pos.pop(j, None)
+
     def _since(self, j: int, t_ns: int) -> int:
         s = self.last_heard[j]
         return t_ns - (self.t_start if s is None else s)
@@ -113,7 +120,7 @@ class Membership:
         out = []
         for j in self.neighbours:
             s = self.last_heard[j]
-            if s is not None and fresh_ns < t_ns - s <= keep and self.cfg.keep_clear_m > 0:
+            if s is not None and j in self.last_pos and fresh_ns < t_ns - s <= keep and self.cfg.keep_clear_m > 0:
                 out.append(self.last_pos[j])
         return out
 
@@ -179,7 +186,8 @@ class FollowerDecision:
 
     ``reference(t, own, leader, lref, neighbours)``: ``own``, ``leader``, ``lref`` the fresh
     inputs (None if stale); ``neighbours`` {j: (stamp, state)} the latest of each neighbour stamped
-    before t (or missing). Returns (r (12,) or None, events [(kind, subject)])."""
+    before t (or missing); ``tracked`` the neighbours it listens to (None: all) — the others are kept
+    as members. Returns (r (12,) or None, events [(kind, subject)])."""
 
     def __init__(self, sc, index: int, neighbours, cfg: MembershipConfig, fresh_ns: int, indexed: bool = True):
         from .logic import follower_reference
@@ -191,9 +199,11 @@ class FollowerDecision:
         self.leader = LeaderWatch(cfg)
         self.last_ref: np.ndarray | None = None
 
-    def reference(self, t_ns: int, own, leader, lref, neighbours: dict):
+    def reference(self, t_ns: int, own, leader, lref, neighbours: dict, tracked=None):
         for j, got in neighbours.items():
-            if got is not None:
+            if tracked is not None and j not in tracked:
+                self.members.vouch(j, t_ns)          # not listened to (out of reach): not judged
+            elif got is not None:
                 self.members.heard(j, got[0], got[1][POS])
         events = [(k, f"/quad{j}") for k, j in self.members.update(t_ns)]
         phase, ev = self.leader.update(t_ns, leader, lref)
