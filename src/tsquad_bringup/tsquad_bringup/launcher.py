@@ -48,11 +48,11 @@ def child_env(runtime: str) -> dict:
 
 
 class Child:
-    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path):
+    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path, argv: list | None = None):
         self.spec = spec
         self.log_path = log_dir / (spec.fqn.strip("/").replace("/", "_") + ".log")
         self._log = open(self.log_path, "wb")
-        self.proc = subprocess.Popen(spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
+        self.proc = subprocess.Popen(argv or spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
         self.started = time.monotonic()
 
@@ -152,6 +152,8 @@ class Flight:
     cpu_pct: dict = field(default_factory=dict)
     recording_missing: list = field(default_factory=list)
     t_wall0: float = 0.0
+    #: hosts and clock (``hosts.NetSession``: --hosts, --clock, --link, --partition)
+    net: object = None
 
     @property
     def expected(self) -> set:
@@ -166,7 +168,8 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
                discovery_timeout: float = 60.0, quiet: bool = False, composition: str = DEFAULT_COMPOSITION,
-               node_params: dict | None = None) -> int:
+               node_params: dict | None = None, hosts: str = "local", clock: str | None = None,
+               links: list | None = None, partitions: list | None = None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc).
 
     Stages: ``_prepare`` (runtime, scenario, node list) → ``_spawn`` → ``_discover`` →
@@ -174,6 +177,10 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet)
     if isinstance(flight, int):
         return flight
+    from .hosts import HostsError, attach
+    bad = attach(flight, hosts, clock, links, partitions)
+    if bad:
+        return bad
     from tsquad_msgs_py import runtime as rt
 
     interrupted = {"flag": False}
@@ -187,7 +194,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     code = EXIT_OK
     recorder = None
     try:
-        rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=flight.runtime)
+        flight.net.start()          # netns: the hosts, the shapers, the launcher into the ground host
+        rt.init(["tsquad-launch", "--ros-args", "-p", f"use_sim_time:={'false' if flight.net.wall else 'true'}"],
+                runtime=flight.runtime)
         # after init: rclpy installs its own SIGINT handler, which shuts its context down quietly
         # instead of raising, and the launcher would fly on and exit 0; Ctrl-C must stop every node
         old_int = signal.signal(signal.SIGINT, on_term)
@@ -197,12 +206,15 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         _spawn(flight, recorder)
         code = _discover(flight, discovery_timeout)
         if code == EXIT_OK:
-            code = _fly(flight, real_time_factor)
-        if code == EXIT_OK:
+            code = flight.net.fly() if flight.net.wall else _fly(flight, real_time_factor)
+        if code == EXIT_OK and not flight.net.wall:
             _drain(flight)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
         print("\ntsquad launch: interrupted, stopping every node", file=sys.stderr)
+    except HostsError as exc:
+        code = EXIT_NODE_FAILED
+        print(f"tsquad launch: {exc}", file=sys.stderr)
     finally:
         stop_all(flight.children)
         signal.signal(signal.SIGTERM, old_term)
@@ -214,6 +226,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             if flight.monitor is not None:
                 flight.monitor.destroy_node()
             rt.shutdown()
+        flight.net.close()          # netns: back to the launcher's namespace, every host removed
     leftovers = [c.spec.fqn for c in flight.children if c.poll() is None]
     if leftovers:
         print(f"tsquad launch: could not stop {leftovers}", file=sys.stderr)
@@ -288,7 +301,7 @@ def _spawn(f: Flight, recorder) -> None:
     f.executor = rt.SingleThreadedExecutor()
     f.executor.add_node(f.monitor)
     for s in f.specs:
-        f.children.append(Child(s, f.env, f.log_dir))
+        f.children.append(Child(s, f.net.env(s, f.env), f.log_dir, f.net.argv(s)))
     _write_pids(f.log_dir, f.children)
     f.say(f"tsquad launch: {f.sc.name} ({f.sc.n} followers), ops {f.ops}, {f.duration:g} s, runtime {f.runtime}: "
           f"{len(f.children)} node processes (logs in {f.log_dir})")
@@ -390,7 +403,7 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
 def _collect(f: Flight) -> None:
     """metrics.json (formation metrics, agreement with the offline graph simulation, timing), plots."""
     from . import graph_metrics as gm
-    graph = f.monitor.result(f.sc, f.ops, f.wall_fly)
+    graph = f.net.result(f.monitor) if f.net.wall else f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
     warn_counts, malformed, taken = {}, {}, 0
     for c in f.children:
@@ -408,7 +421,8 @@ def _collect(f: Flight) -> None:
     extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
              "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
-             "discovery_s": round(f.discovery_s, 3), "late_clock_steps": _late_steps(f.clock.log_path),
+             "discovery_s": round(f.discovery_s, 3),
+             "late_clock_steps": _late_steps(f.clock.log_path) if f.clock is not None else None,
              "messages_per_s": round(taken / f.wall_fly, 1) if taken and f.wall_fly > 0 else None,
              "node_warnings": warn_counts, "malformed_samples": malformed, "cpu_pct_per_process": cpu,
              "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu.items() if k != "/clock")
@@ -417,12 +431,16 @@ def _collect(f: Flight) -> None:
                           "leader_reference": rates.leader_hz, "formation": rates.formation_hz},
              "agreement_reference": "offline simulation of the graph (graph_metrics.simulate_graph): same "
                                     "rates, same node functions, same node parameters",
-             "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing}
+             "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing,
+             **f.net.metrics(graph)}
     metrics = gm.write_outputs(f.out_dir, graph, offline, extra)
     if not f.quiet:
         keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
                 "settle_time_s", "agreement", "real_time_factor")
         print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+        if f.net.wall:
+            print(json.dumps({"network": {k: metrics["network"][k] for k in ("link", "pose_age_ms", "delivered_fraction")},
+                              "partitions": metrics["partitions"]}, indent=2))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
 

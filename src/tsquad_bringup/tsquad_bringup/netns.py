@@ -110,7 +110,7 @@ def cyclone_config(host: Host) -> str:
     on a radio goes at the lowest rate), SO_DONTROUTE, the default 10 s lease (a partition shorter
     than that heals without re-discovery)."""
     return f"""<?xml version="1.0" encoding="UTF-8" ?>
-<!-- tsquad --hosts netns: host {host.name} ({host.address} on {host.ifname}, namespace {host.ns}) -->
+<!-- tsquad launch, hosts netns: host {host.name} ({host.address} on {host.ifname}, namespace {host.ns}) -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>

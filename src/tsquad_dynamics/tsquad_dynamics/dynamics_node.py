@@ -61,6 +61,8 @@ class DynamicsNode(rt.Node):
         self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
         dist = declare(self, "disturbances", "", "wind and parameter errors of the flown vehicle: '' (none), "
                        "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
+        record = declare(self, "state_record", "", "if set, append the true state of every tick to this file "
+                         "(tsquad_dynamics.state_record: the host's ground truth of wall-clock runs)")
         self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
                                   "pose rate (tf2_msgs/TFMessage), for RViz")
         require(self.physics_rate > 0 and math.isfinite(self.physics_rate), "physics_rate_hz", "must be > 0", self)
@@ -103,6 +105,10 @@ class DynamicsNode(rt.Node):
         self.x[4] = init_yaw
         self.commanded = False
         self.last_t = None
+        self.record = None
+        if record:
+            from tsquad_dynamics.state_record import StateRecord
+            self.record = StateRecord(record)
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.body_frame, max_age)
         self._odom = Odometry()
@@ -204,7 +210,8 @@ class DynamicsNode(rt.Node):
         # pose on the tick before each multiple of the pose period (sim time: by stamp; wall clock: by count)
         k = stamp // self.tick_ns if self.sim_time else self._ticks
         self._ticks += 1
-        if (k + 1) % self.pose_every == 0:
+        pose_tick = (k + 1) % self.pose_every == 0
+        if pose_tick:
             # before the odometry: the formation nodes read it at the next step, the odometry
             # answer (cmd_wrench) is what lets the clock advance to that step
             convert.state_to_pose_stamped(self._measured(stamp), stamp, self.world_frame, msg=self._pose)
@@ -218,8 +225,12 @@ class DynamicsNode(rt.Node):
             for k in sorted(self._pub_wall)[:-32]:
                 del self._pub_wall[k]
         self.odom_pub.publish(self._odom)
+        if self.record is not None:
+            self.record.write(stamp, self.x, pose_tick)
 
     def on_shutdown(self) -> None:
+        if self.record is not None:
+            self.record.close()
         if self.latency_log and self.latencies_ms:
             np.savetxt(self.latency_log, np.asarray(self.latencies_ms))
 

@@ -71,8 +71,12 @@ class FormationNode(rt.Node):
     def __init__(self, node_name: str = "formation", **kw):
         super().__init__(node_name, **kw)
         from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
-        qos = rt.QoSProfile(depth=INPUT_DEPTH)
         self.sc = declare_scenario(self)
+        rel = declare(self, "input_reliability", "reliable", "QoS reliability of the inputs: reliable, or best_effort "
+                      "(across a lossy link a retransmitted state is stale and holds back the newer ones)")
+        require(rel in ("reliable", "best_effort"), "input_reliability", f"must be reliable or best_effort, got {rel!r}", self)
+        qos = rt.QoSProfile(depth=INPUT_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT if rel == "best_effort"
+                            else rt.ReliabilityPolicy.RELIABLE)
         self.index = declare(self, "index", 1, "this follower's number i (1..n); its namespace is /quad<i>")
         rate = declare(self, "rate_hz", 50.0, "offset-law and reference rate, Hz")
         leader_ns = declare(self, "leader_namespace", "/quad0", "namespace of the leader")
@@ -84,6 +88,9 @@ class FormationNode(rt.Node):
         self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom/reference")
         max_age = declare(self, "max_stamp_age_s", 0.5, "inputs older than this are dropped, s (<=0: no check)")
         self.timeout_ns = int(declare(self, "odom_timeout_s", 0.2, "inputs older than this are not used, s") * 1e9)
+        self.age_log = declare(self, "age_log", "", "if set, write (neighbour, stamp ns, receive time ns) of every "
+                               "neighbour pose received here at exit (tsquad launch --hosts netns: pose ages)")
+        self._ages: list = []
         require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
                 f"got {self.index}", self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
@@ -113,7 +120,7 @@ class FormationNode(rt.Node):
             self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)
             for ns, box in self.nb.items():
                 self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
-        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", qos)
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=INPUT_DEPTH))
         self._live_shape(prefix)
         self.create_timer(1.0 / rate, self.tick)
         self.waiting = None
@@ -237,8 +244,15 @@ class FormationNode(rt.Node):
         if box is not self.own:
             self.ages.setdefault(topic, delay.AgeStats()).record(stamp_ns(msg.header), self._now())
         x = finite_or_none(pose_to_state, msg)
-        if self.gate.check(topic, msg.header, x, self._now()) is None:
+        now = self._now()
+        if self.age_log and topic != "pose":
+            self._ages.append((follower_number(topic.rsplit("/", 1)[0], self.prefix) or -1, stamp_ns(msg.header), now))
+        if self.gate.check(topic, msg.header, x, now) is None:
             box.put(stamp_ns(msg.header), x)
+
+    def on_shutdown(self) -> None:
+        if self.age_log:
+            np.savetxt(self.age_log, np.asarray(self._ages, dtype=np.int64).reshape(-1, 3), fmt="%d")
 
     def _lref(self, msg) -> None:
         r = finite_or_none(convert.trajectory_to_reference, msg)

@@ -33,17 +33,33 @@ def register(subparsers) -> None:
                    help="formation_node delay_compensation (unset: config/nodes/formation.yaml, none)")
     p.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="formation nodes' odom_timeout_s and max_stamp_age_s, s: above the link's delay + jitter")
+    p.add_argument("--hosts", choices=("local", "netns"), default="local",
+                   help="local: every node on this host's loopback; netns: each vehicle on its own network "
+                   "namespace host, shared nodes on a ground host, joined by a bridge (root; docs/network.md)")
+    p.add_argument("--clock", choices=("lockstep", "wall"), default=None,
+                   help="lockstep /clock (default with --hosts local) or every node on its own wall clock "
+                   "(implied by --hosts netns)")
+    p.add_argument("--link", action="append", default=None, metavar="[HOST:]delay=150ms,jitter=20ms,loss=10%",
+                   help="impair every vehicle host's link (or HOST's; repeatable); --hosts netns")
+    p.add_argument("--partition", action="append", default=None, metavar="HOST@START+LENGTH",
+                   help="cut HOST off the network from START for LENGTH, e.g. quad1@25s+3s (repeatable); "
+                   "--hosts netns")
+    p.add_argument("--clean", action="store_true",
+                   help="remove what dead --hosts netns runs left (namespaces, their processes) and exit")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
+    if args.clean:
+        from tsquad_bringup.hosts import clean_command
+        return clean_command()
     from tsquad_bringup.launcher import run_launch
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,
-                      composition=args.composition,
-                      node_params=_node_params(args) or None)
+                      composition=args.composition, hosts=args.hosts, clock=args.clock, links=args.link,
+                      partitions=args.partition, node_params=_node_params(args) or None)
 
 
 def _node_params(args) -> dict:

@@ -28,7 +28,24 @@ def shutdown():
     ctx, _CONTEXT = _CONTEXT, None
     if ctx is not None:
         ctx.shutdown()
-        ctx.participant = None
+        part, ctx.participant = ctx.participant, None
+        _delete_participant(part)
+
+
+def _delete_participant(participant) -> None:
+    """Delete the DDS participant now, with every entity under it (and Cyclone's threads, when it is
+    the last one), as rclpy's shutdown does: the Python objects that still refer to it (topics, the
+    graph announcer, a destroyed node kept by its owner) would otherwise keep it — and its sockets
+    and timed events — alive until the process exits."""
+    if participant is None:
+        return
+    from cyclonedds.core import Entity
+    ref = participant._ref
+    for r, e in list(Entity._entities.items()):      # forget the children: their handles die with it
+        if r != ref and e._get_participant(r) == ref:
+            Entity._entities.pop(r, None)
+    if Entity._entities.pop(ref, None) is not None:
+        participant._delete(ref)
 
 
 def make_node(facade, node_name, namespace, **kwargs):

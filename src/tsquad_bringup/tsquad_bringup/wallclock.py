@@ -1,0 +1,82 @@
+"""The wall-clock flight stage of ``tsquad launch --clock wall`` (and ``--hosts netns``).
+
+No clock node: every node runs on its own wall clock. Once the graph is up, the launcher picks
+the flight's time origin t0 (wall-clock ns, ``START_LEAD_S`` ahead) and sets it on the leader
+(``/quad0/leader`` parameter ``start_time_s``, a set_parameters call — over the impaired
+network when the leader is on another host); until then the leader publishes its t = 0
+reference, so the fleet hovers at its start. The shapers learn t0 too (partition times are
+relative to it). The launcher then watches the nodes for ``duration`` s of wall time after t0
+and stops them; the flight is measured from the hosts' own records (``net_metrics``).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+#: how far ahead of "now" the start time is set (a set_parameters round trip over the link)
+START_LEAD_S = 1.0
+#: recorded past the end of the flight, so every record covers t = duration
+TAIL_S = 0.2
+LEADER = "/quad0/leader"
+
+
+def set_start(f, t0_ns: int, timeout: float = 30.0) -> str | None:
+    """Set the leader's start time; None on success, else why not."""
+    from tsquad_msgs_py import msg as M
+    from tsquad_msgs_py import srv
+    cli = f.monitor.create_client(srv.SetParameters, f"{LEADER}/set_parameters")
+    if not cli.wait_for_service(timeout_sec=timeout):
+        return f"{LEADER} offered no set_parameters service within {timeout:g} s"
+    req = srv.SetParameters.Request()
+    req.parameters = [M.Parameter(name="start_time_s", value=M.ParameterValue(type=3, double_value=t0_ns / 1e9))]
+    fut = cli.call_async(req)
+    f.executor.spin_until_future_complete(fut, timeout_sec=timeout)
+    if not fut.done() or fut.result() is None:
+        return f"{LEADER} did not answer set_parameters(start_time_s) within {timeout:g} s"
+    res = fut.result().results[0]
+    return None if res.successful else f"{LEADER} refused start_time_s: {res.reason}"
+
+
+def fly(f) -> int:
+    """Set t0, fly ``f.duration`` s of wall time; EXIT_NODE_FAILED if a node or helper dies."""
+    from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, _cpu_s
+    t0 = time.time_ns() + int(START_LEAD_S * 1e9)
+    why = set_start(f, t0)
+    if why:
+        print(f"tsquad launch: {why}", file=sys.stderr)
+        return EXIT_NODE_FAILED
+    late = time.time_ns() - t0
+    if late > 0:
+        f.say(f"tsquad launch: note: the start time reached the leader {late / 1e6:.0f} ms after t0")
+    f.net.begin(t0)
+    end = t0 + int((f.duration + TAIL_S) * 1e9)
+    prog = Progress(f.duration, sys.stderr)
+    cpu0, t_fly0, code = {}, None, EXIT_OK
+    while True:
+        f.executor.spin_once(timeout_sec=0.05)
+        died = [c for c in f.children if c.poll() is not None]
+        helpers = f.net.dead_helpers()
+        if died or helpers:
+            for c in died:
+                print(f"\ntsquad launch: node {c.spec.fqn} died (exit code {c.poll()}):\n{c.tail()}", file=sys.stderr)
+            for h in helpers:
+                print(f"\ntsquad launch: the {h} died (see {f.log_dir})", file=sys.stderr)
+            code = EXIT_NODE_FAILED
+            break
+        now = time.time_ns()
+        if now >= t0 and t_fly0 is None:
+            t_fly0 = time.monotonic()
+            cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in f.children}
+        t = (now - t0) / 1e9
+        if not f.quiet and t_fly0 is not None:
+            prog.show(min(t, f.duration), 1.0, f.monitor.status())
+        if now >= end:
+            break
+    f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
+    if t_fly0 is not None and f.wall_fly > 0:
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / f.wall_fly, 2)
+                     for c in f.children if c.spec.fqn in cpu0 and c.poll() is None}
+    if not f.quiet:
+        prog.show(min((time.time_ns() - t0) / 1e9, f.duration), 1.0, f.monitor.status(), force=True)
+        prog.done()
+    return code
