@@ -7,10 +7,11 @@ Sections (one function each, so other sections merge into the same object):
   probes stamped with the wall clock (one kernel, one clock) go ground -> vehicle through a
   shaper asked for ``--delay`` ms:
   - ``p99_delay_error_ms``: p99 of |one-way latency − asked delay| at ``--rate`` packets/s
-    (the graph's rate into one host is ~300-700 packets/s; the error includes the kernel,
-    the shaper's wake-up and the receiver's);
-  - ``packets_per_s``: packets/s the shaper delivers (delayed) while offered a flood, i.e. its
-    throughput ceiling; ``offered_per_s`` says what the sender managed.
+    (the graph's rate into one host is ~300-700 packets/s; the error includes the kernel's
+    and the receiver's part; shaper and receiver run real-time round-robin);
+  - ``packets_per_s``: packets/s the shaper delivers (delayed) while offered a flood by one
+    Python sender at normal priority; ``offered_per_s`` says what the sender managed — when the
+    two are equal (``flood_delivered_fraction`` ≈ 1) the figure is a lower bound of the ceiling.
   Needs root and scripts/netns_setup.sh; without them the section says why and the JSON has
   ``"shaper": {"skipped": "<reason>"}``.
 
@@ -33,7 +34,11 @@ import numpy as np
 PROBE_PORT = 47999
 
 RECEIVER = r"""
-import socket, struct, sys, time
+import os, socket, struct, sys, time
+try:      # like the shaper: real-time, so the figure is the shaper's error, not this reader's wake-ups
+    os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(10))
+except OSError:
+    pass
 s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
 s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 24)
 s.bind((sys.argv[1], int(sys.argv[2])))

@@ -15,7 +15,8 @@ Pure functions (no ROS, no root):
   from the cut until it has rejoined, the least distance between any two vehicles meanwhile,
   and ``rejoin_s``: time after the heal until that follower's radial error and the spacing errors
   of its adjacent pairs are below ``band`` (5 cm) and stay there for ``hold_s`` (1 s, or to the
-  end of the flight); ``None`` if it never does.
+  end of the flight); ``None`` if it never does; ``rejoin_radial_s`` the same for the radial error
+  alone (a pair left too far apart closes slowly: the field only repels, docs/formation.md).
 """
 from __future__ import annotations
 
@@ -121,20 +122,25 @@ def partition_metrics(result: SimResult, partitions: list, band: float = REJOIN_
             rad = radial[:, f]
             err = np.maximum(rad, sp)
         heal = p.end_s
-        rejoin = None
-        if heal <= t[-1]:
-            hold = max(1, int(round(hold_s / dt)))
-            bad = err > band
-            for i in np.flatnonzero(t >= heal - 1e-9):
-                j = min(t.size, i + hold)
-                if not bad[i:j].any():
-                    rejoin = float(t[i] - heal)
-                    break
+        rejoin = _back_within(t, err > band, heal, hold_s, dt)
+        rejoin_radial = _back_within(t, rad > band, heal, hold_s, dt)
         upto = heal + (rejoin if rejoin is not None else np.inf)
         w = (t >= p.start_s) & (t <= upto)
         out.append({"host": p.host, "start_s": p.start_s, "duration_s": p.duration_s,
                     "max_radial_error_m": round(float(rad[w].max()), 4) if w.any() else None,
                     "min_separation_m": round(float(min_pair_distance(pos[w])), 4) if w.any() else None,
                     "rejoin_s": None if rejoin is None else round(rejoin, 3),
+                    "rejoin_radial_s": None if rejoin_radial is None else round(rejoin_radial, 3),
                     "rejoin_band_m": band, "rejoin_hold_s": hold_s})
     return out
+
+
+def _back_within(t: np.ndarray, bad: np.ndarray, heal: float, hold_s: float, dt: float) -> float | None:
+    """Seconds after ``heal`` until ``bad`` is false for ``hold_s`` (or to the end); None if never."""
+    if heal > t[-1]:
+        return None
+    hold = max(1, int(round(hold_s / dt)))
+    for i in np.flatnonzero(t >= heal - 1e-9):
+        if not bad[i:min(t.size, i + hold)].any():
+            return float(t[i] - heal)
+    return None

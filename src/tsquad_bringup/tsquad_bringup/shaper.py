@@ -237,6 +237,19 @@ class Shaper:
         return {"host": self.plan.host, **self.core.counts, **self.stats.summary(), "max_held": self.max_held}
 
 
+def _raise_priority() -> None:
+    """The shaper stands in for the network, which does not compete with the hosts for the CPU:
+    real-time round-robin (it sleeps in select between packets, and the kernel's RT throttling caps
+    it anyway), else nice -10, so its release times do not wait behind the nodes on a loaded machine."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(10))
+    except (OSError, AttributeError):
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, -10)
+        except OSError:
+            pass
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) != 1:
@@ -254,10 +267,7 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
-    try:
-        os.setpriority(os.PRIO_PROCESS, 0, -10)     # the network is not what competes for the CPU
-    except OSError:
-        pass
+    _raise_priority()
     shaper = Shaper(plan)
     _iptables(queue_rules(plan))
     print("ready", flush=True)
