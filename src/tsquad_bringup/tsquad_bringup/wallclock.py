@@ -20,34 +20,42 @@ TAIL_S = 0.2
 LEADER = "/quad0/leader"
 
 
-def set_start(f, t0_ns: int, timeout: float = 30.0) -> str | None:
-    """Set the leader's start time; None on success, else why not."""
+def set_start(f, timeout: float = 30.0, tries: int = 3) -> tuple[int, str | None]:
+    """Set the leader's start time: (t0 ns, None), or (0, why not). t0 is picked once the service is
+    matched; if the answer comes back after t0, a later t0 (twice the lead) is set again — until then
+    the leader holds its t = 0 reference, so re-setting it moves nothing."""
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py import srv
     cli = f.monitor.create_client(srv.SetParameters, f"{LEADER}/set_parameters")
     if not cli.wait_for_service(timeout_sec=timeout):
-        return f"{LEADER} offered no set_parameters service within {timeout:g} s"
-    req = srv.SetParameters.Request()
-    req.parameters = [M.Parameter(name="start_time_s", value=M.ParameterValue(type=3, double_value=t0_ns / 1e9))]
-    fut = cli.call_async(req)
-    f.executor.spin_until_future_complete(fut, timeout_sec=timeout)
-    if not fut.done() or fut.result() is None:
-        return f"{LEADER} did not answer set_parameters(start_time_s) within {timeout:g} s"
-    res = fut.result().results[0]
-    return None if res.successful else f"{LEADER} refused start_time_s: {res.reason}"
+        return 0, f"{LEADER} offered no set_parameters service within {timeout:g} s"
+    lead = START_LEAD_S
+    for _ in range(tries):
+        t0 = time.time_ns() + int(lead * 1e9)
+        req = srv.SetParameters.Request()
+        req.parameters = [M.Parameter(name="start_time_s", value=M.ParameterValue(type=3, double_value=t0 / 1e9))]
+        fut = cli.call_async(req)
+        f.executor.spin_until_future_complete(fut, timeout_sec=timeout)
+        if not fut.done() or fut.result() is None:
+            return 0, f"{LEADER} did not answer set_parameters(start_time_s) within {timeout:g} s"
+        res = fut.result().results[0]
+        if not res.successful:
+            return 0, f"{LEADER} refused start_time_s: {res.reason}"
+        late = time.time_ns() - t0
+        if late <= 0:
+            return t0, None
+        f.say(f"tsquad launch: note: the start time's answer came {late / 1e6:.0f} ms after t0; setting a later one")
+        lead *= 2
+    return t0, None
 
 
 def fly(f) -> int:
     """Set t0, fly ``f.duration`` s of wall time; EXIT_NODE_FAILED if a node or helper dies."""
     from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, _cpu_s
-    t0 = time.time_ns() + int(START_LEAD_S * 1e9)
-    why = set_start(f, t0)
+    t0, why = set_start(f)
     if why:
         print(f"tsquad launch: {why}", file=sys.stderr)
         return EXIT_NODE_FAILED
-    late = time.time_ns() - t0
-    if late > 0:
-        f.say(f"tsquad launch: note: the start time reached the leader {late / 1e6:.0f} ms after t0")
     f.net.begin(t0)
     end = t0 + int((f.duration + TAIL_S) * 1e9)
     prog = Progress(f.duration, sys.stderr)
@@ -72,9 +80,11 @@ def fly(f) -> int:
             prog.show(min(t, f.duration), 1.0, f.monitor.status())
         if now >= end:
             break
-    f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
-    if t_fly0 is not None and f.wall_fly > 0:
-        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / f.wall_fly, 2)
+    # wall time from t0 (the clock owner is the wall itself: ~1 unless the launcher fell behind)
+    f.wall_fly = max(1e-9, (time.time_ns() - t0) / 1e9 - TAIL_S)
+    cpu_wall = time.monotonic() - (t_fly0 or time.monotonic())
+    if t_fly0 is not None and cpu_wall > 0:
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / cpu_wall, 2)
                      for c in f.children if c.spec.fqn in cpu0 and c.poll() is None}
     if not f.quiet:
         prog.show(min((time.time_ns() - t0) / 1e9, f.duration), 1.0, f.monitor.status(), force=True)
