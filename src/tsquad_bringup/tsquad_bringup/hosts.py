@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import select
+import shutil
 import signal
 import subprocess
 import sys
@@ -33,6 +34,8 @@ from pathlib import Path
 from .links import GROUND, LinkSpec, SpecError, parse_links, parse_partitions, vehicle_hosts
 
 HOSTS = ("local", "netns")
+#: SCHED_RR priority of the wall-clock control loop (and of the shapers: tsquad_bringup.shaper)
+RT_PRIORITY = 10
 CLOCKS = ("lockstep", "wall")
 
 
@@ -217,16 +220,30 @@ class NetSession:
                 raise RuntimeError(f"the shaper of {name} did not start ({line.strip() or 'no answer'}): see "
                                    f"{self.f.log_dir / f'shaper_{name}.log'}")
 
+    def realtime(self, spec) -> bool:
+        """Wall clock, as root: the 100 Hz control loop (dynamics, controller) runs SCHED_RR. On a
+        vehicle it has a computer of its own; on this shared machine a starved loop holds each command
+        for 40-75 ms instead of 10 ms and the attitude loop diverges (measured: four vehicles lost at
+        load average ~50), where the lock-step clock would only have slowed down."""
+        return (self.wall and os.geteuid() == 0 and shutil.which("chrt") is not None
+                and any(name in ("dynamics", "controller") for name, _ in spec.nodes))
+
     def argv(self, spec) -> list[str]:
+        a = spec.argv()
+        if self.realtime(spec):
+            a = ["chrt", "--rr", str(RT_PRIORITY), *a]
         if not self.netns:
-            return spec.argv()
+            return a
         from .netns import exec_argv
-        return exec_argv(self.plan.host(self.host_of(spec)).ns, spec.argv())
+        return exec_argv(self.plan.host(self.host_of(spec)).ns, a)
 
     def env(self, spec, base: dict) -> dict:
-        if not self.netns:
-            return base
-        return dict(base, CYCLONEDDS_URI="file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml"))
+        env = dict(base)
+        if self.realtime(spec):            # no BLAS worker threads spinning at real-time priority
+            env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+        if self.netns:
+            env["CYCLONEDDS_URI"] = "file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml")
+        return env
 
     def dead_helpers(self) -> list[str]:
         return [f"shaper of {h}" for h, p in self.shapers.items() if p.poll() is not None]
