@@ -1,7 +1,8 @@
 # Sourced by ./run.sh and ./test.sh: make .venv (once) with the requirements and the
 # five tsquad packages installed editable, then put it first on PATH.
 # Needs only Python >= 3.10; on Debian/Ubuntu without the venv module it installs
-# python3-venv when run as root, or says what to install.
+# python3-venv when run as root, or says what to install. As root it also runs
+# scripts/netns_setup.sh (what `tsquad launch --hosts netns` needs), never fatally.
 set -euo pipefail
 TSQUAD_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${TSQUAD_VENV:-$TSQUAD_ROOT/.venv}"
@@ -38,6 +39,11 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   pipq --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
     -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation" \
     -e "$TSQUAD_ROOT/src/tsquad_bringup"
+  if [ "$(id -u)" = 0 ] && [ -x "$TSQUAD_ROOT/scripts/netns_setup.sh" ]; then
+    # as root, also what `tsquad launch --hosts netns` needs (docs/network.md); never fatal
+    TSQUAD_VENV="$VENV" "$TSQUAD_ROOT/scripts/netns_setup.sh" \
+      || echo "tsquad: scripts/netns_setup.sh failed; --hosts netns will say what is missing" >&2
+  fi
   echo "$want" > "$stamp"
 fi
 export PATH="$VENV/bin:$PATH"

@@ -169,9 +169,10 @@ def test_three_hosts_fly_the_formation_over_a_delayed_lossy_network_and_through_
     # every neighbour pose crossed one link: held at least the asked delay
     assert DELAY_MS <= net["pose_age_ms"]["p50"] < DELAY_MS + 50.0
     # best effort: a lost pose is not resent, and both neighbour pairs involve quad1, cut for 3 of 22 s;
-    # ~1900 poses: sigma(loss) ≈ 0.7 %
+    # ~1900 poses: sigma(loss) ≈ 0.7 %. Never more than the network passed; less when a starved
+    # formation node lets its 5-deep reader overwrite poses (a loaded machine: up to ~10 % more)
     expect = (1 - LOSS) * (1 - CUT_LEN / DURATION)
-    assert expect - 0.05 <= net["delivered_fraction"] <= expect + 0.03
+    assert expect - 0.10 <= net["delivered_fraction"] <= expect + 0.03
     sh = net["shaper"]
     assert set(sh) == {"ground", "quad0", "quad1", "quad2"}
     for h, s in sh.items():

@@ -304,7 +304,7 @@ class NetSession:
 
     def result(self, monitor):
         from . import net_metrics
-        refs = [sorted(r) if isinstance(r, list) else [] for r in getattr(monitor, "refs", [])]
+        refs = [list(r) for r in getattr(monitor, "refs", [])]        # truth_result sorts them by stamp
         return net_metrics.truth_result(self.f.sc, self.f.ops, self.records(), refs, self.t0_ns, self.f.duration,
                                         monitor.step_ns, self.f.wall_fly)
 
