@@ -36,6 +36,9 @@ from .links import GROUND, LinkSpec, SpecError, parse_links, parse_partitions, v
 HOSTS = ("local", "netns")
 #: SCHED_RR priority of the wall-clock control loop (and of the shapers: tsquad_bringup.shaper)
 RT_PRIORITY = 10
+#: the hosts are separate machines on one subnet (ROS 2 Jazzy's discovery range; the DDS configuration
+#: of each host names its interface)
+_NETNS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
 CLOCKS = ("lockstep", "wall")
 
 
@@ -193,6 +196,8 @@ class NetSession:
                       if self.cfg.shaping else ""))
         ground = self.plan.ground
         os.environ["CYCLONEDDS_URI"] = "file://" + str(self.host_dir / GROUND / "cyclonedds.xml")
+        os.environ.update(_NETNS_ENV)          # rclpy: rmw_cyclonedds would otherwise keep discovery on localhost
+        os.environ.pop("ROS_STATIC_PEERS", None)
         self.f.env["CYCLONEDDS_URI"] = os.environ["CYCLONEDDS_URI"]
         self.entry = netns.NamespaceEntry(ground.ns)
         self.entry.enter()
@@ -242,7 +247,8 @@ class NetSession:
         if self.realtime(spec):            # no BLAS worker threads spinning at real-time priority
             env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         if self.netns:
-            env["CYCLONEDDS_URI"] = "file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml")
+            env.update(_NETNS_ENV, CYCLONEDDS_URI="file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml"))
+            env.pop("ROS_STATIC_PEERS", None)
         return env
 
     def dead_helpers(self) -> list[str]:
