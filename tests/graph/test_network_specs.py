@@ -130,6 +130,11 @@ def test_shaper_core_partition_window_is_relative_to_the_start():
     own.start(t0)                                                           # this host cut off: all dropped
     assert {own.decide(a, 0, s(6.0))[0] for a in ("169.254.1.1", "169.254.1.100", "169.254.1.102")} == {"partition"}
     assert core.decide("10.9.9.9", 7, s(6.0)) == ("pass", 7)                # not a run host: never held
+    core.cut_hosts.add("quad0")                     # a cut by command (the fault supervisor's hook)
+    assert core.decide("169.254.1.100", 0, s(9.0))[0] == "partition"
+    assert core.decide("169.254.1.1", 0, s(9.0)) == ("pass", 0)
+    core.cut_hosts.discard("quad0")
+    assert core.decide("169.254.1.100", 0, s(9.0)) == ("pass", 0)
 
 
 def test_the_shaper_rule_queues_only_other_hosts_traffic_on_the_veth():

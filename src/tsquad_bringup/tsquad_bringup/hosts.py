@@ -257,9 +257,28 @@ class NetSession:
     def begin(self, t0_ns: int) -> None:
         """The flight's time origin is known: tell the shapers (partitions are relative to it)."""
         self.t0_ns = int(t0_ns)
+        self._tell(f"start {self.t0_ns}")
+
+    # --- the partition hook of the fault supervisor (faults' ``hosts.cut/heal``) ----------------
+    @property
+    def name(self) -> str:
+        return self.cfg.hosts
+
+    @property
+    def can_partition(self) -> bool:
+        """Cutting a link needs the shapers: netns with any --link or --partition."""
+        return self.netns and self.cfg.shaping
+
+    def cut(self, host: str) -> None:
+        self._tell(f"cut {host}")
+
+    def heal(self, host: str) -> None:
+        self._tell(f"heal {host}")
+
+    def _tell(self, line: str) -> None:
         for p in self.shapers.values():
             try:
-                p.stdin.write(f"start {self.t0_ns}\n".encode())
+                p.stdin.write((line + "\n").encode())
                 p.stdin.flush()
             except (BrokenPipeError, OSError):
                 pass

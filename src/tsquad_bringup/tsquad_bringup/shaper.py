@@ -12,7 +12,8 @@ packet's IP header (``netfilterqueue``), and
 "The path" is ``links.path_spec(sender, this host)``: every packet between two hosts is impaired
 exactly once, at its receiver. ``ShaperCore`` is the decision (pure, seeded, testable without
 root); ``main`` is the process: it installs its rule after binding the queue, prints ``ready``,
-reads ``start <t0 wall ns>`` (the flight's time origin, for the partitions) on stdin, and on
+reads ``start <t0 wall ns>`` (the flight's time origin, for the partitions) and ``cut HOST`` /
+``heal HOST`` (a partition now, for the fault supervisor's hook) on stdin, and on
 SIGINT/SIGTERM or stdin EOF releases what it holds, removes its rule and prints one JSON line of
 statistics (packets, drops, the delay it added versus the delay asked).
 
@@ -72,6 +73,8 @@ class ShaperCore:
         self.rng = random.Random(plan.seed)
         self.partitions = [Partition(**p) for p in plan.partitions]
         self.t0_ns: int | None = None
+        #: hosts cut off now by command (``cut``/``heal``: the fault supervisor's partitions)
+        self.cut_hosts: set[str] = set()
         self._path: dict[str, LinkSpec] = {}
         self.counts = {"packets": 0, "passed": 0, "loss": 0, "partition": 0, "unknown_source": 0}
 
@@ -97,6 +100,9 @@ class ShaperCore:
             self.counts["unknown_source"] += 1
             self.counts["passed"] += 1
             return "pass", now_ns
+        if self.cut_hosts and (sender in self.cut_hosts or self.plan.host in self.cut_hosts):
+            self.counts["partition"] += 1
+            return "partition", None
         if self.partitions and (self.partitioned(sender, wall_ns) or self.partitioned(self.plan.host, wall_ns)):
             self.counts["partition"] += 1
             return "partition", None
@@ -228,6 +234,10 @@ class Shaper:
                     parts = line.decode().split()
                     if len(parts) == 2 and parts[0] == "start":
                         self.core.start(int(parts[1]))
+                    elif len(parts) == 2 and parts[0] == "cut":
+                        self.core.cut_hosts.add(parts[1])
+                    elif len(parts) == 2 and parts[0] == "heal":
+                        self.core.cut_hosts.discard(parts[1])
 
     def close(self) -> dict:
         for _, _, _, _, pkt in self.held:       # release what is held: nothing is lost at exit
