@@ -16,8 +16,12 @@ signal, so no child outlives the launcher.  Sequence:
    (the formation metrics of the graph's flight, ``agreement`` with the offline
    simulation of the graph, timing) and plots.
 
+With ``--clock wall`` / ``--hosts netns`` the hosts and the clock go through one hook object,
+``hosts.NetSession`` (namespaces, shapers, the wall-clock flight stage instead of 3 and the
+drain, the ground-truth result): docs/network.md.
+
 Exit codes: 0 success, 1 a node failed (died, bad parameter, graph never came up),
-130 interrupted (Ctrl-C / SIGTERM).
+2 bad input, 130 interrupted (Ctrl-C / SIGTERM).
 """
 from __future__ import annotations
 
