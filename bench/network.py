@@ -7,7 +7,7 @@ Sections (one function each, so other sections merge into the same object):
   probes stamped with the wall clock (one kernel, one clock) go ground -> vehicle through a
   shaper asked for ``--delay`` ms:
   - ``p99_delay_error_ms``: p99 of |one-way latency − asked delay| at ``--rate`` packets/s
-    (the graph's rate into one host is ~300-700 packets/s; the error includes the kernel's
+    (the graph's rate into one host is ~400-1000 packets/s; the error includes the kernel's
     and the receiver's part; shaper and receiver run real-time round-robin);
   - ``packets_per_s``: packets/s the shaper delivers (delayed) while offered a flood by one
     Python sender at normal priority; ``offered_per_s`` says what the sender managed — when the
