@@ -108,7 +108,9 @@ def cyclone_config(host: Host) -> str:
     """Cyclone DDS configuration of one host: its own veth only, multicast discovery (SPDP), data
     unicast to the readers that asked for it (as ROS 2 over WiFi is usually set up: multicast data
     on a radio goes at the lowest rate), SO_DONTROUTE, the default 10 s lease (a partition shorter
-    than that heals without re-discovery)."""
+    than that heals without re-discovery), and participant announcements every 1 s instead of 30 s:
+    on a lossy link a lost first announcement otherwise leaves two hosts strangers for up to 30 s
+    (measured: a formation node first heard the leader 14 s after start at 10 % loss)."""
     return f"""<?xml version="1.0" encoding="UTF-8" ?>
 <!-- tsquad launch, hosts netns: host {host.name} ({host.address} on {host.ifname}, namespace {host.ns}) -->
 <CycloneDDS xmlns="https://cdds.io/config">
@@ -120,6 +122,9 @@ def cyclone_config(host: Host) -> str:
       <AllowMulticast>spdp</AllowMulticast>
       <DontRoute>true</DontRoute>
     </General>
+    <Discovery>
+      <SPDPInterval>1s</SPDPInterval>
+    </Discovery>
   </Domain>
 </CycloneDDS>
 """

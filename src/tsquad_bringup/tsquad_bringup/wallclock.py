@@ -1,6 +1,7 @@
 """The wall-clock flight stage of ``tsquad launch --clock wall`` (and ``--hosts netns``).
 
-No clock node: every node runs on its own wall clock. Once the graph is up, the launcher picks
+No clock node: every node runs on its own wall clock. Once the graph is up and every follower's
+formation node is publishing (``wait_formed``: it has heard the leader over the link), the launcher picks
 the flight's time origin t0 (wall-clock ns, ``START_LEAD_S`` ahead) and sets it on the leader
 (``/quad0/leader`` parameter ``start_time_s``, a set_parameters call — over the impaired
 network when the leader is on another host); until then the leader publishes its t = 0
@@ -49,9 +50,31 @@ def set_start(f, timeout: float = 30.0, tries: int = 3) -> tuple[int, str | None
     return t0, None
 
 
+def wait_formed(f, timeout: float = 60.0) -> str | None:
+    """Wait until every follower's formation node has published a reference (it has heard the leader
+    and its own pose: across hosts, matched and delivered over the link), so the flight starts with
+    the whole fleet flying its law; None, or which followers did not."""
+    n = f.sc.n_vehicles
+    end = time.monotonic() + timeout
+    missing = [k for k in range(1, n) if not f.monitor.refs[k]]
+    while missing and time.monotonic() < end:
+        f.executor.spin_once(timeout_sec=0.05)
+        if [c for c in f.children if c.poll() is not None] or f.net.dead_helpers():
+            return "a node or helper died before the start"
+        missing = [k for k in range(1, n) if not f.monitor.refs[k]]
+    if missing:
+        return (f"the formation node of {', '.join(f'/quad{k}' for k in missing)} published no reference within "
+                f"{timeout:g} s (it never heard the leader or its own pose)")
+    return None
+
+
 def fly(f) -> int:
     """Set t0, fly ``f.duration`` s of wall time; EXIT_NODE_FAILED if a node or helper dies."""
     from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, _cpu_s
+    why = wait_formed(f)
+    if why:
+        print(f"tsquad launch: {why}", file=sys.stderr)
+        return EXIT_NODE_FAILED
     t0, why = set_start(f)
     if why:
         print(f"tsquad launch: {why}", file=sys.stderr)
