@@ -159,8 +159,8 @@ def test_three_hosts_fly_the_formation_over_a_delayed_lossy_network_and_through_
     hold = (t >= CUT_S + 1.5) & (t < CUT_S + CUT_LEN)
     speed = np.linalg.norm(np.column_stack([d[a][d["vehicle"] == 1] for a in ("vx_m_s", "vy_m_s", "vz_m_s")]), axis=1)
     assert speed[hold].max() < 0.2, speed[hold].max()     # a hover: the leader meanwhile moves at up to 0.6 m/s
-    log = (out / "logs" / "quad1_controller.log").read_text()
-    assert "holding hover" in log and "reference is back" in log
+    lines = [ln for f in (out / "logs").glob("*.log") for ln in f.read_text().splitlines() if "[quad1.controller]" in ln]
+    assert any("holding hover" in ln for ln in lines) and any("reference is back" in ln for ln in lines)
     net = m["network"]
     assert set(net["hosts"]) == {"ground", "quad0", "quad1", "quad2"}
     assert "/launcher" in net["hosts"]["ground"]["nodes"] and "/markers" in net["hosts"]["ground"]["nodes"]

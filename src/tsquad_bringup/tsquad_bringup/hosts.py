@@ -363,13 +363,20 @@ class NetSession:
 
     def _hosts(self) -> dict:
         if not self.netns:
-            return {"local": {"address": "loopback", "nodes": sorted(s.fqn for s in self.f.specs)}}
+            return {"local": {"address": "loopback",
+                              "nodes": sorted(_fqn(name, ns) for s in self.f.specs for name, ns in s.nodes)}}
         out = {}
         for h in self.plan.hosts:
             out[h.name] = {"address": h.address, "interface": h.ifname, "namespace": h.ns,
-                           "nodes": sorted(s.fqn for s in self.f.specs if self.host_of(s) == h.name)}
+                           "nodes": sorted(_fqn(name, ns) for s in self.f.specs if self.host_of(s) == h.name
+                                           for name, ns in s.nodes),
+                           "processes": sorted(s.fqn for s in self.f.specs if self.host_of(s) == h.name)}
         out[GROUND]["nodes"].append("/launcher")
         return out
+
+
+def _fqn(name: str, ns: str) -> str:
+    return (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
 
 
 def _readline(stream, deadline: float) -> str:

@@ -250,10 +250,6 @@ class FormationNode(rt.Node):
         if self.gate.check(topic, msg.header, x, now) is None:
             box.put(stamp_ns(msg.header), x)
 
-    def on_shutdown(self) -> None:
-        if self.age_log:
-            np.savetxt(self.age_log, np.asarray(self._ages, dtype=np.int64).reshape(-1, 3), fmt="%d")
-
     def _lref(self, msg) -> None:
         r = finite_or_none(convert.trajectory_to_reference, msg)
         if self.gate.check("leader reference", msg.header, r, self._now()) is None:
@@ -311,6 +307,9 @@ class FormationNode(rt.Node):
         return delay.format_age_line(self.ages)
 
     def destroy_node(self):
+        if self.age_log and not getattr(self, "_age_log_written", False):     # also when composed
+            self._age_log_written = True
+            np.savetxt(self.age_log, np.asarray(self._ages, dtype=np.int64).reshape(-1, 3), fmt="%d")
         if self.ages and not getattr(self, "_ages_logged", False):
             self._ages_logged = True
             self.get_logger().info(self.age_line())
