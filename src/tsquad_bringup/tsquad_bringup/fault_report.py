@@ -23,10 +23,29 @@ TABLE_COLUMNS = (("kind", "kind"), ("target", "target"), ("at_s", "at [s]"), ("d
                  ("altitude_loss_m", "altitude loss [m]"))
 
 
-def prepare_faults(flight, specs, files, hosts) -> int:
-    """Set ``flight.faults``/``flight.hosts``; 2 (and the error on stderr) for a bad fault, else 0."""
+def partitions_of(specs, files) -> list[str]:
+    """The ``partition`` faults as ``--partition HOST@START+LENGTH`` values: on netns hosts the
+    shapers cut and heal the link at those flight times (``hosts.NetSession``), which is where a
+    partition is measured (``partitions`` in metrics.json). ValueError names a bad spec."""
     try:
         faults = collect_faults(specs or (), files or ())
+    except FaultSpecError as exc:
+        raise ValueError(str(exc)) from None
+    return [f"quad{f.vehicle}@{f.at_s:g}s+{f.duration_s:g}s" for f in faults if f.kind == "partition"]
+
+
+def prepare_faults(flight, specs, files, hosts) -> int:
+    """Set ``flight.faults``/``flight.hosts``; 2 (and the error on stderr) for a bad fault, else 0.
+
+    ``partition`` faults are checked against the hosts here, then flown by the hosts themselves
+    (``partitions_of``); the other kinds need the lock-step clock, whose steps they land on."""
+    try:
+        faults = collect_faults(specs or (), files or ())
+        check_hosts(faults, hosts or LocalHosts())
+        faults = [f for f in faults if f.kind != "partition"]
+        if faults and getattr(hosts, "wall", False):
+            raise FaultSpecError(f"fault '{faults[0].spec}': kill/restart/stop faults need the lock-step clock "
+                                 "(--hosts local --clock lockstep); on netns hosts only partition faults")
         if faults and flight.composition not in (None, "", "none"):
             raise FaultSpecError(f"faults need one process per node (--composition none), not "
                                  f"--composition {flight.composition}")

@@ -17,7 +17,12 @@ signal, so no child outlives the launcher.  Sequence:
    simulation of the graph, timing) and plots.
 
 Faults (``--fault``/``--faults``, docs/faults.md): ``supervisor.Supervisor`` applies them during
-step 4, respawns nodes by their policy and counts crashes; ``fault_report`` measures them.
+step 4 on the lock-step clock, respawns nodes by their policy and counts crashes; ``fault_report``
+measures them. ``partition`` faults go to the hosts (``--hosts netns``; the same as ``--partition``).
+
+With ``--clock wall`` / ``--hosts netns`` the hosts and the clock go through one hook object,
+``hosts.NetSession`` (namespaces, shapers, the wall-clock flight stage instead of 3 and the
+drain, the ground-truth result): docs/network.md.
 
 Exit codes: 0 success, 1 a node failed (died without a fault or respawn, bad parameter, graph
 never came up), 2 bad input (a malformed fault included), 130 interrupted (Ctrl-C / SIGTERM).
@@ -51,7 +56,7 @@ def child_env(runtime: str) -> dict:
 
 
 class Child:
-    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path, append: bool = False):
+    def __init__(self, spec: NodeSpec, env: dict, log_dir: Path, argv: list | None = None, append: bool = False):
         self.spec = spec
         self.log_path = log_dir / (spec.fqn.strip("/").replace("/", "_") + ".log")
         self._log = open(self.log_path, "ab" if append else "wb")
@@ -59,7 +64,7 @@ class Child:
             self._log.write(f"--- started again at {time.strftime('%H:%M:%S')} ---\n".encode())
             self._log.flush()
         self.log_mark = self._log.tell()
-        self.proc = subprocess.Popen(spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
+        self.proc = subprocess.Popen(argv or spec.argv(), env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
         self.started = time.monotonic()
 
@@ -165,6 +170,8 @@ class Flight:
     faults: list = field(default_factory=list)
     hosts: object = None
     supervisor: object = None
+    #: hosts and clock (``hosts.NetSession``: --hosts, --clock, --link, --partition)
+    net: object = None
 
     @property
     def expected(self) -> set:
@@ -180,7 +187,8 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
                real_time_factor: float | None = None, plant: str = "nonlinear",
                discovery_timeout: float = 60.0, quiet: bool = False, composition: str | None = None,
                node_params: dict | None = None, faults: list | None = None, faults_files: list | None = None,
-               hosts=None) -> int:
+               hosts: str = "local", clock: str | None = None,
+               links: list | None = None, partitions: list | None = None) -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc).
 
     Stages: ``_prepare`` (runtime, scenario, node list) → ``_spawn`` → ``_discover`` →
@@ -190,8 +198,17 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet)
     if isinstance(flight, int):
         return flight
-    from .fault_report import prepare_faults
-    code = prepare_faults(flight, faults, faults_files, hosts)
+    from .fault_report import partitions_of, prepare_faults
+    from .hosts import attach
+    try:
+        partitions = list(partitions or []) + partitions_of(faults, faults_files)
+    except ValueError as exc:
+        print(f"tsquad launch: {exc}", file=sys.stderr)
+        return 2
+    bad = attach(flight, hosts, clock, links, partitions)
+    if bad:
+        return bad
+    code = prepare_faults(flight, faults, faults_files, flight.net)
     if code:
         return code
     from tsquad_msgs_py import runtime as rt
@@ -207,7 +224,9 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
     code = EXIT_OK
     recorder = None
     try:
-        rt.init(["tsquad-launch", "--ros-args", "-p", "use_sim_time:=true"], runtime=flight.runtime)
+        flight.net.start()          # netns: the hosts, the shapers, the launcher into the ground host
+        rt.init(["tsquad-launch", "--ros-args", "-p", f"use_sim_time:={'false' if flight.net.wall else 'true'}"],
+                runtime=flight.runtime)
         # after init: rclpy installs its own SIGINT handler, which shuts its context down quietly
         # instead of raising, and the launcher would fly on and exit 0; Ctrl-C must stop every node
         old_int = signal.signal(signal.SIGINT, on_term)
@@ -217,12 +236,15 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
         _spawn(flight, recorder)
         code = _discover(flight, discovery_timeout)
         if code == EXIT_OK:
-            code = _fly(flight, real_time_factor)
-        if code == EXIT_OK:
+            code = flight.net.fly() if flight.net.wall else _fly(flight, real_time_factor)
+        if code == EXIT_OK and not flight.net.wall:
             _drain(flight)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
         print("\ntsquad launch: interrupted, stopping every node", file=sys.stderr)
+    except HostsError as exc:
+        code = EXIT_NODE_FAILED
+        print(f"tsquad launch: {exc}", file=sys.stderr)
     finally:
         stop_all(flight.children)
         signal.signal(signal.SIGTERM, old_term)
@@ -234,6 +256,7 @@ def run_launch(scenario: str, ops: str = "original", followers: int | None = Non
             if flight.monitor is not None:
                 flight.monitor.destroy_node()
             rt.shutdown()
+        flight.net.close()          # netns: back to the launcher's namespace, every host removed
     if flight.supervisor is not None:
         flight.supervisor.write_pids()
     leftovers = [c.spec.fqn for c in flight.children if c.poll() is None]
@@ -310,10 +333,12 @@ def _spawn(f: Flight, recorder) -> None:
     f.executor = rt.SingleThreadedExecutor()
     f.executor.add_node(f.monitor)
     for s in f.specs:
-        f.children.append(Child(s, f.env, f.log_dir))
+        f.children.append(Child(s, f.net.env(s, f.env), f.log_dir, f.net.argv(s)))
     _write_pids(f.log_dir, f.children)
     from .supervisor import Supervisor
-    f.supervisor = Supervisor(f, f.faults, f.hosts, lambda spec: Child(spec, f.env, f.log_dir, append=True))
+    f.supervisor = Supervisor(f, f.faults, f.hosts, 
+                              lambda spec: Child(spec, f.net.env(spec, f.env), f.log_dir, f.net.argv(spec),
+                                                 append=True))
     f.say(f"tsquad launch: {f.sc.name} ({f.sc.n} followers), ops {f.ops}, {f.duration:g} s, runtime {f.runtime}: "
           f"{len(f.children)} node processes (logs in {f.log_dir})")
 
@@ -419,7 +444,7 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
 def _collect(f: Flight) -> None:
     """metrics.json (formation metrics, agreement with the offline graph simulation, timing), plots."""
     from . import graph_metrics as gm
-    graph = f.monitor.result(f.sc, f.ops, f.wall_fly)
+    graph = f.net.result(f.monitor) if f.net.wall else f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
     warn_counts, malformed, taken = {}, {}, 0
     for c in f.children:
@@ -437,7 +462,8 @@ def _collect(f: Flight) -> None:
     extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
              "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
-             "discovery_s": round(f.discovery_s, 3), "late_clock_steps": _late_steps(f.clock.log_path),
+             "discovery_s": round(f.discovery_s, 3),
+             "late_clock_steps": _late_steps(f.clock.log_path) if f.clock is not None else None,
              "messages_per_s": round(taken / f.wall_fly, 1) if taken and f.wall_fly > 0 else None,
              "node_warnings": warn_counts, "malformed_samples": malformed, "cpu_pct_per_process": cpu,
              "cpu_pct_per_node_mean": (round(sum(v for k, v in cpu.items() if k != "/clock")
@@ -446,7 +472,8 @@ def _collect(f: Flight) -> None:
                           "leader_reference": rates.leader_hz, "formation": rates.formation_hz},
              "agreement_reference": "offline simulation of the graph (graph_metrics.simulate_graph): same "
                                     "rates, same node functions, same node parameters",
-             "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing}
+             "record": str(f.record) if f.record else None, "recording_missing_final": f.recording_missing,
+             **f.net.metrics(graph)}
     if f.faults or (f.supervisor is not None and (f.supervisor.restarts or f.supervisor.crashes)):
         from .fault_report import fault_metrics_for
         extra.update(fault_metrics_for(f, graph, offline))
@@ -460,6 +487,9 @@ def _collect(f: Flight) -> None:
         if f.faults:
             from .fault_report import fault_table
             print(fault_table(metrics))
+        if f.net.wall:
+            print(json.dumps({"network": {k: metrics["network"][k] for k in ("link", "pose_age_ms", "delivered_fraction")},
+                              "partitions": metrics["partitions"]}, indent=2))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)
 

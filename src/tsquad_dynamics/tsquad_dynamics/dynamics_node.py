@@ -68,6 +68,8 @@ class DynamicsNode(rt.Node):
         self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
         dist = declare(self, "disturbances", "", "wind and parameter errors of the flown vehicle: '' (none), "
                        "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
+        record = declare(self, "state_record", "", "if set, append the true state of every tick to this file "
+                         "(tsquad_dynamics.state_record: the host's ground truth of wall-clock runs)")
         self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
                                   "pose rate (tf2_msgs/TFMessage), for RViz")
         self.failsafe = self._declare_failsafe()
@@ -111,6 +113,10 @@ class DynamicsNode(rt.Node):
         self.x[4] = init_yaw
         self.commanded = False
         self.last_t = None
+        self.record = None
+        if record:
+            from tsquad_dynamics.state_record import StateRecord
+            self.record = StateRecord(record)
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.body_frame, max_age)
         self._odom = Odometry()
@@ -150,9 +156,10 @@ class DynamicsNode(rt.Node):
             require(False, name, bad[1], self)
         return CommandFailsafe(self.p, cfg)
 
-    def _failsafe_step(self, stamp: int) -> None:
-        """After publishing tick ``stamp``: the failsafe's command for the next interval, if it is on."""
-        u, ev = self.failsafe.step(stamp, self.x)
+    def _failsafe_step(self, stamp: int, x=None) -> None:
+        """After publishing tick ``stamp`` (or between the physics steps of a late tick, with that
+        step's state ``x``): the failsafe's command for the next interval, if it is on."""
+        u, ev = self.failsafe.step(stamp, self.x if x is None else x)
         if ev is not None:
             fs = self.failsafe
             text = {"hold": f"no command for {fs.cfg.command_timeout_s:g} s: failsafe, holding level at "
@@ -165,11 +172,24 @@ class DynamicsNode(rt.Node):
             self.plant.set_command(u)
             self.u_cmd = u
 
-    def _advance(self, n: int, force):
-        """n physics steps: the command held (ZOH), or through the actuator model step by step."""
+    def _advance(self, n: int, force, t0_ns: int | None = None):
+        """n physics steps: the command held (ZOH), or through the actuator model step by step.
+
+        In failsafe the hold law runs at every tick interval of those steps, however late the tick
+        (a vehicle out of lock-step may see its /clock skip ticks): holding one failsafe command over
+        several ticks would let the vehicle sag."""
+        if t0_ns is not None and self.failsafe.state != "ok" and n > self.substeps:
+            x, step_ns = self.x, int(round(self.dt_phys * 1e9))
+            for i in range(0, n, self.substeps):
+                if i:
+                    self._failsafe_step(t0_ns + i * step_ns, x)
+                x = self._advance_held(x, min(self.substeps, n - i), force)
+            return x
+        return self._advance_held(self.x, n, force)
+
+    def _advance_held(self, x, n: int, force):
         if self.actuators is None or self.u_cmd is None:
-            return self.plant.advance(self.x, self.dt_phys, n, force=force)
-        x = self.x
+            return self.plant.advance(x, self.dt_phys, n, force=force)
         for _ in range(n):
             self.plant.set_applied(*self.actuators.step(self.u_cmd))
             x = self.plant.advance(x, self.dt_phys, 1, force=force)
@@ -233,7 +253,7 @@ class DynamicsNode(rt.Node):
                 self.last_t = t_ns - n * step_ns
             if n > 0 and (self.commanded or not self.wait_for_command):
                 force = self.wind.force(self._since_start(self.last_t)) if self.wind else None
-                new = self._advance(int(n), force)
+                new = self._advance(int(n), force, self.last_t)
                 if np.all(np.isfinite(new)):
                     self.x = new
                 else:
@@ -244,7 +264,8 @@ class DynamicsNode(rt.Node):
         # pose on the tick before each multiple of the pose period (sim time: by stamp; wall clock: by count)
         k = stamp // self.tick_ns if self.sim_time else self._ticks
         self._ticks += 1
-        if (k + 1) % self.pose_every == 0:
+        pose_tick = (k + 1) % self.pose_every == 0
+        if pose_tick:
             # before the odometry: the formation nodes read it at the next step, the odometry
             # answer (cmd_wrench) is what lets the clock advance to that step
             convert.state_to_pose_stamped(self._measured(stamp), stamp, self.world_frame, msg=self._pose)
@@ -258,9 +279,13 @@ class DynamicsNode(rt.Node):
             for k in sorted(self._pub_wall)[:-32]:
                 del self._pub_wall[k]
         self.odom_pub.publish(self._odom)
+        if self.record is not None:
+            self.record.write(stamp, self.x, pose_tick)
         self._failsafe_step(stamp)
 
     def on_shutdown(self) -> None:
+        if self.record is not None:
+            self.record.close()
         if self.latency_log and self.latencies_ms:
             np.savetxt(self.latency_log, np.asarray(self.latencies_ms))
 

@@ -40,16 +40,33 @@ def register(subparsers) -> None:
                    "docs/faults.md")
     p.add_argument("--faults", action="append", default=[], metavar="FILE.yaml",
                    help="faults from a file ('faults:' list of the same specs)")
+    p.add_argument("--hosts", choices=("local", "netns"), default="local",
+                   help="local: every node on this host's loopback; netns: each vehicle on its own network "
+                   "namespace host, shared nodes on a ground host, joined by a bridge (root; docs/network.md)")
+    p.add_argument("--clock", choices=("lockstep", "wall"), default=None,
+                   help="lockstep /clock (default with --hosts local) or every node on its own wall clock "
+                   "(implied by --hosts netns)")
+    p.add_argument("--link", action="append", default=None, metavar="[HOST:]delay=150ms,jitter=20ms,loss=10%",
+                   help="impair every vehicle host's link (or HOST's; repeatable); --hosts netns")
+    p.add_argument("--partition", action="append", default=None, metavar="HOST@START+LENGTH",
+                   help="cut HOST off the network from START for LENGTH, e.g. quad1@25s+3s (repeatable); "
+                   "--hosts netns")
+    p.add_argument("--clean", action="store_true",
+                   help="remove what dead --hosts netns runs left (namespaces, their processes) and exit")
     p.add_argument("--out", default="out/launch", help="output directory")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
+    if args.clean:
+        from tsquad_bringup.hosts import clean_command
+        return clean_command()
     from tsquad_bringup.launcher import run_launch
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, duration=args.duration,
                       runtime=args.runtime, record=args.record, out=args.out,
                       real_time_factor=args.real_time_factor, plant=args.plant,
-                      composition=args.composition, faults=args.fault, faults_files=args.faults,
+                      composition=args.composition, hosts=args.hosts, clock=args.clock, links=args.link,
+                      partitions=args.partition, faults=args.fault, faults_files=args.faults,
                       node_params=_node_params(args) or None)
 
 
