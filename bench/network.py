@@ -14,9 +14,13 @@ Sections (one function each, so other sections merge into the same object):
     two are equal (``flood_delivered_fraction`` ≈ 1) the figure is a lower bound of the ceiling.
   Needs root and scripts/netns_setup.sh; without them the section says why and the JSON has
   ``"shaper": {"skipped": "<reason>"}``.
+* ``delay`` (offline, no root): ``delay_margin_ms`` {none, predict} and ``radial_rms_cm``
+  {nominal, delay150_loss10, delay150_loss10_none} at the top level, from the fast simulator's
+  delay sweep over the thesis cases (``tsquad_formation.delay_sweep.delay_margin_summary``, the
+  same as ``bench/delay_margin.py``; docs/delay.md).
 
 The machine has 2 cores shared with other work: figures vary with load (say so next to them).
-Usage: python bench/network.py [--sections shaper] [--delay 150] [--rate 1000] [--seconds 10]
+Usage: python bench/network.py [--sections delay,shaper] [--delay 150] [--rate 1000] [--seconds 10]
 """
 from __future__ import annotations
 
@@ -156,12 +160,17 @@ def shaper_section(delay_ms: float = 150.0, rate: float = 1000.0, seconds: float
     return out
 
 
-SECTIONS = {"shaper": shaper_section}
+def delay_section() -> dict:
+    from tsquad_formation.delay_sweep import delay_margin_summary
+    return delay_margin_summary(ops="original")
+
+
+SECTIONS = {"delay": delay_section, "shaper": shaper_section}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--sections", default="shaper", help=f"comma-separated: {', '.join(SECTIONS)}")
+    ap.add_argument("--sections", default="delay,shaper", help=f"comma-separated: {', '.join(SECTIONS)}")
     ap.add_argument("--delay", type=float, default=150.0, help="shaper: asked one-way delay, ms")
     ap.add_argument("--rate", type=float, default=1000.0, help="shaper: probe rate of the accuracy run, packets/s")
     ap.add_argument("--seconds", type=float, default=10.0, help="shaper: length of the accuracy run, s")
@@ -178,7 +187,9 @@ def main(argv=None) -> int:
         else:
             result[name] = SECTIONS[name]()
         print(f"{name}: {json.dumps(result[name])} ({time.monotonic() - t:.1f} s)", file=sys.stderr)
-    result["machine"] = f"{os.cpu_count()} cores, shared with other work (not quiet); load average " \
+        if name == "delay":                     # the issue's format: its keys at the top level
+            result.update(result.pop(name))
+    result["machine"] = f"{os.cpu_count()} cores; load average (1, 5, 15 min) at the end " \
                         f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}"
     print(json.dumps(result))
     return 0
