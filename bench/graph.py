@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tsquad_bringup.launcher import cpu_seconds
 from tsquad_msgs_py import LOOPBACK_CONFIG
 
 os.environ.setdefault("CYCLONEDDS_URI", "file://" + LOOPBACK_CONFIG)
@@ -189,16 +190,6 @@ def _node_commands(runtime: str):
     }
 
 
-def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of a live process (Linux /proc)."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            parts = f.read().rsplit(")", 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return float("nan")
-
-
 def node_ready(runtime: str, repeats: int = 5) -> dict:
     """Process start -> its first log line, and -> every input topic matched (our publishers see its
     readers), per node kind; the ready time is the later of the two."""
@@ -217,7 +208,7 @@ def node_ready(runtime: str, repeats: int = 5) -> dict:
                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             line = p.stdout.readline()
             t_log = time.monotonic() - t0
-            cpu_log = _cpu_s(p.pid)           # CPU to the first log line: what load does not stretch
+            cpu_log = cpu_seconds(p.pid, float("nan"))           # CPU to the first log line: what load does not stretch
             for pub in pubs:          # event-driven: publication-matched status
                 if hasattr(pub, "wait_for_subscribers"):
                     pub.wait_for_subscribers(1, 10.0)

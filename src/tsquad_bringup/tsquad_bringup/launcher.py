@@ -400,7 +400,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             break
         if t_sim > 0 and t_fly0 is None:
             t_fly0 = time.monotonic()
-            cpu0 = {c.pid: _cpu_s(c.pid) for c in f.children}
+            cpu0 = {c.pid: cpu_seconds(c.pid) for c in f.children}
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
             prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status())
@@ -412,7 +412,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             break
     f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
     if t_fly0 is not None:
-        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.pid]) / max(f.wall_fly, 1e-9), 2)
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (cpu_seconds(c.pid) - cpu0[c.pid]) / max(f.wall_fly, 1e-9), 2)
                      for c in f.children if c.pid in cpu0 and c.poll() is None}
     if not f.quiet:
         prog.show(f.monitor.sim_time(), f.monitor.sim_time() / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
@@ -527,11 +527,12 @@ def _write_pids(log_dir: Path, children) -> None:
     (log_dir / "pids.json").write_text(json.dumps({c.spec.fqn: c.pid for c in children}, indent=1))
 
 
-def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of a process (Linux /proc; 0 elsewhere)."""
+def cpu_seconds(pid: int, missing: float = 0.0) -> float:
+    """User + system CPU seconds of a process (Linux /proc; ``missing`` for a process that is gone
+    or elsewhere). The launcher's CPU figures and bench/graph.py's start-up CPU use it."""
     try:
         with open(f"/proc/{pid}/stat") as f:
             parts = f.read().rsplit(")", 1)[1].split()
         return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
     except (OSError, IndexError, ValueError):
-        return 0.0
+        return missing

@@ -70,7 +70,7 @@ def wait_formed(f, timeout: float = 60.0) -> str | None:
 
 def fly(f) -> int:
     """Set t0, fly ``f.duration`` s of wall time; EXIT_NODE_FAILED if a node or helper dies."""
-    from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, _cpu_s
+    from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, cpu_seconds
     why = wait_formed(f)
     if why:
         print(f"tsquad launch: {why}", file=sys.stderr)
@@ -97,7 +97,7 @@ def fly(f) -> int:
         now = time.time_ns()
         if now >= t0 and t_fly0 is None:
             t_fly0 = time.monotonic()
-            cpu0 = {c.spec.fqn: _cpu_s(c.pid) for c in f.children}
+            cpu0 = {c.spec.fqn: cpu_seconds(c.pid) for c in f.children}
         t = (now - t0) / 1e9
         if not f.quiet and t_fly0 is not None:
             prog.show(min(t, f.duration), 1.0, f.monitor.status())
@@ -107,7 +107,7 @@ def fly(f) -> int:
     f.wall_fly = max(1e-9, (time.time_ns() - t0) / 1e9 - TAIL_S)
     cpu_wall = time.monotonic() - (t_fly0 or time.monotonic())
     if t_fly0 is not None and cpu_wall > 0:
-        f.cpu_pct = {c.spec.fqn: round(100.0 * (_cpu_s(c.pid) - cpu0[c.spec.fqn]) / cpu_wall, 2)
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (cpu_seconds(c.pid) - cpu0[c.spec.fqn]) / cpu_wall, 2)
                      for c in f.children if c.spec.fqn in cpu0 and c.poll() is None}
     if not f.quiet:
         prog.show(min((time.time_ns() - t0) / 1e9, f.duration), 1.0, f.monitor.status(), force=True)
