@@ -9,3 +9,37 @@ def test_malformed_counts_per_topic_from_the_shutdown_diagnostic():
            "/quad1/reference: 3 (last: trailing junk: 9 bytes)\n")
     assert malformed_counts(log) == {"/quad1/odom": 12, "/quad1/reference": 3}
     assert malformed_counts("[INFO] [1.0] [quad1.controller]: clean run\n") == {}
+
+
+def test_a_launch_leaves_the_callers_runtime_choice_as_it_was(tmp_path, monkeypatch, capsys):
+    """The launcher sets $TSQUAD_RUNTIME for its monitor and children; a later init() in an embedding
+    process (the pytest process here) must not inherit it (the CI failure of 2026-12-15: every rclpy test
+    after the fault flight was steered to 'standalone')."""
+    import os
+
+    from tsquad_bringup.launcher import run_launch
+    monkeypatch.delenv("TSQUAD_RUNTIME", raising=False)
+    assert run_launch("no_such_scenario", runtime="standalone", out=str(tmp_path)) == 2
+    assert "TSQUAD_RUNTIME" not in os.environ
+    monkeypatch.setenv("TSQUAD_RUNTIME", "auto")
+    assert run_launch("no_such_scenario", runtime="standalone", out=str(tmp_path)) == 2
+    assert os.environ["TSQUAD_RUNTIME"] == "auto"
+
+
+def test_a_launch_on_another_runtime_than_the_process_is_bound_to_is_refused(tmp_path, capsys):
+    import tsquad_msgs_py.msg as msg
+
+    from tsquad_bringup.launcher import run_launch
+    bound = msg.bind()
+    other = "standalone" if bound == "rclpy" else "rclpy"
+    if other == "rclpy":
+        from tsquad_msgs_py import select
+        try:
+            select.resolve("rclpy")
+        except (RuntimeError, ValueError):
+            # without rclpy the launcher refuses earlier, naming the missing runtime: still exit 2
+            assert run_launch("x", runtime="rclpy", out=str(tmp_path)) == 2
+            return
+    assert run_launch("x", runtime=other, out=str(tmp_path)) == 2
+    err = capsys.readouterr().err
+    assert f"bound to the {bound!r} runtime" in err and f"--runtime {other}" in err

@@ -4,6 +4,7 @@ is known by construction."""
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -13,6 +14,8 @@ from tsquad_bringup import hosts, net_metrics, netns
 from tsquad_bringup.links import LinkSpec, Partition, SpecError, parse_links, parse_partitions, path_spec
 from tsquad_bringup.shaper import ShaperCore, ShaperPlan, queue_rules
 from tsquad_dynamics.state_record import ROW, StateRecord, read_state_record
+
+RUNTIME = os.environ["TSQUAD_RUNTIME"]   # conftest: the runtime under test, which this process's messages use
 
 
 # --- option parsing ---------------------------------------------------------------------------
@@ -74,11 +77,11 @@ def test_the_options_are_checked_together():
 def test_without_root_netns_says_so_in_one_line_and_exits_2(tmp_path, monkeypatch, capsys):
     from tsquad_bringup.launcher import run_launch
     monkeypatch.setattr(hosts.os, "geteuid", lambda: 1000)
-    assert run_launch("x", followers=2, duration=5, runtime="standalone", out=str(tmp_path), hosts="netns") == 2
+    assert run_launch("x", followers=2, duration=5, runtime=RUNTIME, out=str(tmp_path), hosts="netns") == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "needs root" in err[0]
     # a bad spec is refused before anything starts, with exit 2 and the option named
-    assert run_launch("x", followers=2, duration=5, runtime="standalone", out=str(tmp_path), hosts="netns",
+    assert run_launch("x", followers=2, duration=5, runtime=RUNTIME, out=str(tmp_path), hosts="netns",
                       links=["delay=1parsec"]) == 2
     assert "'delay'" in capsys.readouterr().err
 

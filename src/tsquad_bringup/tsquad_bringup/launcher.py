@@ -182,7 +182,24 @@ class Flight:
             print(text, file=sys.stderr)
 
 
-def run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
+def run_launch(*args, **kwargs) -> int:
+    """Fly the scenario as a node graph; returns the exit code (``_run_launch`` has the arguments).
+
+    The runtime choice (``$TSQUAD_RUNTIME``, which the launcher's own monitor and its children read)
+    holds for this call only: a caller's environment is as it was afterwards, so a later
+    ``init()`` in the same process is not steered to the launch's runtime."""
+    from tsquad_msgs_py import select as rt_select
+    before = os.environ.get(rt_select.ENV_VAR)
+    try:
+        return _run_launch(*args, **kwargs)
+    finally:
+        if before is None:
+            os.environ.pop(rt_select.ENV_VAR, None)
+        else:
+            os.environ[rt_select.ENV_VAR] = before
+
+
+def _run_launch(scenario: str, ops: str = "original", followers: int | None = None, duration: float | None = None,
                runtime: str = "auto", record: str | None = None, out: str = "out/launch",
                real_time_factor: float | None = None, plant: str = "nonlinear",
                discovery_timeout: float = 60.0, quiet: bool = False, composition: str | None = None,
@@ -275,6 +292,12 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
         name = rt_select.resolve(None if runtime == "auto" else runtime)
     except (RuntimeError, ValueError) as exc:
         print(f"tsquad launch: {exc}", file=sys.stderr)
+        return 2
+    msg_mod = sys.modules.get("tsquad_msgs_py.msg")
+    bound = getattr(msg_mod, "RUNTIME", None) if msg_mod is not None and msg_mod.is_bound() else None
+    if bound not in (None, name):     # an embedding process (a test, a notebook) already chose
+        print(f"tsquad launch: this process's messages are bound to the {bound!r} runtime; "
+              f"a {name!r} launch needs its own process (tsquad launch --runtime {name})", file=sys.stderr)
         return 2
     os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first bound
     from tsquad_formation.scenario import load_scenario, with_overrides
