@@ -88,6 +88,24 @@ def test_lockstep_drops_a_silent_topic_and_readmits_it_when_it_answers_again():
     assert got == ["/b"] and ls.waiting_for(t + 10) == ["/a", "/b"]
 
 
+def test_after_a_hold_the_topics_dropped_before_it_are_waited_for_again_at_once():
+    """A respawned controller's first answer must land on its step whatever wall time it takes, so the
+    clock waits for it at the step after the hold (not READMIT_STEPS answers later); a topic dropped
+    during the hold (its node just killed) is not re-added, and one already active is untouched."""
+    ls = LockstepSet(["/a", "/b", "/c"])
+    for k in ("/a", "/b", "/c"):
+        ls.answer(k, 10)
+    ls.answer("/a", 20)
+    ls.answer("/c", 20)
+    assert ls.drop_late(20) == ["/b"]
+    before_hold = ls.dropped
+    ls.answer("/a", 30)
+    assert ls.drop_late(30) == ["/c"]                # killed during the hold at 30
+    assert ls.readmit_all(before_hold) == ["/b"]
+    assert ls.waiting_for(40) == ["/a", "/b"] and ls.dropped == ["/c"]
+    assert ls.readmit_all(["/a"]) == []
+
+
 # --- the plant's failsafe --------------------------------------------------------------------------
 def test_failsafe_holds_position_then_descends_at_its_rate_and_ends_on_a_command():
     from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig

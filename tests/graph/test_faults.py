@@ -83,7 +83,9 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
     f = flight[4]["kill:quad2/controller@16s"]
     assert f["reactions"]["failsafe_hold"] == pytest.approx(0.3, abs=0.02)   # command_timeout_s
     assert f["restarted_s"] == pytest.approx(1.0)
-    assert 1.0 <= f["reactions"]["failsafe_recovered"] <= 1.05               # its first command
+    # its first command answers the step after the hold: the clock waits for a respawned vehicle at once
+    assert f["reactions"]["failsafe_recovered"] == pytest.approx(1.01, abs=1e-6)
+    assert f["reactions"]["lockstep_readmit"] == pytest.approx(1.01, abs=1e-6)
     assert f["altitude_loss_m"] < 0.5, f
     assert f["radial_recovered_s"] is not None and f["radial_recovered_s"] - f["restarted_s"] < 5.0, f
 
@@ -91,9 +93,11 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
 def test_frozen_controller_failsafe_then_resumes(flight):
     f = flight[4]["stop:quad3/controller@23.5s+1s"]
     assert f["reactions"]["failsafe_hold"] == pytest.approx(0.3, abs=0.02)
-    # it answers once it runs again (after the 1 s freeze): the clock does not wait for a dropped vehicle,
-    # so waking takes a few steps; the plant stamps the event by its own /clock, which may lag one 10 ms step
-    assert 1.0 - 0.01 - 1e-9 <= f["reactions"]["failsafe_recovered"] <= 1.2 and "lockstep_readmit" in f["reactions"]
+    # it answers once it runs again (after the 1 s freeze, itself a hold of the clock): at the latest the
+    # step after the hold, which the clock waits for; earlier if a command of its backlog, young enough
+    # for the plant's gate, lands first (the plant stamps by its own /clock, which may lag one 10 ms step)
+    assert 1.0 - 0.01 - 1e-9 <= f["reactions"]["failsafe_recovered"] <= 1.01 + 1e-9
+    assert f["reactions"]["lockstep_readmit"] == pytest.approx(1.01, abs=1e-6)
     assert f["altitude_loss_m"] < 0.05
 
 
@@ -103,7 +107,8 @@ def test_vehicle_gone_others_drop_it_and_respace_then_it_reenters(flight):
     assert gone["reactions"]["member_lost"] == pytest.approx(1.0, abs=0.03)    # neighbour_timeout_s
     assert gone["reactions"]["lockstep_drop"] <= 0.02                          # the fleet flew on
     assert gone["respaced_s"] is not None and gone["respaced_s"] < 10.0, gone
-    assert back["back_s"] is not None and back["back_s"] < 0.1 and "lockstep_readmit" in back["reactions"]
+    assert back["back_s"] is not None and back["back_s"] < 0.1
+    assert back["reactions"]["lockstep_readmit"] == pytest.approx(0.01, abs=1e-6)   # the step after the hold
     assert back["radial_recovered_s"] is not None and back["radial_recovered_s"] < 10.0, back
     for k in (2, 3):
         assert logs[f"quad{k}_formation.log"].count("member_lost /quad1") == 1
@@ -127,9 +132,9 @@ def test_recording_keeps_every_surviving_vehicle_without_a_gap(flight):
     for k in (0, 2, 3):                          # never gone: the flight is there from start to end
         s = np.unique(np.asarray(stamps[k]) // 10_000_000)
         assert s[0] == 0 and s[-1] == ticks - 1, (k, s[0], s[-1])
-        # every tick while in lock-step; out of it (its controller dead or frozen) the clock does not
-        # wait for the plant, whose best-effort /clock reader may skip a few ticks on a loaded machine
-        assert np.diff(s).max() <= 10 and s.size >= ticks - 20, (k, s.size, int(np.diff(s).max()))
+        # every tick, in lock-step or out of it (its controller dead or frozen: the clock does not wait
+        # for it, and the plant catches up a /clock that skipped ticks tick by tick)
+        assert s.size == ticks and np.diff(s).max() == 1, (k, s.size, int(np.diff(s).max()))
     assert np.unique(np.asarray(stamps[0]) // 10_000_000).size == ticks     # the leader: never out of lock-step
     s1 = np.unique(np.asarray(stamps[1]) // 10_000_000)
     assert s1.size < ticks                       # quad1's gap is its absence

@@ -257,3 +257,47 @@ def test_partition_metrics_rejoin_time_of_an_exponential_return():
     pos[:, 1, 0] += np.where(t >= heal, 0.5, 0.0)
     (m,) = net_metrics.partition_metrics(res, [Partition("quad1", start, length)])
     assert m["rejoin_s"] is None
+
+
+def test_start_time_asks_again_when_a_reply_is_lost(monkeypatch):
+    """A service drops a reply to a client whose reply reader it has not matched yet (rmw_cyclonedds;
+    the standalone runtime too): over a slow, lossy link the first set_parameters(start_time_s) can go
+    unanswered, and the launcher must ask again instead of waiting out its whole timeout (the netns
+    flake of 2026-12-15). The t0 it returns is that of the request answered."""
+    from types import SimpleNamespace
+
+    from tsquad_bringup import wallclock
+
+    class Fut:
+        def __init__(self, answer):
+            self.answer = answer
+
+        def done(self):
+            return self.answer is not None
+
+        def result(self):
+            return self.answer
+
+    sent = []
+
+    class Client:
+        def wait_for_service(self, timeout_sec):
+            return True
+
+        def call_async(self, req):
+            sent.append(req.parameters[0].value.double_value)
+            ok = SimpleNamespace(results=[SimpleNamespace(successful=True, reason="")])
+            return Fut(None if len(sent) == 1 else ok)          # the first reply is lost
+
+    waited = []
+    f = SimpleNamespace(monitor=SimpleNamespace(create_client=lambda *a: Client()),
+                        executor=SimpleNamespace(spin_until_future_complete=lambda fut, timeout_sec: waited.append(timeout_sec)),
+                        say=lambda text: None)
+    t0, why = wallclock.set_start(f, timeout=30.0, attempt_s=0.05)
+    assert why is None and len(sent) == 2 and t0 / 1e9 == pytest.approx(sent[-1], abs=1e-6)
+    assert max(waited) <= 0.05
+    # a leader that never answers: a clear reason once the timeout is spent, not a hang
+    sent.clear()
+    Client.call_async = lambda self, req: (sent.append(0), Fut(None))[1]
+    t0, why = wallclock.set_start(f, timeout=0.2, attempt_s=0.05)
+    assert t0 == 0 and "did not answer set_parameters(start_time_s) within 0.2 s" in why and len(sent) >= 2

@@ -430,3 +430,70 @@ def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
     states[3, [6, 8]] = (1.0, -1.5 + reach + 1.5)
     assert spin_until(ex, lambda: fed({2, 6})), (held(), matched())
     assert node.nbset.violations == seen              # 6 was picked up before it came within reach
+
+
+def test_dynamics_node_on_sim_time_catches_up_a_clock_that_skipped_ticks(rt_args):
+    """A plant out of lock-step may see /clock skip ticks (the clock does not wait for it): it publishes
+    every tick of its grid up to the new time, each stamped on its tick and integrated like single steps
+    (free fall from rest: z = z0 - g t^2 / 2 with the thrust at zero, eq. 3.2)."""
+    rt = rt_args("-r", "__ns:=/quad7", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "use_sim_time:=true",
+                 "-p", "initial_position:=[0.0, 0.0, 10.0]")
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py import msg as M
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    dyn = DynamicsNode()
+    probe = rt.Node("probe")
+    got = []
+    probe.create_subscription(M.Odometry, "/quad7/odom", lambda m: got.append(m), 100)
+    clock = probe.create_publisher(M.Clock, "/clock", 10)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(dyn)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: clock.get_subscription_count() >= 1 and dyn.odom_pub.get_subscription_count() >= 1)
+
+    def tick(t_ns):
+        c = M.Clock()
+        c.clock.sec, c.clock.nanosec = divmod(t_ns, 1_000_000_000)
+        clock.publish(c)
+
+    dt = dyn.tick_ns
+    tick(0)
+    assert spin_until(ex, lambda: len(got) >= 1)
+    cmd = probe.create_publisher(M.WrenchStamped, "/quad7/cmd_wrench", 10)
+    assert spin_until(ex, lambda: cmd.get_subscription_count() >= 1)
+    cmd.publish(convert.command_to_wrench([0.0, 0, 0, 0], dyn.p.l, 0, "quad7/base_link"))   # rotors off
+    assert spin_until(ex, lambda: dyn.commanded)
+    tick(7 * dt + dt // 2)                        # seven ticks at once, and not on the grid
+    assert spin_until(ex, lambda: len(got) >= 8)
+    stamps = [convert.ns_from_stamp(m.header.stamp) for m in got]
+    assert stamps == [k * dt for k in range(8)]
+    g = dyn.p.g
+    for k, m in enumerate(got):
+        z = convert.odometry_to_state(m)[10]
+        assert z == pytest.approx(10.0 - 0.5 * g * (k * dt / 1e9) ** 2, abs=1e-6), k
+
+
+def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are_there(rt_args):
+    """What the launcher waits for after a respawn (supervisor._up): the line comes once the odometry
+    and reference publishers and the command subscriber exist — each missing one keeps it back — even
+    with use_sim_time and no /clock at all (the clock is held during a respawn)."""
+    rt = rt_args("-r", "__ns:=/quad8", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
+                 "-p", "use_sim_time:=true")
+    from tsquad_msgs_py import msg as M
+    from tsquad_msgs_py.nodekit import MATCHED_MARK
+    from tsquad_controller.controller_node import ControllerNode
+    ctl = ControllerNode()
+    cap = capture(ctl)
+    probe = rt.Node("probe")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(ctl)
+    ex.add_node(probe)
+    odom = probe.create_publisher(M.Odometry, "/quad8/odom", 10)
+    ref = probe.create_publisher(M.MultiDOFJointTrajectory, "/quad8/reference", 10)
+    assert spin_until(ex, lambda: odom.get_subscription_count() >= 1 and ref.get_subscription_count() >= 1)
+    spin_until(ex, lambda: MATCHED_MARK in cap.text("info"), timeout=0.5)
+    assert MATCHED_MARK not in cap.text("info")          # nobody takes its commands yet
+    probe.create_subscription(M.WrenchStamped, "/quad8/cmd_wrench", lambda m: None, 10)
+    assert spin_until(ex, lambda: MATCHED_MARK in cap.text("info"))
+    line = next(m for m in cap.text("info").splitlines() if MATCHED_MARK in m)
+    assert "/quad8/cmd_wrench" in line and "/quad8/odom" in line and "/quad8/reference" in line

@@ -7,7 +7,7 @@ topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the cur
 one (a message stamped ≥ t), or after ``lockstep_timeout_s`` of wall time (counted
 and reported as a late step; the topics that did not answer are dropped from the lock-step
 set — a dead or frozen vehicle does not stall the fleet — and re-added when they answer a
-step again: ``tsquad_bringup.lockstep``).  So a loaded machine slows the simulation down instead
+step again, or at the step after a hold: ``tsquad_bringup.lockstep``).  So a loaded machine slows the simulation down instead
 of breaking it, and the multi-process graph computes the same numbers as the offline
 graph simulation (``tsquad_bringup.graph_metrics``).
 
@@ -109,15 +109,25 @@ class ClockNode(rt.Node):
                                f"rtf {self.rtf:g}, lockstep {'on' if self.lockstep else 'off'})")
         self.wall_start = time.monotonic()
         end_k = int(round(self.duration * 1e9 / self.step_ns)) if self.duration > 0 else None
+        after_hold = None           # the topics dropped before the last hold
         while rt.ok():
             t = self.publish_step()
             if end_k is not None and self.k >= end_k:
                 break
-            if self.k in self.pause_k:
-                self._pause(t, executor)
             if self.lockstep and self.topics:
-                for topic in self.set.readmit(t - self.step_ns):
-                    self.get_logger().info(event(t, "lockstep_readmit", topic, "answers again: back in lock-step"))
+                # after a hold, the vehicles dropped before it are waited for from this step on
+                # (lockstep module doc); otherwise a dropped one is back after READMIT_STEPS answers
+                back = self.set.readmit_all(after_hold) if after_hold else self.set.readmit(t - self.step_ns)
+                for topic in back:
+                    self.get_logger().info(event(t, "lockstep_readmit", topic,
+                                                 "waited for again after the hold" if after_hold
+                                                 else "answers again: back in lock-step"))
+            after_hold = None
+            if self.k in self.pause_k:
+                dropped = self.set.dropped if self.lockstep and self.topics else []
+                self._pause(t, executor)
+                after_hold = dropped
+            if self.lockstep and self.topics:
                 # The first step waits longer and is re-sent every 0.1 s: a /clock reader can have
                 # matched this writer on our side before its own side has matched us, and would
                 # miss a single t = 0 (nodes ignore a repeated step, so re-sending is harmless).

@@ -7,6 +7,11 @@ on), and is re-added once it has answered ``READMIT_STEPS`` steps in a row again
 that died, froze or was restarted neither stalls the fleet nor stays out of lock-step once it is
 back — and a controller that only answers now and then (its 20 Hz watchdog, when its plant is
 gone) is not re-added to stall the next step for a whole timeout.
+
+After a hold (the launcher applying a fault or waiting for a respawned node to match its peers)
+the topics dropped before it are waited for again from the next step (``readmit_all``): the
+launcher has just changed the fleet, and what is alive must answer on its step, whatever the wall
+time its first answer takes; a topic still silent is dropped again after one timeout.
 """
 from __future__ import annotations
 
@@ -49,6 +54,14 @@ class LockstepSet:
                 back.append(t)
         self.active.update(back)
         return sorted(back)
+
+    def readmit_all(self, topics) -> list[str]:
+        """Wait for ``topics`` again if they are dropped (the step after a hold); returns those re-added."""
+        back = sorted(t for t in topics if t not in self.active)
+        self.active.update(back)
+        for t in back:
+            self.streak[t] = 0
+        return back
 
     @property
     def dropped(self) -> list[str]:

@@ -10,7 +10,7 @@
 * a node a fault killed whose policy says ``respawn`` (``config/respawn.yaml``) is started again
   ``respawn_delay`` **sim** seconds later — unless its whole vehicle was killed, which stays gone
   until ``restart:quadK``. The clock holds at that step (and at a ``restart``) until the new
-  process is up: start-up takes wall time that depends on the machine (seconds on a busy one),
+  process is up (its endpoints matched): start-up takes wall time that depends on the machine (seconds on a busy one),
   not on the vehicle, so the node is down for exactly ``respawn_delay`` of sim time, whatever
   the load (a lock-step simulation slows down instead of changing its result);
 * any other exit is a **crash**: a node with respawn is started again ``respawn_delay`` wall
@@ -36,23 +36,27 @@ from .faults import Fault, FaultSchedule, LocalHosts
 
 #: wall seconds the clock is held at most for a starting node
 HOLD_TIMEOUT_S = 120.0
-#: wall seconds after a node's first log line before the clock goes on (its DDS endpoints match)
-UP_GRACE_S = 0.5
+#: wall seconds after a node's first log line that it may take to report its endpoints matched before the
+#: clock goes on anyway (a node whose peers are gone — its vehicle's plant killed — never matches them all)
+UP_FALLBACK_S = 5.0
 
 
 def _up(child) -> bool:
-    """A (re)started node is up once it has logged its first record (the end of its constructor)."""
-    if getattr(child, "up_at", None) is not None:
-        return time.monotonic() - child.up_at >= UP_GRACE_S
+    """A (re)started node is up once it has logged that its essential endpoints are matched
+    (``nodekit.MATCHED_MARK``: data flows between it and its peers from then on), or
+    ``UP_FALLBACK_S`` after its first record (the end of its constructor) without that."""
+    from tsquad_msgs_py.nodekit import MATCHED_MARK
     try:
         with open(child.log_path, "rb") as fh:
             fh.seek(getattr(child, "log_mark", 0))
             text = fh.read().decode(errors="replace")
     except OSError:
         return False
-    if "[INFO]" in text or "[WARN]" in text:
+    if MATCHED_MARK in text:
+        return True
+    if getattr(child, "up_at", None) is None and ("[INFO]" in text or "[WARN]" in text):
         child.up_at = time.monotonic()
-    return False
+    return getattr(child, "up_at", None) is not None and time.monotonic() - child.up_at >= UP_FALLBACK_S
 
 
 class Supervisor:

@@ -19,35 +19,49 @@ START_LEAD_S = 1.0
 #: recorded past the end of the flight, so every record covers t = duration
 TAIL_S = 0.2
 LEADER = "/quad0/leader"
+#: wall seconds to wait for the start time's answer before asking again (several round trips of a slow link)
+ATTEMPT_S = 3.0
 
 
-def set_start(f, timeout: float = 30.0, tries: int = 3) -> tuple[int, str | None]:
+def set_start(f, timeout: float = 30.0, tries: int = 3, attempt_s: float = ATTEMPT_S) -> tuple[int, str | None]:
     """Set the leader's start time: (t0 ns, None), or (0, why not). t0 is picked once the service is
     matched; if the answer comes back after t0, a later t0 (twice the lead) is set again — until then
-    the leader holds its t = 0 reference, so re-setting it moves nothing."""
+    the leader holds its t = 0 reference, so re-setting it moves nothing.
+
+    A request without an answer within ``attempt_s`` is sent again (a new t0), until ``timeout``:
+    a service answers only a client whose reply reader it has matched (rmw_cyclonedds; the
+    standalone runtime does the same), and over a delayed, lossy link that match can come after the
+    first request, whose reply is then dropped. The leader takes the requests in order, so the t0
+    of the request answered is the one it holds."""
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py import srv
     cli = f.monitor.create_client(srv.SetParameters, f"{LEADER}/set_parameters")
     if not cli.wait_for_service(timeout_sec=timeout):
         return 0, f"{LEADER} offered no set_parameters service within {timeout:g} s"
     lead = START_LEAD_S
-    for _ in range(tries):
+    deadline = time.monotonic() + timeout
+    late_tries = 0
+    while time.monotonic() < deadline:
         t0 = time.time_ns() + int(lead * 1e9)
         req = srv.SetParameters.Request()
         req.parameters = [M.Parameter(name="start_time_s", value=M.ParameterValue(type=3, double_value=t0 / 1e9))]
         fut = cli.call_async(req)
-        f.executor.spin_until_future_complete(fut, timeout_sec=timeout)
+        f.executor.spin_until_future_complete(fut, timeout_sec=min(attempt_s, max(0.0, deadline - time.monotonic())))
         if not fut.done() or fut.result() is None:
-            return 0, f"{LEADER} did not answer set_parameters(start_time_s) within {timeout:g} s"
+            f.say(f"tsquad launch: note: no answer to start_time_s within {attempt_s:g} s; asking again")
+            continue
         res = fut.result().results[0]
         if not res.successful:
             return 0, f"{LEADER} refused start_time_s: {res.reason}"
         late = time.time_ns() - t0
         if late <= 0:
             return t0, None
+        late_tries += 1
+        if late_tries >= tries:
+            return t0, None
         f.say(f"tsquad launch: note: the start time's answer came {late / 1e6:.0f} ms after t0; setting a later one")
         lead *= 2
-    return t0, None
+    return 0, f"{LEADER} did not answer set_parameters(start_time_s) within {timeout:g} s"
 
 
 def wait_formed(f, timeout: float = 60.0) -> str | None:

@@ -25,7 +25,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, body_frame, declare, finite_or_none, require,
+                                    run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
 from tsquad_dynamics.model import PSI, X, Y, Z
@@ -94,8 +95,10 @@ class ControllerNode(rt.Node):
         self.commands = 0
         self._cmd = WrenchStamped()
         self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", rt.QoSProfile(depth=CMD_DEPTH))
-        self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
-        self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference, rt.QoSProfile(depth=REF_DEPTH))
+        odom_sub = self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
+        ref_sub = self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference,
+                                           rt.QoSProfile(depth=REF_DEPTH))
+        announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
         self.create_timer(1.0 / wd_rate, self.watchdog)
         self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
         self.redesign = GainRedesign()

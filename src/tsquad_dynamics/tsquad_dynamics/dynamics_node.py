@@ -10,7 +10,8 @@ so a formation node ticking at t = k·20 ms finds the fleet's positions of t −
 what it read from the 100 Hz odometry before, at half the messages.
 
 Time: with ``use_sim_time`` the node ticks on ``/clock`` (every multiple of the odom
-period, starting at t = 0, so a lock-step clock owner makes the run deterministic);
+period, starting at t = 0, so a lock-step clock owner makes the run deterministic; a ``/clock``
+that skipped ticks is caught up tick by tick, each published);
 otherwise on a wall-clock timer.  Before the first command arrives the vehicle is
 frozen at its initial state (``wait_for_command``), so a fleet started process by
 process does not fall while the controllers come up.
@@ -34,13 +35,18 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import InputGate, Warner, body_frame, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, body_frame, declare, finite_or_none, require,
+                                    run_node, stamp_ns)
 
 from tsquad_msgs_py.events import event
 
 from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig
 from tsquad_dynamics.params import declare_quad_params
 from tsquad_dynamics.plant import PLANTS, HeldInputPlant
+
+#: /clock ticks skipped by at most this many are caught up tick by tick (each published); beyond, tick()
+#: treats the gap as a stall and skips ahead (one tick's physics)
+MAX_CATCH_UP_TICKS = 100
 
 #: QoS depths: the published state is reliable, keep-last 50 (a slow recorder loses nothing;
 #: reliable so both reliable and best-effort subscribers match); commands keep the last 1.
@@ -125,7 +131,8 @@ class DynamicsNode(rt.Node):
         self.latencies_ms: list[float] = []
         self.odom_pub = self.create_publisher(Odometry, "odom", rt.QoSProfile(depth=STATE_DEPTH))
         self.pose_pub = self.create_publisher(PoseStamped, "pose", rt.QoSProfile(depth=STATE_DEPTH))
-        self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH))
+        essential = [self.odom_pub, self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command,
+                                                             rt.QoSProfile(depth=CMD_DEPTH))]
         if self.publish_tf:
             from tsquad_msgs_py import msg as M
             # absolute /tf with tf2_ros's broadcaster QoS (reliable, volatile, keep-last 100)
@@ -134,9 +141,11 @@ class DynamicsNode(rt.Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.next_tick = 0
         if self.sim_time:
-            self.create_subscription(Clock, "/clock", self.on_clock, rt.qos_profile_clock.replace(depth=10))
+            essential.append(self.create_subscription(Clock, "/clock", self.on_clock,
+                                                      rt.qos_profile_clock.replace(depth=10)))
         else:
             self.create_timer(1.0 / self.odom_rate, lambda: self.tick(self.get_clock().now().nanoseconds))
+        announce_matched(self, essential)
         self.get_logger().info(
             f"{plant} plant, physics {self.physics_rate:g} Hz ({self.substeps} RK4 steps per tick, "
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
@@ -237,8 +246,19 @@ class DynamicsNode(rt.Node):
         t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         if self.last_t is not None and t < self.last_t:  # clock reset: restart the grid
             self.last_t, self.next_tick = None, 0
-        if t >= self.next_tick:
-            self.tick(t - (t % self.tick_ns))
+        if t < self.next_tick:
+            return
+        target = t - (t % self.tick_ns)
+        if self.last_t is not None:
+            # a /clock that skipped ticks (a vehicle out of lock-step: the clock does not wait for it,
+            # and a best-effort reader may miss samples): every tick of the grid up to it, each with its
+            # own odometry, so the state record and the recorder see every step; a long stall
+            # (a suspended process) is skipped ahead in tick()
+            behind = (target - self.last_t) // self.tick_ns
+            if 1 < behind <= MAX_CATCH_UP_TICKS:
+                for _ in range(int(behind) - 1):
+                    self.tick(self.last_t + self.tick_ns)
+        self.tick(target)
 
     # --- the tick --------------------------------------------------------------------------
     def tick(self, t_ns: int) -> None:

@@ -50,7 +50,8 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.params_file import ConfigError
-from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, declare, finite_or_none, require, run_node,
+                                    stamp_ns)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -116,19 +117,20 @@ class FormationNode(rt.Node):
         self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
         self.own = StampedHistory(INPUT_HISTORY)
         self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
-        self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)
+        essential = [self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)]
         self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos)
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
         self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
         if pos_topic == "pose":
-            self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)
+            essential.append(self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos))
             self._select_neighbours(qos)
         else:
-            self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)
+            essential.append(self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos))
             for ns, box in self.nb.items():
                 self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=INPUT_DEPTH))
+        announce_matched(self, essential + [self.pub])     # its neighbours come and go: not waited for
         self._membership()              # before _live_shape's set-parameters callback refuses new names
         self._live_shape(prefix)
         self.decision.sc = self.sc

@@ -7,6 +7,9 @@ uses these, so bad input is treated the same way everywhere:
 * :class:`InputGate` — drops a message whose numbers are NaN/inf, whose frame is
   wrong or whose stamp is stale (older than ``max_age_s`` against the node clock),
   with a rate-limited warning naming the topic and the reason;
+* :func:`announce_matched` — one log line (:data:`MATCHED_MARK`) once a node's essential
+  endpoints each have a matched peer: what ``tsquad launch`` waits for before it lets the clock
+  go on past a respawn (``tsquad_bringup.supervisor``);
 * :func:`run_node` — ``main()`` body of every executable: ``rt.init``, construct
   (a bad parameter or config file — a :class:`~tsquad_msgs_py.params_file.ConfigError` —
   stops the node with an error naming it, exit code 2; any other exception is a bug and
@@ -124,6 +127,48 @@ def require(cond: bool, param: str, problem: str, node=None):
     if not cond:
         where = f"parameter '{param}'" + (f" of {node.get_fully_qualified_name()}" if node is not None else "")
         raise ConfigError("ROS parameters", where, problem)
+
+
+#: the log text a node writes once its essential endpoints are matched (``announce_matched``)
+MATCHED_MARK = "endpoints matched"
+
+
+def _graph_count(count, topic: str) -> int:
+    """The graph's count of endpoints on ``topic``; 0 if the graph cannot be read (the standalone
+    runtime reads the DDS built-in topics, where a peer's malformed endpoint data raises)."""
+    try:
+        return int(count(topic))
+    except Exception:   # noqa: BLE001 - the graph is a hint here; the match count decides
+        return 0
+
+
+def _matched(node, endpoint) -> bool:
+    """The endpoint is matched with at least one peer and with every peer the node's graph knows of."""
+    pub = hasattr(endpoint, "get_subscription_count")
+    n = endpoint.get_subscription_count() if pub else endpoint.get_publisher_count()
+    if n < 1:               # the cheap check first: the graph query reads the DDS built-in topics
+        return False
+    return n >= _graph_count(node.count_subscribers if pub else node.count_publishers, endpoint.topic_name)
+
+
+def announce_matched(node, endpoints, period_s: float = 0.01):
+    """Log ``MATCHED_MARK`` (INFO) once every one of ``endpoints`` (publishers: their subscriptions;
+    subscriptions: their publishers) is matched with a peer and with every peer the node's graph
+    lists on its topic, polled on a steady-clock timer
+    every ``period_s`` (a held sim-time clock does not stop it); returns the timer (cancelled then).
+
+    Matched is the DDS match of the endpoints themselves (rmw's publisher/subscription counts),
+    not the graph's list of names: data flows from then on."""
+    endpoints = list(endpoints)
+    timer = None
+
+    def check():
+        if all(_matched(node, e) for e in endpoints):     # in order: stops at the first unmatched
+            timer.cancel()
+            node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
+
+    timer = node.create_wall_timer(period_s, check)
+    return timer
 
 
 def body_frame(node, configured: str) -> str:

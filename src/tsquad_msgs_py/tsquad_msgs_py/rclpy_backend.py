@@ -121,6 +121,11 @@ class _Node(_RclpyNode):
         super().__init__(node_name, **kwargs)
         self._logger = _Logger(self._logger.name)
 
+    def create_wall_timer(self, timer_period_sec, callback):
+        """A timer on the steady clock: it runs while a sim-time clock is held (rclcpp's create_wall_timer)."""
+        from rclpy.clock import Clock, ClockType
+        return self.create_timer(timer_period_sec, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def create_publisher(self, msg_type, topic, qos_profile=10, **kw):
         _check_type(msg_type)
         pub = super().create_publisher(msg_type, topic, _qos(qos_profile), **kw)

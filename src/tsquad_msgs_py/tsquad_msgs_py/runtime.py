@@ -117,6 +117,10 @@ class Node:
     def create_timer(self, timer_period_sec, callback, callback_group=None, clock=None, **kw):
         return self._impl.create_timer(timer_period_sec, callback, callback_group, clock, **kw)
 
+    def create_wall_timer(self, timer_period_sec, callback):
+        """A timer on the steady clock, which runs while a sim-time clock is held."""
+        return self._impl.create_wall_timer(timer_period_sec, callback)
+
     def declare_parameter(self, name, value=None, descriptor=None, ignore_override=False):
         return self._impl.declare_parameter(name, value, descriptor, ignore_override)
 

@@ -346,6 +346,10 @@ class Node:
         self._changed()
         return sub
 
+    def create_wall_timer(self, timer_period_sec: float, callback):
+        """A timer on the steady clock: it runs while a sim-time clock is held (rclcpp's create_wall_timer)."""
+        return self.create_timer(timer_period_sec, callback, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def create_timer(self, timer_period_sec: float, callback, callback_group=None, clock=None, autostart=True):
         t = Timer(timer_period_sec, callback, clock or self._clock, autostart)
         with self._lock:
