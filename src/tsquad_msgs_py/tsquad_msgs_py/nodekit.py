@@ -142,30 +142,40 @@ def _graph_count(count, topic: str) -> int:
         return 0
 
 
-def _matched(node, endpoint) -> bool:
-    """The endpoint is matched with at least one peer and with every peer the node's graph knows of."""
-    pub = hasattr(endpoint, "get_subscription_count")
-    n = endpoint.get_subscription_count() if pub else endpoint.get_publisher_count()
-    if n < 1:               # the cheap check first: the graph query reads the DDS built-in topics
-        return False
-    return n >= _graph_count(node.count_subscribers if pub else node.count_publishers, endpoint.topic_name)
+def _count(endpoint) -> int:
+    """Matched peers of a publisher (subscriptions) or a subscription (publishers)."""
+    if hasattr(endpoint, "get_subscription_count"):
+        return endpoint.get_subscription_count()
+    return endpoint.get_publisher_count()
 
 
-def announce_matched(node, endpoints, period_s: float = 0.01):
+def _graph_peers(node, endpoint) -> int:
+    count = node.count_subscribers if hasattr(endpoint, "get_subscription_count") else node.count_publishers
+    return _graph_count(count, endpoint.topic_name)
+
+
+def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float = 30.0):
     """Log ``MATCHED_MARK`` (INFO) once every one of ``endpoints`` (publishers: their subscriptions;
     subscriptions: their publishers) is matched with a peer and with every peer the node's graph
-    lists on its topic, polled on a steady-clock timer
-    every ``period_s`` (a held sim-time clock does not stop it); returns the timer (cancelled then).
+    lists on its topic, polled on a steady-clock timer every ``period_s`` (a held sim-time clock
+    does not stop it) for at most ``give_up_s`` (a node whose peers never come says nothing);
+    returns the timer.
 
     Matched is the DDS match of the endpoints themselves (rmw's publisher/subscription counts),
-    not the graph's list of names: data flows from then on."""
+    not the graph's list of names: data flows from then on. The graph (which the standalone
+    runtime reads from the DDS built-in topics, the dearer query) is asked only once every
+    endpoint has a match."""
     endpoints = list(endpoints)
     timer = None
+    until = time.monotonic() + give_up_s
 
     def check():
-        if all(_matched(node, e) for e in endpoints):     # in order: stops at the first unmatched
+        counts = [_count(e) for e in endpoints]
+        if min(counts, default=1) >= 1 and all(n >= _graph_peers(node, e) for n, e in zip(counts, endpoints)):
             timer.cancel()
             node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
+        elif time.monotonic() > until:
+            timer.cancel()
 
     timer = node.create_wall_timer(period_s, check)
     return timer
