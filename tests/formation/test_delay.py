@@ -288,3 +288,33 @@ def test_the_compiled_loop_and_the_nodes_functions_give_the_same_reference(cl, m
         own = _state(pose_hist[k // periods[1], v, :3], yaw=pose_hist[k // periods[1], v, 3])
         want = follower_reference(sc, own, leader, nb, lr, index=v, neighbour_indices=[j for j in range(1, N) if j != v])
         np.testing.assert_allclose(a["work"][3][v], want, rtol=0, atol=1e-9)
+
+
+def test_a_netns_flights_metrics_become_a_graph_point_and_bad_files_are_named(tmp_path):
+    """``tsquad sweep --study delay --graph-points``: the point is the worst follower link, the formation
+    nodes' compensation and the flight's radial RMS in cm (the offline rows' unit); a file that is not a
+    wall-clock flight names the file and the missing field."""
+    import json
+
+    from tsquad_formation.delay_plots import plot_delay_margin
+    from tsquad_formation.delay_sweep import graph_point
+    link = {"quad0": {"delay_ms": 150.0, "jitter_ms": 20.0, "loss": 0.1},
+            "quad1": {"delay_ms": 150.0, "jitter_ms": 20.0, "loss": 0.1},
+            "quad2": {"delay_ms": 300.0, "jitter_ms": 20.0, "loss": 0.05}}
+    good = tmp_path / "metrics.json"
+    good.write_text(json.dumps({"scenario": "x", "radial_error_rms_m": 0.0032, "min_separation_m": 1.41,
+                                "network": {"link": link, "delay_compensation": "predict"}}))
+    p = graph_point(good)
+    assert (p["case"], p["compensation"], p["delay_ms"], p["loss"]) == ("x", "predict", 300.0, 0.05)
+    assert p["radial_rms_cm"] == pytest.approx(0.32) and p["min_separation_m"] == 1.41
+    rows = [{"case": "x", "compensation": m, "delay_ms": d, "seed": 0, "radial_rms_cm": 1.0 + d / 100,
+             "min_separation_m": 1.4, "separation_limit_m": 0.75} for m in ("none", "predict") for d in (0.0, 300.0)]
+    assert plot_delay_margin(rows, tmp_path / "m.png", [p]).stat().st_size > 10_000
+    lockstep = tmp_path / "lockstep.json"
+    lockstep.write_text(json.dumps({"scenario": "x", "radial_error_rms_m": 0.004}))
+    with pytest.raises(ValueError, match=r"lockstep\.json: field 'network\.link'"):
+        graph_point(lockstep)
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps({"scenario": "x", "network": {"link": link}}))
+    with pytest.raises(ValueError, match=r"old\.json: field 'network\.delay_compensation'"):
+        graph_point(old)

@@ -49,6 +49,36 @@ def test_held_plant_matches_core_rk4():
     np.testing.assert_allclose(xa, ref, atol=1e-12)
 
 
+def test_plant_flies_the_numpy_rk4_while_the_compiled_one_loads_then_switches():
+    """The dynamics node loads the compiled plant on a thread (its start-up): steps taken before it is
+    loaded are the numpy RK4, after it the numba one, equal to 1e-12 either way."""
+    from tsquad_dynamics import model
+    from tsquad_dynamics.compiled import AVAILABLE as NUMBA
+    from tsquad_dynamics.params import load_quad_params
+    from tsquad_dynamics.plant import HeldInputPlant
+    p = load_quad_params()
+    x = np.array([0.1, 0.3, -0.2, 0.1, 0.5, -0.2, 1.0, 0.5, 2.0, -0.3, 3.0, 0.2])
+    u = model.hover_input(x, p) + np.array([0.5, 0.01, -0.02, 0.003])
+    ref = HeldInputPlant(p, backend="numpy")
+    ref.set_command(u)
+    want = ref.advance(x, 0.002, 5)
+    plant = HeldInputPlant(p)
+    plant.set_command(u)
+    if not NUMBA:
+        assert plant.warm_in_background() is None and plant.active_backend == "numpy"
+        np.testing.assert_array_equal(plant.advance(x, 0.002, 5), want)
+        return
+    ready = plant.warm_in_background()
+    if not ready.is_set():           # usually: loading takes a few hundred ms
+        assert plant.active_backend == "numpy"
+    assert ready.wait(60) and plant.active_backend == "numba"
+    np.testing.assert_allclose(plant.advance(x, 0.002, 5), want, rtol=0, atol=1e-12)
+    slow = HeldInputPlant(p)
+    slow._warm = __import__("threading").Event()     # still loading: the numpy path, bit for bit
+    slow.set_command(u)
+    np.testing.assert_array_equal(slow.advance(x, 0.002, 5), want)
+
+
 def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
     rt = rt_args("-r", "__ns:=/quad5", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[1.0, 2.0, 3.0]")
     from tsquad_msgs_py import convert

@@ -356,10 +356,27 @@ class NetSession:
                            "delivered_fraction": net_metrics.delivered_fraction(ages, records, neighbours, self.t0_ns,
                                                                                 self.f.duration),
                            "shaper": self.shaper_stats,
+                           "delay_compensation": self.formation_setting("delay_compensation", "none"),
                            "ground_truth": "each vehicle's own state record (hosts/<host>/quadK_state.bin), "
                                            "merged after the run"},
                "partitions": net_metrics.partition_metrics(result, self.cfg.partitions)}
         return out
+
+    def formation_setting(self, key: str, default):
+        """What the followers' formation nodes were given for ``key`` (their params files, then the
+        launch's per-node parameters): one value, or {node: value} if they differ."""
+        from tsquad_msgs_py.params_file import node_parameters
+        vals = {}
+        for s in self.f.specs:
+            for name, ns in s.nodes:
+                if name == "formation":
+                    fqn = _fqn(name, ns)
+                    got = node_parameters(s.params_files, fqn)
+                    if not s.hosts:
+                        got.update(s.params)
+                    vals[fqn] = got.get(key, default)
+        distinct = set(map(str, vals.values()))
+        return next(iter(vals.values())) if len(distinct) == 1 else (vals or default)
 
     def _hosts(self) -> dict:
         if not self.netns:

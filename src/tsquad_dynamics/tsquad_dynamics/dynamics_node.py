@@ -113,7 +113,9 @@ class DynamicsNode(rt.Node):
             self.get_logger().info(f"disturbances '{dist}': wind {'on' if w.on else 'off'}"
                                    + (f" (W20 {w.d.wind.w20_m_s:.2f} m/s, K_w {w.K_w.tolist()} N s/m)" if w.on else "")
                                    + f", parameter errors {w.d.errors}")
-        self.plant.advance(np.zeros(12), self.dt_phys, 1)   # compile / load the JIT cache now, not mid-flight
+        # the compiled plant loads on a thread (most of the start-up); the frozen vehicle needs no physics
+        # meanwhile, and a first command before it is loaded is flown on the numpy path (the same RK4)
+        self.plant.warm_in_background()
         self.x = np.zeros(12)
         self.x[[6, 8, 10]] = init_pos
         self.x[4] = init_yaw

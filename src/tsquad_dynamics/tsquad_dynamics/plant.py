@@ -45,6 +45,33 @@ class HeldInputPlant:
         self.u_applied = np.zeros(4)
         self.omega_r = 0.0
         self.set_command(model.hover_input(np.zeros(12), p))
+        self._warm = None           # threading.Event while the compiled plant loads in the background
+
+    def warm_in_background(self):
+        """Load the compiled plant (numba's cache: ~0.3–1.5 s, most of a node's start-up) on a daemon
+        thread; until it is loaded ``advance`` takes the numpy path (the same RK4 of eq. 3.2, equal to
+        1e-12: ``test_held_plant_matches_core_rk4``). Returns the Event set once loaded (None: nothing
+        to load, the numpy backend)."""
+        if self.backend != "numba":
+            return None
+        import threading
+        self._warm = threading.Event()
+
+        def load():
+            out = np.empty(12)
+            compiled.held_rk4(np.zeros(12), self.u_applied.copy(), self.omega_r, compiled.NO_FORCE, 1e-3, 1,
+                              self.pp, out)
+            self._warm.set()
+
+        threading.Thread(target=load, name="plant-jit-load", daemon=True).start()
+        return self._warm
+
+    @property
+    def active_backend(self) -> str:
+        """The backend ``advance`` takes now (``numpy`` while the compiled plant is still loading)."""
+        if self.backend == "numba" and self._warm is not None and not self._warm.is_set():
+            return "numpy"
+        return self.backend
 
     def set_command(self, u) -> None:
         ua, om = model.saturate(np.asarray(u, dtype=float).reshape(4), self.p)
@@ -69,7 +96,7 @@ class HeldInputPlant:
             return x.copy()
         if force is not None:
             force = np.ascontiguousarray(np.reshape(force, 3), dtype=float)
-        if self.backend == "numba":
+        if self.active_backend == "numba":
             out = np.empty(12)
             compiled.held_rk4(x, self.u_applied, self.omega_r, compiled.NO_FORCE if force is None else force,
                               float(dt), int(n), self.pp, out)

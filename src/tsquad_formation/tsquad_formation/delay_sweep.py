@@ -155,11 +155,42 @@ def run_delay_sweep(out_dir, cases=SWEEP_CASES, delays_ms=DEFAULT_DELAYS_MS, jit
                "at_150ms": at_delay(rows, 150.0) if any(r["delay_ms"] == 150.0 for r in rows) else None,
                "wall_s": wall, "runs": len(rows)}
     write_csv(rows, out / "delay_sweep.csv")
+    if graph_points:
+        summary["graph_points"] = list(graph_points)
     if plots:
         from .delay_plots import plot_delay_margin
         summary["plots"] = [plot_delay_margin(rows, out / "delay_margin.png", graph_points).name]
     write_json(out / "metrics.json", summary)
     return summary
+
+
+def graph_point(path) -> dict:
+    """One measured point for ``plot_delay_margin`` from a ``tsquad launch --hosts netns`` (or
+    ``--clock wall``) ``metrics.json``: ``case`` (its scenario), ``compensation`` (the formation
+    nodes' ``delay_compensation``), ``delay_ms``/``jitter_ms``/``loss`` (the worst follower link),
+    ``radial_rms_cm``, ``min_separation_m``, ``source``. ValueError naming the file and the field
+    when it is not such a flight."""
+    import json
+
+    path = Path(path)
+    try:
+        m = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: not a readable metrics.json ({exc})") from None
+    net = m.get("network") if isinstance(m, dict) else None
+    if not isinstance(net, dict) or not isinstance(net.get("link"), dict):
+        raise ValueError(f"{path}: field 'network.link': missing (not a wall-clock flight of tsquad launch)")
+    comp = net.get("delay_compensation")
+    if comp not in COMPENSATIONS:
+        raise ValueError(f"{path}: field 'network.delay_compensation': {comp!r} is not one of {list(COMPENSATIONS)} "
+                         "(a flight of a tsquad older than the field, or formation nodes set differently)")
+    links = [v for h, v in net["link"].items() if h.startswith("quad") and h != "quad0"] or list(net["link"].values())
+    worst = max(links, key=lambda v: (v.get("delay_ms", 0.0), v.get("loss", 0.0)))
+    rad = m.get("radial_error_rms_m")
+    return {"case": m.get("scenario"), "compensation": comp, "delay_ms": float(worst.get("delay_ms", 0.0)),
+            "jitter_ms": float(worst.get("jitter_ms", 0.0)), "loss": float(worst.get("loss", 0.0)),
+            "radial_rms_cm": None if rad is None else 100.0 * float(rad),
+            "min_separation_m": m.get("min_separation_m"), "source": str(path)}
 
 
 def delay_margin_summary(ops: str = "original", delays_ms=DEFAULT_DELAYS_MS, cases=SWEEP_CASES,

@@ -15,6 +15,13 @@ def _delay_sweep(args: argparse.Namespace) -> int:
     if delays is None:
         from tsquad_formation.delay_sweep import DEFAULT_DELAYS_MS as delays
     kw = {} if args.input_timeout is None else {"timeout_s": args.input_timeout}
+    if args.graph_points:
+        from tsquad_formation.delay_sweep import graph_point
+        try:
+            kw["graph_points"] = [graph_point(p) for p in args.graph_points]
+        except ValueError as exc:
+            print(f"tsquad sweep: --graph-points: {exc}", file=sys.stderr)
+            return 2
     s = run_delay_sweep(args.out, cases=tuple(args.cases.split(",")), delays_ms=delays, jitter_ms=args.jitter_ms,
                         loss=args.loss, ops=args.ops, seeds=tuple(range(args.seeds)), plots=not args.no_plots,
                         progress=None if args.quiet else (lambda m: print(m, file=sys.stderr)), **kw)
@@ -68,6 +75,9 @@ def register(subparsers) -> None:
     g.add_argument("--seeds", type=int, default=1, help="realisations of the delays and losses per point")
     g.add_argument("--input-timeout", type=float, default=None,
                    help="formation input timeout, s (default 1.0: above every swept delay)")
+    g.add_argument("--graph-points", nargs="+", default=None, metavar="METRICS_JSON",
+                   help="metrics.json files of tsquad launch --hosts netns flights, drawn as markers over the "
+                        "offline curves (and listed in metrics.json)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_sweep)
