@@ -51,7 +51,9 @@ def extrapolate_jerk(p, v, a, j, h):
 
 def secant_velocity(p1, p0, s1, s0):
     """Eq. D3: (p1 − p0) / (s1 − s0), the velocity of a pose from its two latest samples
-    (positions m, stamps s, s1 the newer); 0 when the stamps do not increase."""
+    (positions m, stamps s, s1 the newer); 0 when the stamps do not increase. Callers with
+    wall-clock stamps pass them relative to s0 (``(s1 − s0)·1e-9, 0.0`` from integer ns): epoch
+    seconds as float64 resolve only ~2e-7 s, which over a 20 ms span is a 1e-5 relative error."""
     if s1 > s0:
         return (p1 - p0) / (s1 - s0)
     return p1 * 0.0
@@ -111,7 +113,7 @@ def predict_leader(items, t_ns: int, max_horizon: float) -> np.ndarray | None:
     if len(usable) >= 2:
         s0, x0 = usable[-2]
         acc = secant_velocity(np.asarray(x1, dtype=float)[list(VEL3)], np.asarray(x0, dtype=float)[list(VEL3)],
-                              s1 * 1e-9, s0 * 1e-9)
+                              (s1 - s0) * 1e-9, 0.0)
     return predict_state(x1, clip_horizon((t_ns - s1) * 1e-9, max_horizon), acc)
 
 
@@ -128,7 +130,7 @@ def predict_leader_reference(items, acc_items, t_ns: int, max_horizon: float) ->
     jerk = None
     if a1 is not None and len(usable) >= 2 and usable[-2][0] in accs:
         s0 = usable[-2][0]
-        jerk = secant_velocity(np.asarray(a1, dtype=float), np.asarray(accs[s0], dtype=float), s1 * 1e-9, s0 * 1e-9)
+        jerk = secant_velocity(np.asarray(a1, dtype=float), np.asarray(accs[s0], dtype=float), (s1 - s0) * 1e-9, 0.0)
     return predict_reference(r1, a1, clip_horizon((t_ns - s1) * 1e-9, max_horizon), jerk)
 
 
@@ -144,7 +146,7 @@ def predict_pose(items, t_ns: int, max_horizon: float) -> np.ndarray | None:
     if len(usable) >= 2:
         s0, x0 = usable[-2]
         p1, p0 = out[list(POS3)], np.asarray(x0, dtype=float)[list(POS3)]
-        v = secant_velocity(p1, p0, s1 * 1e-9, s0 * 1e-9)
+        v = secant_velocity(p1, p0, (s1 - s0) * 1e-9, 0.0)
         out[list(POS3)] = extrapolate(p1, v, 0.0, clip_horizon((t_ns - s1) * 1e-9, max_horizon))
     return out
 
