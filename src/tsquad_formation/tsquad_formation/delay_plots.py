@@ -34,9 +34,11 @@ def plot_delay_margin(rows, path, graph_points=None) -> Path:
     ax[0].axhline(100 * RADIAL_LIMIT_M, color="k", lw=0.8, ls=":", label="target 5 cm")
     lim = min(r["separation_limit_m"] for r in rows)
     ax[1].axhline(lim, color="k", lw=0.8, ls=":", label=f"0.5·min(R, d) = {lim:.2f} m")
+    labelled = set()
     for p in graph_points or ():
         col, mk = _COLOURS.get(p.get("case"), "k"), _MARKERS.get(p.get("compensation"), "s")
         lbl = f"graph {p.get('case')}, {p.get('compensation')}"
+        lbl, _ = (lbl if lbl not in labelled else None), labelled.add(lbl)     # one legend entry per kind
         if p.get("radial_rms_cm") is not None:
             ax[0].plot(p["delay_ms"], p["radial_rms_cm"], mk, color=col, ms=8, mfc="none", label=lbl)
         if p.get("min_separation_m") is not None:
