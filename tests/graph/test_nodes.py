@@ -25,18 +25,26 @@ def capture(node):
     return cap
 
 
-def test_held_plant_matches_core_rk4():
-    """The compiled held-input RK4 equals rk4_step + model.derivatives (the core) step for step."""
+def _plant_case():
+    """Table 3.4's vehicle, a tilted moving state and a command off hover, and the numpy plant's
+    5 RK4 steps of 2 ms from it: (p, x, u, x after)."""
     from tsquad_dynamics import model
-    from tsquad_dynamics.compiled import AVAILABLE as NUMBA
-    from tsquad_dynamics.plant import HeldInputPlant
     from tsquad_dynamics.params import load_quad_params
+    from tsquad_dynamics.plant import HeldInputPlant
     p = load_quad_params()
     x = np.array([0.1, 0.3, -0.2, 0.1, 0.5, -0.2, 1.0, 0.5, 2.0, -0.3, 3.0, 0.2])
     u = model.hover_input(x, p) + np.array([0.5, 0.01, -0.02, 0.003])
     a = HeldInputPlant(p, backend="numpy")
     a.set_command(u)
-    xa = a.advance(x, 0.002, 5)
+    return p, x, u, a.advance(x, 0.002, 5)
+
+
+def test_held_plant_matches_core_rk4():
+    """The compiled held-input RK4 equals rk4_step + model.derivatives (the core) step for step."""
+    from tsquad_dynamics import model
+    from tsquad_dynamics.compiled import AVAILABLE as NUMBA
+    from tsquad_dynamics.plant import HeldInputPlant
+    p, x, u, xa = _plant_case()
     if NUMBA:
         b = HeldInputPlant(p, backend="numba")
         b.set_command(u)
@@ -52,16 +60,9 @@ def test_held_plant_matches_core_rk4():
 def test_plant_flies_the_numpy_rk4_while_the_compiled_one_loads_then_switches():
     """The dynamics node loads the compiled plant on a thread (its start-up): steps taken before it is
     loaded are the numpy RK4, after it the numba one, equal to 1e-12 either way."""
-    from tsquad_dynamics import model
     from tsquad_dynamics.compiled import AVAILABLE as NUMBA
-    from tsquad_dynamics.params import load_quad_params
     from tsquad_dynamics.plant import HeldInputPlant
-    p = load_quad_params()
-    x = np.array([0.1, 0.3, -0.2, 0.1, 0.5, -0.2, 1.0, 0.5, 2.0, -0.3, 3.0, 0.2])
-    u = model.hover_input(x, p) + np.array([0.5, 0.01, -0.02, 0.003])
-    ref = HeldInputPlant(p, backend="numpy")
-    ref.set_command(u)
-    want = ref.advance(x, 0.002, 5)
+    p, x, u, want = _plant_case()
     plant = HeldInputPlant(p)
     plant.set_command(u)
     if not NUMBA:
