@@ -131,6 +131,8 @@ def require(cond: bool, param: str, problem: str, node=None):
 
 #: the log text a node writes once its essential endpoints are matched (``announce_matched``)
 MATCHED_MARK = "endpoints matched"
+#: how often ``announce_matched`` asks the graph, s, once every endpoint has a match
+GRAPH_PERIOD_S = 0.1
 
 
 def _graph_count(count, topic: str) -> int:
@@ -168,13 +170,18 @@ def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float =
     endpoints = list(endpoints)
     timer = None
     until = time.monotonic() + give_up_s
+    next_graph = [0.0]          # the graph is asked at most every GRAPH_PERIOD_S (it grows while a fleet starts)
 
     def check():
+        now = time.monotonic()
         counts = [_count(e) for e in endpoints]
-        if min(counts, default=1) >= 1 and all(n >= _graph_peers(node, e) for n, e in zip(counts, endpoints)):
-            timer.cancel()
-            node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
-        elif time.monotonic() > until:
+        if min(counts, default=1) >= 1 and now >= next_graph[0]:
+            next_graph[0] = now + GRAPH_PERIOD_S
+            if all(n >= _graph_peers(node, e) for n, e in zip(counts, endpoints)):
+                timer.cancel()
+                node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
+                return
+        if now > until:
             timer.cancel()
 
     timer = node.create_wall_timer(period_s, check)
