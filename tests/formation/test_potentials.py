@@ -172,3 +172,67 @@ def test_fleet_kernel_offsets_equal_batched(planar):
         fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off)
         batched = follower_offsets(P, p0, pairs, 1.5, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar)
         np.testing.assert_allclose(off[1:, :3], batched, atol=1e-12)
+
+
+# --- the spacing spring (beyond the thesis; docs/formation.md "Spacing spring") ------------------
+def _ring(n, R=1.5, phase=0.3, angles=None):
+    a = np.asarray(angles if angles is not None else [phase + 2 * math.pi * k / n for k in range(n)])
+    return np.stack([R * np.cos(a), R * np.sin(a), np.zeros_like(a)], axis=1)
+
+
+def _all_pairs(n):
+    return np.array([(i, j) for i in range(n) for j in range(i + 1, n)], dtype=np.int64)
+
+
+@pytest.mark.parametrize("n", [3, 4, 6])
+def test_spacing_spring_is_zero_on_the_regular_polygon(n):
+    from tsquad_formation.potentials import spacing_spring_force
+    d = formation_spacing(n, 1.5)
+    np.testing.assert_allclose(spacing_spring_force(_ring(n), _all_pairs(n), d, 1.0), 0.0, atol=1e-12)
+
+
+def test_spacing_spring_pulls_a_too_far_pair_together_and_leaves_the_rest_to_eq_5_8():
+    """Followers at 90°, 190°, 330° (arcs 100°, 140°, 120°): only the 140° pair is farther than d; the
+    spring pulls exactly those two towards each other with k (r − d), the others get nothing."""
+    from tsquad_formation.potentials import spacing_spring_force
+    P = _ring(3, angles=np.radians([90.0, 190.0, 330.0]))
+    d = formation_spacing(3, 1.5)
+    F = spacing_spring_force(P, _all_pairs(3), d, 0.3)
+    r = np.linalg.norm(P[1] - P[2])
+    assert r > d
+    np.testing.assert_allclose(F[1], -0.3 * (r - d) * (P[1] - P[2]) / r, atol=1e-12)
+    np.testing.assert_allclose(F[2], -F[1], atol=1e-12)
+    np.testing.assert_allclose(F[0], 0.0, atol=1e-12)          # its pairs are at 100° and 120° (≤ d)
+
+
+def test_spacing_spring_takes_only_the_two_nearest_partners():
+    """On a hexagon with one vertex pushed out radially, its far partners (the diagonals, > d by
+    construction) do not pull: only the two ring neighbours, now farther than d, do."""
+    from tsquad_formation.potentials import spacing_spring_force
+    P = _ring(6)
+    P[0] *= 1.2
+    d = formation_spacing(6, 1.5)
+    F = spacing_spring_force(P, _all_pairs(6), d, 1.0)
+    want = sum(-(np.linalg.norm(P[0] - P[j]) - d) * (P[0] - P[j]) / np.linalg.norm(P[0] - P[j]) for j in (1, 5))
+    np.testing.assert_allclose(F[0], want, atol=1e-12)
+
+
+def test_spacing_spring_closes_a_spacing_error_the_printed_law_leaves():
+    """x case, the followers started on the circle 30 cm off their spacing (90°, 190°, 330°): after 6 s
+    the law as printed still has > 10 cm of adjacent spacing error (a too-far pair closes only through
+    the third follower's push), with k_spacing = 0.3 it is under 5 cm."""
+    import dataclasses
+
+    from tsquad_formation.fleet_sim import simulate
+    from tsquad_formation.scenario import load_scenario
+    sc0 = load_scenario("x")
+    c = sc0.leader_start
+    starts = c + _ring(3, angles=np.radians([90.0, 190.0, 330.0]))
+    errs = {}
+    for ks in (0.0, 0.3):
+        sc = dataclasses.replace(sc0, follower_starts=starts, k_spacing=ks, duration=6.0)
+        r = simulate(sc, "original", backend="numpy")
+        rel = r.pos[-1, 1:] - r.pos[-1, 0]
+        q = r.pos[-1, 1:][np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))]
+        errs[ks] = np.abs(np.linalg.norm(q - np.roll(q, -1, axis=0), axis=1) - sc.spacing).max()
+    assert errs[0.0] > 0.10 and errs[0.3] < 0.05, errs

@@ -20,7 +20,8 @@ def test_a_new_radius_moves_d_and_keeps_the_sensing_ratio():
 
 @pytest.mark.parametrize("name, value, says", [
     ("radius_m", -1.0, "must be > 0"), ("k_att", 0.0, "must be > 0"), ("k_rep", float("nan"), "must be > 0"),
-    ("followers", 5, "cannot change in flight"),
+    ("followers", 5, "cannot change in flight"), ("k_spacing", -0.1, "must be >= 0"),
+    ("k_spacing", float("inf"), "must be >= 0"),
 ])
 def test_bad_or_fixed_values_are_refused_by_name(name, value, says):
     base = load_scenario("x")
@@ -33,6 +34,9 @@ def test_gains_change_alone():
     base = load_scenario("x")
     sc = reshaped(base, base, "k_rep", 2.5)
     assert sc.k_rep == 2.5 and sc.k_att == base.k_att and sc.radius == base.radius
+    assert base.k_spacing == 0.0                      # the thesis files: the law as printed
+    sc = reshaped(base, base, "k_spacing", 0.3)
+    assert sc.k_spacing == 0.3 and sc.k_rep == base.k_rep and sc.spacing == base.spacing
 
 
 def test_the_formation_flies_with_a_baseline_controller(tmp_path):

@@ -4,15 +4,18 @@ issue #10's targets (docs/faults.md). The clock holds at each fault time until t
 applied it, and at each respawn until the new process is up, so every fault lands on its step and
 a respawned node is down for exactly its respawn_delay (1 s) of sim time, however loaded the machine.
 
+The formation nodes fly with the spacing spring (``k_spacing`` 0.3, beyond the thesis: docs/formation.md);
+"recovered" is every radial and spacing error under 5 cm.
+
 * quad1's formation node killed at 10 s: its controller holds hover once its reference is 0.3 s old;
-  respawned 1 s later, it is back on the circle (radial errors < 5 cm) within 5 s of the respawn;
+  respawned 1 s later, it is recovered within 5 s of the respawn;
 * quad2's controller killed at 16 s: the plant's failsafe holds level after 0.3 s (altitude loss
-  < 0.5 m); respawned 1 s later, back on the circle within 5 s of the respawn;
+  < 0.5 m); respawned 1 s later, recovered within 5 s of the respawn;
 * quad3's controller frozen at 23.5 s for 1 s: the failsafe holds, and it resumes without a jump
   (its stale backlog: ``test_frozen_backlog.py``);
 * quad1 gone at 26 s: the others drop it after neighbour_timeout_s (1 s) and re-space for 2 followers
   (spacing error < 5 cm) within 10 s; the clock drops it from lock-step and the fleet flies on;
-* quad1 restarted at 36 s: it re-enters where it was last seen, on the circle again within 10 s;
+* quad1 restarted at 36 s: it re-enters where it was last seen, recovered within 10 s;
 * the leader node killed at 48 s: the followers hold the formation around its last state (< 10 cm);
 * no collision in any window (min separation ≥ 0.5·min(R, d)), no crash, no process left, and the
   recording has every surviving vehicle's odometry at every tick.
@@ -31,6 +34,9 @@ RTF = 1.0
 FAULTS = ["kill:quad1/formation@10s", "kill:quad2/controller@16s", "stop:quad3/controller@23.5s+1s",
           "kill:quad1@26s", "restart:quad1@36s", "kill:quad0/leader@48s"]
 R = 1.5
+#: the spacing spring (beyond the thesis, docs/formation.md): with the law as printed a follower put back
+#: at the wrong angle takes 7-12 s to re-space (docs/faults.md "Limits"), longer than the targets allow
+K_SPACING = 0.3
 MIN_SEP = 0.5 * min(R, 2 * R * math.sin(math.pi / 3))
 
 pytestmark = [pytest.mark.long_flight, pytest.mark.timeout(420)]
@@ -43,7 +49,8 @@ def flight(tmp_path_factory):
     out, rec = tmp / "out", tmp / "run.mcap"
     # the runtime under test (conftest: $TSQUAD_RUNTIME): this process's messages are bound to it
     code = run_launch("x", ops="original", duration=DURATION, runtime=os.environ["TSQUAD_RUNTIME"],
-                      record=str(rec), out=str(out), real_time_factor=RTF, quiet=True, faults=FAULTS)
+                      record=str(rec), out=str(out), real_time_factor=RTF, quiet=True, faults=FAULTS,
+                      node_params={"formation": {"k_spacing": K_SPACING}})
     logs = {p.name: p.read_text(errors="replace") for p in (out / "logs").glob("*.log")}
     assert code == 0, {k: v[-1500:] for k, v in logs.items()}
     m = json.loads((out / "metrics.json").read_text())
@@ -74,9 +81,8 @@ def test_formation_node_killed_hover_hold_then_respawn_rejoins(flight):
     assert 0.25 <= f["detected_s"] <= 0.35          # its controller held once the reference was 0.3 s old
     assert f["restarted_s"] == pytest.approx(1.0)    # respawn_delay
     assert 1.0 < f["back_s"] <= 1.1                  # its first reference: the first tick after the respawn
-    # back on the circle within 5 s of the respawn (the full formation error, spacing included, takes
-    # longer: the one-sided repulsion closes the last centimetres slowly — docs/faults.md)
-    assert f["radial_recovered_s"] is not None and f["radial_recovered_s"] - f["restarted_s"] < 5.0, f
+    # recovered (radial and spacing errors < 5 cm) within 5 s of the respawn
+    assert f["recovered_s"] is not None and f["recovered_s"] - f["restarted_s"] < 5.0, f
 
 
 def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
@@ -87,7 +93,7 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
     assert f["reactions"]["failsafe_recovered"] == pytest.approx(1.01, abs=1e-6)
     assert f["reactions"]["lockstep_readmit"] == pytest.approx(1.01, abs=1e-6)
     assert f["altitude_loss_m"] < 0.5, f
-    assert f["radial_recovered_s"] is not None and f["radial_recovered_s"] - f["restarted_s"] < 5.0, f
+    assert f["recovered_s"] is not None and f["recovered_s"] - f["restarted_s"] < 5.0, f
 
 
 def test_frozen_controller_failsafe_then_resumes(flight):
@@ -109,7 +115,7 @@ def test_vehicle_gone_others_drop_it_and_respace_then_it_reenters(flight):
     assert gone["respaced_s"] is not None and gone["respaced_s"] < 10.0, gone
     assert back["back_s"] is not None and back["back_s"] < 0.1
     assert back["reactions"]["lockstep_readmit"] == pytest.approx(0.01, abs=1e-6)   # the step after the hold
-    assert back["radial_recovered_s"] is not None and back["radial_recovered_s"] < 10.0, back
+    assert back["recovered_s"] is not None and back["recovered_s"] < 10.0, back
     for k in (2, 3):
         assert logs[f"quad{k}_formation.log"].count("member_lost /quad1") == 1
 

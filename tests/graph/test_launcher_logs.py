@@ -43,3 +43,14 @@ def test_a_launch_on_another_runtime_than_the_process_is_bound_to_is_refused(tmp
     assert run_launch("x", runtime=other, out=str(tmp_path)) == 2
     err = capsys.readouterr().err
     assert f"bound to the {bound!r} runtime" in err and f"--runtime {other}" in err
+
+
+def test_a_bad_ros_domain_id_is_refused_before_anything_starts(tmp_path, monkeypatch, capsys):
+    """ROS 2's range is 0..232: 233 used to surface as a traceback (and a NameError in the
+    launcher's own handler) after the hosts were set up."""
+    from tsquad_bringup.launcher import run_launch
+    monkeypatch.setenv("ROS_DOMAIN_ID", "233")
+    assert run_launch("x", out=str(tmp_path)) == 2
+    err = capsys.readouterr().err
+    assert "ROS_DOMAIN_ID must be in 0..232, got 233" in err and "Traceback" not in err
+    assert not (tmp_path / "logs").exists() or not list((tmp_path / "logs").glob("*.log"))

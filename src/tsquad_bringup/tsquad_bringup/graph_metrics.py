@@ -250,7 +250,7 @@ def write_outputs(out_dir: Path, graph: SimResult, offline: SimResult, extra: di
     m = {"case": sc.name, "scenario": sc.name, "ops": graph.ops, "scenario_file": sc.path,
          **formation_metrics(graph, window_start=win)}
     m["sensing_range_m"] = sc.sensing_range
-    m["k_att"], m["k_rep"], m["tau"] = sc.k_att, sc.k_rep, sc.tau
+    m["k_att"], m["k_rep"], m["tau"], m["k_spacing"] = sc.k_att, sc.k_rep, sc.tau, sc.k_spacing
     m["metrics_window_start_s"] = win
     m["real_time_factor"] = extra.pop("real_time_factor", m.get("real_time_factor"))
     m.update(agreement(graph, offline))

@@ -216,7 +216,7 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     if isinstance(flight, int):
         return flight
     from .fault_report import partitions_of, prepare_faults
-    from .hosts import attach
+    from .hosts import HostsError, attach
     try:
         partitions = list(partitions or []) + partitions_of(faults, faults_files)
     except ValueError as exc:
@@ -299,6 +299,12 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
         print(f"tsquad launch: this process's messages are bound to the {bound!r} runtime; "
               f"a {name!r} launch needs its own process (tsquad launch --runtime {name})", file=sys.stderr)
         return 2
+    from tsquad_msgs_py.standalone.config import domain_id
+    try:                                          # before anything starts: every node reads it
+        domain_id()
+    except ValueError as exc:
+        print(f"tsquad launch: {exc} (environment)", file=sys.stderr)
+        return 2
     os.environ[rt_select.ENV_VAR] = name          # before tsquad_msgs_py.msg is first bound
     from tsquad_formation.scenario import load_scenario, with_overrides
     from tsquad_msgs_py.params_file import ConfigError, config_dir
@@ -308,6 +314,10 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
     log_dir.mkdir(parents=True, exist_ok=True)
     try:
         sc = with_overrides(load_scenario(scenario), followers)
+        ks = (node_params or {}).get("formation", {}).get("k_spacing")
+        if ks is not None:            # the formation nodes get it as a parameter; the offline twin from sc
+            from tsquad_formation.logic import reshaped
+            sc = reshaped(sc, sc, "k_spacing", ks)
     except (ConfigError, ValueError) as exc:
         print(f"tsquad launch: {exc}", file=sys.stderr)
         return 2

@@ -46,7 +46,8 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
-                  plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None) -> dict:
+                  plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None,
+                  k_spacing: float | None = None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -59,10 +60,14 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     ``lqr_hover`` or ``pid`` for every vehicle. None flies in still air and
     the metrics are as without it. ``comm``: a ``delay.CommSettings`` (the formation inputs over a
     delayed, lossy network, ``fleet_sim.simulate``); metrics.json then has ``comm``: the settings,
-    the modelled neighbour-pose ages {p50, p99} ms and the delivered fraction.
+    the modelled neighbour-pose ages {p50, p99} ms and the delivered fraction. ``k_spacing``: the
+    spacing spring's gain (beyond the thesis; None: the scenario's, 0 in the thesis files).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = with_overrides(sc, followers=followers, radius=radius)
+    if k_spacing is not None:
+        from .logic import reshaped
+        sc = reshaped(sc, sc, "k_spacing", k_spacing)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cl = None
@@ -82,6 +87,7 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
         metrics["comm"] = result.comm
     metrics["sensing_range_m"] = sc.sensing_range
     metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
+    metrics["k_spacing"] = sc.k_spacing
     if plots:
         from .plots import plot_all
 

@@ -86,6 +86,11 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
+    if sc.k_spacing > 0:            # the spacing spring is in the numpy law only (docs/formation.md)
+        if comm is not None:
+            raise ValueError("k_spacing > 0: the delayed network model (comm) runs the compiled law only, "
+                             "which has no spacing spring")
+        backend = "numpy"
     wind_v = None
     if wind is not None and wind.enabled:
         from tsquad_dynamics.wind import wind_velocity, with_drag
@@ -217,7 +222,7 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             P = x[:, idx]
             pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
             off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step, planar=sc.planar)
+                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
         ref[0] = lref[k]
         ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
         if k % rec_every == 0:

@@ -175,6 +175,10 @@ class FormationNode(rt.Node):
             v = declare(self, name, float(getattr(self.sc, attr)), f"{'attraction' if name == 'k_att' else 'repulsion'}"
                         " gain of the potential field (eq. 5.23/5.28); default the scenario's")
             self.sc = reshaped(self.sc, self.base_sc, name, v)
+        ks = declare(self, "k_spacing", float(self.sc.k_spacing), "spacing spring gain (beyond the thesis, "
+                     "docs/formation.md): the two nearest followers farther than d attract; 0 = the law as printed; "
+                     "default the scenario's")
+        self.sc = reshaped(self.sc, self.base_sc, "k_spacing", ks)
         self.prefix = prefix
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self.create_subscription(M.ParameterEvent, "/parameter_events", self._on_parameter_event,
@@ -194,7 +198,7 @@ class FormationNode(rt.Node):
             if getattr(self, "decision", None) is not None:
                 self.decision.sc = sc
             self.get_logger().info(f"formation re-shaped: R = {sc.radius:g} m, d = {sc.spacing:.3f} m, "
-                                   f"k_att = {sc.k_att:g}, k_rep = {sc.k_rep:g}")
+                                   f"k_att = {sc.k_att:g}, k_rep = {sc.k_rep:g}, k_spacing = {sc.k_spacing:g}")
         return rt.SetParametersResult(successful=True)
 
     def _on_parameter_event(self, ev) -> None:

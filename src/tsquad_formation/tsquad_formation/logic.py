@@ -35,7 +35,7 @@ def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list
     nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
     off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
                           planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi,
-                          extra_force=extra_force)
+                          extra_force=extra_force, k_spacing=float(getattr(sc, "k_spacing", 0.0)))
     mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
     return follower_references(leader, off[None, :], mode, leader_ref)[0]
 
@@ -50,7 +50,7 @@ def follower_number(ns: str, prefix: str):
 
 
 #: formation-node parameters that may change in flight (the shape of the formation)
-SHAPE_PARAMETERS = ("radius_m", "k_att", "k_rep")
+SHAPE_PARAMETERS = ("radius_m", "k_att", "k_rep", "k_spacing")
 
 
 def reshaped(sc, base, name: str, value):
@@ -58,7 +58,8 @@ def reshaped(sc, base, name: str, value):
 
     ``radius_m``: R (> 0; 0 = the scenario file's, ``base.radius``), with d = 2R sin(π/n)
     (eq. 5.6) and the sensing range D rescaled as ``scenario.with_overrides`` does;
-    ``k_att`` / ``k_rep``: the attraction / repulsion gains (> 0, eq. 5.23, 5.28)."""
+    ``k_att`` / ``k_rep``: the attraction / repulsion gains (> 0, eq. 5.23, 5.28); ``k_spacing``: the
+    spacing spring's gain (≥ 0, 0 = the law as printed; ``potentials.spacing_spring_force``)."""
     from dataclasses import replace
 
     from tsquad_msgs_py.params_file import ConfigError
@@ -73,4 +74,8 @@ def reshaped(sc, base, name: str, value):
         if not (v > 0 and np.isfinite(v)):
             raise ConfigError("ROS parameters", name, f"must be > 0, got {value!r}")
         return replace(sc, **{name: v})
+    if name == "k_spacing":
+        if not (v >= 0 and np.isfinite(v)):
+            raise ConfigError("ROS parameters", name, f"must be >= 0, got {value!r}")
+        return replace(sc, k_spacing=v)
     raise ConfigError("ROS parameters", name, f"cannot change in flight (shape parameters: {SHAPE_PARAMETERS})")

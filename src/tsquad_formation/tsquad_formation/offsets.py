@@ -19,7 +19,7 @@ import numpy as np
 
 from tsquad_dynamics.model import DPSI, PSI, POS, VEL
 
-from .potentials import EPS, attractive_force, repulsive_force
+from .potentials import EPS, attractive_force, repulsive_force, spacing_spring_force
 
 FEEDFORWARD_MODES = ("state", "reference")
 
@@ -37,7 +37,7 @@ def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
 def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, radius: float,
                     d: float, k_att: float, k_rep: float, tau: float,
                     max_step: float = np.inf, planar: bool = False, index: int | None = None,
-                    neighbour_indices=None, extra_force=None) -> np.ndarray:
+                    neighbour_indices=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
     """Offset o_i (m,) of one follower: what the ROS formation node computes per follower.
 
     p_i, p_0 : (m,) follower and leader position (m = 3, or 4 with yaw, eq. 5.13).
@@ -70,7 +70,7 @@ def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, ra
     extra = None if extra_force is None else np.vstack([np.reshape(extra_force, (1, -1)),
                                                         np.zeros((k, p_i.shape[-1]))])
     return follower_offsets(P, p_0, pairs, radius, d, k_att, k_rep, tau, max_step, planar=planar,
-                            order=order, extra_force=extra)[0]
+                            order=order, extra_force=extra, k_spacing=k_spacing)[0]
 
 
 def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
@@ -97,7 +97,7 @@ def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: f
 
 def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
                      k_att: float, k_rep: float, tau: float, max_step: float = np.inf,
-                     planar: bool = False, order=None, extra_force=None) -> np.ndarray:
+                     planar: bool = False, order=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
     """Batched offset law: o (n, m) for followers at P (n, m), leader at p_0 (m,).
 
     ``planar``: a horizontal formation — the z part of each move τF is replaced by the
@@ -109,9 +109,12 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
     d gives the same result. ``order`` (n,): the followers' numbers for the tie-break of
     coincident vehicles (``follower_forces``); default the row index. ``extra_force`` (n, m):
     forces added before the step limit (e.g. keeping clear of a silent vehicle's last position).
+    ``k_spacing`` > 0 adds the spacing spring (beyond the thesis; ``potentials.spacing_spring_force``).
     """
     P = np.asarray(P, dtype=float)
     force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep, order=order)
+    if k_spacing > 0:
+        force = force + spacing_spring_force(P, pairs, d, k_spacing)
     if extra_force is not None:
         force = force + np.asarray(extra_force, dtype=float)
     rel = P - np.asarray(p_0, dtype=float)

@@ -78,3 +78,28 @@ def repulsive_force(p_i: np.ndarray, p_j: np.ndarray, d: float, k_rep: float) ->
         unit[0] = 1.0
         f = np.where((r <= EPS)[..., None], k_rep * d * unit, f)
     return f
+
+
+def spacing_spring_force(P: np.ndarray, pairs: np.ndarray, d: float, k_spacing: float) -> np.ndarray:
+    """The spacing spring (beyond the thesis; docs/formation.md "Spacing spring"): on every follower,
+    the attraction −k_spacing (r_ij − d)(P_i − P_j)/r_ij of its two nearest partners in ``pairs``
+    that are farther than d. Shape ``(n, m)`` for P ``(n, m)``, pairs ``(M, 2)``.
+
+    Eq. 5.8 repels only: a pair too far apart is closed through a third follower pushing both
+    ends, which fades as its own pairs reach d (a 30 cm spacing error takes ~13 s to fall under
+    5 cm on the x case). On the regular n-gon each follower's two nearest are its ring neighbours,
+    at exactly d, so the spring is zero there and the formation's equilibrium is the thesis's."""
+    P = np.asarray(P, dtype=float)
+    out = np.zeros_like(P)
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    for i in range(P.shape[0]):
+        partners = np.concatenate([pairs[pairs[:, 0] == i, 1], pairs[pairs[:, 1] == i, 0]])
+        if partners.size == 0:
+            continue
+        partners = np.unique(partners)
+        diff = P[i] - P[partners]
+        r = np.linalg.norm(diff[:, :3], axis=1)
+        for j in np.argsort(r, kind="stable")[:2]:
+            if r[j] > d and r[j] > EPS:
+                out[i] += -k_spacing * (r[j] - d) / r[j] * diff[j]
+    return out

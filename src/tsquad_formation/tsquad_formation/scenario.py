@@ -52,6 +52,9 @@ class Scenario:
     duration: float                 # s
     seed: int = 0
     notes: dict = field(default_factory=dict)
+    #: spacing spring (beyond the thesis, docs/formation.md "Spacing spring"): the two nearest sensed
+    #: followers farther than d attract with this gain; 0 = the law as printed
+    k_spacing: float = 0.0
 
     @property
     def n_vehicles(self) -> int:
@@ -78,6 +81,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     k_att = f.float("k_att", positive=True)
     k_rep = f.float("k_rep", positive=True)
     tau = f.float("tau", positive=True)
+    k_spacing = f.float("k_spacing", 0.0, nonnegative=True)
     max_step = f.float("max_setpoint_step_m", positive=True)
     use_yaw = f.bool("use_yaw_in_potential", False)
     ff = f.str("follower_feedforward", "state", choices=FEEDFORWARD_MODES)
@@ -129,7 +133,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
                     k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
-                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed)
+                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing)
 
 
 def _flat3(f, name: str) -> bool:

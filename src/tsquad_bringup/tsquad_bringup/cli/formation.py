@@ -22,7 +22,7 @@ def _formation(args: argparse.Namespace) -> int:
         comm = _comm(args)
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           progress=not args.no_progress, plots=not args.no_plots, wind=wind,
-                          controller=args.controller, comm=comm)
+                          controller=args.controller, comm=comm, k_spacing=args.spacing_spring)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -66,6 +66,9 @@ def register(subparsers) -> None:
                    help="one turbulence velocity for all vehicles (shared, default) or one field each")
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="control law of every vehicle (baselines: docs/robustness.md)")
+    p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
+                   help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed, the scenario's "
+                        "default; runs the numpy loop; docs/formation.md)")
     g = p.add_argument_group("network (docs/delay.md): the formation inputs - leader odometry and reference, "
                              "neighbour poses - per follower and message, at the graph's rates")
     g.add_argument("--comm-delay", type=float, default=0.0, metavar="S", help="one-way delay, s (default 0)")

@@ -32,6 +32,9 @@ def register(subparsers) -> None:
                    help="control law of every controller_node (baselines: docs/robustness.md)")
     p.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
                    help="formation_node delay_compensation (unset: config/nodes/formation.yaml, none)")
+    p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
+                   help="formation_node k_spacing: the spacing spring beyond the thesis (0 = the law as printed, "
+                        "the scenario's default; 0.3 closes a spacing error in seconds: docs/formation.md)")
     p.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="formation nodes' odom_timeout_s and max_stamp_age_s, s: above the link's delay + jitter")
     p.add_argument("--fault", action="append", default=[], metavar="KIND:TARGET@T[+D]",
@@ -81,6 +84,8 @@ def _node_params(args) -> dict:
         form["delay_compensation"] = args.delay_compensation
     if args.input_timeout is not None:
         form["odom_timeout_s"] = form["max_stamp_age_s"] = float(args.input_timeout)
+    if args.spacing_spring is not None:
+        form["k_spacing"] = float(args.spacing_spring)
     if form:
         out["formation"] = form
     return out
