@@ -1,4 +1,4 @@
-"""Faults on a flying graph: one lock-step flight of the x case (leader + 3 followers, 54 s of sim time)
+"""Faults on a flying graph: one lock-step flight of the x case (leader + 3 followers, 58 s of sim time)
 with six faults in turn, each in its own window, and the figures of metrics.json asserted against
 issue #10's targets (docs/faults.md). The clock holds at each fault time until the launcher has
 applied it, and at each respawn until the new process is up, so every fault lands on its step and
@@ -17,6 +17,7 @@ The formation nodes fly with the spacing spring (``k_spacing`` 0.3, beyond the t
   (spacing error < 5 cm) within 10 s; the clock drops it from lock-step and the fleet flies on;
 * quad1 restarted at 36 s: it re-enters where it was last seen, recovered within 10 s;
 * the leader node killed at 48 s: the followers hold the formation around its last state (< 10 cm);
+* the leader node restarted at 52 s: the followers follow it again at once, the formation recovered within 5 s;
 * no collision in any window (min separation ≥ 0.5·min(R, d)), no crash, no process left, and the
   recording has every surviving vehicle's odometry at every tick.
 """
@@ -29,10 +30,10 @@ import pytest
 
 from test_graph import _alive
 
-DURATION = 54.0
+DURATION = 58.0
 RTF = 1.0
 FAULTS = ["kill:quad1/formation@10s", "kill:quad2/controller@16s", "stop:quad3/controller@23.5s+1s",
-          "kill:quad1@26s", "restart:quad1@36s", "kill:quad0/leader@48s"]
+          "kill:quad1@26s", "restart:quad1@36s", "kill:quad0/leader@48s", "restart:quad0/leader@52s"]
 R = 1.5
 #: the spacing spring (beyond the thesis, docs/formation.md): with the law as printed a follower put back
 #: at the wrong angle takes 7-12 s to re-space (docs/faults.md "Limits"), longer than the targets allow
@@ -61,10 +62,10 @@ def test_no_crash_every_respawn_counted_and_nothing_left(flight):
     m, out, _, _, _ = flight
     assert m["crashes"] == 0, m["crash_details"]
     assert m["restarts"] == {"/quad1/formation": 2, "/quad2/controller": 1, "/quad1/dynamics": 1,
-                             "/quad1/controller": 1}
+                             "/quad1/controller": 1, "/quad0/leader": 1}
     hist = json.loads((out / "logs" / "pids_history.json").read_text())
-    assert len(hist) == 14 + 5 and not [h for h in hist if _alive(h["pid"])]
-    assert [a["t_s"] for a in m["fault_actions"]] == [10.0, 16.0, 23.5, 24.5, 26.0, 36.0, 48.0]  # on their steps
+    assert len(hist) == 14 + 6 and not [h for h in hist if _alive(h["pid"])]
+    assert [a["t_s"] for a in m["fault_actions"]] == [10.0, 16.0, 23.5, 24.5, 26.0, 36.0, 48.0, 52.0]  # on their steps
     assert [(r["node"], r["t_s"]) for r in m["respawns"][:2]] == [("/quad1/formation", 11.0), ("/quad2/controller", 17.0)]
     assert (out / "faults.png").is_file() and (out / "faults.csv").is_file() and (out / "fault_errors.csv").is_file()
     assert len(m["faults"]) == len(FAULTS)
@@ -89,8 +90,10 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
     f = flight[4]["kill:quad2/controller@16s"]
     assert f["reactions"]["failsafe_hold"] == pytest.approx(0.3, abs=0.02)   # command_timeout_s
     assert f["restarted_s"] == pytest.approx(1.0)
-    # its first command answers the step after the hold: the clock waits for a respawned vehicle at once
-    assert f["reactions"]["failsafe_recovered"] == pytest.approx(1.01, abs=1e-6)
+    # its first command answers the step after the hold: the clock waits for a respawned vehicle at once;
+    # the plant stamps it by its own /clock, which the clock's next step (sent once the clock has the
+    # answer) can reach first: one step later (seen on rclpy)
+    assert 1.01 - 1e-6 <= f["reactions"]["failsafe_recovered"] <= 1.02 + 1e-6
     assert f["reactions"]["lockstep_readmit"] == pytest.approx(1.01, abs=1e-6)
     assert f["altitude_loss_m"] < 0.5, f
     assert f["recovered_s"] is not None and f["recovered_s"] - f["restarted_s"] < 5.0, f
@@ -102,7 +105,7 @@ def test_frozen_controller_failsafe_then_resumes(flight):
     # it answers once it runs again (after the 1 s freeze, itself a hold of the clock): at the latest the
     # step after the hold, which the clock waits for; earlier if a command of its backlog, young enough
     # for the plant's gate, lands first (the plant stamps by its own /clock, which may lag one 10 ms step)
-    assert 1.0 - 0.01 - 1e-9 <= f["reactions"]["failsafe_recovered"] <= 1.01 + 1e-9
+    assert 1.0 - 0.01 - 1e-9 <= f["reactions"]["failsafe_recovered"] <= 1.02 + 1e-9
     assert f["reactions"]["lockstep_readmit"] == pytest.approx(1.01, abs=1e-6)
     assert f["altitude_loss_m"] < 0.05
 
@@ -125,6 +128,13 @@ def test_leader_gone_followers_hold_the_formation_around_its_last_state(flight):
     assert f["reactions"]["leader_lost"] <= 0.25                # its reference went stale (odom_timeout_s 0.2 s)
     assert "leader_gone" in [e["kind"] for e in flight[0]["fault_events"]]
     assert f["hold_radial_error_m"] < 0.10 and f["hold_drift_m"] < 0.10, f
+
+
+def test_leader_back_followers_follow_it_again(flight):
+    f = flight[4]["restart:quad0/leader@52s"]
+    assert f["reactions"]["leader_back"] <= 0.05                # its first reference after the hold
+    assert f["recovered_s"] is not None and f["recovered_s"] < 5.0, f
+    assert f["min_separation_m"] >= MIN_SEP
 
 
 def test_recording_keeps_every_surviving_vehicle_without_a_gap(flight):
