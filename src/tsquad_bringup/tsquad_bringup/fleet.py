@@ -66,6 +66,14 @@ class NodeSpec:
             out["use_sim_time"] = True
         return out
 
+    def given(self, name: str, ns: str) -> dict:
+        """What the hosted node ``(name, ns)`` of this process is given: ``parameters()`` for a
+        process of one node; for a composed one, its params files for that node's name (the
+        per-node overrides are written into one of them, ``launcher._composed_node_params``)."""
+        if not self.hosts:
+            return self.parameters()
+        return node_parameters(self.params_files, (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name)
+
 
 def _yaml_value(v) -> str:
     if isinstance(v, bool):

@@ -64,7 +64,7 @@ def load_rates(cfg: Path | None = None, specs=None) -> GraphRates:
         by = {}
         for s in specs:
             for name, ns in s.nodes:
-                by.setdefault(name, s.parameters() if not s.hosts else node_parameters(s.params_files, f"{ns}/{name}"))
+                by.setdefault(name, s.given(name, ns))
         d, c, lead, form = (by.get(k, {}) for k in ("dynamics", "controller", "leader", "formation"))
     else:
         cfg = Path(cfg) if cfg else config_dir()
@@ -85,7 +85,7 @@ def membership_config(specs=None):
     for s in specs or ():
         for name, ns in s.nodes:
             if name == "formation" and given is None:
-                given = s.parameters() if not s.hosts else node_parameters(s.params_files, f"{ns}/formation")
+                given = s.given(name, ns)
     if given is None:
         given = _node_params("formation", config_dir())
     d = MembershipConfig()
@@ -121,8 +121,7 @@ def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
     for s in specs:
         for name, ns in s.nodes:
             if name == "controller":
-                given[ns] = (s.parameters() if not s.hosts else
-                             dict(node_parameters(s.params_files, f"{ns}/controller"), ops=s.params.get("ops", ops)))
+                given[ns] = s.given(name, ns) if not s.hosts else dict(s.given(name, ns), ops=s.params.get("ops", ops))
     cache: dict = {}
     out = []
     for k in range(sc.n_vehicles):

@@ -365,16 +365,8 @@ class NetSession:
     def formation_setting(self, key: str, default):
         """What the followers' formation nodes were given for ``key`` (their params files, then the
         launch's per-node parameters): one value, or {node: value} if they differ."""
-        from tsquad_msgs_py.params_file import node_parameters
-        vals = {}
-        for s in self.f.specs:
-            for name, ns in s.nodes:
-                if name == "formation":
-                    fqn = _fqn(name, ns)
-                    got = node_parameters(s.params_files, fqn)
-                    if not s.hosts:
-                        got.update(s.params)
-                    vals[fqn] = got.get(key, default)
+        vals = {_fqn(name, ns): s.given(name, ns).get(key, default)
+                for s in self.f.specs for name, ns in s.nodes if name == "formation"}
         distinct = set(map(str, vals.values()))
         return next(iter(vals.values())) if len(distinct) == 1 else (vals or default)
 

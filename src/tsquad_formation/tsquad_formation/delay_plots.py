@@ -37,8 +37,9 @@ def plot_delay_margin(rows, path, graph_points=None) -> Path:
     labelled = set()
     for p in graph_points or ():
         col, mk = _COLOURS.get(p.get("case"), "k"), _MARKERS.get(p.get("compensation"), "s")
-        lbl = f"graph {p.get('case')}, {p.get('compensation')}"
-        lbl, _ = (lbl if lbl not in labelled else None), labelled.add(lbl)     # one legend entry per kind
+        kind = f"graph {p.get('case')}, {p.get('compensation')}"
+        lbl = None if kind in labelled else kind            # one legend entry per kind of marker
+        labelled.add(kind)
         if p.get("radial_rms_cm") is not None:
             ax[0].plot(p["delay_ms"], p["radial_rms_cm"], mk, color=col, ms=8, mfc="none", label=lbl)
         if p.get("min_separation_m") is not None:
