@@ -1,4 +1,5 @@
 """Child process for the two-process tests: ``python peer.py MODE [--ros-args ...]``."""
+import select
 import sys
 import time
 
@@ -28,9 +29,15 @@ def main():
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
     deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and sys.stdin.readable():
+    while time.monotonic() < deadline and not stdin_closed():
         ex.spin_once(0.2)
     rt.shutdown()
+
+
+def stdin_closed() -> bool:
+    """The test closed our stdin: time to shut down (cleanly, so our endpoints are disposed)."""
+    ready, _, _ = select.select([sys.stdin], [], [], 0)
+    return bool(ready) and sys.stdin.read(1) == ""
 
 
 if __name__ == "__main__":

@@ -62,6 +62,7 @@ def test_bytes_equal_rclpy_serialize_message():
     """The same values serialized by rmw (rclpy.serialization) and by the standalone codec: same bytes."""
     import json
     import os
+    import json
     import subprocess
     import sys
     code = ("import json; from rclpy.serialization import serialize_message; from samples import runtime_sample;"
@@ -77,3 +78,27 @@ def test_bytes_equal_rclpy_serialize_message():
         theirs = bytes.fromhex(ros[name])
         assert mine == theirs, name
         assert message_class(name).deserialize(theirs) == sample(name, seed=4), name
+
+
+def test_a_process_compiles_only_the_types_it_uses():
+    """Codecs are generated per type on first use, with the types nested in it (issue 13: all
+    of them at start-up cost every process ~0.12 s); a nested type is compiled once."""
+    import json
+    import subprocess
+    import sys
+    code = ("from tsquad_msgs_py import codec\n"
+            "from tsquad_msgs_py.idl import message_class\n"
+            "from tsquad_msgs_py.msg import Odometry\n"
+            "assert not codec._CODECS['<'].done, codec._CODECS['<'].done\n"
+            "de = codec.decoder('nav_msgs/msg/Odometry', message_class)\n"
+            "m = de(Odometry(child_frame_id='quad1/base_link').serialize())\n"
+            "assert m.child_frame_id == 'quad1/base_link'\n"
+            "import json; print(json.dumps([sorted(codec._CODECS[e].done) for e in '<>']))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    le, be = json.loads(out.stdout.strip().splitlines()[-1])
+    assert set(le) == {"nav_msgs/msg/Odometry", "std_msgs/msg/Header", "builtin_interfaces/msg/Time",
+                       "geometry_msgs/msg/PoseWithCovariance", "geometry_msgs/msg/Pose", "geometry_msgs/msg/Point",
+                       "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/TwistWithCovariance",
+                       "geometry_msgs/msg/Twist", "geometry_msgs/msg/Vector3"}
+    assert be == []          # big-endian decoders are compiled on the first big-endian sample

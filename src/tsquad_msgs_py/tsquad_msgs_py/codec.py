@@ -25,6 +25,7 @@ work done is linear in the sample's size.
 from __future__ import annotations
 
 import struct
+import threading
 
 from . import defs
 from .fieldtype import FieldType, parse
@@ -356,58 +357,85 @@ def _ident(type_name: str) -> str:
     return type_name.replace("/", "__")
 
 
-def _build(endian: str, resolve_class):
-    gen = _Gen(endian)
-    src = ["import struct"]
-    for name in defs.MESSAGES:
-        ops: list = []
-        gen.ser_ops(name, "m", ops)
-        lines = [f"def ser_{_ident(name)}(m, buf):"]
-        gen.emit_ser_ops(ops, lines, "    ")
-        lines.append("    return buf")
-        src += lines
-        ops = []
-        obj = gen.de_ops(name, ops)
-        gen.paths = []
-        body: list = []
-        gen.emit_de_ops(ops, body, "        ")
-        paths = gen.const(tuple(gen.paths), "P")
-        tn = gen.const(name, "TN")
-        lines = [f"def de_{_ident(name)}(d, pos, end, P={paths}, TN={tn}):",
-                 "    w = 0", "    try:"] + (body or ["        pass"]) + [
-                 "    except (struct.error, UnicodeDecodeError) as exc:",
-                 "        raise FAIL_EXC(TN, pos, end, P[w], exc) from None",
-                 f"    return {obj}, pos"]
-        src += lines
-    ns: dict = {"ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__,
-                "FAIL": _fail, "FAIL_EXC": _fail_exc}
-    for k, v in gen.consts.items():
-        ns[k] = resolve_class(v[1]) if isinstance(v, tuple) and v and v[0] == "class" else v
-    exec(compile("\n".join(src), f"<tsquad_msgs_py.codec{endian}>", "exec"), ns)
-    return ns
+def _closure(name: str, seen: dict) -> None:
+    """``name`` and every message type nested in it, dependencies first, into ``seen`` (ordered)."""
+    if name in seen:
+        return
+    for f in defs.MESSAGES[name]:
+        ft = parse(f[1])
+        if ft.is_nested:
+            _closure(ft.base, seen)
+    seen[name] = None
 
 
-_CODECS: dict = {}
+class _Codecs:
+    """The generated ``ser_*``/``de_*`` functions of one byte order, in one namespace that grows
+    per message type on first use (a type and the types nested in it): a process compiles the
+    few types it sends or takes, not all of ``defs.MESSAGES`` (0.12 s of start-up per process,
+    issue 13). Functions call nested ones by name through the shared namespace."""
+
+    def __init__(self, endian: str):
+        self.gen = _Gen(endian)
+        self.ns: dict = {"struct": struct, "ZEROS": [b"\x00" * i for i in range(8)], "NEW": object.__new__,
+                         "FAIL": _fail, "FAIL_EXC": _fail_exc}
+        self.done: set = set()
+        self.lock = threading.Lock()
+
+    def get(self, prefix: str, type_name: str, resolve_class):
+        fn = self.ns.get(prefix + _ident(type_name))
+        if fn is None:
+            with self.lock:
+                self._add(type_name, resolve_class)
+            fn = self.ns[prefix + _ident(type_name)]
+        return fn
+
+    def _add(self, type_name: str, resolve_class) -> None:
+        order: dict = {}
+        _closure(type_name, order)
+        gen, src = self.gen, []
+        for name in order:
+            if name in self.done:
+                continue
+            ops: list = []
+            gen.ser_ops(name, "m", ops)
+            lines = [f"def ser_{_ident(name)}(m, buf):"]
+            gen.emit_ser_ops(ops, lines, "    ")
+            lines.append("    return buf")
+            src += lines
+            ops = []
+            obj = gen.de_ops(name, ops)
+            gen.paths = []
+            body: list = []
+            gen.emit_de_ops(ops, body, "        ")
+            paths = gen.const(tuple(gen.paths), "P")
+            tn = gen.const(name, "TN")
+            lines = [f"def de_{_ident(name)}(d, pos, end, P={paths}, TN={tn}):",
+                     "    w = 0", "    try:"] + (body or ["        pass"]) + [
+                     "    except (struct.error, UnicodeDecodeError) as exc:",
+                     "        raise FAIL_EXC(TN, pos, end, P[w], exc) from None",
+                     f"    return {obj}, pos"]
+            src += lines
+        for k, v in gen.consts.items():
+            if k not in self.ns:
+                self.ns[k] = resolve_class(v[1]) if isinstance(v, tuple) and v and v[0] == "class" else v
+        if src:
+            exec(compile("\n".join(src), f"<tsquad_msgs_py.codec{gen.e}>", "exec"), self.ns)
+        self.done.update(order)
 
 
-def codecs(resolve_class):
-    """{'<': namespace, '>': namespace} of generated ser_*/de_* functions."""
-    if not _CODECS:
-        _CODECS["<"] = _build("<", resolve_class)
-        _CODECS[">"] = _build(">", resolve_class)
-    return _CODECS
+_CODECS = {"<": _Codecs("<"), ">": _Codecs(">")}
 
 
 def serializer(type_name, resolve_class):
-    return codecs(resolve_class)["<"]["ser_" + _ident(type_name)]
+    return _CODECS["<"].get("ser_", type_name, resolve_class)
 
 
 def deserializers(type_name, resolve_class):
     """(little-endian, big-endian) body decoders ``de(data, pos, end) -> (message, pos)`` of one
     message at byte ``pos`` of ``data`` (no encapsulation header: for payloads inside another
     frame, e.g. a service request after its request-id header). Raise :class:`DecodeError` only."""
-    c = codecs(resolve_class)
-    return c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
+    return (_CODECS["<"].get("de_", type_name, resolve_class),
+            _CODECS[">"].get("de_", type_name, resolve_class))
 
 
 def decoder(type_name, resolve_class):
@@ -415,8 +443,13 @@ def decoder(type_name, resolve_class):
 
     Raises :class:`DecodeError` for anything that is not a well-formed XCDR1 sample of
     ``type_name``, and no other exception."""
-    c = codecs(resolve_class)
-    de_le, de_be = c["<"]["de_" + _ident(type_name)], c[">"]["de_" + _ident(type_name)]
+    de_le = _CODECS["<"].get("de_", type_name, resolve_class)
+    de_be = []          # big-endian samples are rare: compiled on the first one
+
+    def de_be_first(data, pos, end):
+        if not de_be:
+            de_be.append(_CODECS[">"].get("de_", type_name, resolve_class))
+        return de_be[0](data, pos, end)
 
     def decode(data, _bytes=bytes, _len=len):
         if type(data) is not _bytes:
@@ -432,7 +465,7 @@ def decoder(type_name, resolve_class):
             raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
                               f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
         try:
-            msg, pos = (de_le if kind else de_be)(data, 4, end)
+            msg, pos = (de_le if kind else de_be_first)(data, 4, end)
         except DecodeError as exc:
             if exc.type_name == type_name:
                 raise

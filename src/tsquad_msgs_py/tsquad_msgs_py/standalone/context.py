@@ -19,6 +19,8 @@ class Context:
         self.participant = DomainParticipant(self.domain_id, qos=Qos(Policy.Userdata(f"enclave={enclave};".encode())))
         from .discovery import GraphAnnouncer
         self.graph = GraphAnnouncer(self.participant)
+        from .census import EndpointCensus
+        self.census = EndpointCensus(self.participant)
         self._topics: dict = {}
         self._lock = threading.Lock()
         self._ok = True

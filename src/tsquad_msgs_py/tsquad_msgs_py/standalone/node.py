@@ -463,10 +463,10 @@ class Node:
         return [n for n, _ in self.get_node_names_and_namespaces()]
 
     def count_publishers(self, topic: str) -> int:
-        return _count_endpoints(self._context.participant, "rt" + self.resolve_topic_name(topic), True)
+        return self._context.census.count("rt" + self.resolve_topic_name(topic), True)
 
     def count_subscribers(self, topic: str) -> int:
-        return _count_endpoints(self._context.participant, "rt" + self.resolve_topic_name(topic), False)
+        return self._context.census.count("rt" + self.resolve_topic_name(topic), False)
 
     # --- parameters ------------------------------------------------------------------------
     def declare_parameter(self, name: str, value=None, descriptor=None, ignore_override: bool = False):
@@ -559,12 +559,6 @@ class Node:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
         self._clock._set_ros_time_override_active(enabled)
-
-
-def _count_endpoints(participant, dds_topic: str, publications: bool) -> int:
-    from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
-    r = BuiltinDataReader(participant, BuiltinTopicDcpsPublication if publications else BuiltinTopicDcpsSubscription)
-    return sum(1 for s in r.read(1000) if getattr(s, "topic_name", None) == dds_topic)
 
 
 def _wait_matched(entity, done, timeout_sec: float) -> bool:
