@@ -148,7 +148,10 @@ def test_controller_tracks_holds_and_falls_back_to_hover_thrust(rt_args):
     r = x.copy()
     r[10] = 3.0
     ref.publish(convert.reference_to_trajectory(r, now(), "map"))
-    assert spin_until(ex, lambda: len(ctl.logic.refs.items) >= 1)
+    # the reference is read at the next odometry (controller_node's TickInputs); it has arrived once
+    # draining finds it (on rclpy the executor's callback already stored it)
+    assert spin_until(ex, lambda: ctl.inputs.drain() >= 1 or len(ctl.logic.refs.items) >= 1)
+    assert len(ctl.logic.refs.items) == 1
     t = now()
     odom.publish(convert.state_to_odometry(x, t, "map", "quad6/base_link"))
     n0 = len(cmds)
@@ -356,7 +359,7 @@ def test_controller_node_flies_the_baseline_laws(rt_args, law):
     r = x.copy()
     r[10] = 3.0
     ref.publish(convert.reference_to_trajectory(r, now(), "map"))
-    assert spin_until(ex, lambda: len(ctl.logic.refs.items) >= 1)
+    assert spin_until(ex, lambda: ctl.inputs.drain() >= 1 or len(ctl.logic.refs.items) >= 1)   # see above
     twin = (PIDController(ctl.logic.ctrl.p, ctl.logic.ctrl.cfg) if law == "pid" else ctl.logic.ctrl)
     odom.publish(convert.state_to_odometry(x, now(), "map", "quad8/base_link"))
     assert spin_until(ex, lambda: len(cmds) >= 1)

@@ -7,7 +7,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
-from tsquad_msgs_py.nodekit import stamp_ns
+from tsquad_msgs_py.nodekit import TickInputs, stamp_ns
 from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
@@ -33,13 +33,17 @@ class GraphMonitor(rt.Node):
         #: newest cmd_wrench stamp per vehicle (recorded runs: the last answer of the flight)
         self.last_cmd: list[int] = [-1] * n_vehicles
         self.subs = []
+        #: the flight's samples are read in batches by the launcher's loop (``drain``), not one
+        #: wake-up each (~2,400 samples/s at 16 vehicles); a recording keeps each sample's arrival
+        #: time, so it stays event-driven
+        self.inputs = TickInputs(enabled=recorder is None)
         qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
         for k in range(n_vehicles):
             ns = f"/quad{k}"
-            self.subs.append(self.create_subscription(M.Odometry, f"{ns}/odom",
-                                                      lambda m, k=k: self._odom(k, m), qos))
-            self.subs.append(self.create_subscription(M.MultiDOFJointTrajectory, f"{ns}/reference",
-                                                      lambda m, k=k: self._ref(k, m), qos))
+            self.subs.append(self.inputs.add(self.create_subscription(M.Odometry, f"{ns}/odom",
+                                                                      lambda m, k=k: self._odom(k, m), qos)))
+            self.subs.append(self.inputs.add(self.create_subscription(
+                M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
             if recorder is not None:
                 self.create_subscription(M.WrenchStamped, f"{ns}/cmd_wrench",
                                          lambda m, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, m), qos)
@@ -48,6 +52,10 @@ class GraphMonitor(rt.Node):
         if recorder is not None:
             self.create_subscription(M.MarkerArray, "/markers", lambda m: self._record("/markers", m), qos)
             self.create_subscription(M.Clock, "/clock", lambda m: self._record("/clock", m), qos)
+
+    def drain(self) -> int:
+        """Take what arrived since the last call (the launcher calls it after each spin)."""
+        return self.inputs.drain()
 
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds

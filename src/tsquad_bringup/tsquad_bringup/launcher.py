@@ -386,6 +386,7 @@ def _discover(f: Flight, timeout: float) -> int:
         if dead():
             break
         f.executor.spin_once(timeout_sec=0.05)
+        f.monitor.drain()
         # Every node publishes a topic the launcher checks (odom, reference, cmd_wrench, /markers),
         # so matched publishers prove every node is up. Node names from ros_discovery_info are a
         # second, weaker check: the standalone runtime's reader can lose a participant's
@@ -427,6 +428,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
     code = EXIT_OK
     while True:
         f.executor.spin_once(timeout_sec=0.05)
+        f.monitor.drain()
         t_sim = f.monitor.sim_time()
         if f.supervisor.poll(t_sim, f.clock) is not None:     # faults, respawns; a crash without respawn
             code = EXIT_NODE_FAILED
@@ -467,6 +469,7 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
     missing = missing_final()
     while missing and time.monotonic() < end:
         f.executor.spin_once(timeout_sec=0.05)
+        f.monitor.drain()
         missing = missing_final()
     f.recording_missing = missing
     if missing:

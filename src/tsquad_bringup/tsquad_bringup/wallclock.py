@@ -73,6 +73,7 @@ def wait_formed(f, timeout: float = 60.0) -> str | None:
     missing = [k for k in range(1, n) if not f.monitor.refs[k]]
     while missing and time.monotonic() < end:
         f.executor.spin_once(timeout_sec=0.05)
+        f.monitor.drain()
         if [c for c in f.children if c.poll() is not None] or f.net.dead_helpers():
             return "a node or helper died before the start"
         missing = [k for k in range(1, n) if not f.monitor.refs[k]]
@@ -99,6 +100,7 @@ def fly(f) -> int:
     cpu0, t_fly0, code = {}, None, EXIT_OK
     while True:
         f.executor.spin_once(timeout_sec=0.05)
+        f.monitor.drain()
         died = [c for c in f.children if c.poll() is not None]
         helpers = f.net.dead_helpers()
         if died or helpers:

@@ -25,7 +25,7 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, body_frame, declare, finite_or_none, require,
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, body_frame, declare, finite_or_none, require,
                                     run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
@@ -38,6 +38,8 @@ from .logic import ControllerLogic, GainRedesign
 from .pdc import ControllerConfig, PDCController, controller_config_from_fields
 
 ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
+#: on /clock the first command waits at most this long for the compiled law (see ``_await_compiled``)
+WARM_WAIT_S = 30.0
 
 
 def build_controller(node):
@@ -96,8 +98,10 @@ class ControllerNode(rt.Node):
         self._cmd = WrenchStamped()
         self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", rt.QoSProfile(depth=CMD_DEPTH))
         odom_sub = self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
-        ref_sub = self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference,
-                                           rt.QoSProfile(depth=REF_DEPTH))
+        # the reference is used at the next odometry only: read then, its arrival wakes nobody
+        self.inputs = TickInputs()
+        ref_sub = self.inputs.add(self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference,
+                                                           rt.QoSProfile(depth=REF_DEPTH)))
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
         self.create_timer(1.0 / wd_rate, self.watchdog)
         self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
@@ -109,6 +113,9 @@ class ControllerNode(rt.Node):
                                    f"models ({ctrl.ops.name}), max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
         else:
             self.get_logger().info(f"cascaded PID (baseline, docs/robustness.md) at {1.0 / ctrl.dt:g} Hz")
+        # on /clock (lock-step) the first command waits for the compiled law (the clock waits for it),
+        # so which steps fly the numpy law does not depend on how fast this machine loaded numba
+        self._await_compiled = isinstance(ctrl, PDCController) and bool(self.get_parameter("use_sim_time").value)
         if isinstance(ctrl, PDCController):   # numba (~0.4 s) loads after start-up; numpy law until then
             import threading
             threading.Thread(target=ctrl.compile_step, name="pdc-compile", daemon=True).start()
@@ -168,11 +175,16 @@ class ControllerNode(rt.Node):
         self.logic.refs.put(stamp_ns(msg.header), ref)
 
     def on_odom(self, msg) -> None:
+        self.inputs.drain()             # the references that arrived before this state
         x = finite_or_none(convert.odometry_to_state, msg)
         now = self._now()
         if self.odom_gate.check(self._odom_topic, msg.header, x, now) is not None:
             return
         t = stamp_ns(msg.header)
+        if self._await_compiled:
+            self._await_compiled = False
+            if not self.logic.ctrl.wait_compiled(WARM_WAIT_S):
+                self.warner.warn("warm", f"compiled law not loaded after {WARM_WAIT_S:g} s: flying numpy meanwhile")
         self.last_odom_ns = now
         if self.blind:
             self.blind = False

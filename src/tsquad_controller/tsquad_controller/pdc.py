@@ -99,6 +99,7 @@ class PDCController:
         #: numba is missing, "loading" while ``compile_step`` runs in another thread
         self._fast = None
         self._fast_lock = threading.Lock()
+        self._fast_done = threading.Event()     # set once compile_step has finished (either way)
 
     def compile_step(self) -> bool:
         """Build the compiled one-vehicle step (imports numba and loads the cached kernel: ~0.4 s
@@ -108,8 +109,11 @@ class PDCController:
         with self._fast_lock:
             if self._fast is None:
                 self._fast = "loading"
-        if self._fast != "loading":
-            return bool(self._fast)
+                mine = True
+            else:
+                mine = False
+        if not mine:
+            return bool(self._fast) and self._fast != "loading"
         try:
             from . import kernel
             fast = kernel.OneVehiclePDC(self) if kernel.AVAILABLE else False
@@ -118,7 +122,14 @@ class PDCController:
         except Exception:       # noqa: BLE001 - the numpy path is always there
             fast = False
         self._fast = fast
+        self._fast_done.set()
         return bool(fast)
+
+    def wait_compiled(self, timeout: float) -> bool:
+        """Block until a ``compile_step`` under way has finished (at most ``timeout`` s); True if no
+        build is pending any more. A lock-step node calls it before its first answer, so which
+        ticks fly numpy does not depend on how fast the machine loaded numba (the clock waits)."""
+        return self._fast is None or self._fast_done.wait(timeout)
 
     def control_one(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
         """u (4,) for one state and reference (12,) — eq. 4.5, as ``control`` on (1, 12) arrays (equal to

@@ -18,10 +18,8 @@ import numpy as np
 
 from .params import QuadParams
 
-#: numba is installed (found, not imported: the compiled functions import it on first use)
+#: numba is installed (the compiled functions, defined in ``compiled_jit``, are imported at the end)
 AVAILABLE = importlib.util.find_spec("numba") is not None
-#: the compiled functions, defined in ``compiled_jit`` and loaded from there on first access
-JIT_NAMES = ("sincos_near", "deriv", "rk4_held", "held_rk4")
 
 
 BACKENDS = ("auto", "numba", "numpy")
@@ -53,10 +51,9 @@ def pack_params(p: QuadParams) -> np.ndarray:
     return np.array(p.as_tuple(), dtype=float)
 
 
-def __getattr__(name: str):
-    """``compiled.held_rk4`` etc.: imports numba and the compiled module on first access (PEP 562)."""
-    if name in JIT_NAMES and AVAILABLE:
-        from . import compiled_jit
-        fn = globals()[name] = getattr(compiled_jit, name)      # later accesses skip this hook
-        return fn
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+if AVAILABLE:
+    # imported here, not on first use: loaded lazily on the plant's warm-up thread, numba's import
+    # overlapped the first steps of a flight and made lock-step flights differ run to run (seen:
+    # agreement 1e-6..1e-4 m instead of 1e-16), for 0.25 s of start-up saved
+    from .compiled_jit import deriv, held_rk4, rk4_held, sincos_near  # noqa: E402,F401

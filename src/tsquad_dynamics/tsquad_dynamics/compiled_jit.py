@@ -1,7 +1,5 @@
-"""The numba-compiled pieces of eq. 3.2 (see ``compiled``): imported on first use, so a process
-pays numba's import (~0.25 s) only where a compiled path runs, and a node can load it on a
-thread after start-up (issue 13). Import ``tsquad_dynamics.compiled`` and use its attributes,
-not this module."""
+"""The numba-compiled pieces of eq. 3.2, re-exported by ``compiled`` when numba is installed (use
+``tsquad_dynamics.compiled``'s names, not this module's)."""
 from __future__ import annotations
 
 import math

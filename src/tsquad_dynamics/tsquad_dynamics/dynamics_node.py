@@ -47,6 +47,9 @@ from tsquad_dynamics.plant import PLANTS, HeldInputPlant
 #: /clock ticks skipped by at most this many are caught up tick by tick (each published); beyond, tick()
 #: treats the gap as a stall and skips ahead (one tick's physics)
 MAX_CATCH_UP_TICKS = 100
+#: on /clock (lock-step) the first step waits, at most this long, for the compiled plant to load, so
+#: that no step's result depends on how fast this machine loaded it; the clock waits for the answer
+WARM_WAIT_S = 30.0
 
 #: QoS depths: the published state is reliable, keep-last 50 (a slow recorder loses nothing;
 #: reliable so both reliable and best-effort subscribers match); commands keep the last 1.
@@ -116,6 +119,7 @@ class DynamicsNode(rt.Node):
         # the compiled plant loads on a thread (most of the start-up); the frozen vehicle needs no physics
         # meanwhile, and a first command before it is loaded is flown on the numpy path (the same RK4)
         self.plant.warm_in_background()
+        self._warm_waited = False
         self.x = np.zeros(12)
         self.x[[6, 8, 10]] = init_pos
         self.x[4] = init_yaw
@@ -245,6 +249,11 @@ class DynamicsNode(rt.Node):
             self.latencies_ms.append((time.monotonic_ns() - sent) / 1e6)
 
     def on_clock(self, msg) -> None:
+        if not self._warm_waited:
+            self._warm_waited = True
+            if not self.plant.wait_warm(WARM_WAIT_S):
+                self.warner.warn("warm", f"compiled plant not loaded after {WARM_WAIT_S:g} s: flying the numpy "
+                                 "path until it is")
         t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         if self.last_t is not None and t < self.last_t:  # clock reset: restart the grid
             self.last_t, self.next_tick = None, 0

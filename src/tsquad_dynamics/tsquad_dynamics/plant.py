@@ -58,13 +58,22 @@ class HeldInputPlant:
         self._warm = threading.Event()
 
         def load():
-            out = np.empty(12)
-            compiled.held_rk4(np.zeros(12), self.u_applied.copy(), self.omega_r, compiled.NO_FORCE, 1e-3, 1,
-                              self.pp, out)
-            self._warm.set()
+            try:
+                out = np.empty(12)
+                compiled.held_rk4(np.zeros(12), self.u_applied.copy(), self.omega_r, compiled.NO_FORCE, 1e-3, 1,
+                                  self.pp, out)
+            except Exception:       # noqa: BLE001 - numba that does not load: the numpy path for good
+                self.backend = "numpy"
+            finally:
+                self._warm.set()
 
         threading.Thread(target=load, name="plant-jit-load", daemon=True).start()
         return self._warm
+
+    def wait_warm(self, timeout: float) -> bool:
+        """Block until the compiled plant has loaded (at most ``timeout`` s); True if nothing is
+        loading any more. A lock-step plant calls it before its first step (see ``dynamics_node``)."""
+        return self._warm is None or self._warm.wait(timeout)
 
     @property
     def active_backend(self) -> str:

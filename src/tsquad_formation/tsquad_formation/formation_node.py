@@ -50,8 +50,8 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.params_file import ConfigError
-from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, declare, finite_or_none, require, run_node,
-                                    stamp_ns)
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, declare, finite_or_none, require,
+                                    run_node, stamp_ns)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -117,18 +117,21 @@ class FormationNode(rt.Node):
         self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
         self.own = StampedHistory(INPUT_HISTORY)
         self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
-        essential = [self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos)]
-        self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos)
+        # read at the tick only (lock-step); event-driven on a wall clock, where each arrival's age is logged
+        self.inputs = TickInputs(enabled=bool(self.get_parameter("use_sim_time").value))
+        sub = self.inputs.add
+        essential = [sub(self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos))]
+        sub(self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos))
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
         self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
         if pos_topic == "pose":
-            essential.append(self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos))
+            essential.append(sub(self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)))
             self._select_neighbours(qos)
         else:
-            essential.append(self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos))
+            essential.append(sub(self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)))
             for ns, box in self.nb.items():
-                self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos)
+                sub(self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos))
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=INPUT_DEPTH))
         announce_matched(self, essential + [self.pub])     # its neighbours come and go: not waited for
         self._membership()              # before _live_shape's set-parameters callback refuses new names
@@ -239,9 +242,12 @@ class FormationNode(rt.Node):
         from tsquad_msgs_py.msg import PoseStamped
         if on and ns not in self._nb_subs:
             box, t = self.nb[ns], f"{ns}/pose"
-            self._nb_subs[ns] = self.create_subscription(PoseStamped, t, lambda m: self._pose(m, box, t), self._qos)
+            self._nb_subs[ns] = self.inputs.add(
+                self.create_subscription(PoseStamped, t, lambda m: self._pose(m, box, t), self._qos))
         elif not on and ns in self._nb_subs:
-            self.destroy_subscription(self._nb_subs.pop(ns))
+            gone = self._nb_subs.pop(ns)
+            self.inputs.remove(gone)
+            self.destroy_subscription(gone)
             self.nb[ns].items.clear()
 
     def _apply(self, added, removed) -> None:
@@ -251,6 +257,7 @@ class FormationNode(rt.Node):
             self._listen(self._ns_of[k], False)
 
     def _on_fleet_poses(self, msg) -> None:
+        self.inputs.drain()             # its own newest pose
         pos = positions_from_transforms(msg.transforms, self.prefix)
         own = self.own.items[-1][1][[6, 8, 10]] if self.own.items else pos.get(self.index)
         if own is None:
@@ -305,6 +312,7 @@ class FormationNode(rt.Node):
         return got[1]
 
     def tick(self) -> None:
+        self.inputs.drain()             # what arrived since the last tick (nodekit.TickInputs)
         t = self._now()
         if getattr(self, "nbset", None) is not None:
             self._check_summary(t)
@@ -373,3 +381,4 @@ def main(args=None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+

@@ -22,7 +22,7 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import InputGate, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.nodekit import InputGate, TickInputs, Warner, declare, finite_or_none, require, run_node, stamp_ns
 
 from .scenario import declare_scenario
 
@@ -49,9 +49,13 @@ class MarkersNode(rt.Node):
         n = self.sc.n_vehicles
         pose_qos = rt.QoSProfile(depth=POSE_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
         self.latest = [None] * n
+        self._pending: list[list] = [[] for _ in range(n)]   # taken, not yet older than the clock
         self.trails: list[list] = [[] for _ in range(n)]
+        # only each vehicle's latest pose is kept: read at the tick, an arrival does not wake the node
+        self.inputs = TickInputs()
         for k in range(n):
-            self.create_subscription(M.PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m), pose_qos)
+            self.inputs.add(self.create_subscription(M.PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m),
+                                                     pose_qos))
         self.pub = self.create_publisher(M.MarkerArray, "/markers", rt.QoSProfile(depth=MARKER_DEPTH))
         self.create_timer(1.0 / rate, self.tick)
         self._tick_n = 0
@@ -68,10 +72,25 @@ class MarkersNode(rt.Node):
     def _pose(self, k: int, msg) -> None:
         x = finite_or_none(convert.pose_stamped_to_position_euler, msg)
         if self.gate.check(f"quad{k}/pose", msg.header, x, self.get_clock().now().nanoseconds) is None:
-            self.latest[k] = (stamp_ns(msg.header), x[:3], x[3:])
+            self._pending[k].append((stamp_ns(msg.header), x[:3], x[3:]))
+
+    def _take(self) -> None:
+        """Each vehicle's newest pose stamped before now. A pose of the current step itself is
+        left for the next read: whether it has arrived yet is a race (lock-step: it is published
+        in answer to the same /clock step), and the summary feeds the formation nodes' choice of
+        neighbours, which must not depend on it."""
+        self.inputs.drain()
+        now = self.get_clock().now().nanoseconds
+        for k, pend in enumerate(self._pending):
+            if pend:
+                old = [p for p in pend if p[0] < now]
+                if old:
+                    self.latest[k] = max(old, key=lambda p: p[0])
+                pend[:] = [p for p in pend if p[0] >= now]
 
     def publish_summary(self) -> None:
         """``/fleet/poses``: one transform per vehicle with a pose so far, each with its pose's stamp."""
+        self._take()
         have = [k for k, got in enumerate(self.latest) if got is not None]
         if not have:
             return
@@ -93,6 +112,7 @@ class MarkersNode(rt.Node):
         return m
 
     def tick(self) -> None:
+        self._take()
         now = self.get_clock().now().nanoseconds
         stamp = convert.stamp_from_ns(now)
         arr = M.MarkerArray()

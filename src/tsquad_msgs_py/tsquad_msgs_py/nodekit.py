@@ -188,6 +188,46 @@ def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float =
     return timer
 
 
+class TickInputs:
+    """Inputs a node reads only at its own tick: they need not wake it when they arrive.
+
+    A formation node uses its poses and the leader's odometry once per 50 Hz tick, but each of
+    them, arriving on its own, woke the process (on this 2-core VM a wake-up costs ~60 µs of CPU
+    however little follows; README, issue 13). ``add(sub)`` registers a subscription;
+    :meth:`drain`, called first thing in the tick, runs the callbacks of everything that
+    arrived since. On the standalone runtime the subscriptions are passive (not in the
+    executor's wait set: an arrival wakes only Cyclone's receive thread) while ``enabled``;
+    on rclpy, and when not enabled, the executor runs the callbacks on arrival as usual and
+    ``drain`` finds nothing — the same inputs at the tick either way (lock-step: a tick's
+    inputs were published before the /clock step that starts it).
+
+    ``enabled=False`` keeps arrivals event-driven where the arrival time itself is measured
+    (a node on a wall clock logs each pose's age when it arrives)."""
+
+    def __init__(self, enabled: bool = True):
+        self.enabled = enabled
+        self.subs: list = []
+
+    def add(self, sub):
+        """Register ``sub`` (returned, so ``self.x = inputs.add(create_subscription(...))``)."""
+        self.subs.append(sub)
+        if self.enabled and hasattr(sub, "set_passive"):
+            sub.set_passive(True)
+        return sub
+
+    def remove(self, sub) -> None:
+        if sub in self.subs:
+            self.subs.remove(sub)
+
+    def drain(self) -> int:
+        """Run the callbacks of every sample that arrived since the last drain; how many."""
+        n = 0
+        for s in list(self.subs):
+            if getattr(s, "passive", False):
+                n += s.drain()
+        return n
+
+
 def body_frame(node, configured: str) -> str:
     if configured:
         return configured
@@ -220,10 +260,17 @@ def set_parent_death_signal() -> None:
 
 
 def spin_bounded(nodes, executor, stop=lambda: False, step_s: float = 0.1) -> None:
-    """Spin until shutdown/stop(); never waits longer than ``step_s`` so signals are seen."""
+    """Spin until shutdown/stop(); never waits longer than ``step_s`` so signals are seen.
+
+    Before spinning, everything start-up built (modules, messages, gains, codecs) is moved out of
+    the garbage collector's reach (``gc.freeze``): a full collection then walks only what the
+    flight allocates, instead of stalling a node for tens of ms in the middle of a control step."""
+    import gc
     from tsquad_msgs_py import runtime as rt
     for n in nodes:
         executor.add_node(n)
+    gc.collect()
+    gc.freeze()
     while rt.ok() and not stop():
         executor.spin_once(timeout_sec=step_s)
 

@@ -86,7 +86,7 @@ class SingleThreadedExecutor:
         wanted = {}
         for n in self._nodes:
             for s in (*n.subscriptions, *n.services, *n.clients):   # services: standalone/service.py
-                if s._reader is not None:
+                if s._reader is not None and not getattr(s, "passive", False):
                     wanted[id(s)] = s
         for sid, key in list(self._keys.items()):
             s = self._attached[key]

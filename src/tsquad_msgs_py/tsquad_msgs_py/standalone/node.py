@@ -104,6 +104,10 @@ class Subscription:
         self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._deserialize = msg_type.deserialize
+        if getattr(msg_type, "generic_deserialize", None) is not None:    # the generated codec (idl.py)
+            from .. import codec, idl
+            # compiled now (codecs are built per type on first use), not on the first sample of a flight
+            codec.decoder(_ros_type(msg_type), idl.message_class)
         from cyclonedds._clayer import ddspy_take
         self._take = ddspy_take
         # malformed input (issue 12): counted here and in the node's input_diagnostics()
@@ -115,6 +119,25 @@ class Subscription:
         # [time of the last warning, samples dropped since]: shared by the node's subscriptions
         # of this topic, so the warning is rate limited per topic
         self._warn = node._input_warn.setdefault(topic, [-1e18, 0])
+        #: tsquad extension (``nodekit.TickInputs``): not attached to the executor's wait set, so an
+        #: arriving sample wakes nobody; ``drain`` runs the callback on what arrived
+        self.passive = False
+
+    def set_passive(self, passive: bool = True) -> None:
+        """Passive: samples queue in the reader until :meth:`drain` (the executor does not wake)."""
+        self.passive = bool(passive)
+        node = self._node
+        node.generation += 1            # the executor re-reads its wait set
+        if node._executor is not None:
+            node._executor.wake()
+
+    def drain(self) -> int:
+        """Run the callback on every sample that has arrived; how many."""
+        msgs = self.take()
+        cb = self.callback
+        for m in msgs:
+            cb(m)
+        return len(msgs)
 
     def get_publisher_count(self) -> int:
         return self._reader.get_subscription_matched_status().current_count
