@@ -63,6 +63,7 @@ def test_bytes_equal_rclpy_serialize_message():
     import json
     import os
     import json
+    import os
     import subprocess
     import sys
     code = ("import json; from rclpy.serialization import serialize_message; from samples import runtime_sample;"
@@ -84,6 +85,7 @@ def test_a_process_compiles_only_the_types_it_uses():
     """Codecs are generated per type on first use, with the types nested in it (issue 13: all
     of them at start-up cost every process ~0.12 s); a nested type is compiled once."""
     import json
+    import os
     import subprocess
     import sys
     code = ("from tsquad_msgs_py import codec\n"
@@ -94,7 +96,8 @@ def test_a_process_compiles_only_the_types_it_uses():
             "m = de(Odometry(child_frame_id='quad1/base_link').serialize())\n"
             "assert m.child_frame_id == 'quad1/base_link'\n"
             "import json; print(json.dumps([sorted(codec._CODECS[e].done) for e in '<>']))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    env = dict(os.environ, TSQUAD_RUNTIME="standalone")     # the generated codec is the standalone runtime's
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
     assert out.returncode == 0, out.stderr
     le, be = json.loads(out.stdout.strip().splitlines()[-1])
     assert set(le) == {"nav_msgs/msg/Odometry", "std_msgs/msg/Header", "builtin_interfaces/msg/Time",
