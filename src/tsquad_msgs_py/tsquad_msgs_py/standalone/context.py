@@ -40,6 +40,8 @@ class Context:
                     if name == dds_name and other is not msg_type:
                         raise TypeError(f"topic {dds_name!r} already exists in this process with type "
                                         f"{other.__name__}, cannot use it with {msg_type.__name__}")
+                from .xtypes_cache import prime
+                prime(msg_type)         # its XTypes bytes from the cache (0.15 s of start-up otherwise)
                 t = self._topics[key] = Topic(self.participant, dds_name, msg_type)
             return t
 

@@ -30,6 +30,8 @@ class GraphAnnouncer:
         self._lock = threading.Lock()
         self._nodes: dict[int, object] = {}
         qos = _qos.to_dds(_qos.qos_profile_latched, typehash.user_data(TYPE))
+        from .xtypes_cache import prime
+        prime(message_class(TYPE))
         self._topic = Topic(participant, TOPIC, message_class(TYPE), qos=qos)
         self._writer = DataWriter(participant, self._topic, qos=qos)
         self._reader = DataReader(participant, self._topic, qos=_qos.to_dds(

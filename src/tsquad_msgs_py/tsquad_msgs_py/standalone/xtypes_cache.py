@@ -1,0 +1,98 @@
+"""XTypes type information of each message type, cached on disk across processes.
+
+Every DDS topic carries its type's XTypes TypeInformation and TypeMapping. cyclonedds-python
+builds them in Python (``XTBuilder``) for each type in each process: ~0.15 s of a vehicle
+process's start-up (issue 13). They depend only on the type's definition, our mapping of it to
+an IDL class and the cyclonedds version, so the serialized bytes, which are all the C layer
+reads (``__idl__._xt_bytedata``), are kept per (cyclonedds version, the mapping's source, type
+and nested definitions) in ``$TSQUAD_CACHE_DIR/xtypes`` (default ``~/.cache/tsquad/xtypes``; ``TSQUAD_CACHE_DIR=off`` disables it). The Python objects
+are built only if someone asks for them (``get_type_info()``).
+
+A cache file that is unreadable or malformed is ignored and rewritten.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import struct
+from pathlib import Path
+
+from .. import defs
+
+MAGIC = b"TSQXT1"
+
+
+def cache_dir() -> Path | None:
+    env = os.environ.get("TSQUAD_CACHE_DIR", "").strip()
+    if env.lower() == "off":
+        return None
+    base = Path(env) if env else Path.home() / ".cache" / "tsquad"
+    return base / "xtypes"
+
+
+@functools.lru_cache(maxsize=1)
+def _builder_version() -> str:
+    """cyclonedds's version and the source of the code that maps our definitions to IDL classes:
+    a change to either makes new keys, so a stale entry is never read."""
+    from importlib.metadata import version
+    here = Path(__file__).resolve().parent.parent
+    src = b"".join((here / f).read_bytes() for f in ("idl.py", "fieldtype.py"))
+    return version("cyclonedds") + ":" + hashlib.sha256(src).hexdigest()[:16]
+
+
+def _key(ros_type: str) -> str:
+    cdds_version = _builder_version()
+    from ..codec import _closure
+    order: dict = {}
+    _closure(ros_type, order)
+    text = repr((cdds_version, [(n, defs.dds_type_name(n), defs.MESSAGES[n]) for n in order]))
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+class _Deferred:
+    """Stands in for the TypeInformation / TypeMapping objects: builds them on first use."""
+
+    def __init__(self, idl, index: int):
+        self._idl, self._index = idl, index
+
+    def __getattr__(self, name):
+        idl = self._idl
+        idl._xt_data = (None, None)
+        idl.fill_type_data()
+        return getattr(idl._xt_data[self._index], name)
+
+
+def prime(msg_type) -> None:
+    """Give ``msg_type`` its XTypes bytes from the cache, or build them and store them."""
+    idl = getattr(msg_type, "__idl__", None)
+    ros_type = getattr(msg_type, "_ros_type_name", None)
+    if idl is None or ros_type is None or idl._xt_data[0] is not None:
+        return
+    d = cache_dir()
+    path = d / f"{_key(ros_type)}.bin" if d is not None else None
+    if path is not None:
+        try:
+            data = path.read_bytes()
+            if data.startswith(MAGIC):
+                n_info, n_map = struct.unpack_from("<II", data, len(MAGIC))
+                start = len(MAGIC) + 8
+                info, tmap = data[start:start + n_info], data[start + n_info:start + n_info + n_map]
+                if len(info) == n_info and len(tmap) == n_map and start + n_info + n_map == len(data):
+                    idl.populate()
+                    idl._xt_bytedata = (info, tmap)
+                    idl._xt_data = (_Deferred(idl, 0), _Deferred(idl, 1))
+                    return
+        except OSError:
+            pass
+    idl.fill_type_data()
+    if path is None:
+        return
+    info, tmap = idl._xt_bytedata
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_bytes(MAGIC + struct.pack("<II", len(info), len(tmap)) + info + tmap)
+        os.replace(tmp, path)           # atomic: concurrent processes never read half a file
+    except OSError:
+        pass
