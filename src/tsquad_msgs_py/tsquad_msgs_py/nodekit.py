@@ -271,8 +271,13 @@ def spin_bounded(nodes, executor, stop=lambda: False, step_s: float = 0.1) -> No
         executor.add_node(n)
     gc.collect()
     gc.freeze()
-    while rt.ok() and not stop():
-        executor.spin_once(timeout_sec=step_s)
+    try:
+        while rt.ok() and not stop():
+            executor.spin_once(timeout_sec=step_s)
+    finally:
+        # back to normal collection before the nodes are destroyed: frozen objects are otherwise
+        # finalized at interpreter exit in an order rclpy's Task.__del__ does not survive
+        gc.unfreeze()
 
 
 def run_node(factory, args=None, name: str = "node") -> int:
