@@ -51,7 +51,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, declare, finite_or_none, require,
-                                    run_node, sim_clock_subscription, stamp_ns)
+                                    run_node, stamp_ns)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -133,7 +133,7 @@ class FormationNode(rt.Node):
             for ns, box in self.nb.items():
                 sub(self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos))
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=INPUT_DEPTH))
-        announce_matched(self, essential + [self.pub] + sim_clock_subscription(self))     # its neighbours come and go: not waited for
+        announce_matched(self, essential + [self.pub])     # its neighbours come and go: not waited for
         self._membership()              # before _live_shape's set-parameters callback refuses new names
         self._live_shape(prefix)
         self.decision.sc = self.sc

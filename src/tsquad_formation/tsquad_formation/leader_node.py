@@ -16,7 +16,7 @@ import sys
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node, sim_clock_subscription
+from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node
 
 from .scenario import declare_scenario, leader_reference
 
@@ -41,7 +41,7 @@ class LeaderNode(rt.Node):
             self.t0_ns = 0
         self.add_on_set_parameters_callback(self._on_set)
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=REF_DEPTH))
-        announce_matched(self, [self.pub] + sim_clock_subscription(self))   # the launcher waits for it after a restart
+        announce_matched(self, [self.pub])          # what the launcher waits for after a restart
         self.create_timer(1.0 / rate, self.tick)
         self.published = 0
         self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "

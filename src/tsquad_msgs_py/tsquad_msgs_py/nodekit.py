@@ -228,17 +228,6 @@ class TickInputs:
         return n
 
 
-def sim_clock_subscription(node) -> list:
-    """``[the subscription through which a sim-time node's clock follows /clock]`` (``[]`` on a
-    wall clock), on either runtime: for ``announce_matched``, so a restarted timer-driven node
-    is not called up before its clock can move (seen on rclpy: a restarted leader's first
-    reference 0.18 s after the clock resumed, its TimeSource not matched yet)."""
-    sub = getattr(getattr(node, "_impl", node), "_clock_sub", None)              # standalone
-    if sub is None:
-        sub = getattr(getattr(node, "_time_source", None), "_clock_sub", None)   # rclpy's TimeSource
-    return [sub] if sub is not None else []
-
-
 def body_frame(node, configured: str) -> str:
     if configured:
         return configured
