@@ -86,9 +86,19 @@ def test_formation_node_killed_hover_hold_then_respawn_rejoins(flight):
     assert f["recovered_s"] is not None and f["recovered_s"] - f["restarted_s"] < 5.0, f
 
 
+def _failsafe_hold_in_bounds(hold_s: float) -> bool:
+    """The plant holds at its first tick more than ``command_timeout_s`` (0.3 s) after the last command
+    it took, stamped by the plant's own /clock. That command answers the step before the fault (the
+    clock had it before it sent the fault's step) or the fault's step itself (answered before the
+    signal landed), and the plant may take it after its next /clock (the clock sends that step as soon
+    as it has the answer; seen on rclpy): stamped t_f - 0.01 ... t_f + 0.01, so the hold comes
+    0.30 ... 0.32 s after the fault (10 ms ticks)."""
+    return 0.30 - 1e-6 <= hold_s <= 0.32 + 1e-6
+
+
 def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
     f = flight[4]["kill:quad2/controller@16s"]
-    assert f["reactions"]["failsafe_hold"] == pytest.approx(0.3, abs=0.02)   # command_timeout_s
+    assert _failsafe_hold_in_bounds(f["reactions"]["failsafe_hold"])
     assert f["restarted_s"] == pytest.approx(1.0)
     # its first command answers the step after the hold: the clock waits for a respawned vehicle at once;
     # the plant stamps it by its own /clock, which the clock's next step (sent once the clock has the
@@ -101,7 +111,7 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
 
 def test_frozen_controller_failsafe_then_resumes(flight):
     f = flight[4]["stop:quad3/controller@23.5s+1s"]
-    assert f["reactions"]["failsafe_hold"] == pytest.approx(0.3, abs=0.02)
+    assert _failsafe_hold_in_bounds(f["reactions"]["failsafe_hold"])
     # it answers once it runs again (after the 1 s freeze, itself a hold of the clock): at the latest the
     # step after the hold, which the clock waits for; earlier if a command of its backlog, young enough
     # for the plant's gate, lands first (the plant stamps by its own /clock, which may lag one 10 ms step)
