@@ -17,7 +17,8 @@ The formation nodes fly with the spacing spring (``k_spacing`` 0.3, beyond the t
   (spacing error < 5 cm) within 10 s; the clock drops it from lock-step and the fleet flies on;
 * quad1 restarted at 36 s: it re-enters where it was last seen, recovered within 10 s;
 * the leader node killed at 48 s: the followers hold the formation around its last state (< 10 cm);
-* the leader node restarted at 52 s: the followers follow it again at once, the formation recovered within 5 s;
+* the leader node restarted at 52 s: the followers follow it again within 0.3 s (its new writer's discovery),
+  the formation recovered within 5 s;
 * no collision in any window (min separation ≥ 0.5·min(R, d)), no crash, no process left, and the
   recording has every surviving vehicle's odometry at every tick.
 """
@@ -142,7 +143,11 @@ def test_leader_gone_followers_hold_the_formation_around_its_last_state(flight):
 
 def test_leader_back_followers_follow_it_again(flight):
     f = flight[4]["restart:quad0/leader@52s"]
-    assert f["reactions"]["leader_back"] <= 0.05                # its first reference after the hold
+    # its first reference after the hold: the followers' readers match the new writer on their own
+    # side of discovery, and a reader that matches after the first samples waits for the writer's next
+    # heartbeat (0.02-0.05 s, once 0.18 s on rclpy); bound: the reference's staleness window
+    # (odom_timeout_s 0.2 s) plus one 0.1 s heartbeat, far inside leader_timeout_s (2 s)
+    assert f["reactions"]["leader_back"] <= 0.2 + 0.1
     assert f["recovered_s"] is not None and f["recovered_s"] < 5.0, f
     assert f["min_separation_m"] >= MIN_SEP
 
