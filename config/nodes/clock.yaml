@@ -5,3 +5,4 @@
     real_time_factor: 1.0         # 0: as fast as the graph can go
     lockstep: true                # next step only when every cmd_wrench answered
     lockstep_timeout_s: 1.0       # wall time; a step later than this is counted (late_clock_steps) and advanced
+    first_step_timeout_s: 40.0    # wall time for the first step: plants and controllers load compiled code first

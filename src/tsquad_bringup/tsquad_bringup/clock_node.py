@@ -41,6 +41,9 @@ class ClockNode(rt.Node):
         topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
         self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s; "
                                "a topic still silent then is dropped from lock-step until it answers again")
+        self.first_timeout = declare(self, "first_step_timeout_s", 40.0, "wall time the first step waits for "
+                                     "its answers, s: each plant and controller loads its compiled code first "
+                                     "(at most 30 s each, on a cold numba cache)")
         self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
         self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
         pauses = declare(self, "pause_at_s", [-1.0], "sim times (s) at which to hold the clock until a Clock "
@@ -131,25 +134,36 @@ class ClockNode(rt.Node):
                 # The first step waits longer and is re-sent every 0.1 s: a /clock reader can have
                 # matched this writer on our side before its own side has matched us, and would
                 # miss a single t = 0 (nodes ignore a repeated step, so re-sending is harmless).
+                # It waits for the compiled code the plants and controllers load before answering
+                # (a cold numba cache compiles for seconds; a 5 s limit once dropped every vehicle
+                # and the flight raced unsynchronised).
                 first = self.k == 0
-                limit = time.monotonic() + (max(self.timeout, 5.0) if first else self.timeout)
+                limit = time.monotonic() + (max(self.timeout, self.first_timeout) if first else self.timeout)
                 resend = time.monotonic() + 0.1
+                say_at = time.monotonic() + 5.0
                 while rt.ok() and self.set.waiting_for(t):
                     if first and time.monotonic() >= resend:
                         self.publish_step()
                         resend = time.monotonic() + 0.1
+                    if first and time.monotonic() >= say_at:
+                        say_at = float("inf")
+                        self.get_logger().info(f"step t = 0: still waiting for {self.set.waiting_for(t)} "
+                                               "(loading compiled code?)")
                     left = limit - time.monotonic()
                     if left <= 0:
                         self.late_steps += 1
                         late = self.set.drop_late(t)
                         if self.late_steps in (1, 10, 100, 1000):
+                            waited = max(self.timeout, self.first_timeout) if first else self.timeout
                             self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
-                                                      f"{self.timeout:g} s; advancing ({self.late_steps} late)")
+                                                      f"{waited:g} s; advancing ({self.late_steps} late)")
                         for topic in late:
                             self.get_logger().warning(event(t, "lockstep_drop", topic, f"silent for {self.timeout:g} s "
                                                             "(wall): dropped from lock-step, the fleet flies on"))
                         break
                     executor.spin_once(timeout_sec=min(left, 0.05))
+                if first:       # pace from the answered first step, as after a pause (no rush to catch up)
+                    self.wall_start = time.monotonic()
             self.k += 1
             if self.rtf > 0:
                 due = self.wall_start + self.k * self.step_ns / 1e9 / self.rtf
