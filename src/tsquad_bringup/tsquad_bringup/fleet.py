@@ -209,14 +209,6 @@ def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float 
                     "clock_node", params=p, sim_time=False)
 
 
-def clock_readers(specs: list[NodeSpec], shared: bool = False) -> int:
-    """/clock readers the graph will have: one per sim-time node (+1 own in dynamics) + the launcher.
-    ``shared``: the standalone runtime's compositions share one time-source reader per process
-    (``runtime.share_sim_clock``); a dynamics node's step subscription stays its own."""
-    n = 1
-    for s in specs:
-        if not s.sim_time:
-            continue
-        dyn = sum(1 for name, _ in s.nodes if name == "dynamics")
-        n += dyn + (1 if shared and len(s.nodes) > 1 else len(s.nodes))
-    return n
+def clock_readers(specs: list[NodeSpec]) -> int:
+    """/clock readers the graph will have: one per sim-time node (+1 own in dynamics) + the launcher."""
+    return sum(2 if name == "dynamics" else 1 for s in specs if s.sim_time for name, _ in s.nodes) + 1

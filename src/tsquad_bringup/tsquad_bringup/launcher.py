@@ -416,8 +416,7 @@ def _discover(f: Flight, timeout: float) -> int:
 
 def _fly(f: Flight, real_time_factor: float | None) -> int:
     """Start the clock and spin until it has flown the duration; EXIT_NODE_FAILED if a node dies."""
-    spec = clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs, shared=f.runtime == "standalone"),
-                      real_time_factor)
+    spec = clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor)
     if f.supervisor.pause_times():          # the clock holds at each fault time until the launcher applied it
         spec.params["pause_at_s"] = f.supervisor.pause_times()
     f.clock = Child(spec, f.env, f.log_dir)

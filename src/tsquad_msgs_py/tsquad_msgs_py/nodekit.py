@@ -345,12 +345,11 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
             print(f"[FATAL] [{name}]: bad parameter or configuration, not starting: {exc}",
                   file=sys.stderr, flush=True)
             return EXIT_CONFIG
-        rt.share_sim_clock(nodes)       # one /clock take per step for the process, not one per node
         spin_bounded(nodes, rt.SingleThreadedExecutor())
     except KeyboardInterrupt:
         pass
     finally:
-        for n in reversed(nodes):       # the node whose /clock the others share goes last
+        for n in nodes:
             try:
                 n.destroy_node()
             except Exception:

@@ -93,14 +93,6 @@ def try_shutdown() -> None:
     shutdown()
 
 
-def share_sim_clock(nodes) -> int:
-    """tsquad extension: the sim-time nodes of one process (a composition) take /clock through one
-    subscription instead of one each; returns the subscriptions removed. The standalone runtime
-    only (``standalone.node.share_sim_clock``); on rclpy every node keeps its TimeSource: 0."""
-    fn = getattr(_need(), "share_sim_clock", None)
-    return fn([getattr(n, "_impl", n) for n in nodes]) if fn is not None else 0
-
-
 class Node:
     """rclpy.node.Node with tsquad's conveniences; the runtime is chosen at init().
 

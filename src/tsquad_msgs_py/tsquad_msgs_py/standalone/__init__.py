@@ -68,8 +68,3 @@ def global_executor():
         from .executor import SingleThreadedExecutor
         _GLOBAL_EXECUTOR = SingleThreadedExecutor(context=ctx)
     return _GLOBAL_EXECUTOR
-
-
-def share_sim_clock(nodes) -> int:
-    from .node import share_sim_clock as share
-    return share(nodes)

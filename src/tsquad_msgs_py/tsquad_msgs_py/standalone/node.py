@@ -310,10 +310,6 @@ class Node:
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
-        #: a shared /clock (``share_sim_clock``): the nodes whose clocks this node's subscription
-        #: also sets, and the node whose subscription sets this one's
-        self._clock_dependents: list = []
-        self._clock_owner = None
         from .param_services import ParameterServices   # ~/get_parameters ..., /parameter_events
         self._parameter_services = ParameterServices(self) if start_parameter_services else None
         self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
@@ -462,12 +458,6 @@ class Node:
                     f"{t}: {d['malformed']} (last: {d['last_reason']})" for t, d in bad.items()))
         if self._executor is not None:
             self._executor.remove_node(self)
-        if self._clock_owner is not None:
-            self._clock_owner._clock_dependents.remove(self)
-            self._clock_owner = None
-        if self._clock_dependents:
-            self._clock_sub = None               # destroyed with the others below
-            self._rehome_clock_dependents()
         for p in list(self.publishers):
             p.destroy()
         for s in list(self.subscriptions) + list(self.services) + list(self.clients):
@@ -580,34 +570,18 @@ class Node:
     # --- sim time --------------------------------------------------------------------------
     def _apply_sim_time(self, enabled: bool):
         from ..msg import by_type_name
-        if self._clock_owner is not None:         # leave the shared /clock: its own again, or none
-            self._clock_owner._clock_dependents.remove(self)
-            self._clock_owner = None
         if enabled and self._clock_sub is None:
             Clock_ = by_type_name("rosgraph_msgs/msg/Clock")
             clock = self._clock
-            dependents = self._clock_dependents
 
             def on_clock(msg):
-                ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-                clock._set_sim_time(ns)
-                for d in dependents:
-                    d._clock._set_sim_time(ns)
+                clock._set_sim_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
             self._clock_sub = self.create_subscription(Clock_, "/clock", on_clock, Q.qos_profile_clock)
         elif not enabled and self._clock_sub is not None:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
-            self._rehome_clock_dependents()
         self._clock._set_ros_time_override_active(enabled)
-
-    def _rehome_clock_dependents(self) -> None:
-        """This node's /clock subscription is gone: the nodes that shared it take their own."""
-        deps, self._clock_dependents[:] = list(self._clock_dependents), []
-        for d in deps:
-            d._clock_owner = None
-            if not d._destroyed:
-                d._apply_sim_time(bool(d._params["use_sim_time"].value))
 
 
 def _wait_matched(entity, done, timeout_sec: float) -> bool:
@@ -628,27 +602,3 @@ def _wait_matched(entity, done, timeout_sec: float) -> bool:
         return True
     finally:
         ws.detach(entity)
-
-
-def share_sim_clock(nodes) -> int:
-    """tsquad extension: the sim-time nodes of one process take /clock through one subscription.
-
-    Composition (``nodekit.spin_composed``): the nodes of a vehicle each took every /clock step,
-    a take, a decode and a callback apiece for the same time. The first node's subscription now
-    sets every clock; the others drop theirs. A node that turns ``use_sim_time`` off or on, or is
-    destroyed, leaves the share and the others keep their time (a new owner subscribes).
-    Returns the number of /clock subscriptions removed."""
-    nodes = [n for n in nodes if getattr(n, "_clock_sub", None) is not None and n._clock_owner is None]
-    if len(nodes) < 2:
-        return 0
-    owner = nodes[0]
-    removed = 0
-    for n in nodes[1:]:
-        if n._context is not owner._context or n._clock_dependents:
-            continue
-        n.destroy_subscription(n._clock_sub)
-        n._clock_sub = None
-        n._clock_owner = owner
-        owner._clock_dependents.append(n)
-        removed += 1
-    return removed
