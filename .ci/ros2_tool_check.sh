@@ -12,7 +12,10 @@ LOG="$(mktemp -d -t tsquad_ros2check_XXXXXX)"
 DOMAIN="$("$VPY" -c 'from tsquad_msgs_py.domain import claim_domain; print(claim_domain(150, 199))')"
 export ROS_DOMAIN_ID="$DOMAIN"
 pids=()
-cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done; sleep 1
+# `ros2 service call` and `ros2 topic echo` start the ros2 daemon (they have no --no-daemon): stop it
+# too, or it outlives the run (and the ROS 2 tree the stage unpacked)
+cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
+            command -v ros2 > /dev/null && timeout 20 ros2 daemon stop > /dev/null 2>&1; sleep 1
             for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done; rm -rf "$LOG"; }
 trap cleanup EXIT
 C="$ROOT/config"
