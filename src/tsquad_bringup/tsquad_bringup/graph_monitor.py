@@ -29,6 +29,8 @@ class GraphMonitor(rt.Node):
         self.n = n_vehicles
         self.rec = recorder
         self.odom: list[dict[int, np.ndarray]] = [dict() for _ in range(n_vehicles)]
+        #: newest odometry stamp per vehicle (the progress line reads it at every turn of the loop)
+        self.last_odom: list[int | None] = [None] * n_vehicles
         self.refs: list[list[tuple[int, np.ndarray]]] = [[] for _ in range(n_vehicles)]
         #: newest cmd_wrench stamp per vehicle (recorded runs: the last answer of the flight)
         self.last_cmd: list[int] = [-1] * n_vehicles
@@ -75,6 +77,9 @@ class GraphMonitor(rt.Node):
             self.odom[k][s] = convert.odometry_to_state(msg)
         except ValueError:
             pass
+        else:
+            if self.last_odom[k] is None or s > self.last_odom[k]:
+                self.last_odom[k] = s
         if self.rec is not None:
             self.rec.write(f"/quad{k}/odom", msg, self._now(), s)
 
@@ -122,7 +127,7 @@ class GraphMonitor(rt.Node):
         return out
 
     def status(self) -> str:
-        last = [max(o) if o else None for o in self.odom]
+        last = self.last_odom           # not max() over every stamp: that grew with the flight
         if any(v is None for v in last) or self.n < 2:
             return ""
         p0 = self.odom[0][last[0]][POS]

@@ -121,11 +121,14 @@ class Progress:
         self.last = 0.0
         self.tty = stream.isatty()
 
-    def show(self, t: float, rtf: float, extra: str = "", force: bool = False) -> None:
+    def show(self, t: float, rtf: float, extra="", force: bool = False) -> None:
+        """``extra``: text, or a callable giving it (called only when the line is shown)."""
         now = time.monotonic()
         if not force and now - self.last < (0.25 if self.tty else 2.0):
             return
         self.last = now
+        if callable(extra):
+            extra = extra()
         frac = min(1.0, t / self.duration) if self.duration > 0 else 0.0
         bar = "#" * int(frac * 30)
         line = f"flying [{bar:<30}] {t:6.2f}/{self.duration:.2f} s sim  rtf {rtf:4.2f}  {extra}"
@@ -438,7 +441,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             cpu0 = {c.pid: cpu_seconds(c.pid) for c in f.children}
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
-            prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status())
+            prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status)
         rc = f.clock.poll()
         if rc is not None:
             if rc != 0:

@@ -116,7 +116,7 @@ def fly(f) -> int:
             cpu0 = {c.spec.fqn: cpu_seconds(c.pid) for c in f.children}
         t = (now - t0) / 1e9
         if not f.quiet and t_fly0 is not None:
-            prog.show(min(t, f.duration), 1.0, f.monitor.status())
+            prog.show(min(t, f.duration), 1.0, f.monitor.status)
         if now >= end:
             break
     # wall time from t0 (the clock owner is the wall itself: ~1 unless the launcher fell behind)
