@@ -4,7 +4,6 @@ the flight and was recomputed at every turn of the launcher's loop)."""
 import io
 
 
-
 def _odom(M, k, t_s, x):
     m = M.Odometry()
     m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(round(t_s * 1e9)), 1_000_000_000)
