@@ -106,6 +106,32 @@ def test_after_a_hold_the_topics_dropped_before_it_are_waited_for_again_at_once(
     assert ls.readmit_all(["/a"]) == []
 
 
+def test_a_reference_is_waited_for_at_its_own_period_whatever_its_phase():
+    """A 20-unit topic on a 10-unit step: its first tick (one period after 0) is waited for, not the
+    step before it; then at every step the answer of its latest tick, on even or (a node restarted
+    mid-flight) odd steps; one that stops is dropped and re-admitted after READMIT_STEPS steps."""
+    from tsquad_bringup.lockstep import READMIT_STEPS
+    ls = LockstepSet(["/cmd"], {"/ref": 20}, step=10)
+    assert ls.topics == ["/cmd", "/ref"]
+    assert ls.waiting_for(0) == ["/cmd"] and ls.waiting_for(10) == ["/cmd"]     # no tick of /ref before 20
+    assert ls.waiting_for(20) == ["/cmd", "/ref"]
+    ls.answer("/ref", 20)
+    assert "/ref" not in ls.waiting_for(20) and "/ref" not in ls.waiting_for(30)
+    assert "/ref" in ls.waiting_for(40)
+    ls.answer("/ref", 50)                    # restarted: ticks on odd steps now
+    for t in (50, 60):
+        assert "/ref" not in ls.waiting_for(t)
+    assert "/ref" in ls.waiting_for(70)
+    assert ls.drop_late(70) == ["/cmd", "/ref"]
+    got, t = [], 70
+    for _ in range(2 * READMIT_STEPS):       # answering at its period again: back in
+        t += 10
+        if t % 20 == 10:
+            ls.answer("/ref", t)
+        got += ls.readmit(t)
+    assert got == ["/ref"]
+
+
 # --- the plant's failsafe --------------------------------------------------------------------------
 def test_failsafe_holds_position_then_descends_at_its_rate_and_ends_on_a_command():
     from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig

@@ -4,7 +4,8 @@ Sim time advances in steps of ``1/rate_hz`` (the control/odom period, 10 ms by
 default) from t = 0, paced to ``real_time_factor`` × the wall clock (0: as fast as
 the graph can go).  With ``lockstep`` the next step is published only once every
 topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the current
-one (a message stamped ≥ t), or after ``lockstep_timeout_s`` of wall time (counted
+one (a message stamped ≥ t) and every topic of ``lockstep_reference_topics`` (the formation
+and leader references, at their own period: ``tsquad_bringup.lockstep``) its latest, or after ``lockstep_timeout_s`` of wall time (counted
 and reported as a late step; the topics that did not answer are dropped from the lock-step
 set — a dead or frozen vehicle does not stall the fleet — and re-added when they answer a
 step again, or at the step after a hold: ``tsquad_bringup.lockstep``).  So a loaded machine slows the simulation down instead
@@ -39,6 +40,10 @@ class ClockNode(rt.Node):
         self.duration = declare(self, "duration_s", 0.0, "stop after this much sim time, s (0: never)")
         self.lockstep = declare(self, "lockstep", True, "wait for every lock-step topic before the next step")
         topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
+        refs = declare(self, "lockstep_reference_topics", [""], "topics (MultiDOFJointTrajectory: the "
+                       "formation and leader references) that answer at their own period")
+        ref_periods = declare(self, "lockstep_reference_periods_s", [0.0], "their periods, s (whole "
+                              "multiples of the step), one per topic")
         self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s; "
                                "a topic still silent then is dropped from lock-step until it answers again")
         self.first_timeout = declare(self, "first_step_timeout_s", 40.0, "wall time the first step waits for "
@@ -53,12 +58,23 @@ class ClockNode(rt.Node):
         require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
         self.step_ns = int(round(1e9 / rate))
         self.topics = [t for t in topics if t]
-        self.set = LockstepSet(self.topics)
+        refs = [t for t in refs if t]
+        periods = [int(round(p * 1e9)) for p in ref_periods if p > 0]
+        require(len(periods) == len(refs), "lockstep_reference_periods_s", "needs one period > 0 per topic of "
+                f"lockstep_reference_topics ({len(refs)}), got {list(ref_periods)}", self)
+        require(all(p % self.step_ns == 0 for p in periods), "lockstep_reference_periods_s",
+                f"each must be a whole multiple of the step ({self.step_ns / 1e9:g} s), got {list(ref_periods)}", self)
+        periodic = dict(zip(refs, periods))
+        self.set = LockstepSet(self.topics, periodic, self.step_ns)
         self.answered = self.set.answered
         self.subs = []
         for t in self.topics:
             self.subs.append(self.create_subscription(M.WrenchStamped, t, lambda m, k=t: self._answer(k, m),
                                                       rt.QoSProfile(depth=10)))
+        for t in refs:
+            self.subs.append(self.create_subscription(M.MultiDOFJointTrajectory, t,
+                                                      lambda m, k=t: self._answer(k, m), rt.QoSProfile(depth=10)))
+        self.topics = self.set.topics
         self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
         self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}
         self.resumed = -1

@@ -200,13 +200,33 @@ def apply_respawn(spec: NodeSpec, cfg: Path) -> NodeSpec:
     return spec
 
 
-def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None) -> NodeSpec:
+def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float | None,
+               references=None) -> NodeSpec:
+    """The clock's process. ``references``: [(topic, period s)] it also waits for (``lockstep``);
+    see :func:`lockstep_references`."""
     p = {"duration_s": float(duration), "expect_clock_subscribers": int(n_clock_readers),
          "lockstep_topics": [f"/quad{k}/cmd_wrench" for k in range(sc.n_vehicles)]}
+    if references:
+        p["lockstep_reference_topics"] = [t for t, _ in references]
+        p["lockstep_reference_periods_s"] = [float(period) for _, period in references]
     if rtf is not None:
         p["real_time_factor"] = float(rtf)
     return NodeSpec("clock", "/", "tsquad_bringup.clock_node", [cfg / "nodes" / "clock.yaml"], "tsquad_bringup",
                     "clock_node", params=p, sim_time=False)
+
+
+def lockstep_references(sc, rates) -> list:
+    """[(topic, period s)] of the references the lock-step clock waits for: the leader's and each
+    formation node's, when their period is a whole multiple of the step (else none: a period off the
+    step grid would stall the steps its ticks skip). ``rates``: ``graph_metrics.GraphRates``."""
+    step = 1.0 / rates.odom_hz
+    out = []
+    for k in range(sc.n_vehicles):
+        hz = rates.leader_hz if k == 0 else rates.formation_hz
+        if hz <= 0 or abs(round(rates.odom_hz / hz) - rates.odom_hz / hz) > 1e-9:
+            return []
+        out.append((f"/quad{k}/reference", round(step * round(rates.odom_hz / hz), 9)))
+    return out
 
 
 def clock_readers(specs: list[NodeSpec]) -> int:

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .fleet import (DEFAULT_COMPOSITION, NodeSpec, clock_readers, clock_spec, fleet_nodes,  # noqa: F401
-                    layout_advice)
+                    layout_advice, lockstep_references)
 
 EXIT_OK, EXIT_NODE_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 
@@ -419,7 +419,10 @@ def _discover(f: Flight, timeout: float) -> int:
 
 def _fly(f: Flight, real_time_factor: float | None) -> int:
     """Start the clock and spin until it has flown the duration; EXIT_NODE_FAILED if a node dies."""
-    spec = clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor)
+    from .graph_metrics import load_rates
+    # the references too: every input a node reads at its tick was published before that step
+    spec = clock_spec(f.sc, f.cfg, f.duration, clock_readers(f.specs), real_time_factor,
+                      references=lockstep_references(f.sc, load_rates(f.cfg, f.specs)))
     if f.supervisor.pause_times():          # the clock holds at each fault time until the launcher applied it
         spec.params["pause_at_s"] = f.supervisor.pause_times()
     f.clock = Child(spec, f.env, f.log_dir)
