@@ -124,6 +124,26 @@ def test_x_formation_as_processes_rclpy(tmp_path):
     _check_run(*_launch(tmp_path, "rclpy"))
 
 
+@pytest.mark.timeout(240)
+def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path):
+    """One process per vehicle (the default) on the runtime under test: each composed dynamics node
+    starts at its scenario position and each formation node is its follower (node arguments given
+    in-process; rclpy ignored them without a leading --ros-args, and every vehicle started at the
+    origin). The thesis x case then flies as one process per node does: ring distance 1.5 m."""
+    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
+    from tsquad_bringup.launcher import run_launch
+    out = tmp_path / "out"
+    code = run_launch("x", ops="original", followers=3, duration=5.0, runtime=os.environ["TSQUAD_RUNTIME"],
+                      out=str(out), real_time_factor=1.0, quiet=True)
+    assert code == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["composition"] == DEFAULT_COMPOSITION == "vehicle" and m["processes"] == 6
+    assert m["min_separation_m"] > 1.0                     # 1.49 m offline; all at the origin: 0
+    assert m["agreement"] < 0.005, m["agreement"]
+    for k in range(1, 4):
+        assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
+
+
 @pytest.mark.timeout(120)
 def test_ctrl_c_stops_every_node_exit_130(tmp_path):
     out = tmp_path / "out"

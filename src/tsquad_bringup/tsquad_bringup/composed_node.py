@@ -45,12 +45,14 @@ def factories():
     for k in vehicles:
         ns = f"/quad{k}"
         pos = "[" + ", ".join(repr(float(v)) for v in starts[k]) + "]"
-        out.append(lambda ns=ns, pos=pos: DynamicsNode(namespace=ns, cli_args=["-p", f"initial_position:={pos}"]))
+        # "--ros-args" first: rclpy ignores node arguments outside it (the vehicles all started at 0)
+        out.append(lambda ns=ns, pos=pos: DynamicsNode(namespace=ns,
+                                                       cli_args=["--ros-args", "-p", f"initial_position:={pos}"]))
         out.append(lambda ns=ns: ControllerNode(namespace=ns))
         if k == 0:
             out.append(lambda ns=ns: LeaderNode(namespace=ns))
         else:
-            out.append(lambda ns=ns, k=k: FormationNode(namespace=ns, cli_args=["-p", f"index:={k}"]))
+            out.append(lambda ns=ns, k=k: FormationNode(namespace=ns, cli_args=["--ros-args", "-p", f"index:={k}"]))
     if markers:
         out.append(lambda: MarkersNode(namespace="/"))
     return out
