@@ -25,7 +25,7 @@ from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
 from tsquad_msgs_py.events import event
-from tsquad_msgs_py.nodekit import declare, require, stamp_ns
+from tsquad_msgs_py.nodekit import WARM_WAIT_S, declare, require, stamp_ns
 
 from tsquad_bringup.lockstep import LockstepSet
 
@@ -46,9 +46,9 @@ class ClockNode(rt.Node):
                               "multiples of the step), one per topic")
         self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s; "
                                "a topic still silent then is dropped from lock-step until it answers again")
-        self.first_timeout = declare(self, "first_step_timeout_s", 40.0, "wall time the first step waits for "
-                                     "its answers, s: each plant and controller loads its compiled code first "
-                                     "(at most 30 s each, on a cold numba cache)")
+        self.first_timeout = declare(self, "first_step_timeout_s", WARM_WAIT_S + 10.0, "wall time the first "
+                                     "step waits for its answers, s: each plant and controller loads its compiled "
+                                     f"code first (at most {WARM_WAIT_S:g} s each, on a cold numba cache)")
         self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
         self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
         pauses = declare(self, "pause_at_s", [-1.0], "sim times (s) at which to hold the clock until a Clock "
@@ -154,7 +154,8 @@ class ClockNode(rt.Node):
                 # (a cold numba cache compiles for seconds; a 5 s limit once dropped every vehicle
                 # and the flight raced unsynchronised).
                 first = self.k == 0
-                limit = time.monotonic() + (max(self.timeout, self.first_timeout) if first else self.timeout)
+                wait = max(self.timeout, self.first_timeout) if first else self.timeout
+                limit = time.monotonic() + wait
                 resend = time.monotonic() + 0.1
                 say_at = time.monotonic() + 5.0
                 while rt.ok() and self.set.waiting_for(t):
@@ -170,9 +171,8 @@ class ClockNode(rt.Node):
                         self.late_steps += 1
                         late = self.set.drop_late(t)
                         if self.late_steps in (1, 10, 100, 1000):
-                            waited = max(self.timeout, self.first_timeout) if first else self.timeout
                             self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
-                                                      f"{waited:g} s; advancing ({self.late_steps} late)")
+                                                      f"{wait:g} s; advancing ({self.late_steps} late)")
                         for topic in late:
                             self.get_logger().warning(event(t, "lockstep_drop", topic, f"silent for {self.timeout:g} s "
                                                             "(wall): dropped from lock-step, the fleet flies on"))

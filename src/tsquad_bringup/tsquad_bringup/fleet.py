@@ -219,13 +219,13 @@ def lockstep_references(sc, rates) -> list:
     """[(topic, period s)] of the references the lock-step clock waits for: the leader's and each
     formation node's, when their period is a whole multiple of the step (else none: a period off the
     step grid would stall the steps its ticks skip). ``rates``: ``graph_metrics.GraphRates``."""
-    step = 1.0 / rates.odom_hz
     out = []
     for k in range(sc.n_vehicles):
         hz = rates.leader_hz if k == 0 else rates.formation_hz
-        if hz <= 0 or abs(round(rates.odom_hz / hz) - rates.odom_hz / hz) > 1e-9:
+        steps = rates.odom_hz / hz if hz > 0 else 0.0          # steps per reference period
+        if steps < 1 or abs(steps - round(steps)) > 1e-9:
             return []
-        out.append((f"/quad{k}/reference", round(step * round(rates.odom_hz / hz), 9)))
+        out.append((f"/quad{k}/reference", round(round(steps) / rates.odom_hz, 9)))
     return out
 
 

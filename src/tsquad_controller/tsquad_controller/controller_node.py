@@ -25,8 +25,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, body_frame, declare, finite_or_none, require,
-                                    run_node, stamp_ns)
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, body_frame, declare,
+                                    finite_or_none, require, run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
 from tsquad_dynamics.model import PSI, X, Y, Z
@@ -38,8 +38,6 @@ from .logic import ControllerLogic, GainRedesign
 from .pdc import ControllerConfig, PDCController, controller_config_from_fields
 
 ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
-#: on /clock the first command waits at most this long for the compiled law (see ``_await_compiled``)
-WARM_WAIT_S = 30.0
 
 
 def build_controller(node):

@@ -35,8 +35,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import (InputGate, Warner, announce_matched, body_frame, declare, finite_or_none, require,
-                                    run_node, stamp_ns)
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, announce_matched, body_frame, declare,
+                                    finite_or_none, require, run_node, stamp_ns)
 
 from tsquad_msgs_py.events import event
 
@@ -47,9 +47,6 @@ from tsquad_dynamics.plant import PLANTS, HeldInputPlant
 #: /clock ticks skipped by at most this many are caught up tick by tick (each published); beyond, tick()
 #: treats the gap as a stall and skips ahead (one tick's physics)
 MAX_CATCH_UP_TICKS = 100
-#: on /clock (lock-step) the first step waits, at most this long, for the compiled plant to load, so
-#: that no step's result depends on how fast this machine loaded it; the clock waits for the answer
-WARM_WAIT_S = 30.0
 
 #: QoS depths: the published state is reliable, keep-last 50 (a slow recorder loses nothing;
 #: reliable so both reliable and best-effort subscribers match); commands keep the last 1.

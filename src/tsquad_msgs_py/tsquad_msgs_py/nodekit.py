@@ -131,6 +131,10 @@ def require(cond: bool, param: str, problem: str, node=None):
 
 #: the log text a node writes once its essential endpoints are matched (``announce_matched``)
 MATCHED_MARK = "endpoints matched"
+#: on /clock (lock-step) a plant's first step and a controller's first command wait at most this long
+#: for their compiled code, so no step's result depends on how fast the machine loaded numba; the
+#: clock's first step waits longer (``first_step_timeout_s``, config/nodes/clock.yaml)
+WARM_WAIT_S = 30.0
 #: how often ``announce_matched`` asks the graph, s, once every endpoint has a match
 GRAPH_PERIOD_S = 0.1
 
