@@ -18,7 +18,9 @@ def test_counts_follow_a_peer_process_up_and_down(rt):
     try:
         assert spin_until(rt, ex, lambda: node.count_publishers("/chatter") == 1), node.count_publishers("/chatter")
         sub = node.create_subscription(String, "/chatter", lambda m: None, 10)
-        assert node.count_subscribers("/chatter") == 1
+        # rclpy's graph cache learns of its own process's endpoints from discovery, on
+        # another thread, so even this node's new reader is awaited, not assumed
+        assert spin_until(rt, ex, lambda: node.count_subscribers("/chatter") == 1), node.count_subscribers("/chatter")
         assert node.count_publishers("/chatter") == 1      # asking again changes nothing
         assert node.count_publishers("/other_topic") == 0
     finally:
@@ -37,7 +39,7 @@ def test_counts_of_this_process_endpoints_per_topic(rt):
     others = [node.create_publisher(PoseStamped, f"/pose_{k}", 10) for k in range(40)]
     mine = [node.create_publisher(PoseStamped, "/pose_x", 10) for _ in range(3)]
     assert spin_until(rt, ex, lambda: node.count_publishers("/pose_x") == 3), node.count_publishers("/pose_x")
-    assert node.count_publishers("/pose_7") == 1
+    assert spin_until(rt, ex, lambda: node.count_publishers("/pose_7") == 1), node.count_publishers("/pose_7")
     assert node.count_subscribers("/pose_x") == 0
     node.destroy_publisher(mine.pop())
     gc.collect()
