@@ -2,7 +2,7 @@
 import numpy as np
 
 from tsquad_dynamics.model import (DZ, PHI, f, hover_input, inputs_from_speeds_sq, rotor_speeds_sq,
-                                   saturate)
+                                   saturate, saturate_one)
 
 
 def test_hover_speed_matches_eq_3_18(params):
@@ -35,6 +35,23 @@ def test_saturation_clips_rotor_speeds(params):
     assert abs(u_app[0, 0] - 4 * params.b * params.omega_max ** 2) < 1e-9
     # a rotor cannot spin backwards: the large roll input is reduced
     assert 0 < u_app[1, 1] < 5.0
+
+
+def test_one_command_saturation_equals_the_batched_one(params):
+    """The plant node's per-command saturation is the batched law, bitwise: inside the rotor
+    limits, with rotors clipped at 0 and at ω_max, and at the hover input."""
+    rng = np.random.default_rng(7)
+    hover = params.m * params.g
+    u = np.column_stack([rng.uniform(0.0, 3 * hover, 400), rng.normal(0, 2.0, 400),
+                         rng.normal(0, 2.0, 400), rng.normal(0, 0.2, 400)])
+    u[0] = (hover, 0.0, 0.0, 0.0)
+    u_app, om = saturate(u, params)
+    clipped = 0
+    for k in range(u.shape[0]):
+        ua, o = saturate_one(u[k], params)
+        assert ua == tuple(u_app[k]) and o == om[k], k
+        clipped += not np.allclose(u_app[k], u[k], rtol=1e-9, atol=1e-12)
+    assert 50 < clipped < 390          # both regimes were exercised
 
 
 def test_free_fall_and_thrust_direction(params):

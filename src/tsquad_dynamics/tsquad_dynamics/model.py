@@ -7,6 +7,8 @@ batched over the leading axis and accept a single vehicle as shape ``(12,)``/``(
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .params import QuadParams
@@ -59,6 +61,22 @@ def saturate(u: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
     w = np.sqrt(w2)
     omega_r = w[..., 0] - w[..., 1] + w[..., 2] - w[..., 3]
     return inputs_from_speeds_sq(w2, p), omega_r
+
+
+def saturate_one(u, p: QuadParams) -> tuple[tuple[float, float, float, float], float]:
+    """``saturate`` for one command u (4,), in float arithmetic: ((u1, u2, u3, u4) applied, Ω_r).
+
+    The same operations in the same order as ``saturate`` (eq. 3.3 inverted, ω_i² clipped to
+    [0, ω_max²], eq. 3.3), so the two agree bitwise (``tests/core/test_model.py``); a plant node
+    saturates each 100 Hz command, where the batched numpy form costs ~15 small array calls."""
+    u1, u2, u3, u4 = (float(v) for v in u)
+    b, dd, top = p.b, p.d, p.omega_max ** 2
+    s, a, c, y = u1 / b, u2 / b, u3 / b, u4 / dd
+    odd, even = 0.5 * (s + y), 0.5 * (s - y)
+    w1, w2, w3, w4 = (min(max(v, 0.0), top) for v in (0.5 * (odd - c), 0.5 * (even - a),
+                                                       0.5 * (odd + c), 0.5 * (even + a)))
+    omega_r = math.sqrt(w1) - math.sqrt(w2) + math.sqrt(w3) - math.sqrt(w4)
+    return (b * (w1 + w2 + w3 + w4), b * (w4 - w2), b * (w3 - w1), dd * (w1 - w2 + w3 - w4)), omega_r
 
 
 def residual_speed(u: np.ndarray, p: QuadParams) -> np.ndarray:

@@ -83,9 +83,9 @@ class HeldInputPlant:
         return self.backend
 
     def set_command(self, u) -> None:
-        ua, om = model.saturate(np.asarray(u, dtype=float).reshape(4), self.p)
-        self.u_applied = np.ascontiguousarray(ua, dtype=float)
-        self.omega_r = float(om)
+        ua, om = model.saturate_one(np.reshape(u, 4).tolist(), self.p)
+        self.u_applied = np.array(ua)
+        self.omega_r = om
 
     def set_applied(self, u_applied, omega_r: float) -> None:
         """Set the input the rotors make directly (an actuator model upstream already clipped it)."""

@@ -1,18 +1,21 @@
 """What ``formation_node`` decides, without ROS: the follower's reference from its inputs (thesis §5).
 
 ``follower_reference`` is the offset law of the offline fleet simulator applied to one
-follower; ``tsquad_controller.logic.StampedHistory`` keeps each input's last stamped values so the node (and the offline
-simulation of the graph, ``tsquad_bringup.graph_metrics``) uses inputs stamped strictly
-before each tick.
+follower (in float arithmetic, ``offset_one``: bitwise the batched law's row);
+``tsquad_controller.logic.StampedHistory`` keeps each input's last stamped values so the node
+(and the offline simulation of the graph, ``tsquad_bringup.graph_metrics``) uses inputs stamped
+strictly before each tick.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from tsquad_dynamics.model import POS, PSI
+from tsquad_dynamics.model import DPSI, DX, DY, DZ, PSI, X, Y, Z
 
-from .neighbours import neighbours_of
-from .offsets import follower_offset, follower_references
+from .offset_one import offset_one
+from .offsets import FEEDFORWARD_MODES
 
 
 def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
@@ -21,23 +24,47 @@ def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list
     """r_i (12,) of one follower from states (12,) — the offset law of the offline simulator.
 
     Only the position (and yaw) of ``own`` and ``neighbours`` are read; ``leader`` is the full
-    state (feed-forward). ``index`` / ``neighbour_indices`` (the followers' numbers, for the
-    tie-break of coincident followers; both or neither) and the scenario's ``planar`` go to
-    ``offsets.follower_offset`` as in ``follower_offsets``. ``extra_force`` (m,): a force added to
-    the field's before the step limit (the keep-clear repulsion of ``membership``)."""
-    idx = POS + ([PSI] if sc.use_yaw else [])
-    p_i, p_0 = own[idx], leader[idx]
-    nbs = list(neighbours)
-    P3 = np.vstack([np.asarray(own, dtype=float)[POS][None, :]]
-                   + [np.asarray(nb, dtype=float)[POS][None, :] for nb in nbs])
-    _, rows = neighbours_of(0, P3, sc.sensing_range, return_indices=True)
-    nb = np.asarray([nbs[r - 1][idx] for r in rows], dtype=float).reshape(-1, len(idx))
-    nbi = None if index is None or neighbour_indices is None else [int(neighbour_indices[r - 1]) for r in rows]
-    off = follower_offset(p_i, p_0, nb, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau, sc.max_step,
-                          planar=bool(sc.planar), index=None if nbi is None else int(index), neighbour_indices=nbi,
-                          extra_force=extra_force, k_spacing=float(getattr(sc, "k_spacing", 0.0)))
+    state (feed-forward). The neighbours within the sensing range D (position distance ≤ D, as
+    ``neighbours.neighbours_of``) enter ``offset_one.offset_one`` — ``offsets.follower_offset``
+    for one follower, bitwise — with ``index`` / ``neighbour_indices`` (the followers' numbers, for
+    the tie-break of coincident followers; both or neither) and the scenario's ``planar``;
+    ``extra_force`` (m,): a force added to the field's before the step limit (the keep-clear
+    repulsion of ``membership``). Then eq. 5.3 as ``offsets.follower_references``: the leader's
+    state, or its reference (the scenario's ``follower_feedforward``), plus the offset."""
+    if (index is None) != (neighbour_indices is None):
+        index = neighbour_indices = None
+    own_l = np.asarray(own, dtype=float).tolist()
+    idx = _IDX_YAW if sc.use_yaw else _IDX
+    D = sc.sensing_range
+    px, py, pz = own_l[6], own_l[8], own_l[10]
+    nb, nbi = [], []
+    for q, state in enumerate(neighbours):
+        s = np.asarray(state, dtype=float).tolist()
+        dx, dy, dz = s[6] - px, s[8] - py, s[10] - pz
+        if math.sqrt(dx * dx + dy * dy + dz * dz) <= D:
+            nb.append([s[c] for c in idx])
+            if neighbour_indices is not None:
+                nbi.append(int(neighbour_indices[q]))
+    lead = np.asarray(leader, dtype=float).tolist()
+    off = offset_one([own_l[c] for c in idx], [lead[c] for c in idx], nb, sc.radius, sc.spacing, sc.k_att,
+                     sc.k_rep, sc.tau, sc.max_step, planar=bool(sc.planar),
+                     index=None if index is None else int(index), neighbour_indices=None if index is None else nbi,
+                     extra_force=None if extra_force is None else np.asarray(extra_force, dtype=float).tolist(),
+                     k_spacing=float(getattr(sc, "k_spacing", 0.0)))
     mode = sc.feedforward if (sc.feedforward == "state" or leader_ref is not None) else "state"
-    return follower_references(leader, off[None, :], mode, leader_ref)[0]
+    if mode not in FEEDFORWARD_MODES:
+        raise ValueError(f"mode must be one of {FEEDFORWARD_MODES}, got {mode!r}")
+    src = lead if mode == "state" else np.asarray(leader_ref, dtype=float).tolist()
+    r = [0.0] * 12
+    r[X], r[Y], r[Z] = src[X] + off[0], src[Y] + off[1], src[Z] + off[2]
+    r[DX], r[DY], r[DZ] = src[DX], src[DY], src[DZ]
+    r[PSI] = src[PSI] + (off[3] if len(off) > 3 else 0.0)
+    r[DPSI] = src[DPSI]
+    return np.array(r)
+
+
+#: the state entries the law reads: position, and yaw with the scenario's ``use_yaw`` (eq. 5.13)
+_IDX, _IDX_YAW = (X, Y, Z), (X, Y, Z, PSI)
 
 
 def follower_number(ns: str, prefix: str):
