@@ -25,7 +25,7 @@ from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
 from tsquad_msgs_py.events import event
-from tsquad_msgs_py.nodekit import WARM_WAIT_S, declare, require, stamp_ns
+from tsquad_msgs_py.nodekit import WARM_WAIT_S, create_stamp_subscription, declare, require
 
 from tsquad_bringup.lockstep import LockstepSet
 
@@ -68,12 +68,13 @@ class ClockNode(rt.Node):
         self.set = LockstepSet(self.topics, periodic, self.step_ns)
         self.answered = self.set.answered
         self.subs = []
+        # only the stamps matter here: read from the serialized header, the rest not decoded
         for t in self.topics:
-            self.subs.append(self.create_subscription(M.WrenchStamped, t, lambda m, k=t: self._answer(k, m),
-                                                      rt.QoSProfile(depth=10)))
+            self.subs.append(create_stamp_subscription(self, M.WrenchStamped, t, self.set.answer,
+                                                       rt.QoSProfile(depth=10)))
         for t in refs:
-            self.subs.append(self.create_subscription(M.MultiDOFJointTrajectory, t,
-                                                      lambda m, k=t: self._answer(k, m), rt.QoSProfile(depth=10)))
+            self.subs.append(create_stamp_subscription(self, M.MultiDOFJointTrajectory, t, self.set.answer,
+                                                       rt.QoSProfile(depth=10)))
         self.topics = self.set.topics
         self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
         self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}
@@ -85,9 +86,6 @@ class ClockNode(rt.Node):
         self.finished = False
         self.exit_code = 0
         self.wall_start = None
-
-    def _answer(self, topic, msg) -> None:
-        self.set.answer(topic, stamp_ns(msg.header))
 
     def _resume(self, msg) -> None:
         self.resumed = max(self.resumed, msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)

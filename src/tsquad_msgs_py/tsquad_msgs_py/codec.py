@@ -477,3 +477,33 @@ def decoder(type_name, resolve_class):
 
     decode.__name__ = decode.__qualname__ = "decode_" + _ident(type_name)
     return decode
+
+
+_STAMP = {0: struct.Struct(">iII"), 1: struct.Struct("<iII")}
+
+
+def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
+    """The stamp (ns) of a serialized sample whose type begins with a ``std_msgs/Header`` (every
+    ``*Stamped`` type, Odometry, JointTrajectory …), read without decoding the rest.
+
+    Checks what it reads, as :func:`decoder` does: the XCDR1 encapsulation, the stamp, and the
+    ``frame_id`` string (length within the sample, NUL-terminated) — so a sample this accepts has
+    a well-formed header; the fields after it are not looked at. Raises :class:`DecodeError`."""
+    if type(data) is not bytes:
+        if not isinstance(data, (bytearray, memoryview)):
+            raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
+        data = bytes(data)
+    end = len(data)
+    if end < 16:
+        raise DecodeError(type_name, 0, f"{end} bytes, too short for a header (16)")
+    kind = data[1]
+    if data[0] or kind > 1:
+        enc = (data[0] << 8) | kind
+        raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
+                          f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
+    sec, nanosec, n = _STAMP[kind].unpack_from(data, 4)
+    if n < 1 or 16 + n > end:
+        raise DecodeError(type_name, 12, f"header.frame_id length {n} does not fit the {end}-byte sample")
+    if data[15 + n]:
+        raise DecodeError(type_name, 15 + n, "header.frame_id does not end in NUL")
+    return sec * 1_000_000_000 + nanosec

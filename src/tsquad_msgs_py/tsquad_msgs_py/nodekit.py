@@ -58,6 +58,30 @@ def stamp_ns(header) -> int:
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
+def create_stamp_subscription(node, msg_type, topic: str, callback, qos_profile, warner: "Warner | None" = None):
+    """A subscription for a node that needs only each message's header stamp: ``callback(topic,
+    stamp_ns)``. It subscribes ``raw=True`` (both runtimes: the serialized sample, undecoded) and
+    reads the stamp with ``codec.header_stamp_ns``, which checks the header it reads; a sample whose
+    header is malformed is dropped with a warning naming the topic (rate-limited, ``warner``).
+
+    The lock-step clock counts answers this way: a full decode of each 100 Hz command and 50 Hz
+    reference of a fleet was most of its CPU (issue 13)."""
+    from .codec import DecodeError, header_stamp_ns
+    name = node.resolve_topic_name(topic) if hasattr(node, "resolve_topic_name") else topic
+    w = warner or Warner(node.get_logger())
+    type_name = getattr(msg_type, "__name__", "message")
+
+    def on_raw(data) -> None:
+        try:
+            t = header_stamp_ns(data, type_name)
+        except DecodeError as exc:
+            w.warn(f"{name}:malformed", f"dropped a malformed sample on {name}: {exc}")
+            return
+        callback(topic, t)
+
+    return node.create_subscription(msg_type, topic, on_raw, qos_profile, raw=True)
+
+
 def all_finite(*arrays) -> bool:
     """True if every element of every array is finite. A float64 ndarray whose sum is finite has only
     finite elements (an inf or NaN makes the sum inf or NaN), which is ~8x cheaper to find out than

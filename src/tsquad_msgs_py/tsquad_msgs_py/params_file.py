@@ -19,6 +19,7 @@ entries winning. Values are validated with errors that name the file and the fie
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 import re
@@ -105,8 +106,27 @@ def load_sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
         raise ConfigError(path, None, f"cannot read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(path, None, f"not UTF-8 text: {exc}") from None
+    key = (str(path), text)
+    got = _SECTIONS.get(key)
+    if got is None:
+        got = _parse_sections(path, text)
+        if len(_SECTIONS) >= _SECTIONS_MAX:
+            _SECTIONS.pop(next(iter(_SECTIONS)))
+        _SECTIONS[key] = got
+    return copy.deepcopy(got)
+
+
+#: parsed files by (path, text): a launcher reads the same few files for every node of a fleet (a
+#: 16-vehicle flight asked ~1,200 times), and YAML parsing was seconds of its start-up and its end
+_SECTIONS: dict = {}
+_SECTIONS_MAX = 64
+#: libyaml's parser where PyYAML was built with it (the PyPI wheels are), else the pure-Python one
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _parse_sections(path: Path, text: str) -> list[tuple[str, dict[str, Any]]]:
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=_LOADER)  # noqa: S506 - a safe loader (CSafeLoader or SafeLoader)
     except yaml.YAMLError as exc:
         raise ConfigError(path, None, f"not valid YAML: {exc}") from None
     if doc is None:

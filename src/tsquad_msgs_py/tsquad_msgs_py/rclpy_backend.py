@@ -135,7 +135,6 @@ class _Node(_RclpyNode):
         return pub
 
     def create_subscription(self, msg_type, topic, callback, qos_profile=10, **kw):
-        kw.pop("raw", None)
         _check_type(msg_type)
         sub = super().create_subscription(msg_type, topic, callback, _qos(qos_profile), **kw)
         sub.wait_for_publishers = lambda count=1, timeout_sec=5.0: _wait(

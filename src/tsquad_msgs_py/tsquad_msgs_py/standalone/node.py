@@ -104,7 +104,12 @@ class Subscription:
         self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._deserialize = msg_type.deserialize
-        if getattr(msg_type, "generic_deserialize", None) is not None:    # the generated codec (idl.py)
+        #: rclpy's ``raw=True``: the callback gets each sample's serialized bytes (encapsulation
+        #: header included), undecoded
+        self.raw = bool(raw)
+        if self.raw:
+            self._deserialize = bytes
+        elif getattr(msg_type, "generic_deserialize", None) is not None:    # the generated codec (idl.py)
             from .. import codec, idl
             # compiled now (codecs are built per type on first use), not on the first sample of a flight
             codec.decoder(_ros_type(msg_type), idl.message_class)

@@ -1,0 +1,98 @@
+"""Stamp-only inputs (issue 13): ``codec.header_stamp_ns`` reads the header of a serialized sample
+without decoding the rest, and ``nodekit.create_stamp_subscription`` (raw subscriptions, both
+runtimes) hands a node just that — what the lock-step clock counts answers with."""
+import pytest
+from cyclonedds.idl._support import Endianness
+
+from samples import sample
+from test_runtime import spin_until
+from tsquad_msgs_py import defs
+from tsquad_msgs_py.codec import DecodeError, header_stamp_ns
+from tsquad_msgs_py.idl import message_class
+
+#: every message type whose first field is a std_msgs/Header
+HEADED = [n for n, fields in defs.MESSAGES.items() if fields and fields[0][1] == defs.HEADER]
+
+
+def test_every_header_first_type_is_covered():
+    assert {"nav_msgs/msg/Odometry", "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/PoseStamped",
+            "trajectory_msgs/msg/MultiDOFJointTrajectory"} <= set(HEADED)
+
+
+@pytest.mark.parametrize("name", HEADED)
+@pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])
+def test_stamp_read_from_the_bytes_is_the_decoded_stamp(name, endian):
+    m = sample(name, seed=5)
+    m.header.stamp.sec, m.header.stamp.nanosec = 1_234_567, 890_123_456
+    data = m.generic_serialize(endianness=endian)
+    assert header_stamp_ns(data, name) == 1_234_567 * 1_000_000_000 + 890_123_456
+    assert header_stamp_ns(bytearray(data), name) == header_stamp_ns(data, name)
+
+
+def test_negative_seconds_are_signed():
+    H = message_class("std_msgs/msg/Header")
+    h = H()
+    h.stamp.sec, h.stamp.nanosec, h.frame_id = -2, 5, "map"
+    assert header_stamp_ns(h.serialize()) == -2 * 1_000_000_000 + 5
+
+
+def test_malformed_headers_are_refused_with_the_reason():
+    m = sample("geometry_msgs/msg/WrenchStamped", seed=2)
+    good = m.serialize()
+    n = int.from_bytes(good[12:16], "little")
+    cases = {
+        "too short": good[:15],
+        "unsupported encapsulation": b"\x00\x07" + good[2:],
+        "does not fit": good[:12] + (len(good)).to_bytes(4, "little") + good[16:],
+        "does not end in NUL": good[:15 + n] + b"x" + good[16 + n:],
+        "length 0": good[:12] + (0).to_bytes(4, "little") + good[16:],
+    }
+    for what, data in cases.items():
+        with pytest.raises(DecodeError) as exc:
+            header_stamp_ns(data, "geometry_msgs/msg/WrenchStamped")
+        assert "WrenchStamped" in str(exc.value), what
+    with pytest.raises(DecodeError, match="not bytes"):
+        header_stamp_ns("text")
+
+
+def test_raw_subscription_gets_the_serialized_sample(rt):
+    from tsquad_msgs_py.msg import PoseStamped
+    node = rt.Node("raw_reader")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    got = []
+    node.create_subscription(PoseStamped, "/raw_pose", got.append, 10, raw=True)
+    pub = node.create_publisher(PoseStamped, "/raw_pose", 10)
+    msg = PoseStamped()
+    msg.header.stamp.sec, msg.header.frame_id, msg.pose.position.y = 7, "map", -2.5
+    assert spin_until(rt, ex, lambda: pub.get_subscription_count() >= 1)
+    pub.publish(msg)
+    assert spin_until(rt, ex, lambda: got)
+    assert isinstance(got[0], bytes)
+    back = message_class("geometry_msgs/msg/PoseStamped").deserialize(got[0])
+    assert (back.header.stamp.sec, back.header.frame_id, back.pose.position.y) == (7, "map", -2.5)
+
+
+def test_stamp_subscription_hands_over_stamps_and_drops_malformed_headers(rt):
+    from tsquad_msgs_py.msg import WrenchStamped
+    from tsquad_msgs_py.nodekit import create_stamp_subscription
+    node = rt.Node("stamp_reader")
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    got, warned = [], []
+    node.get_logger().warning = lambda text, **_: warned.append(text)
+    sub = create_stamp_subscription(node, WrenchStamped, "/answers", lambda topic, t: got.append((topic, t)), 10)
+    pub = node.create_publisher(WrenchStamped, "/answers", 10)
+    assert spin_until(rt, ex, lambda: pub.get_subscription_count() >= 1)
+    for k in (1, 2):
+        msg = WrenchStamped()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = k, 10_000_000 * k
+        pub.publish(msg)
+    assert spin_until(rt, ex, lambda: len(got) == 2)
+    assert got == [("/answers", 1_010_000_000), ("/answers", 2_020_000_000)]
+    # Cyclone DDS refuses a structurally broken sample at both ends, so junk is handed to the
+    # subscription's callback as the runtime would hand a sample over
+    good = message_class("geometry_msgs/msg/WrenchStamped")().serialize()
+    sub.callback(good[:12] + (200).to_bytes(4, "little") + good[16:])
+    assert len(warned) == 1 and "/answers" in warned[0] and "frame_id" in warned[0]
+    assert len(got) == 2
