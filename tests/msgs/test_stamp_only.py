@@ -96,3 +96,49 @@ def test_stamp_subscription_hands_over_stamps_and_drops_malformed_headers(rt):
     sub.callback(good[:12] + (200).to_bytes(4, "little") + good[16:])
     assert len(warned) == 1 and "/answers" in warned[0] and "frame_id" in warned[0]
     assert len(got) == 2
+
+
+@pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped"])
+@pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])
+def test_stamped_reader_gives_the_decoded_header_and_values(name, endian):
+    from tsquad_msgs_py.codec import stamped_reader
+    m = sample(name, seed=6)
+    data = m.generic_serialize(endianness=endian)
+    stamp, frame, values = stamped_reader(name)(data)
+    full = message_class(name).deserialize(data)
+    assert stamp == full.header.stamp.sec * 1_000_000_000 + full.header.stamp.nanosec
+    assert frame == full.header.frame_id
+    if name.endswith("PoseStamped"):
+        p, o = full.pose.position, full.pose.orientation
+        assert values == (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+    else:
+        f, t = full.wrench.force, full.wrench.torque
+        assert values == (f.x, f.y, f.z, t.x, t.y, t.z)
+    for frame_len in (0, 1, 2, 3, 7):               # every alignment of the doubles after the frame_id
+        m.header.frame_id = "f" * frame_len
+        data = m.serialize()
+        assert stamped_reader(name)(data)[1:] == (m.header.frame_id, values)
+
+
+def test_stamped_reader_refuses_what_the_decoder_refuses():
+    from tsquad_msgs_py.codec import stamped_reader
+    name = "geometry_msgs/msg/PoseStamped"
+    read, decode = stamped_reader(name), message_class(name).deserialize
+    good = sample(name, seed=2).serialize()
+    n = int.from_bytes(good[12:16], "little")
+    bad = {
+        "truncated": good[:-8],
+        "trailing bytes": good + b"\x00" * 8,
+        "not UTF-8": good[:16] + b"\xff" + good[17:],
+        "unterminated": good[:15 + n] + b"x" + good[16 + n:],
+        "encapsulation": b"\x00\x09" + good[2:],
+    }
+    for what, data in bad.items():
+        with pytest.raises(DecodeError):
+            decode(data)
+        with pytest.raises(DecodeError):
+            read(data)
+    with pytest.raises(ValueError, match="does not begin with a std_msgs/Header"):
+        stamped_reader("geometry_msgs/msg/Pose")
+    with pytest.raises(ValueError, match="not a fixed-size field"):
+        stamped_reader("nav_msgs/msg/Odometry")          # its child_frame_id string

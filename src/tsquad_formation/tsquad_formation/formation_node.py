@@ -49,9 +49,10 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.codec import DecodeError, stamped_reader
 from tsquad_msgs_py.params_file import ConfigError
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, declare, finite_or_none, require,
-                                    run_node, stamp_ns)
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, declare, finite_or_none,
+                                    note_malformed, require, run_node, stamp_ns)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -69,11 +70,15 @@ INPUT_HISTORY = 3        # stamped values kept per input (StampedHistory)
 
 def pose_to_state(msg) -> np.ndarray:
     """PoseStamped -> a 12-state with position and attitude (rates and velocities 0)."""
-    x, y, z, phi, theta, psi = convert.pose_stamped_to_position_euler(msg)
-    s = np.zeros(12)
-    s[[6, 8, 10]] = (x, y, z)
-    s[[0, 2, 4]] = (phi, theta, psi)
-    return s
+    p, o = msg.pose.position, msg.pose.orientation
+    return pose_values_to_state((p.x, p.y, p.z, o.x, o.y, o.z, o.w))
+
+
+def pose_values_to_state(v) -> np.ndarray:
+    """A PoseStamped's pose as read from its bytes (x, y, z, qx, qy, qz, qw; ``codec.stamped_reader``)
+    -> the 12-state of :func:`pose_to_state`. ValueError for a zero quaternion."""
+    phi, theta, psi = convert.quaternion_to_euler(v[3], v[4], v[5], v[6])
+    return np.array([phi, 0.0, theta, 0.0, psi, 0.0, v[0], 0.0, v[1], 0.0, v[2], 0.0])
 
 
 class FormationNode(rt.Node):
@@ -112,6 +117,7 @@ class FormationNode(rt.Node):
             nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.world_frame, max_age)
+        self._read_pose = stamped_reader("geometry_msgs/msg/PoseStamped")
         self.leader = StampedHistory(INPUT_HISTORY)
         self.leader_ref = StampedHistory(INPUT_HISTORY)
         self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
@@ -126,7 +132,7 @@ class FormationNode(rt.Node):
         self.nb_indices = None if any(k is None for k in nums) else nums
         self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
         if pos_topic == "pose":
-            essential.append(sub(self.create_subscription(PoseStamped, "pose", lambda m: self._pose(m, self.own, "pose"), qos)))
+            essential.append(sub(self._pose_subscription("pose", self.own, "pose", qos)))
             self._select_neighbours(qos)
         else:
             essential.append(sub(self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)))
@@ -239,11 +245,9 @@ class FormationNode(rt.Node):
             self.create_subscription(TFMessage, "/fleet/poses", self._on_fleet_poses, rt.QoSProfile(depth=1))
 
     def _listen(self, ns: str, on: bool) -> None:
-        from tsquad_msgs_py.msg import PoseStamped
         if on and ns not in self._nb_subs:
             box, t = self.nb[ns], f"{ns}/pose"
-            self._nb_subs[ns] = self.inputs.add(
-                self.create_subscription(PoseStamped, t, lambda m: self._pose(m, box, t), self._qos))
+            self._nb_subs[ns] = self.inputs.add(self._pose_subscription(t, box, t, self._qos))
         elif not on and ns in self._nb_subs:
             gone = self._nb_subs.pop(ns)
             self.inputs.remove(gone)
@@ -287,15 +291,30 @@ class FormationNode(rt.Node):
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
 
-    def _pose(self, msg, box: StampedHistory, topic: str) -> None:
-        if box is not self.own:
-            self.ages.setdefault(topic, delay.AgeStats()).record(stamp_ns(msg.header), self._now())
-        x = finite_or_none(pose_to_state, msg)
+    def _pose_subscription(self, topic: str, box: StampedHistory, name: str, qos):
+        """The PoseStamped input ``topic`` into ``box``: subscribed raw (both runtimes) and read with
+        ``codec.stamped_reader`` — stamp, frame and the 7 values, no message built: a follower takes
+        ~10 neighbour poses per tick, and the generic decode was the largest part of its input cost."""
+        from tsquad_msgs_py.msg import PoseStamped
+        return self.create_subscription(PoseStamped, topic, lambda data: self._pose_raw(data, box, name), qos,
+                                        raw=True)
+
+    def _pose_raw(self, data, box: StampedHistory, topic: str) -> None:
+        try:
+            stamp, frame, values = self._read_pose(data)
+        except DecodeError as exc:
+            note_malformed(self, self.warner, topic, exc)
+            return
+        self._pose(stamp, frame, finite_or_none(pose_values_to_state, values), box, topic)
+
+    def _pose(self, stamp: int, frame: str, x, box: StampedHistory, topic: str) -> None:
         now = self._now()
+        if box is not self.own:
+            self.ages.setdefault(topic, delay.AgeStats()).record(stamp, now)
         if self.age_log and topic != "pose":
-            self._ages.append((follower_number(topic.rsplit("/", 1)[0], self.prefix) or -1, stamp_ns(msg.header), now))
-        if self.gate.check(topic, msg.header, x, now) is None:
-            box.put(stamp_ns(msg.header), x)
+            self._ages.append((follower_number(topic.rsplit("/", 1)[0], self.prefix) or -1, stamp, now))
+        if self.gate.check_stamped(topic, frame, stamp, x, now) is None:
+            box.put(stamp, x)
 
     def _lref(self, msg) -> None:
         r = finite_or_none(convert.trajectory_to_reference, msg)

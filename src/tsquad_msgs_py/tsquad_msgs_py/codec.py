@@ -507,3 +507,72 @@ def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
     if data[15 + n]:
         raise DecodeError(type_name, 15 + n, "header.frame_id does not end in NUL")
     return sec * 1_000_000_000 + nanosec
+
+
+def _flat_fixed(type_name: str) -> list[str]:
+    """The struct codes of a fixed-size type's primitives in wire order (nested structs and fixed
+    arrays flattened); ValueError for a type with strings or sequences."""
+    return [c for entry in defs.MESSAGES[type_name] for c in _flat_fixed_field(entry[1])]
+
+
+def stamped_reader(type_name: str):
+    """``read(data) -> (stamp_ns, frame_id, values)`` for a type made of a ``std_msgs/Header`` and
+    fixed-size fields of one primitive size (PoseStamped: 7 float64, WrenchStamped: 6 …): the
+    header and the flattened values (a tuple in wire order), without building the message.
+
+    It checks what :func:`decoder` would: the encapsulation, the frame_id (length, NUL, UTF-8),
+    that the values fit and at most 3 padding bytes follow. Raises :class:`DecodeError`."""
+    fields = defs.MESSAGES[type_name]
+    if not fields or fields[0][1] != defs.HEADER:
+        raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
+    codes = [c for entry in fields[1:] for c in _flat_fixed_field(entry[1])]
+    sizes = {struct.calcsize(c) for c in codes}
+    if len(sizes) != 1:
+        raise ValueError(f"{type_name}: fields of mixed sizes {sorted(sizes)} (padding between them)")
+    align = sizes.pop()
+    tails = {k: struct.Struct(e + "".join(codes)) for k, e in ((0, ">"), (1, "<"))}
+    size = tails[1].size
+
+    def read(data):
+        if type(data) is not bytes:
+            if not isinstance(data, (bytearray, memoryview)):
+                raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
+            data = bytes(data)
+        end = len(data)
+        if end < 16:
+            raise DecodeError(type_name, 0, f"{end} bytes, too short for a header (16)")
+        kind = data[1]
+        if data[0] or kind > 1:
+            enc = (data[0] << 8) | kind
+            raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
+                              f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
+        sec, nanosec, n = _STAMP[kind].unpack_from(data, 4)
+        if n < 1 or 16 + n > end:
+            raise DecodeError(type_name, 12, f"header.frame_id length {n} does not fit the {end}-byte sample")
+        if data[15 + n]:
+            raise DecodeError(type_name, 15 + n, "header.frame_id does not end in NUL")
+        try:
+            frame = data[16:15 + n].decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise DecodeError(type_name, 16, f"header.frame_id is not UTF-8: {exc.reason}") from None
+        pos = 16 + n
+        pos += -(pos - 4) % align
+        left = end - pos - size
+        if left < 0 or left > MAX_TRAILING:
+            raise DecodeError(type_name, pos, f"{end - pos} bytes after the header, expected {size} "
+                              f"(+ at most {MAX_TRAILING} padding)")
+        return sec * 1_000_000_000 + nanosec, frame, tails[kind].unpack_from(data, pos)
+
+    read.__name__ = read.__qualname__ = "read_" + _ident(type_name)
+    return read
+
+
+def _flat_fixed_field(ftype: str) -> list[str]:
+    ft = parse(ftype)
+    n = ft.size if ft.container == "array" else 1
+    if ft.container in ("", "array"):
+        if ft.base in _FMT:
+            return [_FMT[ft.base][0]] * n
+        if ft.base in defs.MESSAGES:
+            return _flat_fixed(ft.base) * n
+    raise ValueError(f"not a fixed-size field: {ftype}")

@@ -58,6 +58,18 @@ def stamp_ns(header) -> int:
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
+def note_malformed(node, warner: "Warner", topic: str, exc) -> None:
+    """A sample a node read raw (``raw=True``) did not decode: warn (rate-limited, naming the topic)
+    and count it where the standalone runtime counts its own decode failures
+    (``input_diagnostics``, the shutdown summary), so raw inputs report as decoded ones do."""
+    warner.warn(f"{topic}:malformed", f"dropped a malformed sample on {topic}: {exc}")
+    diag = getattr(getattr(node, "_impl", node), "_input_diag", None)
+    if isinstance(diag, dict):
+        d = diag.setdefault(topic, {"malformed": 0, "last_reason": None})
+        d["malformed"] += 1
+        d["last_reason"] = str(exc)
+
+
 def create_stamp_subscription(node, msg_type, topic: str, callback, qos_profile, warner: "Warner | None" = None):
     """A subscription for a node that needs only each message's header stamp: ``callback(topic,
     stamp_ns)``. It subscribes ``raw=True`` (both runtimes: the serialized sample, undecoded) and
@@ -75,7 +87,7 @@ def create_stamp_subscription(node, msg_type, topic: str, callback, qos_profile,
         try:
             t = header_stamp_ns(data, type_name)
         except DecodeError as exc:
-            w.warn(f"{name}:malformed", f"dropped a malformed sample on {name}: {exc}")
+            note_malformed(node, w, name, exc)
             return
         callback(topic, t)
 
@@ -114,13 +126,17 @@ class InputGate:
         self.dropped = 0
 
     def check(self, topic: str, header, values, now_ns: int) -> str | None:
+        return self.check_stamped(topic, header.frame_id, stamp_ns(header), values, now_ns)
+
+    def check_stamped(self, topic: str, frame_id: str, stamp: int, values, now_ns: int) -> str | None:
+        """:meth:`check` of a message read raw: its header's ``frame_id`` and stamp (ns)."""
         reason = None
         if values is None or not all_finite(values):
             reason = "NaN/inf in the message"
-        elif self.frame is not None and header.frame_id != self.frame:
-            reason = f"frame_id '{header.frame_id}' is not '{self.frame}'"
+        elif self.frame is not None and frame_id != self.frame:
+            reason = f"frame_id '{frame_id}' is not '{self.frame}'"
         elif self.max_age_ns > 0 and now_ns > 0:
-            age = now_ns - stamp_ns(header)
+            age = now_ns - stamp
             if age > self.max_age_ns:
                 reason = f"stale stamp ({age / 1e9:.3f} s old, limit {self.max_age_ns / 1e9:.3f} s)"
             elif age < -self.max_age_ns:
