@@ -73,56 +73,81 @@ def test_raw_subscription_gets_the_serialized_sample(rt):
     assert (back.header.stamp.sec, back.header.frame_id, back.pose.position.y) == (7, "map", -2.5)
 
 
-def test_stamp_subscription_hands_over_stamps_and_drops_malformed_headers(rt):
-    from tsquad_msgs_py.msg import WrenchStamped
-    from tsquad_msgs_py.nodekit import create_stamp_subscription
-    node = rt.Node("stamp_reader")
+def test_read_subscription_hands_over_the_read_values_on_both_runtimes(rt):
+    """The same (stamp, frame, values, strings) whether read from the bytes (standalone) or taken
+    from the message (rclpy); on the standalone runtime a sample the reader refuses is dropped,
+    named with its writer and counted, as the message decoder's refusals are."""
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.codec import stamped_reader, stamped_values
+    from tsquad_msgs_py.msg import Odometry
+    from tsquad_msgs_py.nodekit import create_read_subscription
+    import numpy as np
+    node = rt.Node("read_sub")
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
-    got, warned = [], []
-    node.get_logger().warning = lambda text, **_: warned.append(text)
-    sub = create_stamp_subscription(node, WrenchStamped, "/answers", lambda topic, t: got.append((topic, t)), 10)
-    pub = node.create_publisher(WrenchStamped, "/answers", 10)
+    got = []
+    name = "nav_msgs/msg/Odometry"
+    create_read_subscription(node, Odometry, "/read_odom", got.append, 10, stamped_reader(name), stamped_values(name))
+    pub = node.create_publisher(Odometry, "/read_odom", 10)
     assert spin_until(rt, ex, lambda: pub.get_subscription_count() >= 1)
-    for k in (1, 2):
-        msg = WrenchStamped()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = k, 10_000_000 * k
-        pub.publish(msg)
-    assert spin_until(rt, ex, lambda: len(got) == 2)
-    assert got == [("/answers", 1_010_000_000), ("/answers", 2_020_000_000)]
-    # Cyclone DDS refuses a structurally broken sample at both ends, so junk is handed to the
-    # subscription's callback as the runtime would hand a sample over
-    good = message_class("geometry_msgs/msg/WrenchStamped")().serialize()
-    sub.callback(good[:12] + (200).to_bytes(4, "little") + good[16:])
-    assert len(warned) == 1 and "/answers" in warned[0] and "frame_id" in warned[0]
-    assert len(got) == 2
+    x = np.arange(12) * 0.1 - 0.4
+    msg = convert.state_to_odometry(x, 3_000_000_123, "map", "quad3/base_link")
+    pub.publish(msg)
+    assert spin_until(rt, ex, lambda: got)
+    stamp, frame, values, strings = got[0]
+    assert (stamp, frame, strings) == (3_000_000_123, "map", ("quad3/base_link",))
+    assert np.array_equal(convert.odometry_values_to_state(values), convert.odometry_to_state(msg))
+    assert np.allclose(convert.odometry_values_to_state(values), x, atol=1e-12)
+    if rt.get_runtime_name() == "standalone":       # Cyclone passes a non-UTF-8 string; the reader does not
+        warned = []
+        node._logger.warning = lambda text, **_: warned.append(text)
+        data = message_class(name)(header=message_class("std_msgs/msg/Header")(frame_id="ab")).serialize()
+        data = data[:16] + b"\xff" + data[17:]      # frame_id "\xffb": not UTF-8
+        pub.publish_serialized(data)
+        assert spin_until(rt, ex, lambda: warned)
+        assert "dropped malformed sample on /read_odom from writer" in warned[0] and "UTF-8" in warned[0]
+        assert node.input_diagnostics()["/read_odom"]["malformed"] == 1
+        assert len(got) == 1
 
 
-@pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped"])
+@pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped",
+                                  "nav_msgs/msg/Odometry"])
 @pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])
 def test_stamped_reader_gives_the_decoded_header_and_values(name, endian):
     from tsquad_msgs_py.codec import stamped_reader
     m = sample(name, seed=6)
     data = m.generic_serialize(endianness=endian)
-    stamp, frame, values = stamped_reader(name)(data)
+    stamp, frame, values, strings = stamped_reader(name)(data)
     full = message_class(name).deserialize(data)
     assert stamp == full.header.stamp.sec * 1_000_000_000 + full.header.stamp.nanosec
     assert frame == full.header.frame_id
     if name.endswith("PoseStamped"):
         p, o = full.pose.position, full.pose.orientation
-        assert values == (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
-    else:
+        assert (values, strings) == ((p.x, p.y, p.z, o.x, o.y, o.z, o.w), ())
+    elif name.endswith("WrenchStamped"):
         f, t = full.wrench.force, full.wrench.torque
-        assert values == (f.x, f.y, f.z, t.x, t.y, t.z)
-    for frame_len in (0, 1, 2, 3, 7):               # every alignment of the doubles after the frame_id
+        assert (values, strings) == ((f.x, f.y, f.z, t.x, t.y, t.z), ())
+    else:
+        pp, tw = full.pose, full.twist
+        want = (pp.pose.position.x, pp.pose.position.y, pp.pose.position.z, pp.pose.orientation.x,
+                pp.pose.orientation.y, pp.pose.orientation.z, pp.pose.orientation.w, *pp.covariance,
+                tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z, tw.twist.angular.x,
+                tw.twist.angular.y, tw.twist.angular.z, *tw.covariance)
+        assert (values, strings) == (want, (full.child_frame_id,))
+    for frame_len in (0, 1, 2, 3, 7):               # every alignment of what follows the frame_id
         m.header.frame_id = "f" * frame_len
+        if name.endswith("Odometry"):
+            m.child_frame_id = "c" * (7 - frame_len)
         data = m.serialize()
-        assert stamped_reader(name)(data)[1:] == (m.header.frame_id, values)
+        got = stamped_reader(name)(data)
+        assert got[1:3] == (m.header.frame_id, values)
+        assert got == (stamp, m.header.frame_id, values, strings if not name.endswith("Odometry")
+                       else (m.child_frame_id,))
 
 
-def test_stamped_reader_refuses_what_the_decoder_refuses():
+@pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Odometry"])
+def test_stamped_reader_refuses_what_the_decoder_refuses(name):
     from tsquad_msgs_py.codec import stamped_reader
-    name = "geometry_msgs/msg/PoseStamped"
     read, decode = stamped_reader(name), message_class(name).deserialize
     good = sample(name, seed=2).serialize()
     n = int.from_bytes(good[12:16], "little")
@@ -133,6 +158,10 @@ def test_stamped_reader_refuses_what_the_decoder_refuses():
         "unterminated": good[:15 + n] + b"x" + good[16 + n:],
         "encapsulation": b"\x00\x09" + good[2:],
     }
+    if name.endswith("Odometry"):                   # the child_frame_id after the header
+        p = 16 + n
+        p += -(p - 4) % 4
+        bad["child_frame_id not UTF-8"] = good[:p + 4] + b"\xff" + good[p + 5:]
     for what, data in bad.items():
         with pytest.raises(DecodeError):
             decode(data)
@@ -141,4 +170,4 @@ def test_stamped_reader_refuses_what_the_decoder_refuses():
     with pytest.raises(ValueError, match="does not begin with a std_msgs/Header"):
         stamped_reader("geometry_msgs/msg/Pose")
     with pytest.raises(ValueError, match="not a fixed-size field"):
-        stamped_reader("nav_msgs/msg/Odometry")          # its child_frame_id string
+        stamped_reader("visualization_msgs/msg/Marker")     # sequences

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import sys
 import time
+from functools import partial
 
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
 from tsquad_msgs_py.events import event
-from tsquad_msgs_py.nodekit import WARM_WAIT_S, create_stamp_subscription, declare, require
+from tsquad_msgs_py.codec import header_stamp_ns
+from tsquad_msgs_py.nodekit import WARM_WAIT_S, create_read_subscription, declare, require, stamp_ns
 
 from tsquad_bringup.lockstep import LockstepSet
 
@@ -69,12 +71,12 @@ class ClockNode(rt.Node):
         self.answered = self.set.answered
         self.subs = []
         # only the stamps matter here: read from the serialized header, the rest not decoded
-        for t in self.topics:
-            self.subs.append(create_stamp_subscription(self, M.WrenchStamped, t, self.set.answer,
-                                                       rt.QoSProfile(depth=10)))
-        for t in refs:
-            self.subs.append(create_stamp_subscription(self, M.MultiDOFJointTrajectory, t, self.set.answer,
-                                                       rt.QoSProfile(depth=10)))
+        for kind, topics in ((M.WrenchStamped, self.topics), (M.MultiDOFJointTrajectory, refs)):
+            read = partial(header_stamp_ns, type_name=kind.__name__)
+            for t in topics:
+                self.subs.append(create_read_subscription(
+                    self, kind, t, lambda stamp, k=t: self.set.answer(k, stamp), rt.QoSProfile(depth=10),
+                    read, lambda m: stamp_ns(m.header)))
         self.topics = self.set.topics
         self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
         self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}

@@ -25,7 +25,9 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, body_frame, declare,
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, body_frame,
+                                    create_read_subscription, declare,
                                     finite_or_none, require, run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
@@ -95,7 +97,10 @@ class ControllerNode(rt.Node):
         self.commands = 0
         self._cmd = WrenchStamped()
         self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", rt.QoSProfile(depth=CMD_DEPTH))
-        odom_sub = self.create_subscription(Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH))
+        # the state as (stamp, frame, values) read from the sample's bytes (no message built)
+        odom_sub = create_read_subscription(self, Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH),
+                                            stamped_reader("nav_msgs/msg/Odometry"),
+                                            stamped_values("nav_msgs/msg/Odometry"))
         # the reference is used at the next odometry only: read then, its arrival wakes nobody
         self.inputs = TickInputs()
         ref_sub = self.inputs.add(self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference,
@@ -172,13 +177,14 @@ class ControllerNode(rt.Node):
             return
         self.logic.refs.put(stamp_ns(msg.header), ref)
 
-    def on_odom(self, msg) -> None:
+    def on_odom(self, got) -> None:
+        """One odometry (stamp ns, frame_id, its 85 values, (child_frame_id,)): the control step."""
         self.inputs.drain()             # the references that arrived before this state
-        x = finite_or_none(convert.odometry_to_state, msg)
+        t, frame, values, _ = got
+        x = finite_or_none(convert.odometry_values_to_state, values)
         now = self._now()
-        if self.odom_gate.check(self._odom_topic, msg.header, x, now) is not None:
+        if self.odom_gate.check_stamped(self._odom_topic, frame, t, x, now) is not None:
             return
-        t = stamp_ns(msg.header)
         if self._await_compiled:
             self._await_compiled = False
             if not self.logic.ctrl.wait_compiled(WARM_WAIT_S):

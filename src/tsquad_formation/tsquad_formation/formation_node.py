@@ -49,10 +49,10 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import DecodeError, stamped_reader
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
 from tsquad_msgs_py.params_file import ConfigError
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, declare, finite_or_none,
-                                    note_malformed, require, run_node, stamp_ns)
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, create_read_subscription, declare,
+                                    finite_or_none, require, run_node, stamp_ns)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -118,6 +118,7 @@ class FormationNode(rt.Node):
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.world_frame, max_age)
         self._read_pose = stamped_reader("geometry_msgs/msg/PoseStamped")
+        self._pose_values = stamped_values("geometry_msgs/msg/PoseStamped")
         self.leader = StampedHistory(INPUT_HISTORY)
         self.leader_ref = StampedHistory(INPUT_HISTORY)
         self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
@@ -126,7 +127,9 @@ class FormationNode(rt.Node):
         # read at the tick only (lock-step); event-driven on a wall clock, where each arrival's age is logged
         self.inputs = TickInputs(enabled=bool(self.get_parameter("use_sim_time").value))
         sub = self.inputs.add
-        essential = [sub(self.create_subscription(Odometry, f"{leader_ns}/odom", lambda m: self._odom(m, self.leader), qos))]
+        odom_read, odom_values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
+        essential = [sub(create_read_subscription(self, Odometry, f"{leader_ns}/odom", self._leader_odom, qos,
+                                                  odom_read, odom_values))]
         sub(self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos))
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
@@ -283,6 +286,15 @@ class FormationNode(rt.Node):
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
+    def _leader_odom(self, got) -> None:
+        """The leader's odometry as (stamp, frame, values, (child_frame_id,)): 2 per tick at 100 Hz,
+        the largest input after the poses; the same gate and history as :meth:`_odom`."""
+        stamp, frame, values, (child,) = got
+        x = finite_or_none(convert.odometry_values_to_state, values)
+        topic = child.split("/")[0] + "/odom" if child else "odom"
+        if self.gate.check_stamped(topic, frame, stamp, x, self._now()) is None:
+            self.leader.put(stamp, x)
+
     def _odom(self, msg, box: StampedHistory) -> None:
         x = finite_or_none(convert.odometry_to_state, msg)
         topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
@@ -292,19 +304,14 @@ class FormationNode(rt.Node):
             box.put(stamp_ns(msg.header), x)
 
     def _pose_subscription(self, topic: str, box: StampedHistory, name: str, qos):
-        """The PoseStamped input ``topic`` into ``box``: subscribed raw (both runtimes) and read with
-        ``codec.stamped_reader`` — stamp, frame and the 7 values, no message built: a follower takes
-        ~10 neighbour poses per tick, and the generic decode was the largest part of its input cost."""
+        """The PoseStamped input ``topic`` into ``box``, read as (stamp, frame, the 7 values)
+        (``nodekit.create_read_subscription``: no message built on the standalone runtime)."""
         from tsquad_msgs_py.msg import PoseStamped
-        return self.create_subscription(PoseStamped, topic, lambda data: self._pose_raw(data, box, name), qos,
-                                        raw=True)
+        return create_read_subscription(self, PoseStamped, topic, lambda got: self._pose_read(got, box, name), qos,
+                                        self._read_pose, self._pose_values)
 
-    def _pose_raw(self, data, box: StampedHistory, topic: str) -> None:
-        try:
-            stamp, frame, values = self._read_pose(data)
-        except DecodeError as exc:
-            note_malformed(self, self.warner, topic, exc)
-            return
+    def _pose_read(self, got, box: StampedHistory, topic: str) -> None:
+        stamp, frame, values, _ = got
         self._pose(stamp, frame, finite_or_none(pose_values_to_state, values), box, topic)
 
     def _pose(self, stamp: int, frame: str, x, box: StampedHistory, topic: str) -> None:

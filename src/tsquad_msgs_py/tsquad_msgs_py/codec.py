@@ -516,22 +516,47 @@ def _flat_fixed(type_name: str) -> list[str]:
 
 
 def stamped_reader(type_name: str):
-    """``read(data) -> (stamp_ns, frame_id, values)`` for a type made of a ``std_msgs/Header`` and
-    fixed-size fields of one primitive size (PoseStamped: 7 float64, WrenchStamped: 6 …): the
-    header and the flattened values (a tuple in wire order), without building the message.
+    """``read(data) -> (stamp_ns, frame_id, values, strings)`` for a type made of a
+    ``std_msgs/Header``, then strings and fixed-size fields whose primitives all have one size
+    (PoseStamped: 7 float64; Odometry: child_frame_id and 85 float64 …): the header, every fixed
+    value flattened in wire order (a tuple), and the other strings (a tuple), without building the
+    message — a few µs where the generic decode of an Odometry builds ~12 objects.
 
-    It checks what :func:`decoder` would: the encapsulation, the frame_id (length, NUL, UTF-8),
-    that the values fit and at most 3 padding bytes follow. Raises :class:`DecodeError`."""
+    It checks what :func:`decoder` would: the encapsulation, each string (length, NUL, UTF-8),
+    that the values fit and that at most 3 padding bytes follow. Raises :class:`DecodeError`."""
     fields = defs.MESSAGES[type_name]
     if not fields or fields[0][1] != defs.HEADER:
         raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
-    codes = [c for entry in fields[1:] for c in _flat_fixed_field(entry[1])]
-    sizes = {struct.calcsize(c) for c in codes}
-    if len(sizes) != 1:
+    plan: list = []             # "s" (a string) or a list of struct codes (a fixed run)
+    for entry in fields[1:]:
+        if parse(entry[1]).is_string and parse(entry[1]).container == "":
+            plan.append("s")
+        elif plan and plan[-1] != "s":
+            plan[-1] += _flat_fixed_field(entry[1])
+        else:
+            plan.append(_flat_fixed_field(entry[1]))
+    sizes = {struct.calcsize(c) for run in plan if run != "s" for c in run}
+    if len(sizes) > 1:
         raise ValueError(f"{type_name}: fields of mixed sizes {sorted(sizes)} (padding between them)")
-    align = sizes.pop()
-    tails = {k: struct.Struct(e + "".join(codes)) for k, e in ((0, ">"), (1, "<"))}
-    size = tails[1].size
+    align = sizes.pop() if sizes else 1
+    steps = {k: [None if run == "s" else struct.Struct(e + "".join(run)) for run in plan]
+             for k, e in ((0, ">"), (1, "<"))}
+    u32 = {0: struct.Struct(">I"), 1: struct.Struct("<I")}
+
+    def string(data, pos, end, kind, what):
+        pos += -(pos - 4) % 4
+        if pos + 4 > end:
+            raise DecodeError(type_name, pos, f"{what}: no room for its length")
+        n = u32[kind].unpack_from(data, pos)[0]
+        pos += 4
+        if n < 1 or pos + n > end:
+            raise DecodeError(type_name, pos - 4, f"{what} length {n} does not fit the {end}-byte sample")
+        if data[pos + n - 1]:
+            raise DecodeError(type_name, pos + n - 1, f"{what} does not end in NUL")
+        try:
+            return data[pos:pos + n - 1].decode("utf-8"), pos + n
+        except UnicodeDecodeError as exc:
+            raise DecodeError(type_name, pos, f"{what} is not UTF-8: {exc.reason}") from None
 
     def read(data):
         if type(data) is not bytes:
@@ -546,22 +571,24 @@ def stamped_reader(type_name: str):
             enc = (data[0] << 8) | kind
             raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
                               f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
-        sec, nanosec, n = _STAMP[kind].unpack_from(data, 4)
-        if n < 1 or 16 + n > end:
-            raise DecodeError(type_name, 12, f"header.frame_id length {n} does not fit the {end}-byte sample")
-        if data[15 + n]:
-            raise DecodeError(type_name, 15 + n, "header.frame_id does not end in NUL")
-        try:
-            frame = data[16:15 + n].decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise DecodeError(type_name, 16, f"header.frame_id is not UTF-8: {exc.reason}") from None
-        pos = 16 + n
-        pos += -(pos - 4) % align
-        left = end - pos - size
-        if left < 0 or left > MAX_TRAILING:
-            raise DecodeError(type_name, pos, f"{end - pos} bytes after the header, expected {size} "
-                              f"(+ at most {MAX_TRAILING} padding)")
-        return sec * 1_000_000_000 + nanosec, frame, tails[kind].unpack_from(data, pos)
+        sec, nanosec = _STAMP[kind].unpack_from(data, 4)[:2]
+        frame, pos = string(data, 12, end, kind, "header.frame_id")
+        values: tuple = ()
+        strings: list = []
+        for st in steps[kind]:
+            if st is None:
+                text, pos = string(data, pos, end, kind, "a string field")
+                strings.append(text)
+                continue
+            pos += -(pos - 4) % align
+            if pos + st.size > end:
+                raise DecodeError(type_name, pos, f"{end - pos} bytes left for {st.size} bytes of values")
+            values += st.unpack_from(data, pos)
+            pos += st.size
+        if end - pos > MAX_TRAILING:
+            raise DecodeError(type_name, pos, f"{end - pos} bytes after the end of the message "
+                              f"(at most {MAX_TRAILING} padding bytes allowed)")
+        return sec * 1_000_000_000 + nanosec, frame, values, tuple(strings)
 
     read.__name__ = read.__qualname__ = "read_" + _ident(type_name)
     return read
@@ -576,3 +603,38 @@ def _flat_fixed_field(ftype: str) -> list[str]:
         if ft.base in defs.MESSAGES:
             return _flat_fixed(ft.base) * n
     raise ValueError(f"not a fixed-size field: {ftype}")
+
+
+def stamped_values(type_name: str):
+    """``values(msg) -> (stamp_ns, frame_id, values, strings)``: what :func:`stamped_reader` reads
+    from a sample, taken from a message object instead (any runtime's class: the fields are read
+    by name) — for the runtimes that hand over messages (``nodekit.create_read_subscription``)."""
+    fields = defs.MESSAGES[type_name]
+    if not fields or fields[0][1] != defs.HEADER:
+        raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
+
+    def flat(obj, ftype, out):
+        ft = parse(ftype)
+        if ft.base in _FMT:
+            out.extend(float(v) for v in obj) if ft.container == "array" else out.append(obj)
+        elif ft.container == "array":
+            for item in obj:
+                for entry in defs.MESSAGES[ft.base]:
+                    flat(getattr(item, entry[0]), entry[1], out)
+        else:
+            for entry in defs.MESSAGES[ft.base]:
+                flat(getattr(obj, entry[0]), entry[1], out)
+
+    def values(msg):
+        vals: list = []
+        strings: list = []
+        for entry in fields[1:]:
+            v = getattr(msg, entry[0])
+            if parse(entry[1]).is_string:
+                strings.append(v)
+            else:
+                flat(v, entry[1], vals)
+        h = msg.header
+        return (int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec), h.frame_id, tuple(vals), tuple(strings))
+
+    return values

@@ -131,21 +131,34 @@ def odometry_to_state(msg) -> np.ndarray:
     against ~4.5 µs with ``rotation_matrix``)."""
     pose = msg.pose.pose
     p, o = pose.position, pose.orientation
-    phi, theta, psi = quaternion_to_euler(o.x, o.y, o.z, o.w)
     tw = msg.twist.twist
     lin, ang = tw.linear, tw.angular
+    return _odometry_state(p.x, p.y, p.z, o.x, o.y, o.z, o.w, lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+
+
+#: where an Odometry's pose and twist lie in its flattened values (``codec.stamped_reader``):
+#: pose.pose (7), pose.covariance (36), twist.twist (6), twist.covariance (36)
+_ODOM_POSE, _ODOM_TWIST = slice(0, 7), slice(43, 49)
+
+
+def odometry_values_to_state(v) -> np.ndarray:
+    """An Odometry read from its bytes (``codec.stamped_reader``: the 85 float64 in wire order)
+    -> the 12-state of :func:`odometry_to_state`, the same arithmetic."""
+    return _odometry_state(*v[_ODOM_POSE], *v[_ODOM_TWIST])
+
+
+def _odometry_state(px, py, pz, qx, qy, qz, qw, vx, vy, vz, wx, q, r) -> np.ndarray:
+    phi, theta, psi = quaternion_to_euler(qx, qy, qz, qw)
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     if abs(ct) < 1e-12:
         raise ValueError("Euler rates undefined at theta = +-pi/2 (gimbal lock)")
-    vx, vy, vz = lin.x, lin.y, lin.z
-    q, r = ang.y, ang.z
     a = q * sf + r * cf
-    return np.array([phi, ang.x + a * (st / ct), theta, q * cf - r * sf, psi, a / ct,
-                     p.x, cp * ct * vx + (cp * st * sf - sp * cf) * vy + (cp * st * cf + sp * sf) * vz,
-                     p.y, sp * ct * vx + (sp * st * sf + cp * cf) * vy + (sp * st * cf - cp * sf) * vz,
-                     p.z, -st * vx + ct * sf * vy + ct * cf * vz])
+    return np.array([phi, wx + a * (st / ct), theta, q * cf - r * sf, psi, a / ct,
+                     px, cp * ct * vx + (cp * st * sf - sp * cf) * vy + (cp * st * cf + sp * sf) * vz,
+                     py, sp * ct * vx + (sp * st * sf + cp * cf) * vy + (sp * st * cf - cp * sf) * vz,
+                     pz, -st * vx + ct * sf * vy + ct * cf * vz])
 
 
 def state_to_pose_stamped(x, stamp_ns: int, frame_id: str = "odom", msg=None):

@@ -58,40 +58,22 @@ def stamp_ns(header) -> int:
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
-def note_malformed(node, warner: "Warner", topic: str, exc) -> None:
-    """A sample a node read raw (``raw=True``) did not decode: warn (rate-limited, naming the topic)
-    and count it where the standalone runtime counts its own decode failures
-    (``input_diagnostics``, the shutdown summary), so raw inputs report as decoded ones do."""
-    warner.warn(f"{topic}:malformed", f"dropped a malformed sample on {topic}: {exc}")
-    diag = getattr(getattr(node, "_impl", node), "_input_diag", None)
-    if isinstance(diag, dict):
-        d = diag.setdefault(topic, {"malformed": 0, "last_reason": None})
-        d["malformed"] += 1
-        d["last_reason"] = str(exc)
+def create_read_subscription(node, msg_type, topic: str, callback, qos_profile, read, from_msg):
+    """A subscription whose callback gets ``read(serialized sample)`` — a few values read straight
+    from the bytes (``codec.stamped_reader``, ``codec.header_stamp_ns``) — instead of a message.
 
+    On the standalone runtime ``read`` replaces the sample's decoder, so a sample it refuses
+    (``DecodeError``) is dropped, warned about naming the topic and the writer, and counted in
+    ``input_diagnostics``, as a sample the message decoder refuses is. On rclpy (its decode is
+    compiled) the message arrives as usual and ``from_msg(msg)`` gives the same values.
 
-def create_stamp_subscription(node, msg_type, topic: str, callback, qos_profile, warner: "Warner | None" = None):
-    """A subscription for a node that needs only each message's header stamp: ``callback(topic,
-    stamp_ns)``. It subscribes ``raw=True`` (both runtimes: the serialized sample, undecoded) and
-    reads the stamp with ``codec.header_stamp_ns``, which checks the header it reads; a sample whose
-    header is malformed is dropped with a warning naming the topic (rate-limited, ``warner``).
-
-    The lock-step clock counts answers this way: a full decode of each 100 Hz command and 50 Hz
-    reference of a fleet was most of its CPU (issue 13)."""
-    from .codec import DecodeError, header_stamp_ns
-    name = node.resolve_topic_name(topic) if hasattr(node, "resolve_topic_name") else topic
-    w = warner or Warner(node.get_logger())
-    type_name = getattr(msg_type, "__name__", "message")
-
-    def on_raw(data) -> None:
-        try:
-            t = header_stamp_ns(data, type_name)
-        except DecodeError as exc:
-            note_malformed(node, w, name, exc)
-            return
-        callback(topic, t)
-
-    return node.create_subscription(msg_type, topic, on_raw, qos_profile, raw=True)
+    The formation node reads its ~10 neighbour poses per tick and the leader's odometry this way,
+    the controller its odometry, the lock-step clock the stamps of its answers: the generic decode
+    builds every nested object of a message, and was the largest part of what an input cost."""
+    from . import runtime as rt
+    if rt.get_runtime_name() == "standalone":
+        return node.create_subscription(msg_type, topic, callback, qos_profile, decoder=read)
+    return node.create_subscription(msg_type, topic, lambda msg: callback(from_msg(msg)), qos_profile)
 
 
 def all_finite(*arrays) -> bool:

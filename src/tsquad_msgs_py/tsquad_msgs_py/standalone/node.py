@@ -91,7 +91,7 @@ class Publisher:
 
 
 class Subscription:
-    def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False):
+    def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False, decoder=None):
         from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState
         from cyclonedds.sub import DataReader
         self.msg_type = msg_type
@@ -109,6 +109,10 @@ class Subscription:
         self.raw = bool(raw)
         if self.raw:
             self._deserialize = bytes
+        elif decoder is not None:
+            # tsquad extension (``nodekit.create_read_subscription``): the callback gets
+            # ``decoder(bytes)``; a DecodeError it raises drops the sample as malformed
+            self._deserialize = decoder
         elif getattr(msg_type, "generic_deserialize", None) is not None:    # the generated codec (idl.py)
             from .. import codec, idl
             # compiled now (codecs are built per type on first use), not on the first sample of a flight
@@ -367,8 +371,9 @@ class Node:
         return pub
 
     def create_subscription(self, msg_type, topic: str, callback, qos_profile=10, *, callback_group=None,
-                            raw: bool = False, **_):
-        sub = Subscription(self, msg_type, self.resolve_topic_name(topic), callback, Q.as_profile(qos_profile), raw)
+                            raw: bool = False, decoder=None, **_):
+        sub = Subscription(self, msg_type, self.resolve_topic_name(topic), callback, Q.as_profile(qos_profile), raw,
+                           decoder)
         with self._lock:
             self.subscriptions.append(sub)
         self._changed()
