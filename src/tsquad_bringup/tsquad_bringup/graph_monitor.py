@@ -7,7 +7,8 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
-from tsquad_msgs_py.nodekit import TickInputs, stamp_ns
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import TickInputs, create_read_subscription, stamp_ns
 from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
@@ -40,10 +41,17 @@ class GraphMonitor(rt.Node):
         #: time, so it stays event-driven
         self.inputs = TickInputs(enabled=recorder is None)
         qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
+        # without a recording (which writes the messages) each odometry is read from its bytes:
+        # the launcher takes every vehicle's 100 Hz state (nodekit.create_read_subscription)
+        read, values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
         for k in range(n_vehicles):
             ns = f"/quad{k}"
-            self.subs.append(self.inputs.add(self.create_subscription(M.Odometry, f"{ns}/odom",
-                                                                      lambda m, k=k: self._odom(k, m), qos)))
+            if recorder is None:
+                sub = create_read_subscription(self, M.Odometry, f"{ns}/odom", lambda got, k=k: self._odom_read(k, got),
+                                               qos, read, values)
+            else:
+                sub = self.create_subscription(M.Odometry, f"{ns}/odom", lambda m, k=k: self._odom(k, m), qos)
+            self.subs.append(self.inputs.add(sub))
             self.subs.append(self.inputs.add(self.create_subscription(
                 M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
             if recorder is not None:
@@ -74,14 +82,23 @@ class GraphMonitor(rt.Node):
     def _odom(self, k: int, msg) -> None:
         s = stamp_ns(msg.header)
         try:
-            self.odom[k][s] = convert.odometry_to_state(msg)
+            self._state(k, s, convert.odometry_to_state(msg))
         except ValueError:
             pass
-        else:
-            if self.last_odom[k] is None or s > self.last_odom[k]:
-                self.last_odom[k] = s
         if self.rec is not None:
             self.rec.write(f"/quad{k}/odom", msg, self._now(), s)
+
+    def _odom_read(self, k: int, got) -> None:
+        s, _frame, values, _ = got
+        try:
+            self._state(k, s, convert.odometry_values_to_state(values))
+        except ValueError:
+            pass
+
+    def _state(self, k: int, s: int, x) -> None:
+        self.odom[k][s] = x
+        if self.last_odom[k] is None or s > self.last_odom[k]:
+            self.last_odom[k] = s
 
     def _ref(self, k: int, msg) -> None:
         s = stamp_ns(msg.header)

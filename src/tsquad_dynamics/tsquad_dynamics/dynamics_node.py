@@ -35,8 +35,9 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, announce_matched, body_frame, declare,
-                                    finite_or_none, require, run_node, stamp_ns)
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, announce_matched, body_frame,
+                                    create_read_subscription, declare, finite_or_none, require, run_node)
 
 from tsquad_msgs_py.events import event
 
@@ -134,8 +135,11 @@ class DynamicsNode(rt.Node):
         self.latencies_ms: list[float] = []
         self.odom_pub = self.create_publisher(Odometry, "odom", rt.QoSProfile(depth=STATE_DEPTH))
         self.pose_pub = self.create_publisher(PoseStamped, "pose", rt.QoSProfile(depth=STATE_DEPTH))
-        essential = [self.odom_pub, self.create_subscription(WrenchStamped, "cmd_wrench", self.on_command,
-                                                             rt.QoSProfile(depth=CMD_DEPTH))]
+        # each command as (stamp, frame, force xyz + torque xyz), read from the bytes
+        essential = [self.odom_pub, create_read_subscription(
+            self, WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH),
+            stamped_reader("geometry_msgs/msg/WrenchStamped"), stamped_values("geometry_msgs/msg/WrenchStamped"))]
+        self._cmd_topic = self.resolve_topic_name("cmd_wrench")
         if self.publish_tf:
             from tsquad_msgs_py import msg as M
             # absolute /tf with tf2_ros's broadcaster QoS (reliable, volatile, keep-last 100)
@@ -228,10 +232,12 @@ class DynamicsNode(rt.Node):
         return VehicleWind(disturbances_for(spec), vehicle)
 
     # --- inputs ----------------------------------------------------------------------------
-    def on_command(self, msg) -> None:
+    def on_command(self, got) -> None:
+        """One command (stamp ns, frame_id, (force x, y, z, torque x, y, z), ()): held from now on."""
         now = self.get_clock().now().nanoseconds
-        u = finite_or_none(convert.wrench_to_command, msg, self.p.l)
-        if self.gate.check(self.resolve_topic_name("cmd_wrench"), msg.header, u, now) is not None:
+        stamp, frame, w, _ = got
+        u = finite_or_none(convert.wrench_values_to_command, w, self.p.l)
+        if self.gate.check_stamped(self._cmd_topic, frame, stamp, u, now) is not None:
             return
         self.plant.set_command(u)
         self.u_cmd = u
@@ -241,7 +247,7 @@ class DynamicsNode(rt.Node):
         if not self.commanded:
             self.commanded = True
             self.get_logger().info("first command received: flying")
-        sent = self._pub_wall.pop(stamp_ns(msg.header), None)
+        sent = self._pub_wall.pop(stamp, None)
         if sent is not None:
             self.latencies_ms.append((time.monotonic_ns() - sent) / 1e6)
 

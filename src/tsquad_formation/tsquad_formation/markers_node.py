@@ -22,7 +22,9 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import InputGate, TickInputs, Warner, declare, finite_or_none, require, run_node, stamp_ns
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, create_read_subscription, declare, finite_or_none,
+                                    require, run_node)
 
 from .scenario import declare_scenario
 
@@ -32,6 +34,11 @@ POSE_DEPTH, MARKER_DEPTH = 2, 1
 
 def _point(p):
     return M.Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
+
+def _position_euler(v) -> np.ndarray:
+    """A PoseStamped's 7 values (x, y, z, quaternion x, y, z, w) -> (x, y, z, φ, θ, ψ)."""
+    return np.array([v[0], v[1], v[2], *convert.quaternion_to_euler(v[3], v[4], v[5], v[6])])
 
 
 class MarkersNode(rt.Node):
@@ -53,9 +60,11 @@ class MarkersNode(rt.Node):
         self.trails: list[list] = [[] for _ in range(n)]
         # only each vehicle's latest pose is kept: read at the tick, an arrival does not wake the node
         self.inputs = TickInputs()
+        # each pose as (stamp, frame, its 7 values), read from the bytes (nodekit.create_read_subscription)
+        read, values = stamped_reader("geometry_msgs/msg/PoseStamped"), stamped_values("geometry_msgs/msg/PoseStamped")
         for k in range(n):
-            self.inputs.add(self.create_subscription(M.PoseStamped, f"{prefix}{k}/pose", lambda m, k=k: self._pose(k, m),
-                                                     pose_qos))
+            self.inputs.add(create_read_subscription(self, M.PoseStamped, f"{prefix}{k}/pose",
+                                                     lambda got, k=k: self._pose(k, got), pose_qos, read, values))
         self.pub = self.create_publisher(M.MarkerArray, "/markers", rt.QoSProfile(depth=MARKER_DEPTH))
         self.create_timer(1.0 / rate, self.tick)
         self._tick_n = 0
@@ -69,10 +78,11 @@ class MarkersNode(rt.Node):
             self.summary_pub = self.create_publisher(M.TFMessage, "/fleet/poses", rt.QoSProfile(depth=1))
             self.create_timer(1.0 / summary, self.publish_summary)
 
-    def _pose(self, k: int, msg) -> None:
-        x = finite_or_none(convert.pose_stamped_to_position_euler, msg)
-        if self.gate.check(f"quad{k}/pose", msg.header, x, self.get_clock().now().nanoseconds) is None:
-            self._pending[k].append((stamp_ns(msg.header), x[:3], x[3:]))
+    def _pose(self, k: int, got) -> None:
+        stamp, frame, v, _ = got
+        x = finite_or_none(_position_euler, v)
+        if self.gate.check_stamped(f"quad{k}/pose", frame, stamp, x, self.get_clock().now().nanoseconds) is None:
+            self._pending[k].append((stamp, x[:3], x[3:]))
 
     def _take(self) -> None:
         """Each vehicle's newest pose stamped before now. A pose of the current step itself is

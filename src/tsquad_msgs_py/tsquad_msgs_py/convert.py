@@ -235,6 +235,14 @@ def wrench_to_command(msg, l: float) -> np.ndarray:
     return np.array([w.force.z, w.torque.x / l, w.torque.y / l, w.torque.z / l])
 
 
+def wrench_values_to_command(w, l: float) -> np.ndarray:
+    """A WrenchStamped read from its bytes (force x, y, z, torque x, y, z; ``codec.stamped_reader``)
+    -> u of :func:`wrench_to_command`."""
+    if l == 0:
+        raise ValueError("arm length l must be non-zero")
+    return np.array([w[2], w[3] / l, w[4] / l, w[5] / l])
+
+
 # --- TF (tf2_msgs/TFMessage on /tf) --------------------------------------------------------
 def state_to_transform(x, stamp_ns: int, frame_id: str = "map", child_frame_id: str = "base_link", msg=None):
     """12-state -> geometry_msgs/TransformStamped ``frame_id -> child_frame_id``: translation =
