@@ -188,17 +188,23 @@ def stages_us(n: int = 20000) -> dict:
         pub._writer.write(msg)
         ex.spin_once(0)
     ctrl = node.logic.ctrl
+    from tsquad_msgs_py.codec import stamped_reader
+    read = stamped_reader("nav_msgs/msg/Odometry")
+    got = read(data)
     res = {"decode": best(lambda: Odometry.deserialize(data)),
+           "read (stamped_reader)": best(lambda: read(data)),
            "odometry_to_state": best(lambda: convert.odometry_to_state(msg)),
-           "finite_or_none(odometry_to_state)": best(lambda: finite_or_none(convert.odometry_to_state, msg)),
-           "gate_check": best(lambda: node.odom_gate.check("/bench/odom", msg.header, state, 0)),
+           "odometry_values_to_state": best(lambda: convert.odometry_values_to_state(got[2])),
+           "finite_or_none(odometry_values_to_state)": best(lambda: finite_or_none(convert.odometry_values_to_state,
+                                                                                   got[2])),
+           "gate_check": best(lambda: node.odom_gate.check_stamped("/bench/odom", "map", got[0], state, 0)),
            "control_law_compiled": best(lambda: node.logic.command(state, 5)),
            "control_law_numpy": best(lambda: ctrl.control(state[None, :], np.zeros((1, 12)))[0], 2000),
            "command_to_wrench": best(lambda: convert.command_to_wrench(u, 0.2, 10**9, "b", msg=node._cmd)),
            "publish": best(lambda: node.cmd_pub.publish(node._cmd), 5000),
-           "on_odom": best(lambda: node.on_odom(msg), 5000),
+           "on_odom (read included)": best(lambda: node.on_odom(read(data)), 5000),
            "write": best(lambda: pub._writer.write(msg), 5000),
-           "write+take+decode": best(write_take, 5000),
+           "write+take+read": best(write_take, 5000),
            "spin_once_idle": best(lambda: ex.spin_once(0), 5000),
            "write+spin_once+on_odom": best(write_spin, 3000)}
     ex.shutdown()
