@@ -157,7 +157,9 @@ def stages_us(n: int = 20000) -> dict:
     from tsquad_msgs_py.msg import Odometry
     from tsquad_controller.controller_node import ControllerNode
     node = ControllerNode(namespace="/bench")
-    getattr(node.logic.ctrl, "compile_step", lambda: None)()      # (absent before issue 13)
+    # the node loads the compiled law on a thread: wait for it (calling compile_step again while
+    # that thread loads returns at once, and the numpy law was measured as "compiled")
+    getattr(node.logic.ctrl, "wait_compiled", lambda _t: None)(60.0)
     node.odom_gate.max_age_ns = 0                     # the stamps below are not on the node's clock
     x = np.zeros(12)
     x[[6, 8, 10]] = (1.0, 2.0, 3.0)
