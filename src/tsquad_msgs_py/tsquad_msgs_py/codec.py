@@ -461,9 +461,7 @@ def decoder(type_name, resolve_class):
             raise DecodeError(type_name, 0, f"{end} bytes, shorter than the 4-byte encapsulation header")
         kind = data[1]
         if data[0] or kind > 1:
-            enc = (data[0] << 8) | kind
-            raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
-                              f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
+            _unsupported(data, type_name)
         try:
             msg, pos = (de_le if kind else de_be_first)(data, 4, end)
         except DecodeError as exc:
@@ -479,7 +477,49 @@ def decoder(type_name, resolve_class):
     return decode
 
 
-_STAMP = {0: struct.Struct(">iII"), 1: struct.Struct("<iII")}
+_STAMP = {0: struct.Struct(">iI"), 1: struct.Struct("<iI")}
+_U32 = {0: struct.Struct(">I"), 1: struct.Struct("<I")}
+
+
+def _unsupported(data, type_name: str):
+    """Raise the DecodeError of a sample whose encapsulation is not XCDR1 CDR_LE/CDR_BE."""
+    enc = (data[0] << 8) | data[1]
+    raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
+                      f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
+
+
+def _header_start(data, type_name: str):
+    """(bytes, endian kind 0/1, stamp ns) of a sample that begins with a std_msgs/Header, its
+    encapsulation and stamp checked (the frame_id is read by :func:`_string` at byte 12)."""
+    if type(data) is not bytes:
+        if not isinstance(data, (bytearray, memoryview)):
+            raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
+        data = bytes(data)
+    if len(data) < 16:
+        raise DecodeError(type_name, 0, f"{len(data)} bytes, too short for a header (16)")
+    kind = data[1]
+    if data[0] or kind > 1:
+        _unsupported(data, type_name)
+    sec, nanosec = _STAMP[kind].unpack_from(data, 4)
+    return data, kind, sec * 1_000_000_000 + nanosec
+
+
+def _string(data, pos: int, kind: int, type_name: str, what: str):
+    """(the string at ``pos``, the position after it): length aligned to 4, NUL, UTF-8 checked."""
+    end = len(data)
+    pos += -(pos - 4) % 4
+    if pos + 4 > end:
+        raise DecodeError(type_name, pos, f"{what}: no room for its length")
+    n = _U32[kind].unpack_from(data, pos)[0]
+    pos += 4
+    if n < 1 or pos + n > end:
+        raise DecodeError(type_name, pos - 4, f"{what} length {n} does not fit the {end}-byte sample")
+    if data[pos + n - 1]:
+        raise DecodeError(type_name, pos + n - 1, f"{what} does not end in NUL")
+    try:
+        return data[pos:pos + n - 1].decode("utf-8"), pos + n
+    except UnicodeDecodeError as exc:
+        raise DecodeError(type_name, pos, f"{what} is not UTF-8: {exc.reason}") from None
 
 
 def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
@@ -487,26 +527,11 @@ def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
     ``*Stamped`` type, Odometry, JointTrajectory …), read without decoding the rest.
 
     Checks what it reads, as :func:`decoder` does: the XCDR1 encapsulation, the stamp, and the
-    ``frame_id`` string (length within the sample, NUL-terminated) — so a sample this accepts has
-    a well-formed header; the fields after it are not looked at. Raises :class:`DecodeError`."""
-    if type(data) is not bytes:
-        if not isinstance(data, (bytearray, memoryview)):
-            raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
-        data = bytes(data)
-    end = len(data)
-    if end < 16:
-        raise DecodeError(type_name, 0, f"{end} bytes, too short for a header (16)")
-    kind = data[1]
-    if data[0] or kind > 1:
-        enc = (data[0] << 8) | kind
-        raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
-                          f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
-    sec, nanosec, n = _STAMP[kind].unpack_from(data, 4)
-    if n < 1 or 16 + n > end:
-        raise DecodeError(type_name, 12, f"header.frame_id length {n} does not fit the {end}-byte sample")
-    if data[15 + n]:
-        raise DecodeError(type_name, 15 + n, "header.frame_id does not end in NUL")
-    return sec * 1_000_000_000 + nanosec
+    ``frame_id`` string (length within the sample, NUL-terminated, UTF-8) — so a sample this accepts
+    has a well-formed header; the fields after it are not looked at. Raises :class:`DecodeError`."""
+    data, kind, stamp = _header_start(data, type_name)
+    _string(data, 12, kind, type_name, "header.frame_id")
+    return stamp
 
 
 def _flat_fixed(type_name: str) -> list[str]:
@@ -541,43 +566,16 @@ def stamped_reader(type_name: str):
     align = sizes.pop() if sizes else 1
     steps = {k: [None if run == "s" else struct.Struct(e + "".join(run)) for run in plan]
              for k, e in ((0, ">"), (1, "<"))}
-    u32 = {0: struct.Struct(">I"), 1: struct.Struct("<I")}
-
-    def string(data, pos, end, kind, what):
-        pos += -(pos - 4) % 4
-        if pos + 4 > end:
-            raise DecodeError(type_name, pos, f"{what}: no room for its length")
-        n = u32[kind].unpack_from(data, pos)[0]
-        pos += 4
-        if n < 1 or pos + n > end:
-            raise DecodeError(type_name, pos - 4, f"{what} length {n} does not fit the {end}-byte sample")
-        if data[pos + n - 1]:
-            raise DecodeError(type_name, pos + n - 1, f"{what} does not end in NUL")
-        try:
-            return data[pos:pos + n - 1].decode("utf-8"), pos + n
-        except UnicodeDecodeError as exc:
-            raise DecodeError(type_name, pos, f"{what} is not UTF-8: {exc.reason}") from None
 
     def read(data):
-        if type(data) is not bytes:
-            if not isinstance(data, (bytearray, memoryview)):
-                raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
-            data = bytes(data)
+        data, kind, stamp = _header_start(data, type_name)
+        frame, pos = _string(data, 12, kind, type_name, "header.frame_id")
         end = len(data)
-        if end < 16:
-            raise DecodeError(type_name, 0, f"{end} bytes, too short for a header (16)")
-        kind = data[1]
-        if data[0] or kind > 1:
-            enc = (data[0] << 8) | kind
-            raise DecodeError(type_name, 0, f"unsupported encapsulation 0x{enc:04x} "
-                              f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
-        sec, nanosec = _STAMP[kind].unpack_from(data, 4)[:2]
-        frame, pos = string(data, 12, end, kind, "header.frame_id")
         values: tuple = ()
         strings: list = []
         for st in steps[kind]:
             if st is None:
-                text, pos = string(data, pos, end, kind, "a string field")
+                text, pos = _string(data, pos, kind, type_name, "a string field")
                 strings.append(text)
                 continue
             pos += -(pos - 4) % align
@@ -588,7 +586,7 @@ def stamped_reader(type_name: str):
         if end - pos > MAX_TRAILING:
             raise DecodeError(type_name, pos, f"{end - pos} bytes after the end of the message "
                               f"(at most {MAX_TRAILING} padding bytes allowed)")
-        return sec * 1_000_000_000 + nanosec, frame, values, tuple(strings)
+        return stamp, frame, values, tuple(strings)
 
     read.__name__ = read.__qualname__ = "read_" + _ident(type_name)
     return read
