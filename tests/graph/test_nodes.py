@@ -118,6 +118,30 @@ def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
     assert z > 3.0 + 1e-4          # 1.2 m g thrust: climbing
 
 
+def test_dynamics_node_broadcasts_tf_to_whoever_listens(rt_args):
+    """/tf (world -> body frame at the pose rate) reaches a listener that arrives after the node
+    started; while nobody listens nothing is published (ROS tools, RViz)."""
+    rt = rt_args("-r", "__ns:=/quad4", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[1.0, -2.0, 3.0]")
+    from tsquad_msgs_py.msg import PoseStamped, TFMessage
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    dyn = DynamicsNode()
+    probe = rt.Node("probe")
+    poses, tfs, sent = [], [], []
+    real = dyn.tf_pub.publish
+    dyn.tf_pub.publish = lambda m: sent.append(1) or real(m)
+    probe.create_subscription(PoseStamped, "/quad4/pose", poses.append, 50)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(dyn)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: len(poses) >= 5)
+    assert sent == []                                   # no /tf reader: nothing published
+    probe.create_subscription(TFMessage, "/tf", tfs.append, 50)
+    assert spin_until(ex, lambda: len(tfs) >= 3)
+    t = tfs[-1].transforms[0]
+    assert (t.header.frame_id, t.child_frame_id) == ("map", "quad4/base_link")
+    assert (t.transform.translation.x, t.transform.translation.y, t.transform.translation.z) == (1.0, -2.0, 3.0)
+
+
 def test_controller_tracks_holds_and_falls_back_to_hover_thrust(rt_args):
     rt = rt_args("-r", "__ns:=/quad6", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
                  "-p", "odom_timeout_s:=0.1", "-p", "reference_timeout_s:=0.2")

@@ -304,7 +304,9 @@ class DynamicsNode(rt.Node):
             # answer (cmd_wrench) is what lets the clock advance to that step
             convert.state_to_pose_stamped(self._measured(stamp), stamp, self.world_frame, msg=self._pose)
             self.pose_pub.publish(self._pose)
-            if self.publish_tf:
+            # nobody listening (no RViz, no recorder): nothing built; /tf is volatile, so a reader
+            # that matches later misses nothing it could have had
+            if self.publish_tf and self.tf_pub.get_subscription_count() > 0:
                 convert.state_to_transform(self.x, stamp, self.world_frame, self.body_frame, msg=self._tf.transforms[0])
                 self.tf_pub.publish(self._tf)
         convert.state_to_odometry(self._measured(stamp), stamp, self.world_frame, self.body_frame, msg=self._odom)
