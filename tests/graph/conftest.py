@@ -28,3 +28,7 @@ def rt_args():
     yield start
     if started:
         runtime.shutdown()
+        # the test's nodes sit in reference cycles: finalize them now, so their DDS endpoints do
+        # not linger into the next test's graph (rclpy counts them until they are collected)
+        import gc
+        gc.collect()

@@ -534,8 +534,9 @@ def test_dynamics_node_on_sim_time_catches_up_a_clock_that_skipped_ticks(rt_args
 def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are_there(rt_args):
     """What the launcher waits for after a respawn (supervisor._up): the line comes once the odometry
     and reference publishers and the command subscriber exist — each missing one keeps it back — even
-    with use_sim_time and no /clock at all (the clock is held during a respawn)."""
-    rt = rt_args("-r", "__ns:=/quad8", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
+    with use_sim_time and no /clock at all (the clock is held during a respawn). Its own namespace:
+    on rclpy a node an earlier test left for the garbage collector still has its endpoints."""
+    rt = rt_args("-r", "__ns:=/quad28", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
                  "-p", "use_sim_time:=true")
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py.nodekit import MATCHED_MARK
@@ -546,12 +547,12 @@ def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are
     ex = rt.SingleThreadedExecutor()
     ex.add_node(ctl)
     ex.add_node(probe)
-    odom = probe.create_publisher(M.Odometry, "/quad8/odom", 10)
-    ref = probe.create_publisher(M.MultiDOFJointTrajectory, "/quad8/reference", 10)
+    odom = probe.create_publisher(M.Odometry, "/quad28/odom", 10)
+    ref = probe.create_publisher(M.MultiDOFJointTrajectory, "/quad28/reference", 10)
     assert spin_until(ex, lambda: odom.get_subscription_count() >= 1 and ref.get_subscription_count() >= 1)
     spin_until(ex, lambda: MATCHED_MARK in cap.text("info"), timeout=0.5)
     assert MATCHED_MARK not in cap.text("info")          # nobody takes its commands yet
-    probe.create_subscription(M.WrenchStamped, "/quad8/cmd_wrench", lambda m: None, 10)
+    probe.create_subscription(M.WrenchStamped, "/quad28/cmd_wrench", lambda m: None, 10)
     assert spin_until(ex, lambda: MATCHED_MARK in cap.text("info"))
     line = next(m for m in cap.text("info").splitlines() if MATCHED_MARK in m)
-    assert "/quad8/cmd_wrench" in line and "/quad8/odom" in line and "/quad8/reference" in line
+    assert "/quad28/cmd_wrench" in line and "/quad28/odom" in line and "/quad28/reference" in line
