@@ -27,7 +27,8 @@ default every other follower of the scenario) that can reach its repulsion range
 10 Hz fleet summary ``/fleet/poses`` (``neighbour_set``; ``neighbour_selection: false`` listens to
 all; docs/graph.md "Formation inputs"). The law reads only the followers' positions (and yaw),
 so the 50 Hz pose carries all it needs at half the messages of the 100 Hz odometry
-(``position_topic: odom`` restores the old inputs).
+(``position_topic: odom`` restores the old inputs). The poses and the leader's odometry are read
+as values from the sample's bytes (``nodekit.create_read_subscription``; docs/runtime.md).
 
 Delay (docs/delay.md): ``delay_compensation: none`` feeds the law the newest inputs as they
 are (the law as printed); ``predict`` first moves each from its stamp to the tick's time
