@@ -171,3 +171,11 @@ def test_stamped_reader_refuses_what_the_decoder_refuses(name):
         stamped_reader("geometry_msgs/msg/Pose")
     with pytest.raises(ValueError, match="not a fixed-size field"):
         stamped_reader("visualization_msgs/msg/Marker")     # sequences
+
+
+@pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped",
+                                  "nav_msgs/msg/Odometry"])
+def test_values_from_a_message_are_the_values_read_from_its_bytes(name):
+    from tsquad_msgs_py.codec import stamped_reader, stamped_values
+    m = sample(name, seed=9)
+    assert stamped_values(name)(m) == stamped_reader(name)(m.serialize())

@@ -610,28 +610,35 @@ def stamped_values(type_name: str):
     fields = defs.MESSAGES[type_name]
     if not fields or fields[0][1] != defs.HEADER:
         raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
+    plan: list = []             # (attribute path, kind): "v" a value, "a" a fixed array, "s" a string
 
-    def flat(obj, ftype, out):
+    def walk(path, ftype):
         ft = parse(ftype)
-        if ft.base in _FMT:
-            out.extend(float(v) for v in obj) if ft.container == "array" else out.append(obj)
-        elif ft.container == "array":
-            for item in obj:
-                for entry in defs.MESSAGES[ft.base]:
-                    flat(getattr(item, entry[0]), entry[1], out)
-        else:
+        if ft.is_string and ft.container == "":
+            plan.append((path, "s"))
+        elif ft.base in _FMT and ft.container in ("", "array"):
+            plan.append((path, "a" if ft.container else "v"))
+        elif ft.base in defs.MESSAGES and ft.container == "":
             for entry in defs.MESSAGES[ft.base]:
-                flat(getattr(obj, entry[0]), entry[1], out)
+                walk(path + (entry[0],), entry[1])
+        else:
+            raise ValueError(f"not a fixed-size field: {ftype}")
+    for entry in fields[1:]:
+        walk((entry[0],), entry[1])
 
     def values(msg):
         vals: list = []
         strings: list = []
-        for entry in fields[1:]:
-            v = getattr(msg, entry[0])
-            if parse(entry[1]).is_string:
-                strings.append(v)
+        for path, kind in plan:
+            v = msg
+            for name in path:
+                v = getattr(v, name)
+            if kind == "v":
+                vals.append(v)
+            elif kind == "a":
+                vals.extend(v.tolist() if hasattr(v, "tolist") else v)
             else:
-                flat(v, entry[1], vals)
+                strings.append(v)
         h = msg.header
         return (int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec), h.frame_id, tuple(vals), tuple(strings))
 
