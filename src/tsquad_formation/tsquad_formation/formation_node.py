@@ -69,15 +69,10 @@ INPUT_DEPTH = 5          # QoS depth of every input subscription
 INPUT_HISTORY = 3        # stamped values kept per input (StampedHistory)
 
 
-def pose_to_state(msg) -> np.ndarray:
-    """PoseStamped -> a 12-state with position and attitude (rates and velocities 0)."""
-    p, o = msg.pose.position, msg.pose.orientation
-    return pose_values_to_state((p.x, p.y, p.z, o.x, o.y, o.z, o.w))
-
-
 def pose_values_to_state(v) -> np.ndarray:
     """A PoseStamped's pose as read from its bytes (x, y, z, qx, qy, qz, qw; ``codec.stamped_reader``)
-    -> the 12-state of :func:`pose_to_state`. ValueError for a zero quaternion."""
+    -> a 12-state with position and attitude (rates and velocities 0). ValueError for a zero
+    quaternion."""
     phi, theta, psi = convert.quaternion_to_euler(v[3], v[4], v[5], v[6])
     return np.array([phi, 0.0, theta, 0.0, psi, 0.0, v[0], 0.0, v[1], 0.0, v[2], 0.0])
 

@@ -36,11 +36,6 @@ def _point(p):
     return M.Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
 
-def _position_euler(v) -> np.ndarray:
-    """A PoseStamped's 7 values (x, y, z, quaternion x, y, z, w) -> (x, y, z, φ, θ, ψ)."""
-    return np.array([v[0], v[1], v[2], *convert.quaternion_to_euler(v[3], v[4], v[5], v[6])])
-
-
 class MarkersNode(rt.Node):
     def __init__(self, node_name: str = "markers", **kw):
         super().__init__(node_name, **kw)
@@ -80,7 +75,7 @@ class MarkersNode(rt.Node):
 
     def _pose(self, k: int, got) -> None:
         stamp, frame, v, _ = got
-        x = finite_or_none(_position_euler, v)
+        x = finite_or_none(convert.pose_values_to_position_euler, v)
         if self.gate.check_stamped(f"quad{k}/pose", frame, stamp, x, self.get_clock().now().nanoseconds) is None:
             self._pending[k].append((stamp, x[:3], x[3:]))
 

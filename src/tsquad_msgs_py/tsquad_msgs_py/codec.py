@@ -534,10 +534,32 @@ def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
     return stamp
 
 
-def _flat_fixed(type_name: str) -> list[str]:
-    """The struct codes of a fixed-size type's primitives in wire order (nested structs and fixed
-    arrays flattened); ValueError for a type with strings or sequences."""
-    return [c for entry in defs.MESSAGES[type_name] for c in _flat_fixed_field(entry[1])]
+def _stamped_plan(type_name: str) -> list:
+    """What follows the header of ``type_name``, in wire order: ``(attribute path, kind, struct
+    codes)`` with kind ``"s"`` a string (no codes), ``"v"`` a primitive (one code), ``"a"`` a fixed
+    array of n primitives (n codes); nested structs are walked. ValueError for a type without a leading std_msgs/Header or
+    with a sequence or an array of structs after it (not a fixed layout)."""
+    fields = defs.MESSAGES[type_name]
+    if not fields or fields[0][1] != defs.HEADER:
+        raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
+    plan: list = []
+
+    def walk(path, ftype):
+        ft = parse(ftype)
+        if ft.is_string and ft.container == "":
+            plan.append((path, "s", ""))
+        elif ft.base in _FMT and ft.container == "":
+            plan.append((path, "v", _FMT[ft.base][0]))
+        elif ft.base in _FMT and ft.container == "array":
+            plan.append((path, "a", _FMT[ft.base][0] * ft.size))
+        elif ft.base in defs.MESSAGES and ft.container == "":
+            for entry in defs.MESSAGES[ft.base]:
+                walk(path + (entry[0],), entry[1])
+        else:
+            raise ValueError(f"not a fixed-size field: {ftype}")
+    for entry in fields[1:]:
+        walk((entry[0],), entry[1])
+    return plan
 
 
 def stamped_reader(type_name: str):
@@ -549,22 +571,19 @@ def stamped_reader(type_name: str):
 
     It checks what :func:`decoder` would: the encapsulation, each string (length, NUL, UTF-8),
     that the values fit and that at most 3 padding bytes follow. Raises :class:`DecodeError`."""
-    fields = defs.MESSAGES[type_name]
-    if not fields or fields[0][1] != defs.HEADER:
-        raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
-    plan: list = []             # "s" (a string) or a list of struct codes (a fixed run)
-    for entry in fields[1:]:
-        if parse(entry[1]).is_string and parse(entry[1]).container == "":
-            plan.append("s")
-        elif plan and plan[-1] != "s":
-            plan[-1] += _flat_fixed_field(entry[1])
+    runs: list = []             # "s" (a string) or the struct codes of a run of fixed values
+    for _path, kind, codes in _stamped_plan(type_name):
+        if kind == "s":
+            runs.append("s")
+        elif runs and runs[-1] != "s":
+            runs[-1] += codes
         else:
-            plan.append(_flat_fixed_field(entry[1]))
-    sizes = {struct.calcsize(c) for run in plan if run != "s" for c in run}
+            runs.append(codes)
+    sizes = {struct.calcsize(c) for run in runs if run != "s" for c in run}
     if len(sizes) > 1:
         raise ValueError(f"{type_name}: fields of mixed sizes {sorted(sizes)} (padding between them)")
     align = sizes.pop() if sizes else 1
-    steps = {k: [None if run == "s" else struct.Struct(e + "".join(run)) for run in plan]
+    steps = {k: [None if run == "s" else struct.Struct(e + run) for run in runs]
              for k, e in ((0, ">"), (1, "<"))}
 
     def read(data):
@@ -592,39 +611,11 @@ def stamped_reader(type_name: str):
     return read
 
 
-def _flat_fixed_field(ftype: str) -> list[str]:
-    ft = parse(ftype)
-    n = ft.size if ft.container == "array" else 1
-    if ft.container in ("", "array"):
-        if ft.base in _FMT:
-            return [_FMT[ft.base][0]] * n
-        if ft.base in defs.MESSAGES:
-            return _flat_fixed(ft.base) * n
-    raise ValueError(f"not a fixed-size field: {ftype}")
-
-
 def stamped_values(type_name: str):
     """``values(msg) -> (stamp_ns, frame_id, values, strings)``: what :func:`stamped_reader` reads
     from a sample, taken from a message object instead (any runtime's class: the fields are read
     by name) — for the runtimes that hand over messages (``nodekit.create_read_subscription``)."""
-    fields = defs.MESSAGES[type_name]
-    if not fields or fields[0][1] != defs.HEADER:
-        raise ValueError(f"{type_name} does not begin with a std_msgs/Header")
-    plan: list = []             # (attribute path, kind): "v" a value, "a" a fixed array, "s" a string
-
-    def walk(path, ftype):
-        ft = parse(ftype)
-        if ft.is_string and ft.container == "":
-            plan.append((path, "s"))
-        elif ft.base in _FMT and ft.container in ("", "array"):
-            plan.append((path, "a" if ft.container else "v"))
-        elif ft.base in defs.MESSAGES and ft.container == "":
-            for entry in defs.MESSAGES[ft.base]:
-                walk(path + (entry[0],), entry[1])
-        else:
-            raise ValueError(f"not a fixed-size field: {ftype}")
-    for entry in fields[1:]:
-        walk((entry[0],), entry[1])
+    plan = [(path, kind) for path, kind, _codes in _stamped_plan(type_name)]
 
     def values(msg):
         vals: list = []

@@ -173,10 +173,14 @@ def state_to_pose_stamped(x, stamp_ns: int, frame_id: str = "odom", msg=None):
 
 def pose_stamped_to_position_euler(msg) -> np.ndarray:
     """PoseStamped -> (x, y, z, φ, θ, ψ)."""
-    pose = msg.pose
-    p, o = pose.position, pose.orientation
-    phi, theta, psi = quaternion_to_euler(o.x, o.y, o.z, o.w)
-    return np.array([p.x, p.y, p.z, phi, theta, psi])
+    p, o = msg.pose.position, msg.pose.orientation
+    return pose_values_to_position_euler((p.x, p.y, p.z, o.x, o.y, o.z, o.w))
+
+
+def pose_values_to_position_euler(v) -> np.ndarray:
+    """A PoseStamped's 7 values as read from its bytes (x, y, z, quaternion x, y, z, w;
+    ``codec.stamped_reader``) -> (x, y, z, φ, θ, ψ)."""
+    return np.array([v[0], v[1], v[2], *quaternion_to_euler(v[3], v[4], v[5], v[6])])
 
 
 # --- reference trajectory -----------------------------------------------------------------
@@ -229,10 +233,8 @@ def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", m
 
 def wrench_to_command(msg, l: float) -> np.ndarray:
     """WrenchStamped -> u = (force.z, torque.x/l, torque.y/l, torque.z/l)."""
-    if l == 0:
-        raise ValueError("arm length l must be non-zero")
-    w = msg.wrench
-    return np.array([w.force.z, w.torque.x / l, w.torque.y / l, w.torque.z / l])
+    f, t = msg.wrench.force, msg.wrench.torque
+    return wrench_values_to_command((f.x, f.y, f.z, t.x, t.y, t.z), l)
 
 
 def wrench_values_to_command(w, l: float) -> np.ndarray:
