@@ -38,6 +38,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tsquad_msgs_py import interrupts
+
 from .fleet import (DEFAULT_COMPOSITION, NodeSpec, clock_readers, clock_spec, fleet_nodes,  # noqa: F401
                     layout_advice, lockstep_references)
 
@@ -237,7 +239,7 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
 
     def on_term(signum, frame):
         interrupted["flag"] = True
-        raise KeyboardInterrupt
+        interrupts.interrupt()      # KeyboardInterrupt, but never inside a take (tsquad_msgs_py.interrupts)
 
     old_term = signal.signal(signal.SIGTERM, on_term)
     old_int = None

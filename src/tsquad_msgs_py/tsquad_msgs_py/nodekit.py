@@ -28,6 +28,8 @@ import time
 
 import numpy as np
 
+from . import interrupts
+
 #: Exit code of a node that stopped at start-up because of a bad parameter/config.
 EXIT_CONFIG = 2
 
@@ -262,15 +264,9 @@ def body_frame(node, configured: str) -> str:
 
 
 def install_signal_handlers() -> None:
-    """SIGTERM behaves like SIGINT (KeyboardInterrupt), so the launcher can stop nodes."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, handler)
-    try:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    except ValueError:  # not the main thread
-        pass
+    """SIGTERM behaves like SIGINT (KeyboardInterrupt), so the launcher can stop nodes; never raised
+    inside a C call that runs Python code (``tsquad_msgs_py.interrupts``)."""
+    interrupts.install((signal.SIGINT, signal.SIGTERM))
 
 
 def set_parent_death_signal() -> None:

@@ -17,6 +17,8 @@ from __future__ import annotations
 import threading
 from collections import Counter
 
+from ..interrupts import c_call
+
 #: samples taken per call; the loop takes until the reader is empty
 TAKE_BATCH = 512
 
@@ -50,7 +52,7 @@ class EndpointCensus:
         reader = self._readers[which]
         topic_of, counts = self._topic_of[which], self._counts[which]
         while True:
-            got = ddspy_take_endpoint(reader._ref, TAKE_BATCH, _light, _no_qos)
+            got = c_call(ddspy_take_endpoint, reader._ref, TAKE_BATCH, _light, _no_qos)
             if type(got) is int or not got:
                 return
             for key, topic, info in got:

@@ -10,6 +10,7 @@ import threading
 
 from .. import qos as _qos
 from .. import typehash
+from ..interrupts import c_call
 from ..idl import message_class
 
 TOPIC = "ros_discovery_info"
@@ -67,7 +68,7 @@ class GraphAnnouncer:
         from cyclonedds._clayer import ddspy_take
         from cyclonedds.core import InstanceState, SampleState, ViewState
         from ..codec import DecodeError
-        ret = ddspy_take(self._reader._ref, SampleState.Any | ViewState.Any | InstanceState.Any, 256)
+        ret = c_call(ddspy_take, self._reader._ref, SampleState.Any | ViewState.Any | InstanceState.Any, 256)
         de = message_class(TYPE).deserialize
         for data, info in ([] if type(ret) is int else ret):
             if not info.valid_data:

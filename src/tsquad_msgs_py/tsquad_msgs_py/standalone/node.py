@@ -8,6 +8,7 @@ from .. import names, params as P, qos as Q, typehash
 from ..param_ext import check_range
 from .param_services import publish_event
 from ..clock import Clock, ClockType
+from ..interrupts import SECTION, raise_pending
 from .logger import Logger
 
 
@@ -165,7 +166,14 @@ class Subscription:
         reader = self._reader
         if reader is None:
             return []
-        ret = self._take(reader._ref, self._mask, n)
+        s = SECTION                 # a stop signal inside ddspy_take waits for its return (interrupts)
+        s.depth += 1
+        try:
+            ret = self._take(reader._ref, self._mask, n)
+        finally:
+            s.depth -= 1
+        if s.pending:
+            raise_pending()
         if type(ret) is int:
             from cyclonedds.core import DDSException
             raise DDSException(ret, f"Occurred while taking data on {self.topic_name}")

@@ -31,6 +31,7 @@ import time
 
 from .. import codec, names, qos as Q, typehash
 from ..future import Future
+from ..interrupts import c_call
 
 _HDR = struct.Struct("<Qq")
 _HDR_BE = struct.Struct(">Qq")
@@ -181,7 +182,7 @@ class _Endpoints:
         reader = self._reader
         if reader is None:
             return []
-        ret = self._take(reader._ref, self._mask, n)
+        ret = c_call(self._take, reader._ref, self._mask, n)
         if type(ret) is int:
             from cyclonedds.core import DDSException
             raise DDSException(ret, f"Occurred while taking data on service {self.service_name}")

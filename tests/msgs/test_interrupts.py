@@ -1,0 +1,49 @@
+"""Stop signals never land inside a C call that runs Python code (tsquad_msgs_py.interrupts)."""
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tsquad_msgs_py import interrupts
+
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def probe(*args):
+    return subprocess.run([sys.executable, os.path.join(HERE, "interrupt_probe.py"), *args],
+                          capture_output=True, text=True, timeout=60)
+
+
+def test_sigterm_inside_a_take_stops_the_process_after_the_take():
+    """The handler runs inside SampleInfo.__init__, called by Cyclone's C take: the take still
+    returns and KeyboardInterrupt follows it (exit 0), instead of a crash (SIGSEGV: the probe's
+    ``plain`` mode, the handler tsquad had before, run by hand)."""
+    r = probe()
+    assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
+    # raised by the section's end, after the C take returned; the handler did run inside it
+    assert "interrupted after the take in raise_pending ['__init__']" in r.stdout, r.stdout
+
+
+def test_c_call_defers_the_interrupt_to_the_outermost_return():
+    order = []
+
+    def inner():
+        interrupts.interrupt()          # a signal arriving in the middle: kept, not raised
+        order.append("inner done")
+        return 1
+
+    def outer():
+        r = interrupts.c_call(inner)
+        order.append("outer done")      # still inside the outer section: still kept
+        return r
+
+    with pytest.raises(KeyboardInterrupt):
+        interrupts.c_call(outer)
+    assert order == ["inner done", "outer done"]
+    assert interrupts.SECTION.depth == 0 and not interrupts.SECTION.pending
+    assert interrupts.c_call(lambda: 7) == 7          # nothing pending any more
+    with pytest.raises(KeyboardInterrupt):
+        interrupts.interrupt()                        # outside a section: at once
