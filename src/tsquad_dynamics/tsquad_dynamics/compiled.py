@@ -52,8 +52,16 @@ def pack_params(p: QuadParams) -> np.ndarray:
 
 
 
-if AVAILABLE:
-    # imported here, not on first use: loaded lazily on the plant's warm-up thread, numba's import
-    # overlapped the first steps of a flight and made lock-step flights differ run to run (seen:
-    # agreement 1e-6..1e-4 m instead of 1e-16), for 0.25 s of start-up saved
-    from .compiled_jit import deriv, held_rk4, rk4_held, sincos_near  # noqa: E402,F401
+#: the compiled functions of ``compiled_jit``, imported on first use (PEP 562 ``__getattr__``)
+_JIT_NAMES = ("deriv", "held_rk4", "rk4_held", "sincos_near")
+
+
+def __getattr__(name):
+    """``compiled.held_rk4`` etc.: imports ``compiled_jit`` (numba, ~0.25 s) the first time one is
+    asked for. A node's plant asks on its loader thread (``HeldInputPlant.warm_in_background``),
+    so numba's import is not in the node's start-up; lock-step flights stay deterministic because
+    the plant's first step waits for that thread (``HeldInputPlant.wait_warm``)."""
+    if name in _JIT_NAMES and AVAILABLE:
+        from . import compiled_jit
+        return getattr(compiled_jit, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -114,9 +114,6 @@ class DynamicsNode(rt.Node):
             self.get_logger().info(f"disturbances '{dist}': wind {'on' if w.on else 'off'}"
                                    + (f" (W20 {w.d.wind.w20_m_s:.2f} m/s, K_w {w.K_w.tolist()} N s/m)" if w.on else "")
                                    + f", parameter errors {w.d.errors}")
-        # the compiled plant loads on a thread (most of the start-up); the frozen vehicle needs no physics
-        # meanwhile, and a first command before it is loaded is flown on the numpy path (the same RK4)
-        self.plant.warm_in_background()
         self._warm_waited = False
         self.x = np.zeros(12)
         self.x[[6, 8, 10]] = init_pos
@@ -157,6 +154,10 @@ class DynamicsNode(rt.Node):
             f"{plant} plant, physics {self.physics_rate:g} Hz ({self.substeps} RK4 steps per tick, "
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
             f"start at {list(init_pos)}")
+        # the compiled plant (numba's import and cache: ~0.5 s of CPU) loads on a thread once the node is
+        # up; the frozen vehicle needs no physics meanwhile, a lock-step plant's first step waits for it
+        # (on_clock), and a wall-clock first command before it is loaded flies the numpy path (same RK4)
+        self.plant.warm_in_background()
 
     def _declare_failsafe(self) -> CommandFailsafe:
         d = FailsafeConfig()
