@@ -4,7 +4,9 @@
 #  1. the ROS 2 tool check (.ci/ros2_tool_check.sh): ros2 param / service / topic echo against
 #     standalone tsquad nodes;
 #  2. the rclpy variants of tests/msgs and tests/graph (TSQUAD_TEST_RUNTIME=rclpy), the project's
-#     requirements installed into the ROS venv (numpy < 2, as Jazzy's generated code needs);
+#     requirements installed into the ROS venv (numpy < 2, as Jazzy's generated code needs); the
+#     tests marked standalone_only (no runtime, or the standalone one pinned: codec fuzz, netns
+#     flights) skip there, since the standalone run above ran them;
 #  3. the fuzz corpus against an rclpy controller_node, thrown by a standalone peer.
 # Everything it unpacks goes to a temporary directory that is removed at exit.
 set -euo pipefail

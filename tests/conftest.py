@@ -31,9 +31,18 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers", "long_flight: a multi-process flight of many seconds (netns hosts, faults); "
         "TSQUAD_SKIP_LONG_FLIGHTS=1 skips them (.ci/run runs them once, under the default Python)")
+    config.addinivalue_line(
+        "markers", "standalone_only: runs the standalone runtime (or none) whatever TSQUAD_TEST_RUNTIME "
+        "names; the rclpy run (TSQUAD_TEST_RUNTIME=rclpy, CI's ROS 2 stage) skips it")
 
 
 def pytest_collection_modifyitems(config, items):
+    if os.environ.get("TSQUAD_TEST_RUNTIME", "") == "rclpy":
+        same = pytest.mark.skip(reason="runs the standalone runtime (or none) whatever the runtime under test: "
+                                "the standalone run covers it")
+        for item in items:
+            if "standalone_only" in item.keywords:
+                item.add_marker(same)
     if os.environ.get("TSQUAD_SKIP_LONG_FLIGHTS", "") not in ("", "0"):
         skip = pytest.mark.skip(reason="long flight: run once per CI, under the default Python "
                                 "(TSQUAD_SKIP_LONG_FLIGHTS is set)")

@@ -8,6 +8,8 @@ import pytest
 from tsquad_bringup import faults as F
 from tsquad_bringup.lockstep import LockstepSet
 
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+
 
 # --- specs --------------------------------------------------------------------------------------------
 def test_specs_parse_into_kind_target_time_and_duration():

@@ -3,6 +3,9 @@ graph simulation read each node's parameters from it (node-specific sections inc
 import shutil
 
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
 
 
 def _config_with(tmp_path, extra: str):

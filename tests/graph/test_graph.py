@@ -81,11 +81,13 @@ def _check_run(code, out, rec):
     return m
 
 
+@pytest.mark.standalone_only
 @pytest.mark.timeout(240)
 def test_x_formation_as_processes_standalone(standalone_run):
     _check_run(*standalone_run)
 
 
+@pytest.mark.standalone_only
 @pytest.mark.timeout(60)
 def test_recording_is_ros2_mcap(standalone_run):
     from mcap.reader import make_reader
@@ -144,6 +146,7 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
         assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
 
 
+@pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_ctrl_c_stops_every_node_exit_130(tmp_path):
     out = tmp_path / "out"
@@ -168,6 +171,7 @@ def test_ctrl_c_stops_every_node_exit_130(tmp_path):
     assert mcap_size >= 20_000
 
 
+@pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_a_failing_node_gives_exit_code_1(tmp_path):
     """A node without a respawn policy dying mid-flight, no fault having caused it: the launcher
@@ -188,6 +192,7 @@ def test_a_failing_node_gives_exit_code_1(tmp_path):
     assert not [n for n, pid in pids.items() if _alive(pid)]
 
 
+@pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_sigkilled_launcher_leaves_no_orphans_and_a_readable_recording(tmp_path):
     """Even SIGKILL of the launcher: children get SIGTERM (parent-death signal) and the MCAP

@@ -9,6 +9,8 @@ import pytest
 
 from helpers import spin_until
 
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+
 DURATION, T_SET, R_NEW = 18.0, 5.0, 2.0
 
 

@@ -22,7 +22,7 @@ import pytest
 from tsquad_bringup import hosts, netns
 
 WHY = hosts.netns_problem(shaping=True)
-pytestmark = [pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"), pytest.mark.long_flight]
+pytestmark = [pytest.mark.standalone_only, pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"), pytest.mark.long_flight]
 
 LINK = "delay=100ms,loss=10%"
 DELAY_MS, LOSS = 100.0, 0.10

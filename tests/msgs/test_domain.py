@@ -3,7 +3,11 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from tsquad_msgs_py.domain import claim_domain
+
+pytestmark = pytest.mark.standalone_only   # no runtime in it
 
 
 def test_a_second_process_gets_the_next_free_domain_and_the_lock_dies_with_its_holder():

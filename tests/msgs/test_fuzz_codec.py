@@ -25,6 +25,8 @@ import fuzz_corpus as fc
 from tsquad_msgs_py.codec import MAX_TRAILING, DecodeError
 from tsquad_msgs_py.idl import message_class
 
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+
 TYPES = fc.SUBSCRIBED
 COUNTS: dict = {t: 0 for t in TYPES}
 #: per type, on top of the deterministic corpus; .ci/run lowers it for its second and third Python

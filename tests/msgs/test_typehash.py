@@ -2,6 +2,8 @@ import pytest
 
 from tsquad_msgs_py import typehash
 
+pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+
 # RIHS01 values of every type in defs.MESSAGES, read from the type description files
 # (install/<pkg>/share/<pkg>/msg/*.json) of a ROS 2 Jazzy build from source (rosidl 4.6.5,
 # common_interfaces / rcl_interfaces / rmw_dds_common jazzy branches)

@@ -4,6 +4,10 @@ import os
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.standalone_only   # the standalone runtime's own cache
+
 CHILD = """
 import sys
 from tsquad_msgs_py.idl import message_class
