@@ -29,7 +29,8 @@ def pytest_report_header(config):
 
 def pytest_configure(config):
     config.addinivalue_line(
-        "markers", "long_flight: a multi-process flight of many seconds (netns hosts, faults); "
+        "markers", "long_flight: a multi-process flight of many seconds (netns hosts, faults, live retuning, "
+        "the launcher's Ctrl-C, SIGKILL and failing-node flights); "
         "TSQUAD_SKIP_LONG_FLIGHTS=1 skips them (.ci/run runs them once, under the default Python)")
     config.addinivalue_line(
         "markers", "standalone_only: runs the standalone runtime (or none) whatever TSQUAD_TEST_RUNTIME "

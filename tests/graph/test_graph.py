@@ -146,6 +146,7 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
         assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
 
 
+@pytest.mark.long_flight
 @pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_ctrl_c_stops_every_node_exit_130(tmp_path):
@@ -171,6 +172,7 @@ def test_ctrl_c_stops_every_node_exit_130(tmp_path):
     assert mcap_size >= 20_000
 
 
+@pytest.mark.long_flight
 @pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_a_failing_node_gives_exit_code_1(tmp_path):
@@ -192,6 +194,7 @@ def test_a_failing_node_gives_exit_code_1(tmp_path):
     assert not [n for n, pid in pids.items() if _alive(pid)]
 
 
+@pytest.mark.long_flight
 @pytest.mark.standalone_only
 @pytest.mark.timeout(120)
 def test_sigkilled_launcher_leaves_no_orphans_and_a_readable_recording(tmp_path):

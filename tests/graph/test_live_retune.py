@@ -9,7 +9,7 @@ import pytest
 
 from helpers import spin_until
 
-pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
+pytestmark = [pytest.mark.standalone_only, pytest.mark.long_flight]   # the standalone runtime pinned
 
 DURATION, T_SET, R_NEW = 18.0, 5.0, 2.0
 

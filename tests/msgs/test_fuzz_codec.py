@@ -29,10 +29,12 @@ pytestmark = pytest.mark.standalone_only   # no runtime under test, or the stand
 
 TYPES = fc.SUBSCRIBED
 COUNTS: dict = {t: 0 for t in TYPES}
-#: per type, on top of the deterministic corpus; .ci/run lowers it for its second and third Python
-#: (TSQUAD_FUZZ_MUTATIONS), where the same code is fuzzed again for interpreter differences only
+#: per type, on top of the deterministic corpus; .ci/run lowers both for its second and third Python
+#: (TSQUAD_FUZZ_MUTATIONS, TSQUAD_FUZZ_EXAMPLES), where the same code is fuzzed again for
+#: interpreter differences only
 RANDOM_MUTATIONS = int(os.environ.get("TSQUAD_FUZZ_MUTATIONS", "100000"))
-HYPOTHESIS = settings(max_examples=1500, deadline=None, derandomize=True, database=None,
+HYPOTHESIS = settings(max_examples=int(os.environ.get("TSQUAD_FUZZ_EXAMPLES", "1500")), deadline=None,
+                      derandomize=True, database=None,
                       suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
