@@ -92,7 +92,7 @@ def test_parameters_from_cli_and_file(tmp_path):
             n.get_parameter("nope")
         with pytest.raises(rt.ParameterTypeError, match="'untouched'"):
             n.set_parameters([rt.Parameter("untouched", value="str")])
-        other = rt.Node("dyn", namespace="/", cli_args=["-r", "__ns:=/quad2"])
+        other = rt.Node("dyn", namespace="/", cli_args=["--ros-args", "-r", "__ns:=/quad2"])
         assert other.get_fully_qualified_name() == "/quad2/dyn"   # node-local args win over global ones
     finally:
         rt.shutdown()
@@ -148,13 +148,31 @@ def test_transient_local_late_joiner(rt):
     assert spin_until(rt, ex, lambda: got, 5) and got == ["map"]
 
 
+def test_node_arguments_are_ros_arguments_only_after_ros_args():
+    """A node's cli_args parse as rcl parses them, on both runtimes: outside ``--ros-args`` a
+    ``-p`` is not a parameter (rclpy ignored the composed vehicle's bare ``-p initial_position``
+    and every vehicle started at the origin), while a bare ``name:=value`` is still a remap rule
+    (deprecated syntax)."""
+    from tsquad_msgs_py import runtime as rt
+    rt.init(["p"])
+    try:
+        bare = rt.Node("bare", cli_args=["-p", "rate_hz:=7.0"], use_global_arguments=False)
+        assert bare.declare_parameter("rate_hz", 1.0).value == 1.0
+        ros = rt.Node("ros", cli_args=["--ros-args", "-p", "rate_hz:=7.0"], use_global_arguments=False)
+        assert ros.declare_parameter("rate_hz", 1.0).value == 7.0
+        old = rt.Node("old", namespace="/", cli_args=["__ns:=/quad5"], use_global_arguments=False)
+        assert old.get_fully_qualified_name() == "/quad5/old"
+    finally:
+        rt.shutdown()
+
+
 def test_sim_time_follows_clock(tmp_path):
     from tsquad_msgs_py import runtime as rt
     rt.init(["p", "--ros-args", "-p", "use_sim_time:=true"])
     try:
         from tsquad_msgs_py.msg import Clock, Time
         sim = rt.Node("sim")
-        wall = rt.Node("wall", cli_args=["-p", "use_sim_time:=false"], use_global_arguments=False)
+        wall = rt.Node("wall", cli_args=["--ros-args", "-p", "use_sim_time:=false"], use_global_arguments=False)
         assert sim.get_parameter("use_sim_time").value is True
         assert sim.get_clock().now().nanoseconds == 0               # no /clock yet
         assert abs(wall.get_clock().now().nanoseconds - time.time_ns()) < 1e9

@@ -49,7 +49,7 @@ def parse_value(text: str):
         raise RosArgsError(f"cannot parse parameter value {text!r}: {exc}") from None
 
 
-def _split_rule(rule: str, what: str):
+def split_rule(rule: str, what: str):
     if ":=" not in rule:
         raise RosArgsError(f"malformed {what} {rule!r}: expected [node:]name:=value")
     lhs, rhs = rule.split(":=", 1)
@@ -89,10 +89,10 @@ def parse(args: list[str] | None) -> tuple[RosArgs, list[str]]:
                 i += 1
                 return args[i]
             if a in ("-r", "--remap"):
-                node, src, dst = _split_rule(value(), "remap rule")
+                node, src, dst = split_rule(value(), "remap rule")
                 out.remaps.append((node, src, dst))
             elif a in ("-p", "--param"):
-                node, name, val = _split_rule(value(), "parameter")
+                node, name, val = split_rule(value(), "parameter")
                 out.param_sources.append(("param", node, name, parse_value(val)))
             elif a == "--params-file":
                 out.param_sources.append(("file", value()))

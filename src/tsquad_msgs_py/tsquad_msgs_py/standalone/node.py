@@ -284,8 +284,20 @@ class Node:
         from .. import rosargs
         self._context = context
         args = context.args if use_global_arguments else rosargs.RosArgs()
+        notes = []
         if cli_args:
-            local, _ = rosargs.parse(["--ros-args", *cli_args])
+            # as rcl parses a node's arguments: ROS arguments only after --ros-args; outside it a bare
+            # ``name:=value`` is a (deprecated) remap rule and everything else is not for ROS
+            local, outside = rosargs.parse(list(cli_args))
+            for a in outside:
+                if ":=" in a and not a.startswith("-"):
+                    local.remaps.append(rosargs.split_rule(a, "remap rule"))
+                    notes.append(f"Found remap rule '{a}'. This syntax is deprecated. Use '--ros-args "
+                                 f"--remap {a}' instead.")
+            ignored = [a for a in outside if not (":=" in a and not a.startswith("-"))]
+            if ignored:
+                notes.append(f"cli_args {ignored} are outside --ros-args: not ROS arguments, ignored "
+                             "(rclpy ignores them too)")
             args = args.extend(local)
         self._args = args
         names.validate_node_name(node_name)
@@ -316,6 +328,8 @@ class Node:
         self._executor = None
         from . import rosout                 # /rosout, as every rclpy node (issue 14)
         self._logger = rosout.attach(self, self._logger, enable_rosout)
+        for note in notes:
+            self._logger.warning(note)
         # parameters
         self._params: dict = {}
         self._descriptors: dict = {}
