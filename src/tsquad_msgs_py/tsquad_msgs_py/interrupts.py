@@ -50,8 +50,9 @@ def raise_pending() -> None:
 def c_call(fn, *args):
     """``fn(*args)`` with a signal's KeyboardInterrupt deferred to its return.
 
-    For the C functions that call Python code (``ddspy_take``, ``ddspy_take_endpoint``); the hot
-    take path of ``standalone.node.Subscription`` inlines the same few lines."""
+    For the C functions that call Python code (``ddspy_take``, ``ddspy_take_endpoint``, the topic
+    creation that runs the type's key machine); the hot take path of
+    ``standalone.node.Subscription`` inlines the same few lines."""
     s = SECTION
     s.depth += 1
     try:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import threading
 
 from .. import rosargs
+from ..interrupts import c_call
 from .config import domain_id, ensure_cyclonedds_uri
 
 
@@ -42,7 +43,8 @@ class Context:
                                         f"{other.__name__}, cannot use it with {msg_type.__name__}")
                 from .xtypes_cache import prime
                 prime(msg_type)         # its XTypes bytes from the cache (0.15 s of start-up otherwise)
-                t = self._topics[key] = Topic(self.participant, dds_name, msg_type)
+                # ddspy_topic_create calls the type's Python key machine: no stop signal inside it
+                t = self._topics[key] = c_call(Topic, self.participant, dds_name, msg_type)
             return t
 
     def shutdown(self):

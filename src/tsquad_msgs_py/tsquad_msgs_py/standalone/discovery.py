@@ -33,7 +33,7 @@ class GraphAnnouncer:
         qos = _qos.to_dds(_qos.qos_profile_latched, typehash.user_data(TYPE))
         from .xtypes_cache import prime
         prime(message_class(TYPE))
-        self._topic = Topic(participant, TOPIC, message_class(TYPE), qos=qos)
+        self._topic = c_call(Topic, participant, TOPIC, message_class(TYPE), qos)
         self._writer = DataWriter(participant, self._topic, qos=qos)
         self._reader = DataReader(participant, self._topic, qos=_qos.to_dds(
             _qos.QoSProfile(depth=100, durability=_qos.DurabilityPolicy.TRANSIENT_LOCAL), typehash.user_data(TYPE)))
