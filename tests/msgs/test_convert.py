@@ -67,6 +67,21 @@ def test_odometry_twist_is_body_frame():
     assert np.allclose([ang.x, ang.y, ang.z], [0, 0, 0.5])
 
 
+@pytest.mark.parametrize("i", range(20))
+def test_odometry_twist_equals_the_matrix_form(i):
+    """The scalar twist of state_to_odometry is Rᵀ·v_world with R = rotation_matrix, and the body
+    rates are euler_rates_to_body_rates, to rounding (random states, θ within ±1.2 rad)."""
+    x = random_state()
+    phi, dphi, theta, dtheta, psi, dpsi = x[:6]
+    m = C.state_to_odometry(x, 0)
+    lin, ang = m.twist.twist.linear, m.twist.twist.angular
+    v = C.rotation_matrix(phi, theta, psi).T @ x[[7, 9, 11]]
+    assert np.allclose([lin.x, lin.y, lin.z], v, rtol=0, atol=1e-14)
+    assert np.allclose([ang.x, ang.y, ang.z], C.euler_rates_to_body_rates(phi, theta, dphi, dtheta, dpsi),
+                       rtol=0, atol=1e-14)
+    assert all(type(f) is float for f in (lin.x, ang.z, m.pose.pose.position.x))   # what the codec packs
+
+
 def test_euler_rates_vs_body_rates_nontrivial():
     phi, theta = 0.4, 0.3
     p, q, r = C.euler_rates_to_body_rates(phi, theta, 0.0, 0.0, 1.0)

@@ -108,18 +108,29 @@ def _set_quat(q, phi, theta, psi):
 
 # --- odometry / pose ----------------------------------------------------------------------
 def state_to_odometry(x, stamp_ns: int, frame_id: str = "odom", child_frame_id: str = "base_link", msg=None):
-    """12-state -> nav_msgs/Odometry (pose in world, twist in body frame, REP-105)."""
-    s = _state(x)
+    """12-state -> nav_msgs/Odometry (pose in world, twist in body frame, REP-105).
+
+    v_body = Rᵀ(φ, θ, ψ)·v_world (:func:`rotation_matrix`) and the body rates of
+    :func:`euler_rates_to_body_rates`, written out in Python floats: every plant tick builds one,
+    and the 3×3 matrix with numpy scalars took ~58 µs of a 280 µs tick (``tests/msgs/test_convert.py``
+    checks it against the matrix form)."""
+    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x).tolist()
     m = msg if msg is not None else M.Odometry()
     stamp_from_ns(stamp_ns, m.header.stamp)
     m.header.frame_id = frame_id
     m.child_frame_id = child_frame_id
-    phi, dphi, theta, dtheta, psi, dpsi = s[0:6]
-    _set_xyz(m.pose.pose.position, s[6], s[8], s[10])
+    pos = m.pose.pose.position
+    pos.x, pos.y, pos.z = px, py, pz
     _set_quat(m.pose.pose.orientation, phi, theta, psi)
-    v_body = rotation_matrix(phi, theta, psi).T @ s[[7, 9, 11]]
-    _set_xyz(m.twist.twist.linear, *v_body)
-    _set_xyz(m.twist.twist.angular, *euler_rates_to_body_rates(phi, theta, dphi, dtheta, dpsi))
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    lin = m.twist.twist.linear                  # the columns of R, dotted with v_world
+    lin.x = cp * ct * vx + sp * ct * vy - st * vz
+    lin.y = (cp * st * sf - sp * cf) * vx + (sp * st * sf + cp * cf) * vy + ct * sf * vz
+    lin.z = (cp * st * cf + sp * sf) * vx + (sp * st * cf - cp * sf) * vy + ct * cf * vz
+    ang = m.twist.twist.angular
+    ang.x, ang.y, ang.z = dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi
     return m
 
 
@@ -162,11 +173,12 @@ def _odometry_state(px, py, pz, qx, qy, qz, qw, vx, vy, vz, wx, q, r) -> np.ndar
 
 
 def state_to_pose_stamped(x, stamp_ns: int, frame_id: str = "odom", msg=None):
-    s = _state(x)
+    s = _state(x).tolist()                      # Python floats: cheaper than numpy scalars per field
     m = msg if msg is not None else M.PoseStamped()
     stamp_from_ns(stamp_ns, m.header.stamp)
     m.header.frame_id = frame_id
-    _set_xyz(m.pose.position, s[6], s[8], s[10])
+    pos = m.pose.position
+    pos.x, pos.y, pos.z = s[6], s[8], s[10]
     _set_quat(m.pose.orientation, s[0], s[2], s[4])
     return m
 
