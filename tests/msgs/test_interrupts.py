@@ -7,8 +7,6 @@ import pytest
 
 from tsquad_msgs_py import interrupts
 
-pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
-
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -17,6 +15,7 @@ def probe(*args):
                           capture_output=True, text=True, timeout=60)
 
 
+@pytest.mark.standalone_only
 def test_sigterm_inside_a_take_stops_the_process_after_the_take():
     """The handler runs inside SampleInfo.__init__, called by Cyclone's C take: the take still
     returns and KeyboardInterrupt follows it (exit 0), instead of a crash (SIGSEGV: the probe's
@@ -47,3 +46,13 @@ def test_c_call_defers_the_interrupt_to_the_outermost_return():
     assert interrupts.c_call(lambda: 7) == 7          # nothing pending any more
     with pytest.raises(KeyboardInterrupt):
         interrupts.interrupt()                        # outside a section: at once
+
+
+def test_sigterm_inside_an_executor_take_stops_the_node_cleanly():
+    """The same inside one spin of the runtime under test: on rclpy the handler runs inside the
+    message's __init__ that take_message calls from C++, where the KeyboardInterrupt used to come
+    out as pybind11's RuntimeError (a node exiting 1 with a traceback on SIGINT, seen in the rclpy
+    fuzz run); on the standalone runtime inside SampleInfo.__init__."""
+    r = probe("spin")
+    assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
+    assert "interrupted after the take in" in r.stdout and "['__init__']" in r.stdout, r.stdout

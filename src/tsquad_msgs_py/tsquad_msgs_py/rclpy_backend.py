@@ -19,6 +19,7 @@ from rclpy.parameter import Parameter
 from . import params as P
 from . import qos as Q
 from . import rosargs as _rosargs
+from .interrupts import c_call
 
 _ROS_ARGS = _rosargs.RosArgs()   # the process' parsed --ros-args (for parameter error messages)
 
@@ -242,6 +243,19 @@ def make_node(facade, node_name, namespace, **kwargs):
 
 
 class _ExecutorMixin:
+    # rclpy's takes build the Python message inside C++ (take_message, take_request, take_response):
+    # a stop signal's KeyboardInterrupt raised in there came out as pybind11's "RuntimeError: Unable to
+    # convert call argument to Python object" and the node exited 1 with a traceback. Each take runs in
+    # a stop-signal section (tsquad_msgs_py.interrupts): the interrupt comes right after it.
+    def _take_subscription(self, sub):
+        return c_call(super()._take_subscription, sub)
+
+    def _take_client(self, client):
+        return c_call(super()._take_client, client)
+
+    def _take_service(self, srv):
+        return c_call(super()._take_service, srv)
+
     def add_node(self, node):
         return super().add_node(getattr(node, "_impl", node))
 
