@@ -2,6 +2,7 @@
 import os
 import subprocess
 import sys
+import threading
 
 import pytest
 
@@ -56,3 +57,26 @@ def test_sigterm_inside_an_executor_take_stops_the_node_cleanly():
     r = probe("spin")
     assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
     assert "interrupted after the take in" in r.stdout and "['__init__']" in r.stdout, r.stdout
+
+
+def test_a_section_on_another_thread_does_not_hold_back_the_main_threads_stop():
+    """Sections count per thread: a worker inside a take when the signal arrives neither delays
+    the main thread's KeyboardInterrupt nor gets it raised in its own thread."""
+    inside, release, raised = threading.Event(), threading.Event(), []
+
+    def worker():
+        try:
+            interrupts.c_call(lambda: (inside.set(), release.wait(10)))
+        except KeyboardInterrupt:
+            raised.append("worker")
+
+    t = threading.Thread(target=worker)
+    t.start()
+    assert inside.wait(10)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.interrupt()           # the main thread is in no section: at once
+    finally:
+        release.set()
+        t.join(10)
+    assert raised == [] and not interrupts.SECTION.pending

@@ -11,24 +11,24 @@ purpose).
 
 So the handlers here raise only outside :func:`c_call` sections. A signal inside one is kept and
 raised when the outermost section ends: the stop is at most one C call late, and the process still
-stops. No ROS import.
+stops. Sections are counted per thread: a handler runs in the main thread, so only the main
+thread's sections hold its interrupt back, and only the main thread raises it. No ROS import.
 """
 from __future__ import annotations
 
 import signal
+import threading
 
 
-class _Section:
-    """How deep the main thread is in :func:`c_call` sections, and whether a stop is pending."""
-
-    __slots__ = ("depth", "pending")
+class _Section(threading.local):
+    """How deep this thread is in :func:`c_call` sections, and whether a stop is pending for it."""
 
     def __init__(self):
         self.depth = 0
         self.pending = False
 
 
-#: the process's one section counter (signal handlers run in the main thread only)
+#: the section counter (one per thread; signal handlers run in the main thread only)
 SECTION = _Section()
 
 
@@ -59,9 +59,8 @@ def c_call(fn, *args):
         return fn(*args)
     finally:
         s.depth -= 1
-        if s.pending and not s.depth:
-            s.pending = False
-            raise KeyboardInterrupt
+        if s.pending:
+            raise_pending()
 
 
 def install(signals=(signal.SIGINT, signal.SIGTERM)) -> None:

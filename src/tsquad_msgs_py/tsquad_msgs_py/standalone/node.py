@@ -289,12 +289,14 @@ class Node:
             # as rcl parses a node's arguments: ROS arguments only after --ros-args; outside it a bare
             # ``name:=value`` is a (deprecated) remap rule and everything else is not for ROS
             local, outside = rosargs.parse(list(cli_args))
+            ignored = []
             for a in outside:
                 if ":=" in a and not a.startswith("-"):
                     local.remaps.append(rosargs.split_rule(a, "remap rule"))
                     notes.append(f"Found remap rule '{a}'. This syntax is deprecated. Use '--ros-args "
                                  f"--remap {a}' instead.")
-            ignored = [a for a in outside if not (":=" in a and not a.startswith("-"))]
+                else:
+                    ignored.append(a)
             if ignored:
                 notes.append(f"cli_args {ignored} are outside --ros-args: not ROS arguments, ignored "
                              "(rclpy ignores them too)")
