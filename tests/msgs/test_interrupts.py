@@ -24,7 +24,7 @@ def test_sigterm_inside_a_take_stops_the_process_after_the_take():
     r = probe()
     assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
     # raised by the section's end, after the C take returned; the handler did run inside it
-    assert "interrupted after the take in raise_pending ['__init__']" in r.stdout, r.stdout
+    assert "KeyboardInterrupt from raise_pending ['__init__']" in r.stdout, r.stdout
 
 
 def test_c_call_defers_the_interrupt_to_the_outermost_return():
@@ -56,7 +56,30 @@ def test_sigterm_inside_an_executor_take_stops_the_node_cleanly():
     fuzz run); on the standalone runtime inside SampleInfo.__init__."""
     r = probe("spin")
     assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
-    assert "interrupted after the take in" in r.stdout and "['__init__']" in r.stdout, r.stdout
+    assert "KeyboardInterrupt from raise_pending ['__init__']" in r.stdout, r.stdout
+
+
+def test_sigterm_inside_a_callback_stops_the_node_after_the_callback():
+    """A node stops between callbacks, on both runtimes: the callback the signal landed in runs to
+    its end, and the KeyboardInterrupt comes from the section's end, not from inside it."""
+    r = probe("callback")
+    assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
+    words = r.stdout.split()
+    assert "KeyboardInterrupt from raise_pending ['on_msg']" in r.stdout, r.stdout
+    assert int(words[-1]) >= 1, r.stdout       # the interrupted callback completed
+    assert "Traceback" not in r.stderr, r.stderr[-2000:]
+
+
+@pytest.mark.skipif(os.environ.get("TSQUAD_RUNTIME") != "rclpy", reason="rclpy's executor builds a Task "
+                    "per callback; the standalone runtime's has none (TSQUAD_TEST_RUNTIME=rclpy runs this)")
+def test_sigterm_inside_rclpys_task_init_leaves_no_half_built_task():
+    """Seen in CI's rclpy fuzz run: the handler ran inside rclpy's Task.__init__, before the Future
+    part existed, and the half-built Task's __del__ printed "AttributeError: 'Task' object has no
+    attribute '_exception'" on the node's stderr. rclpy's spin_once now runs in a section."""
+    r = probe("task")
+    assert r.returncode == 0, (r.returncode, r.stdout, r.stderr[-2000:])
+    assert "KeyboardInterrupt from raise_pending ['__init__']" in r.stdout, r.stdout
+    assert "Exception ignored" not in r.stderr and "Traceback" not in r.stderr, r.stderr[-2000:]
 
 
 def test_a_section_on_another_thread_does_not_hold_back_the_main_threads_stop():

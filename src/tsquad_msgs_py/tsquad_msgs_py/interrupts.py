@@ -9,6 +9,11 @@ dies of SIGSEGV instead of stopping (seen: the launcher exited -11 on SIGTERM, o
 ``tests/graph/test_netns.py``'s SIGTERM test; ``tests/msgs/test_interrupts.py`` triggers it on
 purpose).
 
+Executor machinery has the same exposure: rclpy's ``Task.__init__`` interrupted before its
+Future part exists leaves a half-built Task whose ``__del__`` prints a traceback. So both
+runtimes' executors run their callbacks in a section too (``rclpy_backend``'s ``spin_once``,
+``standalone.executor``): a node stops between callbacks, never half-way through one.
+
 So the handlers here raise only outside :func:`c_call` sections. A signal inside one is kept and
 raised when the outermost section ends: the stop is at most one C call late, and the process still
 stops. Sections are counted per thread: a handler runs in the main thread, so only the main

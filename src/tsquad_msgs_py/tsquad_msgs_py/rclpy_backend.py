@@ -1,8 +1,9 @@
 """The rclpy runtime behind :mod:`tsquad_msgs_py.runtime` (used wherever ``import rclpy`` works).
 
 Thin: real rclpy nodes/executors; tsquad QoS profiles and string descriptions are translated.
-Not exercised in CI (rclpy cannot be installed there); with rclpy importable, tests/msgs
-runs against it (``TSQUAD_TEST_RUNTIME=rclpy``) and the cross-runtime tests use it as the peer.
+rclpy cannot be installed from the registries; CI exercises this module when a ROS 2 Jazzy build
+lies beside the clone (``.ci/ros2_stage.sh``): tests/msgs and tests/graph then run against it
+(``TSQUAD_TEST_RUNTIME=rclpy``) and the cross-runtime tests use it as the peer.
 """
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import threading
 
 import rclpy
 import rclpy.executors
+from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
 from rclpy.node import Node as _RclpyNode
 from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
 from rclpy.impl import rcutils_logger as _rcutils_logger
@@ -243,19 +245,13 @@ def make_node(facade, node_name, namespace, **kwargs):
 
 
 class _ExecutorMixin:
-    # rclpy's takes build the Python message inside C++ (take_message, take_request, take_response):
-    # a stop signal's KeyboardInterrupt raised in there came out as pybind11's "RuntimeError: Unable to
-    # convert call argument to Python object" and the node exited 1 with a traceback. Each take runs in
-    # a stop-signal section (tsquad_msgs_py.interrupts): the interrupt comes right after it.
-    def _take_subscription(self, sub):
-        return c_call(super()._take_subscription, sub)
-
-    def _take_client(self, client):
-        return c_call(super()._take_client, client)
-
-    def _take_service(self, srv):
-        return c_call(super()._take_service, srv)
-
+    # A stop signal's KeyboardInterrupt must not come out of rclpy's executor machinery at an
+    # arbitrary bytecode. Seen: raised inside the message __init__ that take_message calls from C++,
+    # it came out as pybind11's "RuntimeError: Unable to convert call argument to Python object" (the
+    # node exited 1 with a traceback); raised inside Task.__init__, it left a half-built Task whose
+    # __del__ printed "AttributeError: 'Task' object has no attribute '_exception'" (a CI failure of
+    # the rclpy fuzz run). So rclpy's spin_once runs in a stop-signal section
+    # (tsquad_msgs_py.interrupts): the interrupt comes when it returns, between callbacks.
     def add_node(self, node):
         return super().add_node(getattr(node, "_impl", node))
 
@@ -282,18 +278,23 @@ class SingleThreadedExecutor(_ExecutorMixin, rclpy.executors.SingleThreadedExecu
         between other work (the launcher's) falls behind a busy graph, and a reliable KEEP_LAST
         reader then overwrites samples it has not taken (the recording lost half the odometry)."""
         import time
-        from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
-        super().spin_once(timeout_sec)
+        c_call(super().spin_once, timeout_sec)
         deadline = time.monotonic() + self.DRAIN_MAX_S
         while time.monotonic() < deadline and self._context.ok():
-            try:
-                handler, _entity, _node = self.wait_for_ready_callbacks(0.0, None, _never)
-            except (TimeoutException, ShutdownException, ConditionReachedException):
+            if not c_call(self._run_one_ready):
                 return
-            handler()
-            if handler.exception() is not None:
-                raise handler.exception()
-            handler.result()
+
+    def _run_one_ready(self) -> bool:
+        """One ready callback, if any (False: none is ready)."""
+        try:
+            handler, _entity, _node = self.wait_for_ready_callbacks(0.0, None, _never)
+        except (TimeoutException, ShutdownException, ConditionReachedException):
+            return False
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
+        handler.result()
+        return True
 
 
 def _never():
@@ -301,7 +302,9 @@ def _never():
 
 
 class MultiThreadedExecutor(_ExecutorMixin, rclpy.executors.MultiThreadedExecutor):
-    pass
+    def spin_once(self, timeout_sec=None):
+        """rclpy's, in a stop-signal section (see _ExecutorMixin)."""
+        c_call(super().spin_once, timeout_sec)
 
 
 def executor_class(kind):

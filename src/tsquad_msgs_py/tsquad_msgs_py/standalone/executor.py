@@ -9,6 +9,10 @@ Hot path (a 100 Hz node spends most of its CPU here): every subscription's read
 condition is attached with its own key, ``dds_waitset_wait`` reports which ones
 triggered, and only those readers are taken from (all their samples at once); the
 lists of subscriptions and timers are rebuilt only when a node's endpoints change.
+
+A stop signal arriving while callbacks run is raised when they are done (a stop-signal section,
+``tsquad_msgs_py.interrupts``): a node stops between iterations, as on rclpy, never half-way
+through a callback's publishes.
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ import time
 import ctypes as ct
 
 from ..future import Future
+from ..interrupts import SECTION, raise_pending
 
 _MAX_WAIT_NS = 3_600 * 1_000_000_000
 
@@ -133,20 +138,27 @@ class SingleThreadedExecutor:
         ready = [xs[i] for i in range(min(n, len(xs)))]
         if n > len(xs):  # more triggered than the array holds (cannot happen: one slot per attachment)
             ready = list(attached)
-        for key in ready:
-            if key == 1:
-                self._guard.set(False)
-                continue
-            s = attached.get(key)
-            if s is None or s._reader is None:
-                continue
-            cb = s.callback
-            for msg in s.take():
-                cb(msg)
-        for t in timers:
-            if t.is_ready():
-                t._advance(t.clock.now_ns())
-                t.callback()
+        sec = SECTION
+        sec.depth += 1
+        try:
+            for key in ready:
+                if key == 1:
+                    self._guard.set(False)
+                    continue
+                s = attached.get(key)
+                if s is None or s._reader is None:
+                    continue
+                cb = s.callback
+                for msg in s.take():
+                    cb(msg)
+            for t in timers:
+                if t.is_ready():
+                    t._advance(t.clock.now_ns())
+                    t.callback()
+        finally:
+            sec.depth -= 1
+            if sec.pending:
+                raise_pending()
 
     def spin(self) -> None:
         while self._context.ok() and not self._shutdown:
