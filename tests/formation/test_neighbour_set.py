@@ -80,3 +80,14 @@ def test_positions_from_the_fleet_summary():
     got = positions_from_transforms([T("quad3/base_link", 1, 2, 3), T("other/base_link", 0, 0, 0),
                                      T("quad4/base_link", float("nan"), 0, 0), T("quadX/base_link", 0, 0, 0)], "/quad")
     assert list(got) == [3] and np.array_equal(got[3], [1.0, 2.0, 3.0])
+
+
+def test_distance_in_floats_has_the_bits_of_the_numpy_form():
+    """The kept set compares distances computed in float arithmetic; the numpy form sums the three
+    squares in the same order, so both give the same bits (and so the same enter/leave decisions)."""
+    rng = np.random.default_rng(13)
+    for _ in range(2000):
+        a, b = rng.normal(scale=10.0 ** rng.integers(-3, 4), size=(2, 3))
+        want = float(np.sqrt(((a - b) ** 2).sum()))
+        assert NeighbourSet._dist(a, b) == want
+        assert NeighbourSet._dist(tuple(a.tolist()), b) == want

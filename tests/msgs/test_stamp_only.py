@@ -179,3 +179,35 @@ def test_values_from_a_message_are_the_values_read_from_its_bytes(name):
     from tsquad_msgs_py.codec import stamped_reader, stamped_values
     m = sample(name, seed=9)
     assert stamped_values(name)(m) == stamped_reader(name)(m.serialize())
+
+
+@pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])
+def test_clock_read_from_the_bytes_is_the_decoded_time(endian):
+    """``codec.clock_ns``: what every sim-time node reads from /clock at the control rate."""
+    from tsquad_msgs_py.codec import clock_ns
+    C = message_class("rosgraph_msgs/msg/Clock")
+    for sec, nanosec in ((0, 0), (1_234_567, 890_123_456), (-3, 7), (2**31 - 1, 999_999_999)):
+        m = C()
+        m.clock.sec, m.clock.nanosec = sec, nanosec
+        data = m.generic_serialize(endianness=endian)
+        full = C.deserialize(data)
+        assert clock_ns(data) == full.clock.sec * 1_000_000_000 + full.clock.nanosec
+        assert clock_ns(data) == sec * 1_000_000_000 + nanosec
+        assert clock_ns(bytearray(data)) == clock_ns(memoryview(data)) == clock_ns(data)
+
+
+def test_clock_reader_refuses_what_the_decoder_refuses():
+    from tsquad_msgs_py.codec import clock_ns
+    C = message_class("rosgraph_msgs/msg/Clock")
+    good = C().serialize()
+    assert len(good) == 12
+    bad = {"truncated": good[:11], "empty": b"", "trailing bytes": good + b"\x00" * 4,
+           "encapsulation": b"\x00\x09" + good[2:], "XCDR2": b"\x00\x07" + good[2:]}
+    for what, data in bad.items():
+        with pytest.raises(DecodeError):
+            C.deserialize(data)
+        with pytest.raises(DecodeError, match="Clock"):
+            clock_ns(data)
+    assert clock_ns(good + b"\x00" * 3) == C.deserialize(good + b"\x00" * 3).clock.sec * 1_000_000_000
+    with pytest.raises(DecodeError, match="not bytes"):
+        clock_ns("text")

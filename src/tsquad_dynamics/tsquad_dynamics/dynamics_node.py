@@ -35,8 +35,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, announce_matched, body_frame,
+from tsquad_msgs_py.codec import clock_ns, stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, body_frame,
                                     create_read_subscription, declare, finite_or_none, require, run_node)
 
 from tsquad_msgs_py.events import event
@@ -145,8 +145,9 @@ class DynamicsNode(rt.Node):
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self.next_tick = 0
         if self.sim_time:
-            essential.append(self.create_subscription(Clock, "/clock", self.on_clock,
-                                                      rt.qos_profile_clock.replace(depth=10)))
+            essential.append(create_read_subscription(self, Clock, "/clock", self.on_clock,
+                                                      rt.qos_profile_clock.replace(depth=10),
+                                                      clock_ns, _clock_msg_ns))
         else:
             self.create_timer(1.0 / self.odom_rate, lambda: self.tick(self.get_clock().now().nanoseconds))
         announce_matched(self, essential)
@@ -252,13 +253,13 @@ class DynamicsNode(rt.Node):
         if sent is not None:
             self.latencies_ms.append((time.monotonic_ns() - sent) / 1e6)
 
-    def on_clock(self, msg) -> None:
+    def on_clock(self, t: int) -> None:
+        """A /clock time ``t`` (ns; read from the sample's bytes, ``codec.clock_ns``; on rclpy from the message)."""
         if not self._warm_waited:
             self._warm_waited = True
             if not self.plant.wait_warm(WARM_WAIT_S):
                 self.warner.warn("warm", f"compiled plant not loaded after {WARM_WAIT_S:g} s: flying the numpy "
                                  "path until it is")
-        t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
         if self.last_t is not None and t < self.last_t:  # clock reset: restart the grid
             self.last_t, self.next_tick = None, 0
         if t < self.next_tick:
@@ -289,7 +290,7 @@ class DynamicsNode(rt.Node):
             if n > 0 and (self.commanded or not self.wait_for_command):
                 force = self.wind.force(self._since_start(self.last_t)) if self.wind else None
                 new = self._advance(int(n), force, self.last_t)
-                if np.all(np.isfinite(new)):
+                if all_finite(new):
                     self.x = new
                 else:
                     self.warner.warn("diverged", "the state diverged to NaN/inf: holding the last finite state")
@@ -325,6 +326,11 @@ class DynamicsNode(rt.Node):
             self.record.close()
         if self.latency_log and self.latencies_ms:
             np.savetxt(self.latency_log, np.asarray(self.latencies_ms))
+
+
+def _clock_msg_ns(msg) -> int:
+    """rclpy: the time of a decoded rosgraph_msgs/Clock, ns (what ``codec.clock_ns`` reads from the bytes)."""
+    return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
 
 
 def main(args=None) -> int:

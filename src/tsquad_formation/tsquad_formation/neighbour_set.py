@@ -22,14 +22,14 @@ the invariant: a follower outside the kept set found within r* is counted in ``v
 node warns) and kept at once. Without a summary for a while the node keeps every neighbour
 (``keep_all``), the behaviour before this module.
 
-Positions are (3,) arrays in m (x, y, z); only distances are compared, so the yaw component of
-eq. 5.13 (when used) can only make a pair farther apart, never nearer.
+Positions are sequences of at least three floats in m (x, y, z; a (3,) array or a tuple); only
+distances are compared, so the yaw component of eq. 5.13 (when used) can only make a pair farther
+apart, never nearer.
 """
 from __future__ import annotations
 
-from typing import Iterable, Mapping
-
-import numpy as np
+import math
+from typing import Iterable, Mapping, Sequence
 
 #: default hysteresis margin m (see module doc), m
 DEFAULT_MARGIN_M = 1.0
@@ -50,7 +50,7 @@ class NeighbourSet:
     """
 
     def __init__(self, candidates: Iterable[int], reach_m: float, margin_m: float = DEFAULT_MARGIN_M,
-                 own=None, positions: Mapping[int, np.ndarray] | None = None):
+                 own=None, positions: Mapping[int, Sequence[float]] | None = None):
         if not margin_m > 0:
             raise ValueError(f"margin_m must be > 0, got {margin_m!r}")
         self.candidates = list(dict.fromkeys(int(k) for k in candidates))
@@ -64,10 +64,12 @@ class NeighbourSet:
 
     @staticmethod
     def _dist(a, b) -> float:
-        a, b = np.asarray(a, dtype=float)[:3], np.asarray(b, dtype=float)[:3]
-        return float(np.sqrt(((a - b) ** 2).sum()))
+        """|a − b| over the first three components, in float arithmetic (the numpy form,
+        ``sqrt(((a − b)**2).sum())``, sums three terms in the same order: the same bits)."""
+        dx, dy, dz = float(a[0]) - float(b[0]), float(a[1]) - float(b[1]), float(a[2]) - float(b[2])
+        return math.sqrt(dx * dx + dy * dy + dz * dz)
 
-    def update(self, own, positions: Mapping[int, np.ndarray], reach_m: float | None = None):
+    def update(self, own, positions: Mapping[int, Sequence[float]], reach_m: float | None = None):
         """New kept set from this follower's position ``own`` (3,) and the others' ``positions``
         ({k: (3,)}, m); ``reach_m`` r* when the shape changed in flight. -> (added, removed), sorted."""
         if reach_m is not None:
@@ -99,8 +101,8 @@ class NeighbourSet:
         return added
 
 
-def positions_from_transforms(transforms, prefix: str = "quad") -> dict[int, np.ndarray]:
-    """{k: (3,) translation} of a TFMessage's transforms whose ``child_frame_id`` is ``<prefix>k/base_link``
+def positions_from_transforms(transforms, prefix: str = "quad") -> dict[int, tuple]:
+    """{k: (x, y, z) translation, m} of a TFMessage's transforms whose ``child_frame_id`` is ``<prefix>k/base_link``
     (the fleet summary; other frames are ignored). Duck-typed: any objects with ``child_frame_id`` and
     ``transform.translation.{x,y,z}``."""
     out = {}
@@ -109,7 +111,7 @@ def positions_from_transforms(transforms, prefix: str = "quad") -> dict[int, np.
         head = t.child_frame_id.split("/", 1)[0]
         if head.startswith(p) and head[len(p):].isdigit():
             tr = t.transform.translation
-            v = np.array([tr.x, tr.y, tr.z], dtype=float)
-            if np.all(np.isfinite(v)):
-                out[int(head[len(p):])] = v
+            x, y, z = float(tr.x), float(tr.y), float(tr.z)
+            if math.isfinite(x) and math.isfinite(y) and math.isfinite(z):
+                out[int(head[len(p):])] = (x, y, z)
     return out

@@ -110,8 +110,9 @@ class Clock:
         with self._cond:
             self._sim_ns = int(ns)
             self._cond.notify_all()
-        for cb in list(self._jump_callbacks):
-            cb(ns)
+        if self._jump_callbacks:
+            for cb in list(self._jump_callbacks):
+                cb(ns)
 
     def wait_until_ns(self, target_ns: int, timeout_sec: float | None = None) -> bool:
         """Block until now_ns() >= target (works for sim time too); False on timeout."""

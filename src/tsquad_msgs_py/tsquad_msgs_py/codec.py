@@ -504,6 +504,29 @@ def _header_start(data, type_name: str):
     return data, kind, sec * 1_000_000_000 + nanosec
 
 
+def clock_ns(data) -> int:
+    """The time (ns) of a serialized ``rosgraph_msgs/Clock``, without building the message: what
+    every sim-time node takes from /clock at the control rate (one ``unpack_from`` instead of two
+    objects). Accepts and refuses what :func:`decoder` does (the XCDR1 encapsulation, 8 bytes of
+    ``builtin_interfaces/Time``, at most ``MAX_TRAILING`` bytes after them); raises :class:`DecodeError`."""
+    type_name = "rosgraph_msgs/msg/Clock"
+    if type(data) is not bytes:
+        if not isinstance(data, (bytearray, memoryview)):
+            raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
+        data = bytes(data)
+    n = len(data)
+    if n < 12:
+        raise DecodeError(type_name, min(n, 4), f"{n} bytes, too short for a Clock (12)")
+    kind = data[1]
+    if data[0] or kind > 1:
+        _unsupported(data, type_name)
+    if n - 12 > MAX_TRAILING:
+        raise DecodeError(type_name, 12, f"{n - 12} bytes after the end of the message "
+                          f"(at most {MAX_TRAILING} padding bytes allowed)")
+    sec, nanosec = _STAMP[kind].unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
 def _string(data, pos: int, kind: int, type_name: str, what: str):
     """(the string at ``pos``, the position after it): length aligned to 4, NUL, UTF-8 checked."""
     end = len(data)

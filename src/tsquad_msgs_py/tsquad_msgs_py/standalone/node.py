@@ -603,15 +603,14 @@ class Node:
 
     # --- sim time --------------------------------------------------------------------------
     def _apply_sim_time(self, enabled: bool):
+        from ..codec import clock_ns
         from ..msg import by_type_name
         if enabled and self._clock_sub is None:
             Clock_ = by_type_name("rosgraph_msgs/msg/Clock")
-            clock = self._clock
-
-            def on_clock(msg):
-                clock._set_sim_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
-
-            self._clock_sub = self.create_subscription(Clock_, "/clock", on_clock, Q.qos_profile_clock)
+            # the time read from the sample's bytes (codec.clock_ns): a refused sample is dropped,
+            # warned about and counted as a decoder's refusal is
+            self._clock_sub = self.create_subscription(Clock_, "/clock", self._clock._set_sim_time,
+                                                       Q.qos_profile_clock, decoder=clock_ns)
         elif not enabled and self._clock_sub is not None:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
