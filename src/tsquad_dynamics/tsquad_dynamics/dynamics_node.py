@@ -132,8 +132,12 @@ class DynamicsNode(rt.Node):
         self.latencies_ms: list[float] = []
         self.odom_pub = self.create_publisher(Odometry, "odom", rt.QoSProfile(depth=STATE_DEPTH))
         self.pose_pub = self.create_publisher(PoseStamped, "pose", rt.QoSProfile(depth=STATE_DEPTH))
-        # each command as (stamp, frame, force xyz + torque xyz), read from the bytes
-        essential = [self.odom_pub, create_read_subscription(
+        # each command as (stamp, frame, force xyz + torque xyz), read from the bytes. The pose is
+        # essential too: a restarted vehicle is "up" (the clock's hold ends) only once the
+        # neighbours' formation nodes and the markers listening to its pose are matched; before, the
+        # held clock went on while they were still discovering it, and its first poses after a
+        # restart were lost (member_back 0.14-0.26 s instead of < 0.1 s on rclpy, a slow VM)
+        essential = [self.odom_pub, self.pose_pub, create_read_subscription(
             self, WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH),
             stamped_reader("geometry_msgs/msg/WrenchStamped"), stamped_values("geometry_msgs/msg/WrenchStamped"))]
         self._cmd_topic = self.resolve_topic_name("cmd_wrench")
