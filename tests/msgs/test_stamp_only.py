@@ -184,7 +184,7 @@ def test_values_from_a_message_are_the_values_read_from_its_bytes(name):
 @pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])
 def test_clock_read_from_the_bytes_is_the_decoded_time(endian):
     """``codec.clock_ns``: what every sim-time node reads from /clock at the control rate."""
-    from tsquad_msgs_py.codec import clock_ns
+    from tsquad_msgs_py.codec import clock_msg_ns, clock_ns
     C = message_class("rosgraph_msgs/msg/Clock")
     for sec, nanosec in ((0, 0), (1_234_567, 890_123_456), (-3, 7), (2**31 - 1, 999_999_999)):
         m = C()
@@ -194,6 +194,7 @@ def test_clock_read_from_the_bytes_is_the_decoded_time(endian):
         assert clock_ns(data) == full.clock.sec * 1_000_000_000 + full.clock.nanosec
         assert clock_ns(data) == sec * 1_000_000_000 + nanosec
         assert clock_ns(bytearray(data)) == clock_ns(memoryview(data)) == clock_ns(data)
+        assert clock_msg_ns(full) == clock_ns(data)          # what rclpy's path takes from the message
 
 
 def test_clock_reader_refuses_what_the_decoder_refuses():

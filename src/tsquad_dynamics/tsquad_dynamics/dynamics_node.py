@@ -35,7 +35,7 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import clock_ns, stamped_reader, stamped_values
+from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, body_frame,
                                     create_read_subscription, declare, finite_or_none, require, run_node)
 
@@ -151,7 +151,7 @@ class DynamicsNode(rt.Node):
         if self.sim_time:
             essential.append(create_read_subscription(self, Clock, "/clock", self.on_clock,
                                                       rt.qos_profile_clock.replace(depth=10),
-                                                      clock_ns, _clock_msg_ns))
+                                                      clock_ns, clock_msg_ns))
         else:
             self.create_timer(1.0 / self.odom_rate, lambda: self.tick(self.get_clock().now().nanoseconds))
         announce_matched(self, essential)
@@ -330,11 +330,6 @@ class DynamicsNode(rt.Node):
             self.record.close()
         if self.latency_log and self.latencies_ms:
             np.savetxt(self.latency_log, np.asarray(self.latencies_ms))
-
-
-def _clock_msg_ns(msg) -> int:
-    """rclpy: the time of a decoded rosgraph_msgs/Clock, ns (what ``codec.clock_ns`` reads from the bytes)."""
-    return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
 
 
 def main(args=None) -> int:

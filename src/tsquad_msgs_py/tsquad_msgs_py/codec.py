@@ -488,15 +488,16 @@ def _unsupported(data, type_name: str):
                       f"({_ENCAPSULATIONS.get(enc, 'unknown')}); only XCDR1 CDR_LE/CDR_BE is accepted")
 
 
-def _header_start(data, type_name: str):
-    """(bytes, endian kind 0/1, stamp ns) of a sample that begins with a std_msgs/Header, its
-    encapsulation and stamp checked (the frame_id is read by :func:`_string` at byte 12)."""
+def _time_start(data, type_name: str, need: int, what: str):
+    """(bytes, endian kind 0/1, time ns) of a sample whose first field is a
+    ``builtin_interfaces/Time``, at least ``need`` bytes long (``what`` names that minimum in the
+    error); its encapsulation checked."""
     if type(data) is not bytes:
         if not isinstance(data, (bytearray, memoryview)):
             raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
         data = bytes(data)
-    if len(data) < 16:
-        raise DecodeError(type_name, 0, f"{len(data)} bytes, too short for a header (16)")
+    if len(data) < need:
+        raise DecodeError(type_name, 0, f"{len(data)} bytes, too short for {what} ({need})")
     kind = data[1]
     if data[0] or kind > 1:
         _unsupported(data, type_name)
@@ -504,27 +505,28 @@ def _header_start(data, type_name: str):
     return data, kind, sec * 1_000_000_000 + nanosec
 
 
+def _header_start(data, type_name: str):
+    """(bytes, endian kind 0/1, stamp ns) of a sample that begins with a std_msgs/Header, its
+    encapsulation and stamp checked (the frame_id is read by :func:`_string` at byte 12)."""
+    return _time_start(data, type_name, 16, "a header")
+
+
 def clock_ns(data) -> int:
     """The time (ns) of a serialized ``rosgraph_msgs/Clock``, without building the message: what
     every sim-time node takes from /clock at the control rate (one ``unpack_from`` instead of two
     objects). Accepts and refuses what :func:`decoder` does (the XCDR1 encapsulation, 8 bytes of
     ``builtin_interfaces/Time``, at most ``MAX_TRAILING`` bytes after them); raises :class:`DecodeError`."""
-    type_name = "rosgraph_msgs/msg/Clock"
-    if type(data) is not bytes:
-        if not isinstance(data, (bytearray, memoryview)):
-            raise DecodeError(type_name, 0, f"sample is {type(data).__name__}, not bytes")
-        data = bytes(data)
-    n = len(data)
-    if n < 12:
-        raise DecodeError(type_name, min(n, 4), f"{n} bytes, too short for a Clock (12)")
-    kind = data[1]
-    if data[0] or kind > 1:
-        _unsupported(data, type_name)
-    if n - 12 > MAX_TRAILING:
-        raise DecodeError(type_name, 12, f"{n - 12} bytes after the end of the message "
-                          f"(at most {MAX_TRAILING} padding bytes allowed)")
-    sec, nanosec = _STAMP[kind].unpack_from(data, 4)
-    return sec * 1_000_000_000 + nanosec
+    data, _kind, t = _time_start(data, "rosgraph_msgs/msg/Clock", 12, "a Clock")
+    if len(data) - 12 > MAX_TRAILING:
+        raise DecodeError("rosgraph_msgs/msg/Clock", 12, f"{len(data) - 12} bytes after the end of the "
+                          f"message (at most {MAX_TRAILING} padding bytes allowed)")
+    return t
+
+
+def clock_msg_ns(msg) -> int:
+    """The time of a decoded ``rosgraph_msgs/Clock``, ns: what :func:`clock_ns` reads from its bytes
+    (``nodekit.create_read_subscription``'s ``from_msg`` on rclpy)."""
+    return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
 
 
 def _string(data, pos: int, kind: int, type_name: str, what: str):

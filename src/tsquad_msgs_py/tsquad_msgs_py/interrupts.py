@@ -14,7 +14,7 @@ Future part exists leaves a half-built Task whose ``__del__`` prints a traceback
 runtimes' executors run their callbacks in a section too (``rclpy_backend``'s ``spin_once``,
 ``standalone.executor``): a node stops between callbacks, never half-way through one.
 
-So the handlers here raise only outside :func:`c_call` sections. A signal inside one is kept and
+The handlers here therefore raise only outside :func:`c_call` sections. A signal inside one is kept and
 raised when the outermost section ends: the stop is at most one C call late, and the process still
 stops. Sections are counted per thread: a handler runs in the main thread, so only the main
 thread's sections hold its interrupt back, and only the main thread raises it. No ROS import.
