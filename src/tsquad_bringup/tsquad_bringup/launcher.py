@@ -168,7 +168,8 @@ class Flight:
     monitor: object = None
     executor: object = None
     discovery_s: float = 0.0
-    wall_fly: float = 0.0
+    wall_fly: float = 0.0         # wall seconds from the first step the launcher saw to the final one
+    sim_flown: float = 0.0        # sim seconds between those two steps
     cpu_pct: dict = field(default_factory=dict)
     recording_missing: list = field(default_factory=list)
     t_wall0: float = 0.0
@@ -431,8 +432,12 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
     f.children.append(f.clock)
     _write_pids(f.log_dir, f.children)
     prog = Progress(f.duration, sys.stderr)
-    t_fly0 = None
-    cpu0 = {}
+    # The flight's wall time runs from the first step the launcher sees to the final one: the clock
+    # process's exit after its last step (0.2 s at 8 vehicles, 3 s at 16 on a loaded VM) is not flight
+    t_fly0 = t_end = None
+    sim0 = sim_end = 0.0
+    cpu0, cpu_end = {}, {}
+    final = f.duration - 0.5 / f.monitor.rate_hz if f.duration and f.duration > 0 else float("inf")
     code = EXIT_OK
     while True:
         f.executor.spin_once(timeout_sec=0.05)
@@ -442,8 +447,11 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             code = EXIT_NODE_FAILED
             break
         if t_sim > 0 and t_fly0 is None:
-            t_fly0 = time.monotonic()
+            t_fly0, sim0 = time.monotonic(), t_sim
             cpu0 = {c.pid: cpu_seconds(c.pid) for c in f.children}
+        if t_end is None and t_fly0 is not None and t_sim >= final:
+            t_end, sim_end = time.monotonic(), t_sim
+            cpu_end = {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c.poll() is None}
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
             prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status)
@@ -453,12 +461,16 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
                 print(f"\ntsquad launch: the clock stopped with code {rc}:\n{f.clock.tail()}", file=sys.stderr)
                 code = EXIT_NODE_FAILED
             break
-    f.wall_fly = time.monotonic() - (t_fly0 or time.monotonic())
+    if t_end is None:           # stopped before the final step: the flight ends here
+        t_end, sim_end = time.monotonic(), f.monitor.sim_time()
+        cpu_end = {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c.poll() is None}
+    f.wall_fly = t_end - (t_fly0 if t_fly0 is not None else t_end)
+    f.sim_flown = max(0.0, sim_end - sim0)
     if t_fly0 is not None:
-        f.cpu_pct = {c.spec.fqn: round(100.0 * (cpu_seconds(c.pid) - cpu0[c.pid]) / max(f.wall_fly, 1e-9), 2)
-                     for c in f.children if c.pid in cpu0 and c.poll() is None}
+        f.cpu_pct = {c.spec.fqn: round(100.0 * (cpu_end[c.pid] - cpu0[c.pid]) / max(f.wall_fly, 1e-9), 2)
+                     for c in f.children if c.pid in cpu_end}
     if not f.quiet:
-        prog.show(f.monitor.sim_time(), f.monitor.sim_time() / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
+        prog.show(f.monitor.sim_time(), f.sim_flown / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
         prog.done()
     return code
 
@@ -505,7 +517,9 @@ def _collect(f: Flight) -> None:
     cpu = f.cpu_pct
     extra = {"runtime": f.runtime, "ops": f.ops, "scenario": f.sc.name, "nodes": len(f.expected) + 1,
              "processes": len(f.children), "composition": f.composition, "duration_s": f.duration,
-             "real_time_factor": f.duration / f.wall_fly if f.wall_fly > 0 else None,
+             # sim time over wall time between the first and the final step the launcher saw
+             "real_time_factor": f.sim_flown / f.wall_fly if f.wall_fly > 0 else None,
+             "flight_wall_s": round(f.wall_fly, 3),
              "discovery_s": round(f.discovery_s, 3),
              "late_clock_steps": _late_steps(f.clock.log_path) if f.clock is not None else None,
              "messages_per_s": round(taken / f.wall_fly, 1) if taken and f.wall_fly > 0 else None,

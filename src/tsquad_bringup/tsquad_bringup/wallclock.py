@@ -121,6 +121,7 @@ def fly(f) -> int:
             break
     # wall time from t0 (the clock owner is the wall itself: ~1 unless the launcher fell behind)
     f.wall_fly = max(1e-9, (time.time_ns() - t0) / 1e9 - TAIL_S)
+    f.sim_flown = f.duration          # the flight it watched (the real-time factor says if it fell behind)
     cpu_wall = time.monotonic() - (t_fly0 or time.monotonic())
     if t_fly0 is not None and cpu_wall > 0:
         f.cpu_pct = {c.spec.fqn: round(100.0 * (cpu_seconds(c.pid) - cpu0[c.spec.fqn]) / cpu_wall, 2)
