@@ -451,7 +451,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             cpu0 = {c.pid: cpu_seconds(c.pid) for c in f.children}
         if t_end is None and t_fly0 is not None and t_sim >= final:
             t_end, sim_end = time.monotonic(), t_sim
-            cpu_end = {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c.poll() is None}
+            cpu_end = _cpu_now(f, cpu0)
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
             prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status)
@@ -463,7 +463,7 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             break
     if t_end is None:           # stopped before the final step: the flight ends here
         t_end, sim_end = time.monotonic(), f.monitor.sim_time()
-        cpu_end = {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c.poll() is None}
+        cpu_end = _cpu_now(f, cpu0)
     f.wall_fly = t_end - (t_fly0 if t_fly0 is not None else t_end)
     f.sim_flown = max(0.0, sim_end - sim0)
     if t_fly0 is not None:
@@ -473,6 +473,12 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
         prog.show(f.monitor.sim_time(), f.sim_flown / max(f.wall_fly, 1e-9), f.monitor.status(), force=True)
         prog.done()
     return code
+
+
+def _cpu_now(f: Flight, cpu0: dict) -> dict:
+    """CPU seconds now of every node process that was up at the first step (pid -> s; the lock-step
+    clock's own is left out, as it was when it had exited before the figures were taken)."""
+    return {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c is not f.clock and c.poll() is None}
 
 
 def _drain(f: Flight, timeout: float = 10.0) -> None:
