@@ -364,3 +364,24 @@ def test_a_killed_vehicle_stays_down_until_restarted_where_it_was_last_seen(tmp_
     assert sup.restarts == {"/quad2/dynamics": 1, "/quad2/controller": 1, "/quad2/formation": 1}
     assert _child(flight, "/quad2/dynamics").spec.params["initial_position"] == [4.0, 1.5, 2.0]
     assert _child(flight, "/quad2/dynamics").spec.params["initial_yaw"] == pytest.approx(0.3)
+
+
+def test_a_respawned_plant_or_controller_is_up_only_once_its_compiled_code_is_ready(tmp_path):
+    """The clock's hold for a respawn ends at supervisor._up: endpoints matched, and for a plant or a
+    controller also the compiled code loaded (its first lock-step answer waits for it; numba took 3 s
+    after a respawn on a slow VM, and the clock dropped the vehicle after 1 s without an answer)."""
+    from types import SimpleNamespace
+
+    from tsquad_bringup.supervisor import _up
+    from tsquad_msgs_py.nodekit import MATCHED_MARK, READY_MARK
+
+    def child(name, *lines):
+        log = tmp_path / f"{name}.log"
+        log.write_text("".join(f"[INFO] [1.0] [quad1.{name}]: {ln}\n" for ln in lines))
+        return SimpleNamespace(spec=SimpleNamespace(name=name), log_path=log, log_mark=0)
+
+    for name in ("dynamics", "controller"):
+        assert not _up(child(name, "started", f"{MATCHED_MARK}: /quad1/odom"))
+        assert not _up(child(name, "started", f"{READY_MARK}: the plant"))
+        assert _up(child(name, f"{READY_MARK}: x", f"{MATCHED_MARK}: /quad1/odom"))
+    assert _up(child("formation", f"{MATCHED_MARK}: /quad0/odom"))       # loads nothing compiled

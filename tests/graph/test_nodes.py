@@ -531,6 +531,31 @@ def test_dynamics_node_on_sim_time_catches_up_a_clock_that_skipped_ticks(rt_args
         assert z == pytest.approx(10.0 - 0.5 * g * (k * dt / 1e9) ** 2, abs=1e-6), k
 
 
+def test_plant_and_controller_say_compiled_code_ready_only_once_it_is_loaded(rt_args):
+    """The second line the launcher waits for after a respawn (supervisor._up): the plant's and the
+    controller's compiled code loaded, so their first lock-step answer does not wait for it."""
+    rt = rt_args("-r", "__ns:=/quad27", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
+                 "-p", "use_sim_time:=true")
+    from tsquad_msgs_py.nodekit import READY_MARK
+    from tsquad_controller.controller_node import ControllerNode
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    ctl, dyn = ControllerNode(), DynamicsNode()
+    caps = {"ctl": capture(ctl), "dyn": capture(dyn)}
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(ctl)
+    ex.add_node(dyn)
+    seen = {}
+
+    def check():        # what each node had loaded when its line came
+        for k, loaded in (("ctl", ctl.logic.ctrl.compile_finished), ("dyn", lambda: dyn.plant.wait_warm(0))):
+            if k not in seen and READY_MARK in caps[k].text("info"):
+                seen[k] = loaded()
+        return len(seen) == 2
+    assert spin_until(ex, check, timeout=40.0), caps["ctl"].text("info") + caps["dyn"].text("info")
+    assert seen == {"ctl": True, "dyn": True}
+    assert caps["ctl"].text("info").count(READY_MARK) == 1 and caps["dyn"].text("info").count(READY_MARK) == 1
+
+
 def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are_there(rt_args):
     """What the launcher waits for after a respawn (supervisor._up): the line comes once the odometry
     and reference publishers and the command subscriber exist — each missing one keeps it back — even

@@ -41,18 +41,25 @@ HOLD_TIMEOUT_S = 120.0
 UP_FALLBACK_S = 5.0
 
 
+#: node kinds whose first lock-step answer waits for compiled code (``nodekit.announce_ready``)
+LOADS_COMPILED = ("dynamics", "controller")
+
+
 def _up(child) -> bool:
     """A (re)started node is up once it has logged that its essential endpoints are matched
-    (``nodekit.MATCHED_MARK``: data flows between it and its peers from then on), or
-    ``UP_FALLBACK_S`` after its first record (the end of its constructor) without that."""
-    from tsquad_msgs_py.nodekit import MATCHED_MARK
+    (``nodekit.MATCHED_MARK``: data flows between it and its peers from then on) and, for a plant or
+    a controller, that its compiled code is loaded (``nodekit.READY_MARK``: it answers its first step
+    at once; numba's load took 3 s after a respawn on a slow VM, and the clock dropped the vehicle
+    from lock-step after 1 s), or ``UP_FALLBACK_S`` after its first record (the end of its
+    constructor) without that."""
+    from tsquad_msgs_py.nodekit import MATCHED_MARK, READY_MARK
     try:
         with open(child.log_path, "rb") as fh:
             fh.seek(getattr(child, "log_mark", 0))
             text = fh.read().decode(errors="replace")
     except OSError:
         return False
-    if MATCHED_MARK in text:
+    if MATCHED_MARK in text and (READY_MARK in text or getattr(child.spec, "name", None) not in LOADS_COMPILED):
         return True
     if getattr(child, "up_at", None) is None and ("[INFO]" in text or "[WARN]" in text):
         child.up_at = time.monotonic()

@@ -26,8 +26,8 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, body_frame,
-                                    create_read_subscription, declare,
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, announce_ready,
+                                    body_frame, create_read_subscription, declare,
                                     finite_or_none, require, run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
@@ -122,6 +122,9 @@ class ControllerNode(rt.Node):
         if isinstance(ctrl, PDCController):   # numba (~0.4 s) loads after start-up; numpy law until then
             import threading
             threading.Thread(target=ctrl.compile_step, name="pdc-compile", daemon=True).start()
+            announce_ready(self, ctrl.compile_finished, "the control law")
+        else:
+            announce_ready(self, lambda: True, "the control law (nothing to load)")
 
     # --- live retuning -----------------------------------------------------------------------
     RETUNABLE = ("controller.Q_diag", "controller.R_diag")

@@ -131,6 +131,10 @@ class PDCController:
         ticks fly numpy does not depend on how fast the machine loaded numba (the clock waits)."""
         return self._fast is None or self._fast_done.wait(timeout)
 
+    def compile_finished(self) -> bool:
+        """True once a ``compile_step`` has finished, either way (False before one started)."""
+        return self._fast_done.is_set()
+
     def control_one(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
         """u (4,) for one state and reference (12,) — eq. 4.5, as ``control`` on (1, 12) arrays (equal to
         1e-12): compiled (``kernel.OneVehiclePDC``) once built, else the numpy path. The first call

@@ -36,8 +36,8 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, body_frame,
-                                    create_read_subscription, declare, finite_or_none, require, run_node)
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, announce_ready,
+                                    body_frame, create_read_subscription, declare, finite_or_none, require, run_node)
 
 from tsquad_msgs_py.events import event
 
@@ -163,6 +163,7 @@ class DynamicsNode(rt.Node):
         # up; the frozen vehicle needs no physics meanwhile, a lock-step plant's first step waits for it
         # (on_clock), and a wall-clock first command before it is loaded flies the numpy path (same RK4)
         self.plant.warm_in_background()
+        announce_ready(self, lambda: self.plant.wait_warm(0), "the plant")
 
     def _declare_failsafe(self) -> CommandFailsafe:
         d = FailsafeConfig()

@@ -10,6 +10,9 @@ uses these, so bad input is treated the same way everywhere:
 * :func:`announce_matched` — one log line (:data:`MATCHED_MARK`) once a node's essential
   endpoints each have a matched peer: what ``tsquad launch`` waits for before it lets the clock
   go on past a respawn (``tsquad_bringup.supervisor``);
+* :func:`announce_ready` — one log line (:data:`READY_MARK`) once a node's compiled code has
+  loaded (or is known not to load): a respawned plant or controller answers its first lock-step
+  step only then, so the launcher holds the clock for that too;
 * :func:`run_node` — ``main()`` body of every executable: ``rt.init``, construct
   (a bad parameter or config file — a :class:`~tsquad_msgs_py.params_file.ConfigError` —
   stops the node with an error naming it, exit code 2; any other exception is a bug and
@@ -210,6 +213,32 @@ def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float =
                 node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
                 return
         if now > until:
+            timer.cancel()
+
+    timer = node.create_wall_timer(period_s, check)
+    return timer
+
+
+#: the log text a node writes once the compiled code its first lock-step answer waits for is loaded
+#: (``announce_ready``)
+READY_MARK = "compiled code ready"
+
+
+def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: float = WARM_WAIT_S):
+    """Log ``READY_MARK`` (INFO) once ``ready()`` is true, polled on a steady-clock timer every
+    ``period_s`` for at most ``give_up_s`` (from the first spin, so the line comes after the node's
+    start-up lines); returns the timer. A lock-step plant's first step and a controller's first command wait for their compiled
+    code (``WARM_WAIT_S``); on a slow machine numba's load takes seconds after a respawn, longer than
+    the clock waits for an answer (``lockstep_timeout_s``), so the launcher's hold for a respawned
+    node waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``)."""
+    timer = None
+    until = time.monotonic() + give_up_s
+
+    def check():
+        if ready():
+            timer.cancel()
+            node.get_logger().info(f"{READY_MARK}: {what}")
+        elif time.monotonic() > until:
             timer.cancel()
 
     timer = node.create_wall_timer(period_s, check)
