@@ -77,7 +77,8 @@ def _check_run(code, out, rec):
     assert m["late_clock_steps"] <= 2
     # the flight's wall time is the clock's, first step to last (not the clock process's exit after it:
     # that added 0.2 s at 8 vehicles and 3 s at 16 on a loaded VM, and read as a slower flight)
-    clock_wall = float(re.findall(r"done: [\d.]+ s sim in ([\d.]+) s wall", (out / "logs" / "clock.log").read_text())[-1])
+    clock_log = (out / "logs" / "clock.log").read_text()
+    clock_wall = float(re.findall(r"done: [\d.]+ s sim in ([\d.]+) s wall", clock_log)[-1])
     assert abs(m["flight_wall_s"] - clock_wall) < 0.1, (m["flight_wall_s"], clock_wall)
     assert m["processes"] == 14
     assert (out / "graph_formation.png").is_file() and (out / "trajectories.csv").is_file()

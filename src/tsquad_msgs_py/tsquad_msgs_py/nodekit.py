@@ -199,20 +199,31 @@ def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float =
     runtime reads from the DDS built-in topics, the dearer query) is asked only once every
     endpoint has a match."""
     endpoints = list(endpoints)
-    timer = None
-    until = time.monotonic() + give_up_s
     next_graph = [0.0]          # the graph is asked at most every GRAPH_PERIOD_S (it grows while a fleet starts)
 
-    def check():
+    def matched() -> bool:
         now = time.monotonic()
         counts = [_count(e) for e in endpoints]
-        if min(counts, default=1) >= 1 and now >= next_graph[0]:
-            next_graph[0] = now + GRAPH_PERIOD_S
-            if all(n >= _graph_peers(node, e) for n, e in zip(counts, endpoints)):
-                timer.cancel()
-                node.get_logger().info(f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints))
-                return
-        if now > until:
+        if min(counts, default=1) < 1 or now < next_graph[0]:
+            return False
+        next_graph[0] = now + GRAPH_PERIOD_S
+        return all(n >= _graph_peers(node, e) for n, e in zip(counts, endpoints))
+
+    return _log_once_when(node, matched, f"{MATCHED_MARK}: " + ", ".join(e.topic_name for e in endpoints),
+                          period_s, give_up_s)
+
+
+def _log_once_when(node, ready, line: str, period_s: float, give_up_s: float):
+    """Log ``line`` (INFO) the first time ``ready()`` is true, polled on a steady-clock timer every
+    ``period_s`` (a held sim-time clock does not stop it) for at most ``give_up_s``; the timer."""
+    timer = None
+    until = time.monotonic() + give_up_s
+
+    def check():
+        if ready():
+            timer.cancel()
+            node.get_logger().info(line)
+        elif time.monotonic() > until:
             timer.cancel()
 
     timer = node.create_wall_timer(period_s, check)
@@ -225,24 +236,14 @@ READY_MARK = "compiled code ready"
 
 
 def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: float = WARM_WAIT_S):
-    """Log ``READY_MARK`` (INFO) once ``ready()`` is true, polled on a steady-clock timer every
-    ``period_s`` for at most ``give_up_s`` (from the first spin, so the line comes after the node's
-    start-up lines); returns the timer. A lock-step plant's first step and a controller's first command wait for their compiled
-    code (``WARM_WAIT_S``); on a slow machine numba's load takes seconds after a respawn, longer than
-    the clock waits for an answer (``lockstep_timeout_s``), so the launcher's hold for a respawned
-    node waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``)."""
-    timer = None
-    until = time.monotonic() + give_up_s
+    """Log ``READY_MARK`` (INFO) once ``ready()`` is true, polled every ``period_s`` from the first
+    spin (so after the node's start-up lines) for at most ``give_up_s``; returns the timer.
 
-    def check():
-        if ready():
-            timer.cancel()
-            node.get_logger().info(f"{READY_MARK}: {what}")
-        elif time.monotonic() > until:
-            timer.cancel()
-
-    timer = node.create_wall_timer(period_s, check)
-    return timer
+    A lock-step plant's first step and a controller's first command wait for their compiled code
+    (``WARM_WAIT_S``). On a slow machine numba's load takes seconds after a respawn, longer than the
+    clock waits for an answer (``lockstep_timeout_s``), so the launcher's hold for a respawned node
+    waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``)."""
+    return _log_once_when(node, ready, f"{READY_MARK}: {what}", period_s, give_up_s)
 
 
 class TickInputs:
