@@ -33,6 +33,10 @@ def pytest_configure(config):
         "the launcher's Ctrl-C, SIGKILL and failing-node flights); "
         "TSQUAD_SKIP_LONG_FLIGHTS=1 skips them (.ci/run runs them once, under the default Python)")
     config.addinivalue_line(
+        "markers", "long_sim: an in-process simulation of many seconds (on this 2-core VM > 8 s) that checks "
+        "physics, not the interpreter: the compiled-against-numpy tests stay unmarked; "
+        "TSQUAD_SKIP_LONG_SIMS=1 skips them (.ci/run runs them once, under the default Python)")
+    config.addinivalue_line(
         "markers", "standalone_only: runs the standalone runtime (or none) whatever TSQUAD_TEST_RUNTIME "
         "names; the rclpy run (TSQUAD_TEST_RUNTIME=rclpy, CI's ROS 2 stage) skips it")
 
@@ -49,4 +53,10 @@ def pytest_collection_modifyitems(config, items):
                                 "(TSQUAD_SKIP_LONG_FLIGHTS is set)")
         for item in items:
             if "long_flight" in item.keywords:
+                item.add_marker(skip)
+    if os.environ.get("TSQUAD_SKIP_LONG_SIMS", "") not in ("", "0"):
+        skip = pytest.mark.skip(reason="long simulation: run once per CI, under the default Python "
+                                "(TSQUAD_SKIP_LONG_SIMS is set)")
+        for item in items:
+            if "long_sim" in item.keywords:
                 item.add_marker(skip)

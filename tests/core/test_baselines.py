@@ -49,6 +49,7 @@ def test_hover_lqr_compiled_and_numpy_paths_agree(params, cfg):
         x = xa
 
 
+@pytest.mark.long_sim
 def test_pid_holds_hover_from_a_perturbed_start(params, cfg):
     loop = ClosedLoop(PIDController(params, cfg))
     assert loop.backend == "numpy"
@@ -124,6 +125,7 @@ def test_compiled_pid_and_pdc_match_numpy_with_every_disturbance_on(params, cfg)
         np.testing.assert_allclose(x, traj[-1], atol=1e-9, err_msg=kind)
 
 
+@pytest.mark.long_sim
 def test_hover_lqr_fails_the_60_degree_step_unless_errors_are_rotated_into_the_heading(params, cfg):
     """docs/robustness.md: the single LQR designed at ψ = 0 loses the default step (60° yaw);
     with ``heading_frame`` it settles it in < 5 s, as the PDC does."""

@@ -22,6 +22,7 @@ def test_step_command_writes_outputs(tmp_path):
     assert len(rows) == 10001 + 1          # 10 s at 1 kHz, t = 0 included, plus header
 
 
+@pytest.mark.long_sim
 def test_validate_is_repeatable_and_ts_tracks_the_attitude(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["validate", "--ops", "uniform", "--out", str(a)]) == 0

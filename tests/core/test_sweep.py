@@ -55,6 +55,7 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.long_sim
 def test_sweep_is_reproducible_and_writes_its_outputs(tmp_path, small_cfg):
     combos = (("pdc", "original"), ("pid", None))
     a = sweep.run_study(tmp_path / "a", config=small_cfg, combos=combos, plots=True)

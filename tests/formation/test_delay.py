@@ -137,6 +137,7 @@ needs_numba = pytest.mark.skipif(not __import__("tsquad_formation.comm_kernel").
                                  reason="the comm model is compiled (numba not installed)")
 
 
+@pytest.mark.long_sim
 @needs_numba
 @pytest.mark.parametrize("mode", delay.COMPENSATIONS)
 def test_an_ideal_link_reproduces_the_undelayed_flight_exactly(short_x, cl, mode):

@@ -222,6 +222,7 @@ def test_deterministic(hover_scenario):
     assert np.array_equal(a.pos, b.pos)
 
 
+@pytest.mark.long_sim
 def test_run_formation_writes_outputs(tmp_path):
     m = run_formation("sine", "uniform", tmp_path, progress=False)
     saved = json.loads((tmp_path / "metrics.json").read_text())

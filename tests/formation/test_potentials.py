@@ -217,6 +217,7 @@ def test_spacing_spring_takes_only_the_two_nearest_partners():
     np.testing.assert_allclose(F[0], want, atol=1e-12)
 
 
+@pytest.mark.long_sim
 def test_spacing_spring_closes_a_spacing_error_the_printed_law_leaves():
     """x case, the followers started on the circle 30 cm off their spacing (90°, 190°, 330°): after 6 s
     the law as printed still has > 10 cm of adjacent spacing error (a too-far pair closes only through

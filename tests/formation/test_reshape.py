@@ -39,6 +39,7 @@ def test_gains_change_alone():
     assert sc.k_spacing == 0.3 and sc.k_rep == base.k_rep and sc.spacing == base.spacing
 
 
+@pytest.mark.long_sim
 def test_the_formation_flies_with_a_baseline_controller(tmp_path):
     """`tsquad formation --controller pid`: every vehicle on the cascaded PID, the formation law
     unchanged; the thesis x case still holds its circle (no collision, radial RMS < 5 cm)."""
