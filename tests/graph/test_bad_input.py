@@ -30,6 +30,12 @@ def _start(tmp_path):
     return [Child(s, env, tmp_path) for s in specs]
 
 
+def _tracking(log: str) -> bool:
+    """The controller follows a fresh reference: no hover hold in its log since its last resume
+    (at start-up it holds until the leader's first reference arrives)."""
+    return log.rfind("holding hover") <= log.rfind("reference is back")
+
+
 class Rig:
     """The four node processes, a test node publishing bad input at them, and the commands seen."""
 
@@ -68,8 +74,8 @@ def rig(tmp_path_factory):
         ex = rt.SingleThreadedExecutor()
         ex.add_node(node)
         r = Rig(children, rt, node, ex, cmds, load_quad_params())
-        # the vehicle flies (commands flow) before any case starts
-        assert r.until(lambda: len(cmds) > 50, timeout=60), [c.tail() for c in children]
+        # the vehicle flies (commands flow) on the leader's reference before any case starts
+        assert r.until(lambda: len(cmds) > 50 and _tracking(r.log(1)), timeout=60), [c.tail() for c in children]
         yield r
         assert all(c.poll() is None for c in children), [(c.spec.fqn, c.poll(), c.tail()) for c in children]
     finally:
@@ -151,13 +157,16 @@ def test_odometry_stops_open_loop_hover_thrust_then_resumes(rig):
 
 @pytest.mark.timeout(60)
 def test_reference_stops_hover_hold_then_tracking_again(rig):
+    # tracking when the leader stops (a hold still running would log no new one)
+    assert rig.until(lambda: _tracking(rig.log(1)), timeout=10), rig.log(1)[-1500:]
     mark = len(rig.log(1))
     os.kill(rig.children[2].pid, signal.SIGSTOP)
     try:
-        assert rig.until(lambda: "holding hover" in rig.log(1)[mark:], timeout=10)
+        assert rig.until(lambda: "holding hover" in rig.log(1)[mark:], timeout=10), \
+            (rig.log(1)[mark:][-1500:], rig.children[2].tail())
     finally:
         os.kill(rig.children[2].pid, signal.SIGCONT)
-    assert rig.until(lambda: "reference is back" in rig.log(1)[mark:], timeout=10)
+    assert rig.until(lambda: "reference is back" in rig.log(1)[mark:], timeout=10), rig.log(1)[mark:][-1500:]
 
 
 @pytest.mark.timeout(30)
