@@ -26,8 +26,8 @@ import numpy as np
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, TickInputs, Warner, announce_matched, announce_ready,
-                                    body_frame, create_read_subscription, declare,
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
+                                    announce_ready, body_frame, create_read_subscription, declare,
                                     finite_or_none, require, run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
@@ -93,6 +93,8 @@ class ControllerNode(rt.Node):
         self.last_odom_ns = None      # node-clock time of the last accepted odometry
         self.blind = False            # open-loop hover because odometry is missing
         self.holding = False
+        # hover hold / resume lines: rate limited, but a hold is never left unlogged (nodekit.StateLog)
+        self.hold_log = StateLog(self.warner, "hold", "resume")
         self.hold_episodes = 0
         self.commands = 0
         self._cmd = WrenchStamped()
@@ -197,16 +199,20 @@ class ControllerNode(rt.Node):
             self.blind = False
             self.get_logger().info("odometry is back: closed-loop control resumed")
         u, holding = self.logic.command(x, t)
-        if holding != self.holding:
+        if self.hold_log.update(holding, self._hold_text, self._resume_text):
             self.holding = holding
             if holding:
                 self.hold_episodes += 1
-                h = self.logic.hold
-                self.warner.warn("hold", f"no fresh reference on {self.resolve_topic_name('reference')}: holding "
-                                 f"hover at ({h[X]:.2f}, {h[Y]:.2f}, {h[Z]:.2f}) m, yaw {h[PSI]:.2f} rad")
-            else:
-                self.warner.warn("resume", "reference is back: tracking it again", level="info")
         self.publish(u, t)
+
+    def _hold_text(self) -> str:
+        h = self.logic.hold if self.logic.hold is not None else np.zeros(12)
+        return (f"no fresh reference on {self.resolve_topic_name('reference')}: holding "
+                f"hover at ({h[X]:.2f}, {h[Y]:.2f}, {h[Z]:.2f}) m, yaw {h[PSI]:.2f} rad")
+
+    @staticmethod
+    def _resume_text() -> str:
+        return "reference is back: tracking it again"
 
     def publish(self, u, t_ns: int) -> None:
         convert.command_to_wrench(u, self.p.l, t_ns, self.body_frame, msg=self._cmd)

@@ -38,18 +38,23 @@ EXIT_CONFIG = 2
 
 
 class Warner:
-    """At most one warning per ``period_s`` (wall time) and key; counts the rest."""
+    """At most one warning per ``period_s`` (wall time, ``clock``: s) and key; counts the rest."""
 
-    def __init__(self, logger, period_s: float = 1.0):
+    def __init__(self, logger, period_s: float = 1.0, clock=time.monotonic):
         self.logger = logger
         self.period_s = float(period_s)
+        self.clock = clock
         self._last: dict[str, float] = {}
         self._suppressed: dict[str, int] = {}
         self.counts: dict[str, int] = {}
 
+    def ready(self, key: str) -> bool:
+        """Whether a warning on ``key`` would be logged now (nothing counted)."""
+        return self.clock() - self._last.get(key, -1e18) >= self.period_s
+
     def warn(self, key: str, text: str, level: str = "warning") -> bool:
         self.counts[key] = self.counts.get(key, 0) + 1
-        now = time.monotonic()
+        now = self.clock()
         if now - self._last.get(key, -1e18) < self.period_s:
             self._suppressed[key] = self._suppressed.get(key, 0) + 1
             return False
@@ -57,6 +62,39 @@ class Warner:
         self._last[key] = now
         getattr(self.logger, level)(text + (f" ({extra} more since the last warning)" if extra else ""))
         return True
+
+
+class StateLog:
+    """The changes of a two-valued state, logged through a :class:`Warner` (``on_key`` /
+    ``on_level`` when it turns on, ``off_key`` / ``off_level`` when it turns off).
+
+    The warner's rate limit must not hide a change: a hold that begins less than a period after
+    the last one would otherwise never be logged, and the log would say "tracking" while the
+    vehicle holds. A change whose line the limit held back is logged as soon as the limit allows,
+    if the state still holds then and differs from the last state logged; a flap that ends where
+    the log already stands logs nothing more. ``update(state, text_on, text_off)`` (the texts as
+    callables, built only when logged) returns True on a change."""
+
+    def __init__(self, warner: Warner, on_key: str, off_key: str, on_level: str = "warning",
+                 off_level: str = "info", initial: bool = False):
+        self.warner = warner
+        self.on = (on_key, on_level)
+        self.off = (off_key, off_level)
+        self.state = self.logged = bool(initial)
+        self._pending = False
+
+    def update(self, state: bool, text_on, text_off) -> bool:
+        state = bool(state)
+        changed = state != self.state
+        if changed:
+            self.state = state
+            self._pending = state != self.logged
+        if self._pending:
+            key, level = self.on if state else self.off
+            if self.warner.ready(key):
+                self.warner.warn(key, text_on() if state else text_off(), level=level)
+                self.logged, self._pending = state, False
+        return changed
 
 
 def stamp_ns(header) -> int:
