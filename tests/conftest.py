@@ -48,15 +48,10 @@ def pytest_collection_modifyitems(config, items):
         for item in items:
             if "standalone_only" in item.keywords:
                 item.add_marker(same)
-    if os.environ.get("TSQUAD_SKIP_LONG_FLIGHTS", "") not in ("", "0"):
-        skip = pytest.mark.skip(reason="long flight: run once per CI, under the default Python "
-                                "(TSQUAD_SKIP_LONG_FLIGHTS is set)")
-        for item in items:
-            if "long_flight" in item.keywords:
-                item.add_marker(skip)
-    if os.environ.get("TSQUAD_SKIP_LONG_SIMS", "") not in ("", "0"):
-        skip = pytest.mark.skip(reason="long simulation: run once per CI, under the default Python "
-                                "(TSQUAD_SKIP_LONG_SIMS is set)")
-        for item in items:
-            if "long_sim" in item.keywords:
-                item.add_marker(skip)
+    for env, marker, what in (("TSQUAD_SKIP_LONG_FLIGHTS", "long_flight", "long flight"),
+                              ("TSQUAD_SKIP_LONG_SIMS", "long_sim", "long simulation")):
+        if os.environ.get(env, "") not in ("", "0"):
+            skip = pytest.mark.skip(reason=f"{what}: run once per CI, under the default Python ({env} is set)")
+            for item in items:
+                if marker in item.keywords:
+                    item.add_marker(skip)
