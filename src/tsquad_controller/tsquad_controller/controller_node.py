@@ -92,8 +92,8 @@ class ControllerNode(rt.Node):
         self.ref_gate = InputGate(self.warner, self.world_frame, max_age)
         self.last_odom_ns = None      # node-clock time of the last accepted odometry
         self.blind = False            # open-loop hover because odometry is missing
-        self.holding = False
-        # hover hold / resume lines: rate limited, but a hold is never left unlogged (nodekit.StateLog)
+        # hover hold (its state) and its hold / resume lines: rate limited, but a hold is never left
+        # unlogged (nodekit.StateLog)
         self.hold_log = StateLog(self.warner, "hold", "resume")
         self.hold_episodes = 0
         self.commands = 0
@@ -199,14 +199,17 @@ class ControllerNode(rt.Node):
             self.blind = False
             self.get_logger().info("odometry is back: closed-loop control resumed")
         u, holding = self.logic.command(x, t)
-        if self.hold_log.update(holding, self._hold_text, self._resume_text):
-            self.holding = holding
-            if holding:
-                self.hold_episodes += 1
+        if self.hold_log.update(holding, self._hold_text, self._resume_text) and holding:
+            self.hold_episodes += 1
         self.publish(u, t)
 
+    @property
+    def holding(self) -> bool:
+        """Holding hover because no fresh reference came (``ControllerLogic``)."""
+        return self.hold_log.state
+
     def _hold_text(self) -> str:
-        h = self.logic.hold if self.logic.hold is not None else np.zeros(12)
+        h = self.logic.hold             # set while holding, the only time this is logged
         return (f"no fresh reference on {self.resolve_topic_name('reference')}: holding "
                 f"hover at ({h[X]:.2f}, {h[Y]:.2f}, {h[Z]:.2f}) m, yaw {h[PSI]:.2f} rad")
 

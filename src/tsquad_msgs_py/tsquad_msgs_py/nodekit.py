@@ -54,12 +54,11 @@ class Warner:
 
     def warn(self, key: str, text: str, level: str = "warning") -> bool:
         self.counts[key] = self.counts.get(key, 0) + 1
-        now = self.clock()
-        if now - self._last.get(key, -1e18) < self.period_s:
+        if not self.ready(key):
             self._suppressed[key] = self._suppressed.get(key, 0) + 1
             return False
         extra = self._suppressed.pop(key, 0)
-        self._last[key] = now
+        self._last[key] = self.clock()
         getattr(self.logger, level)(text + (f" ({extra} more since the last warning)" if extra else ""))
         return True
 
