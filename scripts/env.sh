@@ -34,9 +34,10 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   pipq() {  # pip, quiet; drops the machine-wide find-links notices ("WARNING: Location ...")
     "$VENV/bin/python" -m pip install -q "$@" 2>&1 | { grep -v "^WARNING: Location 'file:" || true; } >&2
   }
-  pipq --upgrade pip
+  pipq --upgrade pip setuptools wheel
   pipq -r "$TSQUAD_ROOT/requirements-dev.txt"
-  pipq --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
+  # the venv's own setuptools builds the five (no isolated build env per package: 26 s -> 8 s)
+  pipq --no-build-isolation --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
     -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation" \
     -e "$TSQUAD_ROOT/src/tsquad_bringup"
   if [ "$(id -u)" = 0 ] && [ -x "$TSQUAD_ROOT/scripts/netns_setup.sh" ]; then
