@@ -21,6 +21,14 @@ The formation nodes fly with the spacing spring (``k_spacing`` 0.3, beyond the t
   the formation recovered within 5 s;
 * no collision in any window (min separation ≥ 0.5·min(R, d)), no crash, no process left, and the
   recording has every surviving vehicle's odometry at every tick.
+
+On rclpy (CI's ROS 2 stage) the graph flies at about 0.2x real time here, so the 58 s plan would take
+~5 min: that run flies a 28 s plan instead, one fault of each kind whose reaction crosses the runtime
+between processes (a node killed and respawned: its peers' readers match the new writers; the leader
+lost and back: the followers' discovery of its new writer), each with the same assertions; the tests of
+the faults it leaves out skip there, with the reason (the standalone stage flies them all; the nodes'
+reactions are the same code on both runtimes). ``TSQUAD_FAULTS_PLAN=short`` or ``full`` picks a plan
+whatever the runtime.
 """
 import json
 import math
@@ -31,10 +39,25 @@ import pytest
 
 from test_graph import _alive
 
-DURATION = 58.0
 RTF = 1.0
-FAULTS = ["kill:quad1/formation@10s", "kill:quad2/controller@16s", "stop:quad3/controller@23.5s+1s",
-          "kill:quad1@26s", "restart:quad1@36s", "kill:quad0/leader@48s", "restart:quad0/leader@52s"]
+#: the full plan: seven faults in 58 s of sim time, each in its own window
+FULL = dict(duration=58.0, faults=["kill:quad1/formation@10s", "kill:quad2/controller@16s",
+                                   "stop:quad3/controller@23.5s+1s", "kill:quad1@26s", "restart:quad1@36s",
+                                   "kill:quad0/leader@48s", "restart:quad0/leader@52s"],
+            restarts={"/quad1/formation": 2, "/quad2/controller": 1, "/quad1/dynamics": 1,
+                      "/quad1/controller": 1, "/quad0/leader": 1},
+            actions=[10.0, 16.0, 23.5, 24.5, 26.0, 36.0, 48.0, 52.0],
+            respawns=[("/quad1/formation", 11.0), ("/quad2/controller", 17.0)], never_gone=(0, 2, 3))
+#: the rclpy plan (see above): the same windows for the faults it keeps, the leader's moved up to its
+#: 18-20 s dwell (at rest, as at 48 s: killed mid-transition, at 17 s, the followers' momentum carried
+#: them 16 cm from its last state, past the 10 cm target, which is for a leader lost at rest)
+SHORT = dict(duration=28.0, faults=["kill:quad1/formation@10s", "kill:quad0/leader@18s", "restart:quad0/leader@22s"],
+             restarts={"/quad1/formation": 1, "/quad0/leader": 1}, actions=[10.0, 18.0, 22.0],
+             respawns=[("/quad1/formation", 11.0)], never_gone=(0, 1, 2, 3))
+#: TSQUAD_FAULTS_PLAN=short|full picks one; else the runtime under test does
+PLAN = {"short": SHORT, "full": FULL}.get(os.environ.get("TSQUAD_FAULTS_PLAN", ""),
+                                          SHORT if os.environ.get("TSQUAD_RUNTIME") == "rclpy" else FULL)
+DURATION, FAULTS = PLAN["duration"], PLAN["faults"]
 R = 1.5
 #: the spacing spring (beyond the thesis, docs/formation.md): with the law as printed a follower put back
 #: at the wrong angle takes 7-12 s to re-space (docs/faults.md "Limits"), longer than the targets allow
@@ -59,15 +82,24 @@ def flight(tmp_path_factory):
     return m, out, rec, logs, {f["spec"]: f for f in m["faults"]}
 
 
+def _fault(flight, kind: str) -> dict:
+    """The figures of this plan's fault that starts with ``kind`` (``kill:quad0/leader``); a skip, with
+    the reason, for a fault that only the full plan flies."""
+    got = [f for spec, f in flight[4].items() if spec.split("@")[0] == kind]
+    if not got:
+        pytest.skip(f"{kind}: flown by the full plan only (the standalone run); this run flies the short one")
+    return got[0]
+
+
 def test_no_crash_every_respawn_counted_and_nothing_left(flight):
     m, out, _, _, _ = flight
     assert m["crashes"] == 0, m["crash_details"]
-    assert m["restarts"] == {"/quad1/formation": 2, "/quad2/controller": 1, "/quad1/dynamics": 1,
-                             "/quad1/controller": 1, "/quad0/leader": 1}
+    assert m["restarts"] == PLAN["restarts"]
     hist = json.loads((out / "logs" / "pids_history.json").read_text())
-    assert len(hist) == 14 + 6 and not [h for h in hist if _alive(h["pid"])]
-    assert [a["t_s"] for a in m["fault_actions"]] == [10.0, 16.0, 23.5, 24.5, 26.0, 36.0, 48.0, 52.0]  # on their steps
-    assert [(r["node"], r["t_s"]) for r in m["respawns"][:2]] == [("/quad1/formation", 11.0), ("/quad2/controller", 17.0)]
+    assert len(hist) == 14 + sum(PLAN["restarts"].values()) and not [h for h in hist if _alive(h["pid"])]
+    assert [a["t_s"] for a in m["fault_actions"]] == PLAN["actions"]       # on their steps
+    n = len(PLAN["respawns"])
+    assert [(r["node"], r["t_s"]) for r in m["respawns"][:n]] == PLAN["respawns"]
     assert (out / "faults.png").is_file() and (out / "faults.csv").is_file() and (out / "fault_errors.csv").is_file()
     assert len(m["faults"]) == len(FAULTS)
 
@@ -79,7 +111,7 @@ def test_no_collision_in_any_fault(flight):
 
 
 def test_formation_node_killed_hover_hold_then_respawn_rejoins(flight):
-    f = flight[4]["kill:quad1/formation@10s"]
+    f = _fault(flight, "kill:quad1/formation")
     assert 0.25 <= f["detected_s"] <= 0.35          # its controller held once the reference was 0.3 s old
     assert f["restarted_s"] == pytest.approx(1.0)    # respawn_delay
     assert 1.0 < f["back_s"] <= 1.1                  # its first reference: the first tick after the respawn
@@ -98,7 +130,7 @@ def _failsafe_hold_in_bounds(hold_s: float) -> bool:
 
 
 def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
-    f = flight[4]["kill:quad2/controller@16s"]
+    f = _fault(flight, "kill:quad2/controller")
     assert _failsafe_hold_in_bounds(f["reactions"]["failsafe_hold"])
     assert f["restarted_s"] == pytest.approx(1.0)
     # its first command answers the step after the hold: the clock waits for a respawned vehicle at once;
@@ -111,7 +143,7 @@ def test_controller_killed_failsafe_holds_altitude_and_respawn_recovers(flight):
 
 
 def test_frozen_controller_failsafe_then_resumes(flight):
-    f = flight[4]["stop:quad3/controller@23.5s+1s"]
+    f = _fault(flight, "stop:quad3/controller")
     assert _failsafe_hold_in_bounds(f["reactions"]["failsafe_hold"])
     # it answers once it runs again (after the 1 s freeze, itself a hold of the clock): at the latest the
     # step after the hold, which the clock waits for; earlier if a command of its backlog, young enough
@@ -122,8 +154,8 @@ def test_frozen_controller_failsafe_then_resumes(flight):
 
 
 def test_vehicle_gone_others_drop_it_and_respace_then_it_reenters(flight):
-    _, _, _, logs, by = flight
-    gone, back = by["kill:quad1@26s"], by["restart:quad1@36s"]
+    logs = flight[3]
+    gone, back = _fault(flight, "kill:quad1"), _fault(flight, "restart:quad1")
     assert gone["reactions"]["member_lost"] == pytest.approx(1.0, abs=0.03)    # neighbour_timeout_s
     assert gone["reactions"]["lockstep_drop"] <= 0.02                          # the fleet flew on
     assert gone["respaced_s"] is not None and gone["respaced_s"] < 10.0, gone
@@ -135,14 +167,14 @@ def test_vehicle_gone_others_drop_it_and_respace_then_it_reenters(flight):
 
 
 def test_leader_gone_followers_hold_the_formation_around_its_last_state(flight):
-    f = flight[4]["kill:quad0/leader@48s"]
+    f = _fault(flight, "kill:quad0/leader")
     assert f["reactions"]["leader_lost"] <= 0.25                # its reference went stale (odom_timeout_s 0.2 s)
     assert "leader_gone" in [e["kind"] for e in flight[0]["fault_events"]]
     assert f["hold_radial_error_m"] < 0.10 and f["hold_drift_m"] < 0.10, f
 
 
 def test_leader_back_followers_follow_it_again(flight):
-    f = flight[4]["restart:quad0/leader@52s"]
+    f = _fault(flight, "restart:quad0/leader")
     # its first reference after the hold: the followers' readers match the new writer on their own
     # side of discovery, and a reader that matches after the first samples waits for the writer's next
     # heartbeat (0.02-0.05 s, once 0.18 s on rclpy); bound: the reference's staleness window
@@ -160,12 +192,13 @@ def test_recording_keeps_every_surviving_vehicle_without_a_gap(flight):
         for schema, channel, message in make_reader(fh).iter_messages(topics=[f"/quad{k}/odom" for k in range(4)]):
             stamps[int(channel.topic[5])].append(message.publish_time)
     ticks = int(DURATION * 100) + 1
-    for k in (0, 2, 3):                          # never gone: the flight is there from start to end
+    for k in PLAN["never_gone"]:                 # never gone: the flight is there from start to end
         s = np.unique(np.asarray(stamps[k]) // 10_000_000)
         assert s[0] == 0 and s[-1] == ticks - 1, (k, s[0], s[-1])
         # every tick, in lock-step or out of it (its controller dead or frozen: the clock does not wait
         # for it, and the plant catches up a /clock that skipped ticks tick by tick)
         assert s.size == ticks and np.diff(s).max() == 1, (k, s.size, int(np.diff(s).max()))
     assert np.unique(np.asarray(stamps[0]) // 10_000_000).size == ticks     # the leader: never out of lock-step
-    s1 = np.unique(np.asarray(stamps[1]) // 10_000_000)
-    assert s1.size < ticks                       # quad1's gap is its absence
+    if 1 not in PLAN["never_gone"]:
+        s1 = np.unique(np.asarray(stamps[1]) // 10_000_000)
+        assert s1.size < ticks                   # quad1's gap is its absence
