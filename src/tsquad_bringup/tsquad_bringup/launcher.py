@@ -454,7 +454,8 @@ def _fly(f: Flight, real_time_factor: float | None) -> int:
             cpu_end = _cpu_now(f, cpu0)
         if not f.quiet and t_fly0 is not None:
             wall = time.monotonic() - t_fly0
-            prog.show(t_sim, t_sim / wall if wall > 0 else 0.0, f.monitor.status)
+            # the measure of metrics.json's real_time_factor: sim and wall time from the first step seen
+            prog.show(t_sim, (t_sim - sim0) / wall if wall > 0 else 0.0, f.monitor.status)
         rc = f.clock.poll()
         if rc is not None:
             if rc != 0:
