@@ -13,7 +13,7 @@ the 100 Hz step) are waited for at their own period P, and the rule is phase-fre
 waits for a sample stamped ≥ t − (P − step), so a node whose ticks fall on odd steps (restarted
 mid-flight) is waited for as one on even steps is. With them in the lock-step, every input a node
 reads at its tick was published before the /clock step that starts it, however slow a process is
-(README "Lock-step determinism").
+(docs/performance.md, "Lock-step determinism").
 
 After a hold (the launcher applying a fault or waiting for a respawned node to match its peers)
 the topics dropped before it are waited for again from the next step (``readmit_all``): the

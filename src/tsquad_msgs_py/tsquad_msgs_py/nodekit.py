@@ -288,7 +288,7 @@ class TickInputs:
 
     A formation node uses its poses and the leader's odometry once per 50 Hz tick, but each of
     them, arriving on its own, woke the process (on this 2-core VM a wake-up costs ~60 µs of CPU
-    however little follows; README, issue 13). ``add(sub)`` registers a subscription;
+    however little follows; docs/performance.md). ``add(sub)`` registers a subscription;
     :meth:`drain`, called first thing in the tick, runs the callbacks of everything that
     arrived since. On the standalone runtime the subscriptions are passive (not in the
     executor's wait set: an arrival wakes only Cyclone's receive thread) while ``enabled``;

@@ -5,7 +5,7 @@
 letting cyclonedds-python decode every endpoint into Python objects (QoS and XTypes type
 identifier included) cost ~85 µs per endpoint: 35 ms per query at 400 endpoints, and ~1000
 endpoints' worth per query in a 40-follower fleet, where every starting node asks a few times a
-second — the superlinear part of a large fleet's start-up (README, issue 13).
+second — the superlinear part of a large fleet's start-up (docs/performance.md).
 
 Here one pair of readers lives as long as the process's participant; each query takes only the
 samples that arrived since the last one, keeps (key → topic name) of the alive endpoints and
