@@ -29,7 +29,7 @@ echo "== rclpy variants of tests/msgs and tests/graph =="
   set +u; source "$ENV_SH"; set -u
   pip() { python -m pip "$@" 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }; }
   pip install -q "numpy<2" -r "$ROOT/requirements-dev.txt" >/dev/null
-  pip install -q --no-build-isolation --no-deps -e "$ROOT/src/tsquad_msgs_py" -e "$ROOT/src/tsquad_dynamics" -e "$ROOT/src/tsquad_controller" \
+  PYTHONWARNINGS="ignore:Editable installation" pip install -q --no-build-isolation --no-deps -e "$ROOT/src/tsquad_msgs_py" -e "$ROOT/src/tsquad_dynamics" -e "$ROOT/src/tsquad_controller" \
       -e "$ROOT/src/tsquad_formation" -e "$ROOT/src/tsquad_bringup" >/dev/null
   unset CYCLONEDDS_URI           # the tests force the project's loopback configuration
   cd "$ROOT"

@@ -36,8 +36,10 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   }
   pipq --upgrade pip setuptools wheel
   pipq -r "$TSQUAD_ROOT/requirements-dev.txt"
-  # the venv's own setuptools builds the five (no isolated build env per package: 26 s -> 8 s)
-  pipq --no-build-isolation --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
+  # the venv's own setuptools builds the five (no isolated build env per package: 26 s -> 8 s);
+  # its "Editable installation" notice (a folder named like a package in the working directory
+  # would shadow it; none is: the packages are under src/) is silenced, one per package
+  PYTHONWARNINGS="ignore:Editable installation" pipq --no-build-isolation --no-deps -e "$TSQUAD_ROOT/src/tsquad_msgs_py" -e "$TSQUAD_ROOT/src/tsquad_dynamics" \
     -e "$TSQUAD_ROOT/src/tsquad_controller" -e "$TSQUAD_ROOT/src/tsquad_formation" \
     -e "$TSQUAD_ROOT/src/tsquad_bringup"
   if [ "$(id -u)" = 0 ] && [ -x "$TSQUAD_ROOT/scripts/netns_setup.sh" ]; then
