@@ -6,3 +6,4 @@
     lockstep: true                # next step only when every cmd_wrench answered
     lockstep_timeout_s: 1.0       # wall time; a step later than this is counted (late_clock_steps) and advanced
     first_step_timeout_s: 40.0    # wall time for the first step: plants and controllers load compiled code first
+    thread_priority: 40           # SCHED_FIFO from the first step, below the plants and controllers (50: docs/runtime.md); 0: off

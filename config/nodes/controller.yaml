@@ -6,3 +6,4 @@
     odom_timeout_s: 0.1           # no odometry for 10 periods: open-loop level hover thrust
     reference_timeout_s: 0.3      # no reference for 15 periods: closed-loop hover hold
     watchdog_rate_hz: 20.0
+    thread_priority: 50           # SCHED_FIFO once loaded (as ros2_control's controller_manager); 0: off (docs/runtime.md)

@@ -7,6 +7,7 @@
     odom_rate_hz: 100.0           # odom rate = control rate (controller runs on each odom)
     wait_for_command: true        # frozen at the initial state until the first command
     pose_rate_hz: 50.0            # pose (PoseStamped) on every other tick, the one before each formation tick
+    thread_priority: 50           # SCHED_FIFO once loaded (as ros2_control's controller_manager); 0: off (docs/runtime.md)
     # lost setpoints (docs/faults.md): no command for command_timeout_s -> failsafe: hold the
     # position level for failsafe_hold_s, then descend at failsafe_descent_m_s to ground_z_m
     command_timeout_s: 0.3

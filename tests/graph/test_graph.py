@@ -84,7 +84,21 @@ def _check_run(code, out, rec):
     assert (out / "graph_formation.png").is_file() and (out / "trajectories.csv").is_file()
     pids = json.loads((out / "logs" / "pids.json").read_text())
     assert len(pids) == 14 and not [n for n, p in pids.items() if _alive(p)]
+    _check_thread_priority(out, ["clock"] + [f"quad{k}_{n}" for k in range(4) for n in ("dynamics", "controller")],
+                           ["quad0_leader", "markers"] + [f"quad{k}_formation" for k in range(1, 4)])
     return m
+
+
+def _check_thread_priority(out, chain, others):
+    """The lock-step chain's processes (plants, controllers, the clock) took config/nodes'
+    thread_priority (50) once loaded, each saying so once: SCHED_FIFO, or why not (docs/runtime.md);
+    no other process asked for it."""
+    for name in chain:
+        said = re.findall(r"thread_priority 50: (.*)", (out / "logs" / f"{name}.log").read_text())
+        assert len(said) == 1, (name, said)
+        assert said[0] == "callbacks run under SCHED_FIFO" or "not permitted" in said[0], (name, said)
+    for name in others:
+        assert "thread_priority" not in (out / "logs" / f"{name}.log").read_text(), name
 
 
 @pytest.mark.standalone_only
@@ -150,6 +164,8 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
     assert m["agreement"] < 0.005, m["agreement"]
     for k in range(1, 4):
         assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
+    # a vehicle's process (plant, controller, formation) takes the priority once, for all of them
+    _check_thread_priority(out, ["clock"] + [f"composed_{k}" for k in range(4)], ["markers"])
 
 
 @pytest.mark.long_flight

@@ -27,7 +27,8 @@ from tsquad_msgs_py import msg as M
 
 from tsquad_msgs_py.events import event
 from tsquad_msgs_py.codec import header_stamp_ns
-from tsquad_msgs_py.nodekit import WARM_WAIT_S, create_read_subscription, declare, require, stamp_ns
+from tsquad_msgs_py.nodekit import (WARM_WAIT_S, create_read_subscription, declare, declare_thread_priority, require,
+                                    stamp_ns, take_thread_priority)
 
 from tsquad_bringup.lockstep import LockstepSet
 
@@ -56,6 +57,7 @@ class ClockNode(rt.Node):
         pauses = declare(self, "pause_at_s", [-1.0], "sim times (s) at which to hold the clock until a Clock "
                          "message >= that time on /clock_resume (the launcher injecting a fault); < 0: none")
         self.pause_timeout = declare(self, "pause_timeout_s", 180.0, "wall time to hold a pause at most, s")
+        self.thread_priority = declare_thread_priority(self)
         require(rate > 0, "rate_hz", "must be > 0", self)
         require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
         self.step_ns = int(round(1e9 / rate))
@@ -126,6 +128,15 @@ class ClockNode(rt.Node):
             return
         self.get_logger().info(f"graph ready: starting sim time (step {self.step_ns / 1e6:g} ms, "
                                f"rtf {self.rtf:g}, lockstep {'on' if self.lockstep else 'off'})")
+        # the clock is a link of the lock-step chain (step -> plants -> controllers -> clock): it takes
+        # the chain's priority when the flight starts, unless it runs free (no lock-step, unpaced),
+        # where it never sleeps and would hold a core under SCHED_FIFO
+        if self.thread_priority > 0:
+            if self.lockstep or self.rtf > 0:
+                take_thread_priority(self, self.thread_priority)
+            else:
+                self.get_logger().info(f"thread_priority {self.thread_priority}: not taken (a free-running clock "
+                                       "never sleeps); normal priority")
         self.wall_start = time.monotonic()
         end_k = int(round(self.duration * 1e9 / self.step_ns)) if self.duration > 0 else None
         after_hold = None           # the topics dropped before the last hold

@@ -28,6 +28,7 @@ from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
                                     announce_ready, body_frame, create_read_subscription, declare,
+                                    declare_thread_priority,
                                     finite_or_none, require, run_node, stamp_ns)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
@@ -81,6 +82,7 @@ class ControllerNode(rt.Node):
         odom_timeout = declare(self, "odom_timeout_s", 0.1, "no odometry for this long: open-loop hover thrust, s")
         ref_timeout = declare(self, "reference_timeout_s", 0.3, "no reference for this long: hold hover, s")
         wd_rate = declare(self, "watchdog_rate_hz", 20.0, "rate of the odometry watchdog, Hz")
+        prio = declare_thread_priority(self)
         require(odom_timeout > 0, "odom_timeout_s", "must be > 0", self)
         require(ref_timeout > 0, "reference_timeout_s", "must be > 0", self)
         require(wd_rate > 0, "watchdog_rate_hz", "must be > 0", self)
@@ -124,9 +126,9 @@ class ControllerNode(rt.Node):
         if isinstance(ctrl, PDCController):   # numba (~0.4 s) loads after start-up; numpy law until then
             import threading
             threading.Thread(target=ctrl.compile_step, name="pdc-compile", daemon=True).start()
-            announce_ready(self, ctrl.compile_finished, "the control law")
+            announce_ready(self, ctrl.compile_finished, "the control law", thread_priority=prio)
         else:
-            announce_ready(self, lambda: True, "the control law (nothing to load)")
+            announce_ready(self, lambda: True, "the control law (nothing to load)", thread_priority=prio)
 
     # --- live retuning -----------------------------------------------------------------------
     RETUNABLE = ("controller.Q_diag", "controller.R_diag")

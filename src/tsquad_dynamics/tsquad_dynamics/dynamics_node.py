@@ -37,7 +37,8 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, announce_ready,
-                                    body_frame, create_read_subscription, declare, finite_or_none, require, run_node)
+                                    body_frame, create_read_subscription, declare, declare_thread_priority,
+                                    finite_or_none, require, run_node)
 
 from tsquad_msgs_py.events import event
 
@@ -73,6 +74,7 @@ class DynamicsNode(rt.Node):
         max_age = declare(self, "max_stamp_age_s", 0.5, "commands older than this are dropped, s (<=0: no check)")
         self.wait_for_command = declare(self, "wait_for_command", True, "freeze the vehicle until the first command")
         self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
+        prio = declare_thread_priority(self)
         dist = declare(self, "disturbances", "", "wind and parameter errors of the flown vehicle: '' (none), "
                        "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
         record = declare(self, "state_record", "", "if set, append the true state of every tick to this file "
@@ -163,7 +165,7 @@ class DynamicsNode(rt.Node):
         # up; the frozen vehicle needs no physics meanwhile, a lock-step plant's first step waits for it
         # (on_clock), and a wall-clock first command before it is loaded flies the numpy path (same RK4)
         self.plant.warm_in_background()
-        announce_ready(self, lambda: self.plant.wait_warm(0), "the plant")
+        announce_ready(self, lambda: self.plant.wait_warm(0), "the plant", thread_priority=prio)
 
     def _declare_failsafe(self) -> CommandFailsafe:
         d = FailsafeConfig()

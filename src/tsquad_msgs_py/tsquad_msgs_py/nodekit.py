@@ -12,7 +12,8 @@ uses these, so bad input is treated the same way everywhere:
   go on past a respawn (``tsquad_bringup.supervisor``);
 * :func:`announce_ready` — one log line (:data:`READY_MARK`) once a node's compiled code has
   loaded (or is known not to load): a respawned plant or controller answers its first lock-step
-  step only then, so the launcher holds the clock for that too;
+  step only then, so the launcher holds the clock for that too; in a node executable's process it
+  then also takes the node's ``thread_priority`` (SCHED_FIFO, :mod:`tsquad_msgs_py.realtime`);
 * :func:`run_node` — ``main()`` body of every executable: ``rt.init``, construct
   (a bad parameter or config file — a :class:`~tsquad_msgs_py.params_file.ConfigError` —
   stops the node with an error naming it, exit code 2; any other exception is a bug and
@@ -250,9 +251,10 @@ def announce_matched(node, endpoints, period_s: float = 0.01, give_up_s: float =
                           period_s, give_up_s)
 
 
-def _log_once_when(node, ready, line: str, period_s: float, give_up_s: float):
+def _log_once_when(node, ready, line: str, period_s: float, give_up_s: float, then=None):
     """Log ``line`` (INFO) the first time ``ready()`` is true, polled on a steady-clock timer every
-    ``period_s`` (a held sim-time clock does not stop it) for at most ``give_up_s``; the timer."""
+    ``period_s`` (a held sim-time clock does not stop it) for at most ``give_up_s``, then call
+    ``then()`` if given; the timer."""
     timer = None
     until = time.monotonic() + give_up_s
 
@@ -260,6 +262,8 @@ def _log_once_when(node, ready, line: str, period_s: float, give_up_s: float):
         if ready():
             timer.cancel()
             node.get_logger().info(line)
+            if then is not None:
+                then()
         elif time.monotonic() > until:
             timer.cancel()
 
@@ -272,15 +276,56 @@ def _log_once_when(node, ready, line: str, period_s: float, give_up_s: float):
 READY_MARK = "compiled code ready"
 
 
-def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: float = WARM_WAIT_S):
+def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: float = WARM_WAIT_S,
+                   thread_priority: int = 0):
     """Log ``READY_MARK`` (INFO) once ``ready()`` is true, polled every ``period_s`` from the first
-    spin (so after the node's start-up lines) for at most ``give_up_s``; returns the timer.
+    spin (so after the node's start-up lines) for at most ``give_up_s``; returns the timer. Then, with
+    ``thread_priority`` > 0, :func:`take_thread_priority`.
 
     A lock-step plant's first step and a controller's first command wait for their compiled code
     (``WARM_WAIT_S``). On a slow machine numba's load takes seconds after a respawn, longer than the
     clock waits for an answer (``lockstep_timeout_s``), so the launcher's hold for a respawned node
-    waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``)."""
-    return _log_once_when(node, ready, f"{READY_MARK}: {what}", period_s, give_up_s)
+    waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``). The priority
+    comes after the load, so a node's start-up (imports, numba's cache) never runs ahead of the
+    other nodes still starting."""
+    then = (lambda: take_thread_priority(node, thread_priority)) if thread_priority > 0 else None
+    return _log_once_when(node, ready, f"{READY_MARK}: {what}", period_s, give_up_s, then)
+
+
+#: set by the node executables' entry points (:func:`run_node`, :func:`spin_composed`): this process
+#: is a node's own, so its scheduling is the node's to change (a node built inside a test or a
+#: user's script leaves its host process alone)
+_NODE_PROCESS = False
+#: the SCHED_FIFO priority this process's spinning thread took (0: none yet)
+_priority_taken = 0
+
+
+def declare_thread_priority(node) -> int:
+    """Declare ``thread_priority`` (int, 0 = the default scheduler) and return it, checked to 0-99."""
+    prio = declare(node, "thread_priority", 0, "SCHED_FIFO priority (1-99) of this node's process (the "
+                   "thread running its callbacks and the DDS threads), taken once its compiled code is "
+                   "loaded; 0: the default scheduler "
+                   "(docs/runtime.md, 'Real-time priority')")
+    require(isinstance(prio, int) and 0 <= prio <= 99, "thread_priority", f"must be 0 (off) or 1-99, got {prio!r}",
+            node)
+    return prio
+
+
+def take_thread_priority(node, priority: int) -> None:
+    """In a node executable's process, put its threads (the spinning one and the DDS library's)
+    under SCHED_FIFO at ``priority`` and log it once per process, or warn once why not (the node runs on at normal
+    priority). Elsewhere (a node inside a test or a user's script) do nothing."""
+    global _priority_taken
+    from . import realtime
+    if not _NODE_PROCESS or priority <= _priority_taken:
+        return
+    why = realtime.set_fifo(priority)
+    if why is None:
+        _priority_taken = priority
+        node.get_logger().info(f"thread_priority {priority}: callbacks run under SCHED_FIFO")
+    else:
+        _priority_taken = priority          # asked once: the answer would not change
+        node.get_logger().warning(f"thread_priority {priority}: {why}; callbacks run at normal priority")
 
 
 class TickInputs:
@@ -377,6 +422,8 @@ def run_node(factory, args=None, name: str = "node") -> int:
     """
     from tsquad_msgs_py import runtime as rt
     from .params_file import ConfigError
+    global _NODE_PROCESS
+    _NODE_PROCESS = True
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()
@@ -420,6 +467,8 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
     (called after ``rt.init``, so it may read parameters)."""
     from tsquad_msgs_py import runtime as rt
     from .params_file import ConfigError
+    global _NODE_PROCESS
+    _NODE_PROCESS = True
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()
