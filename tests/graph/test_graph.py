@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -89,14 +90,24 @@ def _check_run(code, out, rec):
     return m
 
 
+def _configured_priority(kind: str) -> int:
+    import yaml
+    config = os.environ.get("TSQUAD_CONFIG_DIR") or Path(__file__).resolve().parents[2] / "config"
+    path = Path(config) / "nodes" / f"{kind}.yaml"
+    return int(yaml.safe_load(path.read_text())[f"/**/{kind}"]["ros__parameters"]["thread_priority"])
+
+
 def _check_thread_priority(out, chain, others):
-    """The lock-step chain's processes (plants, controllers, the clock) took config/nodes'
-    thread_priority (50) once loaded, each saying so once: SCHED_FIFO, or why not (docs/runtime.md);
-    no other process asked for it."""
+    """The lock-step chain's processes (plants, controllers, the clock) took the thread_priority of
+    config/nodes once loaded (a vehicle's process: its plant's and controller's), each saying so
+    once: SCHED_FIFO, or why not (docs/runtime.md); no other process asked for it."""
     for name in chain:
-        said = re.findall(r"thread_priority 50: (.*)", (out / "logs" / f"{name}.log").read_text())
-        assert len(said) == 1, (name, said)
-        assert said[0] == "callbacks run under SCHED_FIFO" or "not permitted" in said[0], (name, said)
+        kinds = ["clock"] if name == "clock" else ["dynamics", "controller"] if name.startswith("composed") \
+            else [name.rsplit("_", 1)[1]]
+        want = max(_configured_priority(k) for k in kinds)
+        said = re.findall(r"thread_priority (\d+): (.*)", (out / "logs" / f"{name}.log").read_text())
+        assert len(said) == 1 and int(said[0][0]) == want > 0, (name, want, said)
+        assert said[0][1] == "callbacks run under SCHED_FIFO" or "not permitted" in said[0][1], (name, said)
     for name in others:
         assert "thread_priority" not in (out / "logs" / f"{name}.log").read_text(), name
 
