@@ -124,3 +124,28 @@ def test_a_composed_process_takes_the_priority_once_and_says_so_once():
     got = json.loads(r.stdout.strip().splitlines()[-1])
     assert len(got["a"]) == 1 and got["b"] == [] and got["a"][0].startswith("thread_priority 20: ")
     assert ("under SCHED_FIFO" in got["a"][0]) == (got["policy"] == "fifo")
+
+
+class _ParamNode(_Node):
+    def __init__(self, value):
+        super().__init__()
+        self.value = value
+
+    def declare_parameter(self, name, default, description):
+        class P:
+            pass
+        p = P()
+        p.value = self.value
+        return p
+
+    def get_fully_qualified_name(self):
+        return "/quad1/controller"
+
+
+@pytest.mark.parametrize("value", [100, -1, 50.0, "50"])
+def test_thread_priority_outside_0_to_99_stops_the_node_naming_the_parameter(value):
+    from tsquad_msgs_py.nodekit import declare_thread_priority
+    from tsquad_msgs_py.params_file import ConfigError
+    with pytest.raises(ConfigError, match=r"thread_priority.*/quad1/controller.*must be 0 \(off\) or 1-99"):
+        declare_thread_priority(_ParamNode(value))
+    assert declare_thread_priority(_ParamNode(0)) == 0 and declare_thread_priority(_ParamNode(99)) == 99

@@ -296,7 +296,7 @@ def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: fl
 #: is a node's own, so its scheduling is the node's to change (a node built inside a test or a
 #: user's script leaves its host process alone)
 _NODE_PROCESS = False
-#: the SCHED_FIFO priority this process's spinning thread took (0: none yet)
+#: the SCHED_FIFO priority this process's threads took, or were refused (0: not asked yet)
 _priority_taken = 0
 
 
@@ -313,8 +313,8 @@ def declare_thread_priority(node) -> int:
 
 def take_thread_priority(node, priority: int) -> None:
     """In a node executable's process, put its threads (the spinning one and the DDS library's)
-    under SCHED_FIFO at ``priority`` and log it once per process, or warn once why not (the node runs on at normal
-    priority). Elsewhere (a node inside a test or a user's script) do nothing."""
+    under SCHED_FIFO at ``priority`` and log it once per process, or warn once why not (the node
+    runs on at normal priority). Elsewhere (a node inside a test or a user's script) do nothing."""
     global _priority_taken
     from . import realtime
     if not _NODE_PROCESS or priority <= _priority_taken:
