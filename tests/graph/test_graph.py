@@ -13,7 +13,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -91,10 +90,13 @@ def _check_run(code, out, rec):
 
 
 def _configured_priority(kind: str) -> int:
-    import yaml
-    config = os.environ.get("TSQUAD_CONFIG_DIR") or Path(__file__).resolve().parents[2] / "config"
-    path = Path(config) / "nodes" / f"{kind}.yaml"
-    return int(yaml.safe_load(path.read_text())[f"/**/{kind}"]["ros__parameters"]["thread_priority"])
+    """``thread_priority`` as config/nodes/<kind>.yaml gives a node of that kind (the one params reader)."""
+    from tsquad_msgs_py.params_file import config_dir, read_params_file
+    return int(read_params_file(config_dir() / "nodes" / f"{kind}.yaml", f"/quad1/{kind}")["thread_priority"])
+
+
+#: the node kinds in each chain process of the logs (a vehicle's composed process: plant and controller)
+_KINDS = {"clock": ["clock"], "composed": ["dynamics", "controller"]}
 
 
 def _check_thread_priority(out, chain, others):
@@ -102,8 +104,7 @@ def _check_thread_priority(out, chain, others):
     config/nodes once loaded (a vehicle's process: its plant's and controller's), each saying so
     once: SCHED_FIFO, or why not (docs/runtime.md); no other process asked for it."""
     for name in chain:
-        kinds = ["clock"] if name == "clock" else ["dynamics", "controller"] if name.startswith("composed") \
-            else [name.rsplit("_", 1)[1]]
+        kinds = _KINDS.get(name.split("_")[0]) or [name.rsplit("_", 1)[1]]
         want = max(_configured_priority(k) for k in kinds)
         said = re.findall(r"thread_priority (\d+): (.*)", (out / "logs" / f"{name}.log").read_text())
         assert len(said) == 1 and int(said[0][0]) == want > 0, (name, want, said)

@@ -8,6 +8,7 @@ import sys
 import pytest
 
 from tsquad_msgs_py import realtime
+from test_state_log import Log          # a logger that keeps its lines
 
 pytestmark = pytest.mark.skipif(not realtime.fifo_available() or not os.path.isdir("/proc/self/task"),
                                 reason="SCHED_FIFO and /proc/self/task are Linux's")
@@ -72,20 +73,9 @@ def test_a_priority_outside_1_to_99_is_refused_by_name(prio):
         realtime.set_fifo(prio)
 
 
-class _Logger:
-    def __init__(self):
-        self.lines = []
-
-    def info(self, m):
-        self.lines.append(("info", m))
-
-    def warning(self, m):
-        self.lines.append(("warning", m))
-
-
 class _Node:
     def __init__(self):
-        self.log = _Logger()
+        self.log = Log()
 
     def get_logger(self):
         return self.log

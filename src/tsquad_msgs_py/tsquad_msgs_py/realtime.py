@@ -14,6 +14,7 @@ No ROS import: plain functions over ``os``.
 from __future__ import annotations
 
 import os
+import threading
 
 #: the range Linux gives SCHED_FIFO (``sched_get_priority_min/max``)
 MIN_PRIORITY, MAX_PRIORITY = 1, 99
@@ -24,12 +25,13 @@ def fifo_available() -> bool:
     return hasattr(os, "sched_setscheduler") and hasattr(os, "SCHED_FIFO")
 
 
-def _threads() -> list[int]:
-    """This process's thread ids (``/proc/self/task``); ``[0]`` (the calling thread) without /proc."""
+def _other_threads() -> list[int]:
+    """The ids of this process's threads but the calling one (``/proc/self/task``; none without /proc)."""
+    me = threading.get_native_id()
     try:
-        return sorted(int(t) for t in os.listdir("/proc/self/task"))
+        return sorted(tid for tid in map(int, os.listdir("/proc/self/task")) if tid != me)
     except OSError:
-        return [0]
+        return []
 
 
 def set_fifo(priority: int) -> str | None:
@@ -47,7 +49,7 @@ def set_fifo(priority: int) -> str | None:
     param = os.sched_param(int(priority))
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, param)       # the caller first: its refusal is the answer
-        for tid in _threads():
+        for tid in _other_threads():
             try:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, param)
             except ProcessLookupError:                        # a thread that ended meanwhile
