@@ -356,7 +356,8 @@ def test_a_killed_vehicle_stays_down_until_restarted_where_it_was_last_seen(tmp_
     flight, sup = _supervised(tmp_path, ["kill:quad2@3s", "restart:quad2@8s"])
     x = np.zeros(12)
     x[[6, 8, 10, 4]] = (4.0, 1.5, 2.0, 0.3)
-    flight.monitor = SimpleNamespace(odom=[{}, {}, {2_990_000_000: x}, {}],
+    last = {2: x}               # the monitor's newest state of each vehicle it has seen (quad2 at 2.99 s)
+    flight.monitor = SimpleNamespace(last_state=last.get,
                                      create_publisher=lambda *a: SimpleNamespace(publish=lambda m: None))
     sup.poll(3.0)
     assert sup.poll(3.5) is None and sup.restarts == {} and not sup.crashes   # no respawn of a vehicle gone

@@ -22,7 +22,16 @@ RECORD_QOS_RCLPY = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 
 
 class GraphMonitor(rt.Node):
-    def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher"):
+    """The flight as the launcher sees it: every vehicle's state per tick and reference.
+
+    ``records``: one state-record path per vehicle (``tsquad_dynamics.state_record``, written by
+    each plant) to measure the flight from instead of its odometry (:meth:`load_records`, after
+    the plants exited). Without a recording the launcher need not take 100 Hz odometry from every
+    vehicle: at 32 vehicles that was 3,200 reliable samples/s to one more process, which the
+    saturated fleet's writers resent when the starved launcher dropped them (docs/performance.md,
+    2026-12-22); the states are the plants' own, bit for bit, and none is missed."""
+
+    def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher", records: list | None = None):
         super().__init__(node_name)
         from tsquad_bringup.graph_metrics import load_rates
         self.rate_hz = load_rates().odom_hz
@@ -44,14 +53,18 @@ class GraphMonitor(rt.Node):
         # without a recording (which writes the messages) each odometry is read from its bytes:
         # the launcher takes every vehicle's 100 Hz state (nodekit.create_read_subscription)
         read, values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
+        self.records = None if recorder is not None or not records else [str(p) for p in records]
         for k in range(n_vehicles):
             ns = f"/quad{k}"
-            if recorder is None:
+            if self.records is not None:
+                sub = None          # the states come from the plants' records (load_records)
+            elif recorder is None:
                 sub = create_read_subscription(self, M.Odometry, f"{ns}/odom", lambda got, k=k: self._odom_read(k, got),
                                                qos, read, values)
             else:
                 sub = self.create_subscription(M.Odometry, f"{ns}/odom", lambda m, k=k: self._odom(k, m), qos)
-            self.subs.append(self.inputs.add(sub))
+            if sub is not None:
+                self.subs.append(self.inputs.add(sub))
             self.subs.append(self.inputs.add(self.create_subscription(
                 M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
             if recorder is not None:
@@ -100,6 +113,45 @@ class GraphMonitor(rt.Node):
         if self.last_odom[k] is None or s > self.last_odom[k]:
             self.last_odom[k] = s
 
+    def load_records(self) -> list[str]:
+        """Every vehicle's states from its plant's record (after the flight: the plants have exited
+        and closed them); the vehicles whose record is missing or empty, named."""
+        from tsquad_dynamics.state_record import read_state_record
+        bad = []
+        for k, path in enumerate(self.records or []):
+            try:
+                rows = read_state_record(path)
+            except OSError:
+                rows = None
+            if rows is None or rows.size == 0:
+                bad.append(f"/quad{k} ({path})")
+                continue
+            self.odom[k] = {int(s): x for s, x in zip(rows["stamp_ns"].tolist(), np.array(rows["x"]))}
+            self.last_odom[k] = max(self.odom[k])
+        return bad
+
+    def _record_tail(self, k: int):
+        """The newest flushed row of vehicle k's record (the progress line; None if none yet)."""
+        from tsquad_dynamics.state_record import ROW
+        try:
+            with open(self.records[k], "rb") as fh:
+                fh.seek(0, 2)
+                n = fh.tell() // ROW.itemsize
+                if n == 0:
+                    return None
+                fh.seek((n - 1) * ROW.itemsize)
+                return np.frombuffer(fh.read(ROW.itemsize), dtype=ROW)[0]
+        except OSError:
+            return None
+
+    def last_state(self, k: int):
+        """Vehicle k's newest state the launcher knows (a respawned plant starts there), or None."""
+        if self.records is not None:
+            row = self._record_tail(k)
+            return None if row is None else np.array(row["x"])
+        odom = self.odom[k]
+        return odom[max(odom)] if odom else None
+
     def _ref(self, k: int, msg) -> None:
         s = stamp_ns(msg.header)
         try:
@@ -115,6 +167,8 @@ class GraphMonitor(rt.Node):
         def count(s):
             fn = getattr(s, "get_publisher_count", None)    # standalone runtime (matched status)
             return fn() if fn is not None else self.count_publishers(s.topic_name)   # rclpy
+        if self.records is not None and not all(self.count_publishers(f"/quad{k}/odom") >= 1 for k in range(self.n)):
+            return False            # every plant is up (DDS builtin topics; its odometry is not taken here)
         return all(count(s) >= 1 for s in self.subs)
 
     def all_commanders_present(self) -> bool:
@@ -144,11 +198,17 @@ class GraphMonitor(rt.Node):
         return out
 
     def status(self) -> str:
-        last = self.last_odom           # not max() over every stamp: that grew with the flight
-        if any(v is None for v in last) or self.n < 2:
+        if self.n < 2:
             return ""
-        p0 = self.odom[0][last[0]][POS]
-        r = [float(np.linalg.norm(self.odom[k][last[k]][POS] - p0)) for k in range(1, self.n)]
+        if self.records is not None:
+            xs = [self.last_state(k) for k in range(self.n)]
+        else:
+            last = self.last_odom           # not max() over every stamp: that grew with the flight
+            xs = [None if s is None else self.odom[k][s] for k, s in enumerate(last)]
+        if any(x is None for x in xs):
+            return ""
+        p0 = xs[0][POS]
+        r = [float(np.linalg.norm(xs[k][POS] - p0)) for k in range(1, self.n)]
         return f"leader at ({p0[0]:.2f}, {p0[1]:.2f}, {p0[2]:.2f}) m, follower distance {min(r):.2f}-{max(r):.2f} m"
 
     def result(self, sc, ops: str, wall_s: float):

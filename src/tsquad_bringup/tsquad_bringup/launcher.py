@@ -178,6 +178,8 @@ class Flight:
     supervisor: object = None
     #: hosts and clock (``hosts.NetSession``: --hosts, --clock, --link, --partition)
     net: object = None
+    #: the plants' state records the flight is measured from (None: from their odometry)
+    records: list | None = None
 
     @property
     def expected(self) -> set:
@@ -218,7 +220,11 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     ``_fly`` (clock, progress) → ``_drain`` (the last samples) → ``_collect`` (metrics, plots)."""
     if composition is None:         # faults kill single nodes: one process per node then (docs/faults.md)
         composition = "none" if (faults or faults_files) else DEFAULT_COMPOSITION
-    flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet)
+    # a lock-step flight on this host, unrecorded and without faults, is measured from the plants'
+    # state records instead of their odometry (graph_monitor.GraphMonitor; docs/performance.md)
+    from_records = not record and not (faults or faults_files) and hosts == "local" and clock != "wall"
+    flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
+                      from_records)
     if isinstance(flight, int):
         return flight
     from .fault_report import partitions_of, prepare_faults
@@ -291,8 +297,10 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     return EXIT_OK
 
 
-def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet):
-    """Runtime, scenario and the fleet's node list; an exit code (2) on bad input."""
+def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
+             from_records: bool = False):
+    """Runtime, scenario and the fleet's node list; an exit code (2) on bad input. ``from_records``:
+    every plant writes its state record into the log folder, which the flight is measured from."""
     from tsquad_msgs_py import select as rt_select
     try:
         name = rt_select.resolve(None if runtime == "auto" else runtime)
@@ -329,6 +337,14 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
         return 2
     cfg = config_dir()
     specs = fleet_nodes(sc, sc.path, ops, cfg, plant, composition)
+    records = None
+    if from_records and not (node_params or {}).get("dynamics", {}).get("state_record"):
+        records = [(log_dir / f"quad{k}_state.bin").resolve() for k in range(sc.n_vehicles)]
+        for r in records:
+            r.unlink(missing_ok=True)               # a previous flight's: never measured as this one's
+        node_params = dict(node_params or {})
+        node_params["dynamics"] = {**node_params.get("dynamics", {}),
+                                   "state_record": str(log_dir.resolve() / "{ns}_state.bin")}
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
@@ -339,8 +355,10 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
         print(f"tsquad launch: note: {advice}", file=sys.stderr)
     env = child_env(name)
     os.environ.setdefault("CYCLONEDDS_URI", env["CYCLONEDDS_URI"])
-    return Flight(sc, ops, name, specs, cfg, out_dir, log_dir, float(sc.duration if duration is None else duration),
-                  env, plant, composition, record, quiet)
+    f = Flight(sc, ops, name, specs, cfg, out_dir, log_dir, float(sc.duration if duration is None else duration),
+               env, plant, composition, record, quiet)
+    f.records = records
+    return f
 
 
 def _composed_node_params(specs, node_params: dict, log_dir: Path) -> None:
@@ -368,7 +386,7 @@ def _spawn(f: Flight, recorder) -> None:
 
     from .graph_monitor import GraphMonitor
     f.t_wall0 = time.monotonic()
-    f.monitor = GraphMonitor(f.sc.n_vehicles, recorder)
+    f.monitor = GraphMonitor(f.sc.n_vehicles, recorder, records=f.records)
     f.executor = rt.SingleThreadedExecutor()
     f.executor.add_node(f.monitor)
     for s in f.specs:
@@ -485,6 +503,8 @@ def _cpu_now(f: Flight, cpu0: dict) -> dict:
 def _drain(f: Flight, timeout: float = 10.0) -> None:
     """Spin until every topic's final sample of the flight has arrived (odometry of the last tick
     and, when recording, the command answering it), at most ``timeout`` s; names what did not."""
+    if f.monitor.records is not None:
+        return          # measured from the plants' records, complete once the plants have exited
     last_k = int(round(f.duration * f.monitor.rate_hz))
     end = time.monotonic() + timeout
     # a vehicle a fault left down has no final sample to wait for
@@ -507,6 +527,10 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
 def _collect(f: Flight) -> None:
     """metrics.json (formation metrics, agreement with the offline graph simulation, timing), plots."""
     from . import graph_metrics as gm
+    if f.monitor.records is not None:
+        bad = f.monitor.load_records()
+        if bad:
+            print(f"tsquad launch: warning: no state record from {', '.join(bad)}", file=sys.stderr)
     graph = f.net.result(f.monitor) if f.net.wall else f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
     warn_counts, malformed, taken = {}, {}, 0

@@ -145,10 +145,9 @@ class Supervisor:
         if spec.name != "dynamics":
             return spec
         k = int(spec.namespace[len("/quad"):])
-        odom = self.f.monitor.odom[k] if self.f.monitor is not None else {}
-        if not odom:
+        x = self.f.monitor.last_state(k) if self.f.monitor is not None else None
+        if x is None:
             return spec
-        x = odom[max(odom)]
         params = dict(spec.params, initial_position=[float(x[6]), float(x[8]), float(x[10])],
                       initial_yaw=float(x[4]))
         return replace(spec, params=params)

@@ -489,6 +489,9 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
     finally:
         for n in nodes:
             try:
+                fin = getattr(n, "on_shutdown", None)     # as run_node: a plant's state record is closed
+                if fin is not None:
+                    fin()
                 n.destroy_node()
             except Exception:
                 pass
