@@ -5,3 +5,4 @@
     rate_hz: 10.0
     trail_length: 200             # points per vehicle trail (20 s at 10 Hz)
     fleet_poses_rate_hz: 10.0     # /fleet/poses: the summary formation nodes pick their neighbours from
+    thread_priority: 40           # SCHED_FIFO once flying, as the clock (40), below the control chain (50)

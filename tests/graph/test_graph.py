@@ -84,8 +84,8 @@ def _check_run(code, out, rec):
     assert (out / "graph_formation.png").is_file() and (out / "trajectories.csv").is_file()
     pids = json.loads((out / "logs" / "pids.json").read_text())
     assert len(pids) == 14 and not [n for n, p in pids.items() if _alive(p)]
-    _check_thread_priority(out, ["clock"] + [f"quad{k}_{n}" for k in range(4) for n in ("dynamics", "controller")],
-                           ["quad0_leader", "markers"] + [f"quad{k}_formation" for k in range(1, 4)])
+    _check_thread_priority(out, ["clock", "markers"] + [f"quad{k}_{n}" for k in range(4) for n in ("dynamics", "controller")],
+                           ["quad0_leader"] + [f"quad{k}_formation" for k in range(1, 4)])
     return m
 
 
@@ -96,11 +96,11 @@ def _configured_priority(kind: str) -> int:
 
 
 #: the node kinds in each chain process of the logs (a vehicle's composed process: plant and controller)
-_KINDS = {"clock": ["clock"], "composed": ["dynamics", "controller"]}
+_KINDS = {"clock": ["clock"], "markers": ["markers"], "composed": ["dynamics", "controller"]}
 
 
 def _check_thread_priority(out, chain, others):
-    """The lock-step chain's processes (plants, controllers, the clock) took the thread_priority of
+    """The lock-step chain's processes (plants, controllers, the clock, the markers' fleet summary) took the thread_priority of
     config/nodes once loaded (a vehicle's process: its plant's and controller's), each saying so
     once: SCHED_FIFO, or why not (docs/runtime.md); no other process asked for it."""
     for name in chain:
@@ -176,8 +176,13 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
     assert m["agreement"] < 0.005, m["agreement"]
     for k in range(1, 4):
         assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
+    # unrecorded: measured from the plants' state records (one per vehicle, every tick), not odometry
+    assert m["agreement_samples"] == int(5.0 * 100) + 1
+    from tsquad_dynamics.state_record import ROW
+    for k in range(4):
+        assert (out / "logs" / f"quad{k}_state.bin").stat().st_size == (int(5.0 * 100) + 1) * ROW.itemsize
     # a vehicle's process (plant, controller, formation) takes the priority once, for all of them
-    _check_thread_priority(out, ["clock"] + [f"composed_{k}" for k in range(4)], ["markers"])
+    _check_thread_priority(out, ["clock", "markers"] + [f"composed_{k}" for k in range(4)], [])
 
 
 @pytest.mark.long_flight

@@ -23,8 +23,8 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, create_read_subscription, declare, finite_or_none,
-                                    require, run_node)
+from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, create_read_subscription, declare,
+                                    declare_thread_priority, finite_or_none, require, run_node, take_thread_priority)
 
 from .scenario import declare_scenario
 
@@ -45,6 +45,11 @@ class MarkersNode(rt.Node):
         self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected pose frame")
         max_age = declare(self, "max_stamp_age_s", 0.5, "poses older than this are dropped, s")
         prefix = declare(self, "namespace_prefix", "/quad", "vehicle k lives in <prefix><k>")
+        # /fleet/poses picks the formation nodes' neighbours: a markers process starved by a saturated
+        # SCHED_FIFO fleet fell seconds behind the clock, refused every pose as "in the future", and
+        # each formation node fell back to all its neighbours (32 vehicles split: 0.5x real time
+        # instead of 1.0x; docs/performance.md, 2026-12-22). Taken at the first tick, once flying.
+        self.thread_priority = declare_thread_priority(self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
         require(self.trail >= 2, "trail_length", "must be >= 2", self)
         self.gate = InputGate(Warner(self.get_logger()), self.world_frame, max_age)
@@ -84,6 +89,9 @@ class MarkersNode(rt.Node):
         left for the next read: whether it has arrived yet is a race (lock-step: it is published
         in answer to the same /clock step), and the summary feeds the formation nodes' choice of
         neighbours, which must not depend on it."""
+        if self.thread_priority > 0:
+            take_thread_priority(self, self.thread_priority)       # once per process
+            self.thread_priority = 0
         self.inputs.drain()
         now = self.get_clock().now().nanoseconds
         for k, pend in enumerate(self._pending):
@@ -120,6 +128,13 @@ class MarkersNode(rt.Node):
         self._take()
         now = self.get_clock().now().nanoseconds
         stamp = convert.stamp_from_ns(now)
+        for k, got in enumerate(self.latest):       # the trails grow whether anyone draws them or not
+            if got is not None:
+                tr = self.trails[k]
+                tr.append(_point(got[1]))
+                del tr[:-self.trail]
+        if self.pub.get_subscription_count() == 0:
+            return      # no viewer (RViz, a recording): nothing built; /markers keeps no history to miss
         arr = M.MarkerArray()
         markers = []
         for k, got in enumerate(self.latest):
@@ -127,8 +142,6 @@ class MarkersNode(rt.Node):
                 continue
             p = got[1]
             tr = self.trails[k]
-            tr.append(_point(p))
-            del tr[:-self.trail]
             s = self._marker("vehicles", k, M.Marker.SPHERE, stamp)
             s.pose.position = _point(p)
             s.scale.x = s.scale.y = s.scale.z = 0.3
