@@ -176,11 +176,13 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
     assert m["agreement"] < 0.005, m["agreement"]
     for k in range(1, 4):
         assert f"follower {k}/3" in (out / "logs" / f"composed_{k}.log").read_text()
-    # unrecorded: measured from the plants' state records (one per vehicle, every tick), not odometry
+    # unrecorded: measured from the nodes' records (each plant's state at every tick, each formation or
+    # leader node's 50 Hz references), not from their topics
     assert m["agreement_samples"] == int(5.0 * 100) + 1
     from tsquad_dynamics.state_record import ROW
     for k in range(4):
         assert (out / "logs" / f"quad{k}_state.bin").stat().st_size == (int(5.0 * 100) + 1) * ROW.itemsize
+        assert (out / "logs" / f"quad{k}_reference.bin").stat().st_size >= int(5.0 * 50) * ROW.itemsize
     # a vehicle's process (plant, controller, formation) takes the priority once, for all of them
     _check_thread_priority(out, ["clock", "markers"] + [f"composed_{k}" for k in range(4)], [])
 

@@ -1,5 +1,5 @@
-"""The launcher measured from the plants' state records (an unrecorded lock-step flight): the same
-flight, tick for tick, as from their odometry; the progress line from the records' newest rows; a
+"""The launcher measured from the nodes' records (an unrecorded lock-step flight): the same flight,
+tick for tick, as from the odometry and references the nodes publish; the progress line from the records' newest rows; a
 missing record named, and a respawned plant placed where its record ends."""
 import numpy as np
 
@@ -20,6 +20,11 @@ def _odom(M, t_ns, x):
     return m
 
 
+def _reference(M, t_ns, x):
+    from tsquad_msgs_py import convert
+    return convert.reference_to_trajectory(x, t_ns, "map")
+
+
 def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     rt_args()
     from tsquad_bringup.graph_monitor import GraphMonitor
@@ -28,18 +33,24 @@ def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     n, ticks, step = 3, 7, 10_000_000
     xs = _states(n, ticks)
     paths = [tmp_path / f"quad{k}_state.bin" for k in range(n)]
+    ref_paths = [tmp_path / f"quad{k}_reference.bin" for k in range(n)]
     recs = [StateRecord(p, flush_every=1) for p in paths]
+    ref_recs = [StateRecord(p) for p in ref_paths]
     from_odom = GraphMonitor(n, node_name="from_odom")
     for t in range(ticks):
         for k in range(n):
             recs[k].write(t * step, xs[t, k], pose=t % 2 == 1)
             from_odom._odom(k, _odom(M, t * step, xs[t, k]))
-    from_records = GraphMonitor(n, node_name="from_records", records=paths)
+            if t % 2 == 0:          # references at half the rate, 1 m above the state
+                ref = xs[t, k] + np.eye(12)[10]
+                ref_recs[k].write(t * step, ref, pose=False)
+                from_odom._ref(k, _reference(M, t * step, ref))
+    from_records = GraphMonitor(n, node_name="from_records", records=paths, reference_records=ref_paths)
     # while flying: the progress line from each record's newest row (x = 0, 1.6, 3.2 m at t = 0.06 s)
     assert from_records.status() == from_odom.status()
     assert from_records.status().endswith("follower distance 1.60-3.20 m")
     np.testing.assert_array_equal(from_records.last_state(2), xs[-1, 2])
-    for r in recs:
+    for r in recs + ref_recs:
         r.close()
     assert from_records.load_records() == []
     a, b = from_odom.result(None, "original", 1.0), from_records.result(None, "original", 1.0)
@@ -49,6 +60,9 @@ def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     np.testing.assert_array_equal(a.pos, b.pos)
     np.testing.assert_allclose(b.pos[:, 2, 0], 2 * (1 + np.arange(ticks) / 10))
     np.testing.assert_allclose(a.yaw, b.yaw, atol=1e-15)
+    # each tick's reference is the latest stamped before it (tick 3: the one of tick 2)
+    np.testing.assert_array_equal(a.ref_pos, b.ref_pos)
+    np.testing.assert_allclose(b.ref_pos[3, 1], xs[2, 1, [6, 8, 10]] + [0, 0, 1])
     from_odom.destroy_node()
     from_records.destroy_node()
 

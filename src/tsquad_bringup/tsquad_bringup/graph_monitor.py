@@ -25,13 +25,16 @@ class GraphMonitor(rt.Node):
     """The flight as the launcher sees it: every vehicle's state per tick and reference.
 
     ``records``: one state-record path per vehicle (``tsquad_dynamics.state_record``, written by
-    each plant) to measure the flight from instead of its odometry (:meth:`load_records`, after
-    the plants exited). Without a recording the launcher need not take 100 Hz odometry from every
-    vehicle: at 32 vehicles that was 3,200 reliable samples/s to one more process, which the
+    each plant) to measure the flight from instead of its odometry, and ``reference_records`` one
+    reference record per vehicle (``tsquad_formation.reference_record``, written by its formation
+    or leader node) instead of its references (:meth:`load_records`, after the nodes exited).
+    Without a recording the launcher need not take every vehicle's 100 Hz odometry and 50 Hz
+    reference: at 32 vehicles that was 4,800 reliable samples/s to one more process, which the
     saturated fleet's writers resent when the starved launcher dropped them (docs/performance.md,
-    2026-12-22); the states are the plants' own, bit for bit, and none is missed."""
+    2026-12-22); the records are the nodes' own values, bit for bit, and none is missed."""
 
-    def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher", records: list | None = None):
+    def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher", records: list | None = None,
+                 reference_records: list | None = None):
         super().__init__(node_name)
         from tsquad_bringup.graph_metrics import load_rates
         self.rate_hz = load_rates().odom_hz
@@ -54,6 +57,8 @@ class GraphMonitor(rt.Node):
         # the launcher takes every vehicle's 100 Hz state (nodekit.create_read_subscription)
         read, values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
         self.records = None if recorder is not None or not records else [str(p) for p in records]
+        self.reference_records = (None if recorder is not None or not reference_records
+                                  else [str(p) for p in reference_records])
         for k in range(n_vehicles):
             ns = f"/quad{k}"
             if self.records is not None:
@@ -65,8 +70,9 @@ class GraphMonitor(rt.Node):
                 sub = self.create_subscription(M.Odometry, f"{ns}/odom", lambda m, k=k: self._odom(k, m), qos)
             if sub is not None:
                 self.subs.append(self.inputs.add(sub))
-            self.subs.append(self.inputs.add(self.create_subscription(
-                M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
+            if self.reference_records is None:
+                self.subs.append(self.inputs.add(self.create_subscription(
+                    M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
             if recorder is not None:
                 self.create_subscription(M.WrenchStamped, f"{ns}/cmd_wrench",
                                          lambda m, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, m), qos)
@@ -114,20 +120,29 @@ class GraphMonitor(rt.Node):
             self.last_odom[k] = s
 
     def load_records(self) -> list[str]:
-        """Every vehicle's states from its plant's record (after the flight: the plants have exited
-        and closed them); the vehicles whose record is missing or empty, named."""
+        """Every vehicle's states and references from its nodes' records (after the flight: the
+        nodes have exited and closed them); the records that are missing or empty, named."""
         from tsquad_dynamics.state_record import read_state_record
         bad = []
-        for k, path in enumerate(self.records or []):
+
+        def rows_of(k, path):
             try:
                 rows = read_state_record(path)
             except OSError:
                 rows = None
             if rows is None or rows.size == 0:
                 bad.append(f"/quad{k} ({path})")
-                continue
-            self.odom[k] = {int(s): x for s, x in zip(rows["stamp_ns"].tolist(), np.array(rows["x"]))}
-            self.last_odom[k] = max(self.odom[k])
+                return None
+            return rows
+        for k, path in enumerate(self.records or []):
+            rows = rows_of(k, path)
+            if rows is not None:
+                self.odom[k] = {int(s): x for s, x in zip(rows["stamp_ns"].tolist(), np.array(rows["x"]))}
+                self.last_odom[k] = max(self.odom[k])
+        for k, path in enumerate(self.reference_records or []):
+            rows = rows_of(k, path)
+            if rows is not None:
+                self.refs[k] = list(zip(rows["stamp_ns"].tolist(), np.array(rows["x"])))
         return bad
 
     def _record_tail(self, k: int):
@@ -167,8 +182,9 @@ class GraphMonitor(rt.Node):
         def count(s):
             fn = getattr(s, "get_publisher_count", None)    # standalone runtime (matched status)
             return fn() if fn is not None else self.count_publishers(s.topic_name)   # rclpy
-        if self.records is not None and not all(self.count_publishers(f"/quad{k}/odom") >= 1 for k in range(self.n)):
-            return False            # every plant is up (DDS builtin topics; its odometry is not taken here)
+        for topic, paths in (("odom", self.records), ("reference", self.reference_records)):
+            if paths is not None and not all(self.count_publishers(f"/quad{k}/{topic}") >= 1 for k in range(self.n)):
+                return False        # every plant and reference node is up (DDS builtin topics; not taken here)
         return all(count(s) >= 1 for s in self.subs)
 
     def all_commanders_present(self) -> bool:

@@ -178,8 +178,8 @@ class Flight:
     supervisor: object = None
     #: hosts and clock (``hosts.NetSession``: --hosts, --clock, --link, --partition)
     net: object = None
-    #: the plants' state records the flight is measured from (None: from their odometry)
-    records: list | None = None
+    #: the records the flight is measured from, per parameter (``RECORDS``; None: from the topics)
+    records: dict | None = None
 
     @property
     def expected(self) -> set:
@@ -297,6 +297,10 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     return EXIT_OK
 
 
+#: the files an unrecorded lock-step flight is measured from: (node name, its parameter)
+RECORDS = (("dynamics", "state_record"), ("formation", "reference_record"), ("leader", "reference_record"))
+
+
 def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
              from_records: bool = False):
     """Runtime, scenario and the fleet's node list; an exit code (2) on bad input. ``from_records``:
@@ -338,13 +342,16 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
     cfg = config_dir()
     specs = fleet_nodes(sc, sc.path, ops, cfg, plant, composition)
     records = None
-    if from_records and not (node_params or {}).get("dynamics", {}).get("state_record"):
-        records = [(log_dir / f"quad{k}_state.bin").resolve() for k in range(sc.n_vehicles)]
-        for r in records:
+    given = node_params or {}
+    if from_records and not any(given.get(n, {}).get(p) for n, p in RECORDS):
+        # each plant's states and each formation or leader node's references, written where they are made
+        records = {p: [(log_dir / f"quad{k}_{suffix}").resolve() for k in range(sc.n_vehicles)]
+                   for (_, p), suffix in zip(RECORDS, ("state.bin", "reference.bin", "reference.bin"))}
+        for r in {r for paths in records.values() for r in paths}:
             r.unlink(missing_ok=True)               # a previous flight's: never measured as this one's
-        node_params = dict(node_params or {})
-        node_params["dynamics"] = {**node_params.get("dynamics", {}),
-                                   "state_record": str(log_dir.resolve() / "{ns}_state.bin")}
+        node_params = dict(given)
+        for (node, param), suffix in zip(RECORDS, ("state.bin", "reference.bin", "reference.bin")):
+            node_params[node] = {**node_params.get(node, {}), param: str(log_dir.resolve() / f"{{ns}}_{suffix}")}
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
@@ -386,7 +393,8 @@ def _spawn(f: Flight, recorder) -> None:
 
     from .graph_monitor import GraphMonitor
     f.t_wall0 = time.monotonic()
-    f.monitor = GraphMonitor(f.sc.n_vehicles, recorder, records=f.records)
+    f.monitor = GraphMonitor(f.sc.n_vehicles, recorder, records=(f.records or {}).get("state_record"),
+                             reference_records=(f.records or {}).get("reference_record"))
     f.executor = rt.SingleThreadedExecutor()
     f.executor.add_node(f.monitor)
     for s in f.specs:

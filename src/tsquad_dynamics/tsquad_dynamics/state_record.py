@@ -4,6 +4,10 @@ Rows of ``ROW`` (stamp in ns of the node's clock, whether a pose was published o
 12-state) appended to a binary file and flushed every ``flush_every`` rows, so a run whose
 network was cut (``tsquad launch --hosts netns --partition``) is still measured from what each
 host recorded itself, and a killed node loses at most the last flush period.
+
+The same rows hold the references a ``formation_node`` or ``leader_node`` published
+(``reference_record``: stamp, 0, the 12-state reference), from which ``tsquad launch`` measures an
+unrecorded lock-step flight (``tsquad_bringup.graph_monitor``).
 """
 from __future__ import annotations
 

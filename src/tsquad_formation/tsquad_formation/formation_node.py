@@ -63,6 +63,7 @@ from . import delay
 from .logic import SHAPE_PARAMETERS, follower_number, reshaped
 from .membership import FollowerDecision, MembershipConfig
 from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
+from .reference_record import reference_record
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -101,6 +102,7 @@ class FormationNode(rt.Node):
         self.age_log = declare(self, "age_log", "", "if set, write (neighbour, stamp ns, receive time ns) of every "
                                "neighbour pose received here at exit (tsquad launch --hosts netns: pose ages)")
         self._ages: list = []
+        self.ref_record = reference_record(self)
         require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
                 f"got {self.index}", self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
@@ -370,6 +372,8 @@ class FormationNode(rt.Node):
         self.waiting = None
         self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
         self.published += 1
+        if self.ref_record is not None:
+            self.ref_record.write(t, ref, False)
 
     def _event(self, t: int, kind: str, subject: str) -> None:
         m = self.decision.members
@@ -388,6 +392,8 @@ class FormationNode(rt.Node):
         return delay.format_age_line(self.ages)
 
     def destroy_node(self):
+        if self.ref_record is not None:
+            self.ref_record.close()
         if self.age_log and not getattr(self, "_age_log_written", False):     # also when composed
             self._age_log_written = True
             np.savetxt(self.age_log, np.asarray(self._ages, dtype=np.int64).reshape(-1, 3), fmt="%d")

@@ -18,6 +18,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node
 
+from .reference_record import reference_record
 from .scenario import declare_scenario, leader_reference
 
 REF_DEPTH = 5
@@ -44,6 +45,7 @@ class LeaderNode(rt.Node):
         announce_matched(self, [self.pub])          # what the launcher waits for after a restart
         self.create_timer(1.0 / rate, self.tick)
         self.published = 0
+        self.ref_record = reference_record(self)
         self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "
                                f"reference at {rate:g} Hz")
 
@@ -65,6 +67,13 @@ class LeaderNode(rt.Node):
         _, _, acc = self.sc.trajectory.evaluate(t)
         self.pub.publish(convert.reference_to_trajectory(ref, now, self.world_frame, accel=acc))
         self.published += 1
+        if self.ref_record is not None:
+            self.ref_record.write(now, ref, False)
+
+    def destroy_node(self):
+        if self.ref_record is not None:
+            self.ref_record.close()
+        return super().destroy_node()
 
 
 def main(args=None) -> int:
