@@ -63,7 +63,7 @@ from . import delay
 from .logic import SHAPE_PARAMETERS, follower_number, reshaped
 from .membership import FollowerDecision, MembershipConfig
 from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
-from .reference_record import reference_record
+from . import reference_record
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -102,7 +102,8 @@ class FormationNode(rt.Node):
         self.age_log = declare(self, "age_log", "", "if set, write (neighbour, stamp ns, receive time ns) of every "
                                "neighbour pose received here at exit (tsquad launch --hosts netns: pose ages)")
         self._ages: list = []
-        self.ref_record = reference_record(self)
+        self.ref_record = reference_record.open_reference_record(
+            declare(self, "reference_record", "", reference_record.HELP))
         require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
                 f"got {self.index}", self)
         require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)

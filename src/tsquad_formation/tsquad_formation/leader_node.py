@@ -18,7 +18,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node
 
-from .reference_record import reference_record
+from . import reference_record
 from .scenario import declare_scenario, leader_reference
 
 REF_DEPTH = 5
@@ -45,7 +45,8 @@ class LeaderNode(rt.Node):
         announce_matched(self, [self.pub])          # what the launcher waits for after a restart
         self.create_timer(1.0 / rate, self.tick)
         self.published = 0
-        self.ref_record = reference_record(self)
+        self.ref_record = reference_record.open_reference_record(
+            declare(self, "reference_record", "", reference_record.HELP))
         self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "
                                f"reference at {rate:g} Hz")
 
