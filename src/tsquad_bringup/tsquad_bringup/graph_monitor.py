@@ -145,24 +145,11 @@ class GraphMonitor(rt.Node):
                 self.refs[k] = list(zip(rows["stamp_ns"].tolist(), np.array(rows["x"])))
         return bad
 
-    def _record_tail(self, k: int):
-        """The newest flushed row of vehicle k's record (the progress line; None if none yet)."""
-        from tsquad_dynamics.state_record import ROW
-        try:
-            with open(self.records[k], "rb") as fh:
-                fh.seek(0, 2)
-                n = fh.tell() // ROW.itemsize
-                if n == 0:
-                    return None
-                fh.seek((n - 1) * ROW.itemsize)
-                return np.frombuffer(fh.read(ROW.itemsize), dtype=ROW)[0]
-        except OSError:
-            return None
-
     def last_state(self, k: int):
         """Vehicle k's newest state the launcher knows (a respawned plant starts there), or None."""
         if self.records is not None:
-            row = self._record_tail(k)
+            from tsquad_dynamics.state_record import read_last_row
+            row = read_last_row(self.records[k])        # the newest flushed row
             return None if row is None else np.array(row["x"])
         odom = self.odom[k]
         return odom[max(odom)] if odom else None
@@ -182,19 +169,20 @@ class GraphMonitor(rt.Node):
         def count(s):
             fn = getattr(s, "get_publisher_count", None)    # standalone runtime (matched status)
             return fn() if fn is not None else self.count_publishers(s.topic_name)   # rclpy
-        for topic, paths in (("odom", self.records), ("reference", self.reference_records)):
-            if paths is not None and not all(self.count_publishers(f"/quad{k}/{topic}") >= 1 for k in range(self.n)):
-                return False        # every plant and reference node is up (DDS builtin topics; not taken here)
         return all(count(s) >= 1 for s in self.subs)
 
     def all_commanders_present(self) -> bool:
-        """Every vehicle's cmd_wrench and the /markers topic have a publisher (DDS builtin topics)."""
+        """Every vehicle's cmd_wrench and the /markers topic have a publisher (DDS builtin topics), and
+        so have the odom and reference topics the launcher reads from records instead."""
         import time
         now = time.monotonic()
         if now - getattr(self, "_last_check", 0.0) < 0.3:
             return False
         self._last_check = now
         topics = [f"/quad{k}/cmd_wrench" for k in range(self.n)] + ["/markers"]
+        for topic, paths in (("odom", self.records), ("reference", self.reference_records)):
+            if paths is not None:
+                topics += [f"/quad{k}/{topic}" for k in range(self.n)]
         return all(self.count_publishers(t) >= 1 for t in topics)
 
     def sim_time(self) -> float:

@@ -220,8 +220,8 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     ``_fly`` (clock, progress) → ``_drain`` (the last samples) → ``_collect`` (metrics, plots)."""
     if composition is None:         # faults kill single nodes: one process per node then (docs/faults.md)
         composition = "none" if (faults or faults_files) else DEFAULT_COMPOSITION
-    # a lock-step flight on this host, unrecorded and without faults, is measured from the plants'
-    # state records instead of their odometry (graph_monitor.GraphMonitor; docs/performance.md)
+    # a lock-step flight on this host, unrecorded and without faults, is measured from the nodes'
+    # records instead of their topics (RECORDS, graph_monitor.GraphMonitor; docs/performance.md)
     from_records = not record and not (faults or faults_files) and hosts == "local" and clock != "wall"
     flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
                       from_records)
@@ -297,14 +297,16 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     return EXIT_OK
 
 
-#: the files an unrecorded lock-step flight is measured from: (node name, its parameter)
-RECORDS = (("dynamics", "state_record"), ("formation", "reference_record"), ("leader", "reference_record"))
+#: the files an unrecorded lock-step flight is measured from: (node name, its parameter, the file's
+#: name after its namespace, in the log folder)
+RECORDS = (("dynamics", "state_record", "state.bin"), ("formation", "reference_record", "reference.bin"),
+           ("leader", "reference_record", "reference.bin"))
 
 
 def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
              from_records: bool = False):
     """Runtime, scenario and the fleet's node list; an exit code (2) on bad input. ``from_records``:
-    every plant writes its state record into the log folder, which the flight is measured from."""
+    the nodes write their records (``RECORDS``) into the log folder, which the flight is measured from."""
     from tsquad_msgs_py import select as rt_select
     try:
         name = rt_select.resolve(None if runtime == "auto" else runtime)
@@ -343,15 +345,14 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
     specs = fleet_nodes(sc, sc.path, ops, cfg, plant, composition)
     records = None
     given = node_params or {}
-    if from_records and not any(given.get(n, {}).get(p) for n, p in RECORDS):
+    if from_records and not any(given.get(node, {}).get(param) for node, param, _ in RECORDS):
         # each plant's states and each formation or leader node's references, written where they are made
-        records = {p: [(log_dir / f"quad{k}_{suffix}").resolve() for k in range(sc.n_vehicles)]
-                   for (_, p), suffix in zip(RECORDS, ("state.bin", "reference.bin", "reference.bin"))}
+        records, node_params, logs = {}, dict(given), log_dir.resolve()
+        for node, param, suffix in RECORDS:
+            node_params[node] = {**node_params.get(node, {}), param: str(logs / f"{{ns}}_{suffix}")}
+            records[param] = [logs / f"quad{k}_{suffix}" for k in range(sc.n_vehicles)]
         for r in {r for paths in records.values() for r in paths}:
             r.unlink(missing_ok=True)               # a previous flight's: never measured as this one's
-        node_params = dict(given)
-        for (node, param), suffix in zip(RECORDS, ("state.bin", "reference.bin", "reference.bin")):
-            node_params[node] = {**node_params.get(node, {}), param: str(log_dir.resolve() / f"{{ns}}_{suffix}")}
     for s_ in specs:      # extra parameters per node name ({ns} is replaced by the namespace)
         for key, val in (node_params or {}).get(s_.name, {}).items():
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
@@ -512,7 +513,7 @@ def _drain(f: Flight, timeout: float = 10.0) -> None:
     """Spin until every topic's final sample of the flight has arrived (odometry of the last tick
     and, when recording, the command answering it), at most ``timeout`` s; names what did not."""
     if f.monitor.records is not None:
-        return          # measured from the plants' records, complete once the plants have exited
+        return          # measured from the nodes' records, complete once the nodes have exited
     last_k = int(round(f.duration * f.monitor.rate_hz))
     end = time.monotonic() + timeout
     # a vehicle a fault left down has no final sample to wait for
@@ -538,7 +539,7 @@ def _collect(f: Flight) -> None:
     if f.monitor.records is not None:
         bad = f.monitor.load_records()
         if bad:
-            print(f"tsquad launch: warning: no state record from {', '.join(bad)}", file=sys.stderr)
+            print(f"tsquad launch: warning: no record from {', '.join(bad)}", file=sys.stderr)
     graph = f.net.result(f.monitor) if f.net.wall else f.monitor.result(f.sc, f.ops, f.wall_fly)
     offline = gm.simulate_graph(f.sc, f.ops, duration=f.duration, plant=f.plant, specs=f.specs)
     warn_counts, malformed, taken = {}, {}, 0

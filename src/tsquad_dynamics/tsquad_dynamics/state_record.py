@@ -47,3 +47,16 @@ def read_state_record(path: str | Path) -> np.ndarray:
     raw = Path(path).read_bytes()
     n = len(raw) // ROW.itemsize
     return np.frombuffer(raw[:n * ROW.itemsize], dtype=ROW)
+
+
+def read_last_row(path: str | Path):
+    """The newest complete row of a record being written (None if it has none, or no file yet)."""
+    try:
+        with open(path, "rb") as fh:
+            n = fh.seek(0, 2) // ROW.itemsize
+            if n == 0:
+                return None
+            fh.seek((n - 1) * ROW.itemsize)
+            return np.frombuffer(fh.read(ROW.itemsize), dtype=ROW)[0]
+    except OSError:
+        return None
