@@ -5,9 +5,13 @@ Three figures, CPU time per event (user + system of the process, all threads):
 * ``sleep_wake_us``: a Python loop of ``time.sleep(0.01)`` (the cost of being woken at 100 Hz);
 * ``one_topic_us``: one PoseStamped topic at 100 Hz into a subscriber process on the standalone
   runtime (loopback), per sample; the publisher's cost per sample beside it;
-* ``four_topics_us``: four topics at 100 Hz whose samples are sent together, per sample.
+* ``four_topics_us``: four topics at 100 Hz whose samples are sent together, per sample;
+* ``clock_50hz_timer_pct``: a sim-time node whose only work is a 50 Hz timer, on a 100 Hz
+  ``/clock`` stamped as the clock node stamps it, CPU in % of a core: taking every tick
+  (``every_tick``) and with ``nodekit.subsample_clock`` (``subsampled``: its reader keeps the
+  timer's ticks only, tsquad_msgs_py.clock_stamps); two interleaved runs of each.
 
-Usage: ``python bench/wakeup.py [--seconds S]`` (~25 s); JSON on the last line.
+Usage: ``python bench/wakeup.py [--seconds S]`` (~55 s); JSON on the last line.
 """
 from __future__ import annotations
 
@@ -46,17 +50,69 @@ def subscriber(topics: int, seconds: float) -> None:
         count[0] += 1
     for k in range(topics):
         node.create_subscription(PoseStamped, f"/wakeup_{k}", on, 10)
+    cpu, n, wall = _measure(rt, node, count, 200, seconds)
+    print(json.dumps({"per_sample_us": cpu / max(n, 1) * 1e6, "rate_hz": n / wall}), flush=True)
+    rt.shutdown()
+
+
+def _measure(rt, node, count, warm: int, seconds: float) -> tuple[float, int, float]:
+    """Spin ``node`` until ``count[0]`` reached ``warm``, then for ``seconds``: (CPU s, events, wall s)."""
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
     print("READY", flush=True)
-    while count[0] < 200:
+    while count[0] < warm:
         ex.spin_once(0.5)
     c0, w0, k0 = time.process_time(), time.monotonic(), count[0]
     while time.monotonic() - w0 < seconds:
         ex.spin_once(0.5)
-    print(json.dumps({"per_sample_us": (time.process_time() - c0) / max(count[0] - k0, 1) * 1e6,
-                      "rate_hz": (count[0] - k0) / (time.monotonic() - w0)}), flush=True)
+    return time.process_time() - c0, count[0] - k0, time.monotonic() - w0
+
+
+def _paced(child, send) -> None:
+    """``send()`` every 10 ms until ``child`` exits."""
+    nxt = time.monotonic()
+    while child.poll() is None:
+        send()
+        nxt += 0.01
+        d = nxt - time.monotonic()
+        if d > 0:
+            time.sleep(d)
+
+
+def clock_reader(subsample: bool, seconds: float) -> None:
+    """Child: a sim-time node with a no-op 50 Hz timer; its CPU over ``seconds`` after 100 ticks."""
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.nodekit import subsample_clock
+    rt.init(args=["x", "--ros-args", "-p", "use_sim_time:=true"])
+    node = rt.Node("wakeup_clock")
+    ticks = [0]
+    node.create_timer(0.02, lambda: ticks.__setitem__(0, ticks[0] + 1))
+    if subsample:
+        subsample_clock(node)
+    cpu, n, wall = _measure(rt, node, ticks, 100, seconds)
+    print(json.dumps({"cpu_pct": 100.0 * cpu / wall, "timer_hz": n / wall}), flush=True)
     rt.shutdown()
+
+
+def clock_case(subsample: bool, seconds: float) -> float:
+    """A 100 Hz /clock (the clock node's source stamps) into :func:`clock_reader`; its CPU %."""
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.clock_stamps import source_stamp
+    from tsquad_msgs_py.msg import Clock, Time
+    child = subprocess.Popen([sys.executable, __file__, "--clock-child", "1" if subsample else "0",
+                              "--seconds", str(seconds)], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().startswith("READY")
+    pub = rt.Node("wakeup_clock_pub").create_publisher(Clock, "/clock", 10)
+    anchor, k = time.time_ns(), [0]
+
+    def tick():
+        k[0] += 1
+        t = k[0] * 10_000_000
+        pub.publish_at(Clock(clock=Time(sec=t // 10**9, nanosec=t % 10**9)), source_stamp(anchor, t))
+    _paced(child, tick)
+    out = json.loads(child.stdout.read().strip().splitlines()[-1])
+    assert abs(out["timer_hz"] - 50.0) < 5.0, out          # the timer fired at its rate either way
+    return round(out["cpu_pct"], 2)
 
 
 def publish(topics: int, seconds: float) -> dict:
@@ -68,17 +124,15 @@ def publish(topics: int, seconds: float) -> dict:
     node = rt.Node("wakeup_pub")
     pubs = [node.create_publisher(PoseStamped, f"/wakeup_{k}", 10) for k in range(topics)]
     msg = PoseStamped()
-    c0, sent, nxt = time.process_time(), 0, time.monotonic()
-    while child.poll() is None:
+    c0, sent = time.process_time(), [0]
+
+    def send():
         for p in pubs:
             p.publish(msg)
-            sent += 1
-        nxt += 0.01
-        d = nxt - time.monotonic()
-        if d > 0:
-            time.sleep(d)
+        sent[0] += len(pubs)
+    _paced(child, send)
     out = json.loads(child.stdout.read().strip().splitlines()[-1])
-    out["publisher_per_sample_us"] = (time.process_time() - c0) / max(sent, 1) * 1e6
+    out["publisher_per_sample_us"] = (time.process_time() - c0) / max(sent[0], 1) * 1e6
     return {k: round(v, 1) for k, v in out.items()}
 
 
@@ -86,15 +140,22 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--child", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--clock-child", type=int, default=-1, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
         subscriber(a.child, a.seconds)
         return 0
+    if a.clock_child >= 0:
+        clock_reader(bool(a.clock_child), a.seconds)
+        return 0
     from tsquad_msgs_py import runtime as rt
     rt.init(args=[])
     res = {"sleep_wake_us": round(sleep_wake(a.seconds), 1), "one_topic_us": publish(1, a.seconds),
-           "four_topics_us": publish(4, a.seconds), "cores": os.cpu_count(),
-           "load_avg_1min": os.getloadavg()[0]}
+           "four_topics_us": publish(4, a.seconds)}
+    runs = [(sub, clock_case(sub, a.seconds)) for sub in (False, True, False, True)]
+    res["clock_50hz_timer_pct"] = {"every_tick": [v for s, v in runs if not s], "subsampled": [v for s, v in runs if s]}
+    res.update({"cores": os.cpu_count(),
+           "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()
     print(json.dumps(res))
     return 0

@@ -18,14 +18,19 @@ orig = xb.XTBuilder.process_type
 xb.XTBuilder.process_type = classmethod(lambda cls, t: (built.append(t), orig.__func__(cls, t))[1])
 out = []
 for name in sys.argv[1:]:
-    cls = message_class(name)
+    if name.startswith("wire:"):           # a service request / reply wrapper
+        from tsquad_msgs_py.standalone.service import wire_class
+        cls = wire_class(name[5:])
+    else:
+        cls = message_class(name)
     xtypes_cache.prime(cls)
     info, tmap = cls.__idl__._xt_bytedata
     out.append(info.hex() + ":" + tmap.hex())
 print(len(built)); print("|".join(out))
 """
 
-TYPES = ["nav_msgs/msg/Odometry", "trajectory_msgs/msg/MultiDOFJointTrajectory", "rosgraph_msgs/msg/Clock"]
+TYPES = ["nav_msgs/msg/Odometry", "trajectory_msgs/msg/MultiDOFJointTrajectory", "rosgraph_msgs/msg/Clock",
+         "wire:rcl_interfaces/srv/GetParameters_Request", "wire:rcl_interfaces/srv/GetParameters_Response"]
 
 
 def run(cache):

@@ -25,6 +25,7 @@ from functools import partial
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
+from tsquad_msgs_py.clock_stamps import source_stamp
 from tsquad_msgs_py.events import event
 from tsquad_msgs_py.codec import header_stamp_ns
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, create_read_subscription, declare, declare_thread_priority, require,
@@ -81,6 +82,11 @@ class ClockNode(rt.Node):
                     read, lambda m: stamp_ns(m.header)))
         self.topics = self.set.topics
         self.pub = self.create_publisher(M.Clock, "/clock", CLOCK_QOS)
+        # each tick's DDS source timestamp climbs a staircase that lets a reader keep only the ticks
+        # its timers need (tsquad_msgs_py.clock_stamps); from the wall time now, so a restarted clock
+        # stamps after this one
+        self._publish_at = getattr(self.pub, "publish_at", None)
+        self._stamp_anchor = time.time_ns()
         self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}
         self.resumed = -1
         if self.pause_k:
@@ -117,7 +123,10 @@ class ClockNode(rt.Node):
         t = self.k * self.step_ns
         msg = M.Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(t, 1_000_000_000)
-        self.pub.publish(msg)
+        if self._publish_at is not None:        # the standalone runtime: readers subsample by stamp
+            self._publish_at(msg, source_stamp(self._stamp_anchor, t))
+        else:
+            self.pub.publish(msg)
         return t
 
     def run(self, executor) -> None:

@@ -29,7 +29,7 @@ from tsquad_msgs_py.codec import stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
                                     announce_ready, body_frame, create_read_subscription, declare,
                                     declare_thread_priority,
-                                    finite_or_none, require, run_node, stamp_ns)
+                                    finite_or_none, require, run_node, stamp_ns, subsample_clock)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
 from tsquad_dynamics.model import PSI, X, Y, Z
@@ -111,6 +111,11 @@ class ControllerNode(rt.Node):
                                                            rt.QoSProfile(depth=REF_DEPTH)))
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
         self.create_timer(1.0 / wd_rate, self.watchdog)
+        # the control step runs on odometry and reads the time only for its input check and the
+        # watchdog: a clock that ticks at the watchdog's rate (the odometry is then stamped up to one
+        # watchdog period ahead of it) does for both, unless max_stamp_age_s is that tight
+        if max_age <= 0 or max_age > 1.0 / wd_rate:
+            subsample_clock(self)
         self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
         self.redesign = GainRedesign()
         self.add_on_set_parameters_callback(self.on_set_parameters)

@@ -53,7 +53,7 @@ from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
 from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, create_read_subscription, declare,
-                                    finite_or_none, require, run_node, stamp_ns)
+                                    finite_or_none, require, run_node, stamp_ns, subsample_clock)
 
 from tsquad_controller.logic import StampedHistory
 
@@ -146,6 +146,7 @@ class FormationNode(rt.Node):
         self._live_shape(prefix)
         self.decision.sc = self.sc
         self.create_timer(1.0 / rate, self.tick)
+        subsample_clock(self)           # inputs are read at the tick: /clock wakes it at its ticks only
         self.waiting = None
         self.published = 0
         self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "

@@ -16,10 +16,10 @@ import sys
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node
+from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node, subsample_clock
 
 from . import reference_record
-from .scenario import declare_scenario, leader_reference
+from .scenario import declare_scenario, leader_reference_accel
 
 REF_DEPTH = 5
 
@@ -44,6 +44,7 @@ class LeaderNode(rt.Node):
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=REF_DEPTH))
         announce_matched(self, [self.pub])          # what the launcher waits for after a restart
         self.create_timer(1.0 / rate, self.tick)
+        subsample_clock(self)           # the time is read at the tick only: /clock wakes it at its ticks
         self.published = 0
         self.ref_record = reference_record.open_reference_record(
             declare(self, "reference_record", "", reference_record.HELP))
@@ -64,8 +65,7 @@ class LeaderNode(rt.Node):
         if self.t0_ns is None and not self.wait_for_start:
             self.t0_ns = now
         t = max(0.0, (now - self.t0_ns) / 1e9) if self.t0_ns is not None else 0.0
-        ref = leader_reference(self.sc, t)
-        _, _, acc = self.sc.trajectory.evaluate(t)
+        ref, acc = leader_reference_accel(self.sc, t)
         self.pub.publish(convert.reference_to_trajectory(ref, now, self.world_frame, accel=acc))
         self.published += 1
         if self.ref_record is not None:

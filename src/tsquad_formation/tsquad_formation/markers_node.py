@@ -24,7 +24,8 @@ from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, create_read_subscription, declare,
-                                    declare_thread_priority, finite_or_none, require, run_node, take_thread_priority)
+                                    declare_thread_priority, finite_or_none, require, run_node, subsample_clock,
+                                    take_thread_priority)
 
 from .scenario import declare_scenario
 
@@ -77,6 +78,7 @@ class MarkersNode(rt.Node):
             self._summary = M.TFMessage()
             self.summary_pub = self.create_publisher(M.TFMessage, "/fleet/poses", rt.QoSProfile(depth=1))
             self.create_timer(1.0 / summary, self.publish_summary)
+        subsample_clock(self)           # poses are read at the ticks: /clock wakes it at its ticks only
 
     def _pose(self, k: int, got) -> None:
         stamp, frame, v, _ = got

@@ -227,12 +227,18 @@ def leader_reference(scenario: Scenario, t) -> np.ndarray:
 
     Position and velocity from the trajectory, yaw ``leader.yaw_rad`` held, roll and pitch 0.
     """
-    pos, vel, _ = scenario.trajectory.evaluate(t)
+    return leader_reference_accel(scenario, t)[0]
+
+
+def leader_reference_accel(scenario: Scenario, t) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`leader_reference` and the trajectory's acceleration at ``t`` ((3,) or (T, 3), m/s²),
+    from one evaluation of the trajectory (the leader node publishes both at each tick)."""
+    pos, vel, acc = scenario.trajectory.evaluate(t)
     r = np.zeros(pos.shape[:-1] + (12,))
     r[..., [X, Y, Z]] = pos
     r[..., [DX, DY, DZ]] = vel
     r[..., PSI] = scenario.leader_yaw
-    return r
+    return r, acc
 
 
 def declare_scenario(node) -> Scenario:

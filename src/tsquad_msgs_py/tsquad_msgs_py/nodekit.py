@@ -119,6 +119,18 @@ def create_read_subscription(node, msg_type, topic: str, callback, qos_profile, 
     return node.create_subscription(msg_type, topic, lambda msg: callback(from_msg(msg)), qos_profile)
 
 
+def subsample_clock(node) -> None:
+    """Declare that ``node`` reads the sim time only in its timers, once they exist (a subscription's
+    callback may then see the time of the last tick a timer fired on). On the standalone runtime its
+    /clock reader keeps only the ticks those timers fire on (DDS TIME_BASED_FILTER on the clock
+    node's source timestamps, ``clock_stamps``), so it no longer wakes at every tick: the 50 Hz
+    formation and leader nodes wake at half the ticks, the 10 Hz markers node at a tenth. On rclpy
+    (rclpy's own time source) and on wall time nothing changes."""
+    from . import runtime as rt
+    if rt.get_runtime_name() == "standalone":
+        node.subsample_clock()
+
+
 def all_finite(*arrays) -> bool:
     """True if every element of every array is finite. A float64 ndarray whose sum is finite has only
     finite elements (an inf or NaN makes the sum inf or NaN), which is ~8x cheaper to find out than

@@ -61,8 +61,9 @@ def as_profile(qos) -> QoSProfile:
     return QoSProfile(depth=qos)
 
 
-def to_dds(profile: QoSProfile, user_data: bytes | None = None):
-    """cyclonedds.core.Qos for an endpoint, as rmw_cyclonedds_cpp builds it."""
+def to_dds(profile: QoSProfile, user_data: bytes | None = None, minimum_separation_ns: int = 0):
+    """cyclonedds.core.Qos for an endpoint, as rmw_cyclonedds_cpp builds it; a reader's
+    TIME_BASED_FILTER when ``minimum_separation_ns`` > 0 (the /clock readers, clock_stamps)."""
     from cyclonedds.core import Policy, Qos
     from cyclonedds.util import duration
 
@@ -83,6 +84,8 @@ def to_dds(profile: QoSProfile, user_data: bytes | None = None):
     p.append(Policy.DataRepresentation(use_cdrv0_representation=True))
     if user_data:
         p.append(Policy.Userdata(user_data))
+    if minimum_separation_ns > 0:
+        p.append(Policy.TimeBasedFilter(int(minimum_separation_ns)))
     return Qos(*p)
 
 

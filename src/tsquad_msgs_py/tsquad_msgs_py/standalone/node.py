@@ -64,6 +64,21 @@ class Publisher:
             from cyclonedds.core import DDSException
             raise DDSException(rc, f"Occurred while writing a sample on {self.topic_name}")
 
+    def publish_at(self, msg, source_timestamp_ns: int) -> None:
+        """tsquad extension: publish ``msg`` with this DDS source timestamp instead of the wall
+        time of the write (the clock node's /clock staircase, ``clock_stamps``)."""
+        from cyclonedds._clayer import ddspy_write_ts
+        if self._ser is None:
+            self._writer.write(msg, timestamp=int(source_timestamp_ns))
+            return
+        buf = self._ser(msg, bytearray(self._header))
+        if len(buf) & 3:
+            buf += b"\x00" * (-len(buf) & 3)
+        rc = ddspy_write_ts(self._writer._ref, bytes(buf), int(source_timestamp_ns))
+        if rc < 0:
+            from cyclonedds.core import DDSException
+            raise DDSException(rc, f"Occurred while writing a sample on {self.topic_name}")
+
     def publish_serialized(self, data: bytes) -> None:
         """Write raw XCDR bytes (encapsulation header included) as one sample, unchecked by tsquad.
 
@@ -92,7 +107,8 @@ class Publisher:
 
 
 class Subscription:
-    def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False, decoder=None):
+    def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False, decoder=None,
+                 minimum_separation_ns: int = 0):
         from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState
         from cyclonedds.sub import DataReader
         self.msg_type = msg_type
@@ -101,7 +117,9 @@ class Subscription:
         self.qos_profile = qos_profile
         ctx = node._context
         t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
-        self._reader = DataReader(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
+        self.minimum_separation_ns = int(minimum_separation_ns)
+        self._reader = DataReader(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type)),
+                                                                   self.minimum_separation_ns))
         self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._deserialize = msg_type.deserialize
@@ -239,6 +257,7 @@ class Timer:
         self.clock = clock
         self._canceled = not autostart
         self._next = clock.now_ns() + self.timer_period_ns
+        self.on_rephase = None      # set by a node that subsamples /clock to its timers' ticks
 
     @property
     def timer_period_sec(self):
@@ -253,6 +272,8 @@ class Timer:
     def reset(self):
         self._canceled = False
         self._next = self.clock.now_ns() + self.timer_period_ns
+        if self.on_rephase is not None:      # its deadlines moved: the node's /clock filter may no longer fit
+            self.on_rephase()
 
     def time_until_next_call(self) -> int | None:
         if self._canceled:
@@ -343,6 +364,7 @@ class Node:
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
+        self._clock_subsampled = False      # subsample_clock(): /clock kept at the timers' ticks only
         from .param_services import ParameterServices   # ~/get_parameters ..., /parameter_events
         self._parameter_services = ParameterServices(self) if start_parameter_services else None
         self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
@@ -395,9 +417,9 @@ class Node:
         return pub
 
     def create_subscription(self, msg_type, topic: str, callback, qos_profile=10, *, callback_group=None,
-                            raw: bool = False, decoder=None, **_):
+                            raw: bool = False, decoder=None, minimum_separation_ns: int = 0, **_):
         sub = Subscription(self, msg_type, self.resolve_topic_name(topic), callback, Q.as_profile(qos_profile), raw,
-                           decoder)
+                           decoder, minimum_separation_ns)
         with self._lock:
             self.subscriptions.append(sub)
         self._changed()
@@ -411,6 +433,9 @@ class Node:
         t = Timer(timer_period_sec, callback, clock or self._clock, autostart)
         with self._lock:
             self.timers.append(t)
+        if self._clock_subsampled and t.clock is self._clock:
+            t.on_rephase = self._refit_clock_filter
+            self._refit_clock_filter()
         self.generation += 1
         if self._executor is not None:
             self._executor.wake()
@@ -603,18 +628,50 @@ class Node:
 
     # --- sim time --------------------------------------------------------------------------
     def _apply_sim_time(self, enabled: bool):
-        from ..codec import clock_ns
-        from ..msg import by_type_name
         if enabled and self._clock_sub is None:
-            Clock_ = by_type_name("rosgraph_msgs/msg/Clock")
-            # the time read from the sample's bytes (codec.clock_ns): a refused sample is dropped,
-            # warned about and counted as a decoder's refusal is
-            self._clock_sub = self.create_subscription(Clock_, "/clock", self._clock._set_sim_time,
-                                                       Q.qos_profile_clock, decoder=clock_ns)
+            self._clock_sub = self._clock_subscription()
         elif not enabled and self._clock_sub is not None:
             self.destroy_subscription(self._clock_sub)
             self._clock_sub = None
         self._clock._set_ros_time_override_active(enabled)
+
+
+    def _clock_subscription(self):
+        from ..codec import clock_ns
+        from ..msg import by_type_name
+        # the time read from the sample's bytes (codec.clock_ns): a refused sample is dropped,
+        # warned about and counted as a decoder's refusal is
+        return self.create_subscription(by_type_name("rosgraph_msgs/msg/Clock"), "/clock", self._clock._set_sim_time,
+                                        Q.qos_profile_clock, decoder=clock_ns,
+                                        minimum_separation_ns=self._clock_separation_ns())
+
+    def subsample_clock(self) -> None:
+        """tsquad extension (``nodekit.subsample_clock``): this node reads the sim time only in its
+        timers, so its /clock reader keeps only the ticks they fire on: DDS TIME_BASED_FILTER on
+        the clock node's staircase of source timestamps (``clock_stamps``; a /clock stamped with the
+        wall time is never filtered). Timers created or reset later refit the filter."""
+        self._clock_subsampled = True
+        for t in self.timers:
+            if t.clock is self._clock:
+                t.on_rephase = self._refit_clock_filter
+        self._refit_clock_filter()
+
+    def _clock_separation_ns(self) -> int:
+        if not self._clock_subsampled:
+            return 0
+        from ..clock_stamps import separation_ns
+        with self._lock:
+            timers = [(t.timer_period_ns, t._next) for t in self.timers
+                      if t.clock is self._clock and not t.is_canceled()]
+        return separation_ns(timers)
+
+    def _refit_clock_filter(self) -> None:
+        """A new /clock reader when the filter its timers need changed (Cyclone fixes a reader's
+        TIME_BASED_FILTER when it is created)."""
+        old = self._clock_sub
+        if old is not None and old.minimum_separation_ns != self._clock_separation_ns():
+            self._clock_sub = self._clock_subscription()     # the new one first: no tick falls between
+            self.destroy_subscription(old)
 
 
 def _wait_matched(entity, done, timeout_sec: float) -> bool:

@@ -108,6 +108,7 @@ def _wire_class(type_name: str):
             raise TypeError(f"cannot serialize {type_name}: {exc}") from exc
 
     cls.serialize = serialize
+    cls._xtypes_wire_of = type_name         # its XTypes bytes are cached (xtypes_cache.prime)
     return cls
 
 

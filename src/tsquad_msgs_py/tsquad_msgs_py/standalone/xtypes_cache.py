@@ -37,16 +37,17 @@ def _builder_version() -> str:
     a change to either makes new keys, so a stale entry is never read."""
     from importlib.metadata import version
     here = Path(__file__).resolve().parent.parent
-    src = b"".join((here / f).read_bytes() for f in ("idl.py", "fieldtype.py"))
+    src = b"".join((here / f).read_bytes() for f in ("idl.py", "fieldtype.py", "standalone/service.py"))
     return version("cyclonedds") + ":" + hashlib.sha256(src).hexdigest()[:16]
 
 
-def _key(ros_type: str) -> str:
+def _key(ros_type: str, variant: str = "") -> str:
     cdds_version = _builder_version()
     from ..codec import _closure
     order: dict = {}
     _closure(ros_type, order)
-    text = repr((cdds_version, [(n, defs.dds_type_name(n), defs.MESSAGES[n]) for n in order]))
+    types = [(n, defs.dds_type_name(n), defs.MESSAGES[n]) for n in order]
+    text = repr((cdds_version, variant, types) if variant else (cdds_version, types))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -64,13 +65,17 @@ class _Deferred:
 
 
 def prime(msg_type) -> None:
-    """Give ``msg_type`` its XTypes bytes from the cache, or build them and store them."""
+    """Give ``msg_type`` its XTypes bytes from the cache, or build them and store them. A service's
+    request or reply wrapper (``service.wire_class``: every node's six parameter services have
+    twelve) is cached as its payload type's ``wire`` variant."""
     idl = getattr(msg_type, "__idl__", None)
-    ros_type = getattr(msg_type, "_ros_type_name", None)
+    ros_type, variant = getattr(msg_type, "_ros_type_name", None), ""
+    if ros_type is None:
+        ros_type, variant = getattr(msg_type, "_xtypes_wire_of", None), "wire"
     if idl is None or ros_type is None or idl._xt_data[0] is not None:
         return
     d = cache_dir()
-    path = d / f"{_key(ros_type)}.bin" if d is not None else None
+    path = d / f"{_key(ros_type, variant)}.bin" if d is not None else None
     if path is not None:
         try:
             data = path.read_bytes()
