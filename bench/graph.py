@@ -7,8 +7,10 @@ Figure sets (``--set``; one command each, JSON on the last line):
      answering it received by dynamics_node, wall clock, p50/p99 over every vehicle of a
      4-vehicle x flight one process per node (``latency_ms``), and the same at 16 vehicles
      (``latency_ms_16``);
-  2. CPU per node of the 4-vehicle run (user+system time of each node process over the flight
-     / wall time, all threads, Cyclone's included);
+  2. CPU per node of a 4-vehicle flight one process per node without the latency log (user+system
+     time of each node process over the flight / wall time, all threads, Cyclone's included);
+     ``cpu_per_node_pct_latency_run`` is the same for the timed flight of 1., whose plants take
+     each command on arrival to time it;
   3. the largest fleet holding real time (real-time factor >= 0.97, no late clock step) in the
      launcher's default layout (``max_vehicles_real_time``; sizes 4, 8, 16, 24, 32) and with the
      fleet split over the cores (``max_vehicles_real_time_composed``; 16, 24, 32, 40, 48), with the
@@ -127,18 +129,22 @@ def largest(tmp, sizes, layout, duration, runtime, first=None) -> tuple[int, dic
 
 def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
     from tsquad_bringup.fleet import DEFAULT_COMPOSITION
-    base = run(tmp, 4, "none", duration, runtime, latency=True)
+    timed = run(tmp, 4, "none", duration, runtime, latency=True)
+    # CPU from a flight without the latency log: to time each command the plant takes it on arrival
+    # (an extra wake-up per step); flying, it reads it at its next step (dynamics_node)
+    base = run(tmp, 4, "none", duration, runtime)
     r16 = run(tmp, 16, "none", duration, runtime, latency=True)
     first = r16 if DEFAULT_COMPOSITION == "none" else None
     best, best_run = largest(tmp, [4, 8, 16, 24, 32], DEFAULT_COMPOSITION, duration, runtime, first)
     best_c, best_c_run = largest(tmp, [16, 24, 32, 40, 48], "split", duration, runtime)
     return {
         "runtime": runtime,
-        "latency_ms": {k: (base.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
+        "latency_ms": {k: (timed.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
         "latency_ms_16": {k: (r16.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
         "cpu_per_node_pct": base["cpu_per_node_pct"],
         "cpu_per_node_pct_at_rt": base["cpu_per_node_pct_at_rt"],
         "cpu_pct_by_node_kind": base.get("cpu_pct_by_node_kind"),
+        "cpu_per_node_pct_latency_run": timed["cpu_per_node_pct"],
         "real_time_factor_16_none": r16["real_time_factor"],
         "default_composition": DEFAULT_COMPOSITION,
         "max_vehicles_real_time": best,

@@ -9,7 +9,8 @@ Three figures, CPU time per event (user + system of the process, all threads):
 * ``clock_50hz_timer_pct``: a sim-time node whose only work is a 50 Hz timer, on a 100 Hz
   ``/clock`` stamped as the clock node stamps it, CPU in % of a core: taking every tick
   (``every_tick``) and with ``nodekit.subsample_clock`` (``subsampled``: its reader keeps the
-  timer's ticks only, tsquad_msgs_py.clock_stamps); two interleaved runs of each.
+  timer's ticks only, tsquad_msgs_py.clock_stamps); two interleaved runs of each, and the share
+  of the clock's steps each took (``clock_steps_taken``).
 
 Usage: ``python bench/wakeup.py [--seconds S]`` (~55 s); JSON on the last line.
 """
@@ -90,12 +91,14 @@ def clock_reader(subsample: bool, seconds: float) -> None:
     if subsample:
         subsample_clock(node)
     cpu, n, wall = _measure(rt, node, ticks, 100, seconds)
-    print(json.dumps({"cpu_pct": 100.0 * cpu / wall, "timer_hz": n / wall}), flush=True)
+    taken = node._clock_sub.taken           # /clock samples taken, the warm-up's included
+    print(json.dumps({"cpu_pct": 100.0 * cpu / wall, "timer_hz": n / wall, "clock_taken": taken}), flush=True)
     rt.shutdown()
 
 
-def clock_case(subsample: bool, seconds: float) -> float:
-    """A 100 Hz /clock (the clock node's source stamps) into :func:`clock_reader`; its CPU %."""
+def clock_case(subsample: bool, seconds: float) -> tuple[float, float]:
+    """A 100 Hz /clock (the clock node's source stamps) into :func:`clock_reader`: its CPU % and the
+    share of the steps it took."""
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.clock_stamps import source_stamp
     from tsquad_msgs_py.msg import Clock, Time
@@ -112,7 +115,7 @@ def clock_case(subsample: bool, seconds: float) -> float:
     _paced(child, tick)
     out = json.loads(child.stdout.read().strip().splitlines()[-1])
     assert abs(out["timer_hz"] - 50.0) < 5.0, out          # the timer fired at its rate either way
-    return round(out["cpu_pct"], 2)
+    return round(out["cpu_pct"], 2), round(out["clock_taken"] / k[0], 2)
 
 
 def publish(topics: int, seconds: float) -> dict:
@@ -152,8 +155,10 @@ def main() -> int:
     rt.init(args=[])
     res = {"sleep_wake_us": round(sleep_wake(a.seconds), 1), "one_topic_us": publish(1, a.seconds),
            "four_topics_us": publish(4, a.seconds)}
-    runs = [(sub, clock_case(sub, a.seconds)) for sub in (False, True, False, True)]
-    res["clock_50hz_timer_pct"] = {"every_tick": [v for s, v in runs if not s], "subsampled": [v for s, v in runs if s]}
+    runs = [(sub, *clock_case(sub, a.seconds)) for sub in (False, True, False, True)]
+    res["clock_50hz_timer_pct"] = {"every_tick": [c for s, c, _ in runs if not s],
+                                   "subsampled": [c for s, c, _ in runs if s]}
+    res["clock_steps_taken"] = {"every_tick": [f for s, _, f in runs if not s], "subsampled": [f for s, _, f in runs if s]}
     res.update({"cores": os.cpu_count(),
            "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()

@@ -520,7 +520,9 @@ def test_dynamics_node_on_sim_time_catches_up_a_clock_that_skipped_ticks(rt_args
     cmd = probe.create_publisher(M.WrenchStamped, "/quad7/cmd_wrench", 10)
     assert spin_until(ex, lambda: cmd.get_subscription_count() >= 1)
     cmd.publish(convert.command_to_wrench([0.0, 0, 0, 0], dyn.p.l, 0, "quad7/base_link"))   # rotors off
-    assert spin_until(ex, lambda: dyn.commanded)
+    # the plant reads a command at its next step (on the standalone runtime nothing runs on arrival):
+    # here it is read as soon as it is there, so the seven ticks below all fly it
+    assert spin_until(ex, lambda: (dyn.inputs.drain(), dyn.commanded)[1])
     tick(7 * dt + dt // 2)                        # seven ticks at once, and not on the grid
     assert spin_until(ex, lambda: len(got) >= 8)
     stamps = [convert.ns_from_stamp(m.header.stamp) for m in got]

@@ -38,7 +38,7 @@ from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, announce_ready,
                                     body_frame, create_read_subscription, declare, declare_thread_priority,
-                                    finite_or_none, require, run_node)
+                                    TickInputs, finite_or_none, require, run_node)
 
 from tsquad_msgs_py.events import event
 
@@ -139,9 +139,14 @@ class DynamicsNode(rt.Node):
         # neighbours' formation nodes and the markers listening to its pose are matched; before, the
         # held clock went on while they were still discovering it, and its first poses after a
         # restart were lost (member_back 0.14-0.26 s instead of < 0.1 s on rclpy, a slow VM)
-        essential = [self.odom_pub, self.pose_pub, create_read_subscription(
+        cmd_sub = create_read_subscription(
             self, WrenchStamped, "cmd_wrench", self.on_command, rt.QoSProfile(depth=CMD_DEPTH),
-            stamped_reader("geometry_msgs/msg/WrenchStamped"), stamped_values("geometry_msgs/msg/WrenchStamped"))]
+            stamped_reader("geometry_msgs/msg/WrenchStamped"), stamped_values("geometry_msgs/msg/WrenchStamped"))
+        # a command is used from the next step on: read at the step (the tick drains it; its arrival
+        # wakes nobody), unless latencies are logged, which are measured when a command arrives
+        self.inputs = TickInputs(enabled=not self.latency_log)
+        self.inputs.add(cmd_sub)
+        essential = [self.odom_pub, self.pose_pub, cmd_sub]
         self._cmd_topic = self.resolve_topic_name("cmd_wrench")
         if self.publish_tf:
             from tsquad_msgs_py import msg as M
@@ -256,7 +261,7 @@ class DynamicsNode(rt.Node):
         if not self.commanded:
             self.commanded = True
             self.get_logger().info("first command received: flying")
-        sent = self._pub_wall.pop(stamp, None)
+        sent = self._pub_wall.pop(stamp, None) if self.latency_log else None
         if sent is not None:
             self.latencies_ms.append((time.monotonic_ns() - sent) / 1e6)
 
@@ -285,6 +290,7 @@ class DynamicsNode(rt.Node):
 
     # --- the tick --------------------------------------------------------------------------
     def tick(self, t_ns: int) -> None:
+        self.inputs.drain()             # the commands that arrived since the last step
         if self.last_t is None:
             self.last_t = t_ns
         else:
@@ -319,10 +325,11 @@ class DynamicsNode(rt.Node):
                 convert.state_to_transform(self.x, stamp, self.world_frame, self.body_frame, msg=self._tf.transforms[0])
                 self.tf_pub.publish(self._tf)
         convert.state_to_odometry(self._measured(stamp), stamp, self.world_frame, self.body_frame, msg=self._odom)
-        self._pub_wall[stamp] = time.monotonic_ns()
-        if len(self._pub_wall) > 64:
-            for k in sorted(self._pub_wall)[:-32]:
-                del self._pub_wall[k]
+        if self.latency_log:
+            self._pub_wall[stamp] = time.monotonic_ns()
+            if len(self._pub_wall) > 64:
+                for k in sorted(self._pub_wall)[:-32]:
+                    del self._pub_wall[k]
         self.odom_pub.publish(self._odom)
         if self.record is not None:
             self.record.write(stamp, self.x, pose_tick)
