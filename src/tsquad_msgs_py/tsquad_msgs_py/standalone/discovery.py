@@ -21,6 +21,17 @@ def gid(guid) -> object:
     return message_class("rmw_dds_common/msg/Gid")(data=list(guid.bytes))
 
 
+def entity_gid(owner, entity) -> object:
+    """The Gid of ``entity`` (a DataReader or DataWriter of ``owner``), built once and kept on
+    ``owner``: the announcement is rebuilt at every endpoint a process creates, and cyclonedds's
+    ``guid`` makes a uuid object per call (a composed fleet of 16 vehicles asked ~400,000 times)."""
+    cache = owner.__dict__.setdefault("_gid_cache", {})
+    got = cache.get(id(entity))
+    if got is None or got[0] is not entity:
+        got = cache[id(entity)] = (entity, gid(entity.guid))
+    return got[1]
+
+
 class GraphAnnouncer:
     def __init__(self, participant):
         from cyclonedds.pub import DataWriter
@@ -55,8 +66,7 @@ class GraphAnnouncer:
         NodeInfo = message_class("rmw_dds_common/msg/NodeEntitiesInfo")
         with self._lock:
             nodes = [NodeInfo(node_namespace=n.get_namespace(), node_name=n.get_name(),
-                              reader_gid_seq=[gid(g) for g in n._reader_guids()],
-                              writer_gid_seq=[gid(g) for g in n._writer_guids()])
+                              reader_gid_seq=n._reader_gids(), writer_gid_seq=n._writer_gids())
                      for n in self._nodes.values()]
             self._writer.write(Info(gid=gid(self._participant.guid), node_entities_info_seq=nodes))
 

@@ -530,13 +530,16 @@ class Node:
             self._context.nodes.remove(self)
             self._context.graph.unregister(self)
 
-    def _reader_guids(self):
-        return [s._reader.guid for s in self.subscriptions if s._reader is not None] + \
-            [g for s in (*self.services, *self.clients) for g in s._reader_guids()]
+    def _reader_gids(self):
+        """The Gid messages of this node's readers (ros_discovery_info, ``discovery.entity_gid``)."""
+        from .discovery import entity_gid
+        return [entity_gid(s, s._reader) for s in self.subscriptions if s._reader is not None] + \
+            [g for s in (*self.services, *self.clients) for g in s._reader_gids()]
 
-    def _writer_guids(self):
-        return [p._writer.guid for p in self.publishers if p._writer is not None] + \
-            [g for s in (*self.services, *self.clients) for g in s._writer_guids()]
+    def _writer_gids(self):
+        from .discovery import entity_gid
+        return [entity_gid(p, p._writer) for p in self.publishers if p._writer is not None] + \
+            [g for s in (*self.services, *self.clients) for g in s._writer_gids()]
 
     def get_node_names_and_namespaces(self):
         return self._context.graph.graph_nodes()

@@ -196,11 +196,13 @@ class _Endpoints:
             self._node.get_logger().warning(f"service {self.service_name}: dropped a sample: {exc}")
             return None
 
-    def _reader_guids(self):
-        return [self._reader.guid] if self._reader is not None else []
+    def _reader_gids(self):
+        from .discovery import entity_gid
+        return [entity_gid(self, self._reader)] if self._reader is not None else []
 
-    def _writer_guids(self):
-        return [self._writer.guid] if self._writer is not None else []
+    def _writer_gids(self):
+        from .discovery import entity_gid
+        return [entity_gid(self, self._writer)] if self._writer is not None else []
 
     def destroy(self):
         self._reader = None
