@@ -20,6 +20,11 @@ Lost setpoints: no command for ``command_timeout_s`` (after a first one) engages
 ``tsquad_dynamics.failsafe`` — hold position level for ``failsafe_hold_s``, then descend at
 ``failsafe_descent_m_s`` to ``ground_z_m`` — logged as events, ended by the first fresh command.
 
+Commands are read at the tick, before it integrates: the command answering the odometry of t is
+integrated over [t, t + dt] by the tick of t + dt, so reading it on arrival changes nothing (on the
+standalone runtime its arrival then wakes nobody, ``nodekit.TickInputs``). With ``latency_log``
+set they are taken on arrival, to time the odometry -> command latency.
+
 Topics (relative, so ``-r __ns:=/quadK`` places them):
   sub ``cmd_wrench`` geometry_msgs/WrenchStamped (u1 = force.z [N], torque = l·(u2,u3,u4) [N m])
   pub ``odom`` nav_msgs/Odometry (odom_rate_hz), ``pose`` geometry_msgs/PoseStamped (pose_rate_hz),
