@@ -583,3 +583,38 @@ def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are
     assert spin_until(ex, lambda: MATCHED_MARK in cap.text("info"))
     line = next(m for m in cap.text("info").splitlines() if MATCHED_MARK in m)
     assert "/quad28/cmd_wrench" in line and "/quad28/odom" in line and "/quad28/reference" in line
+
+
+@pytest.mark.standalone_only
+def test_sim_time_nodes_take_clock_only_at_their_timers_steps(rt_args):
+    """docs/runtime.md, "/clock kept at the ticks a node's timers need": the leader and formation
+    nodes keep the 20 ms steps (their 50 Hz), the markers the 100 ms ones, a controller its
+    watchdog's 50 ms unless odom_timeout_s is within 1.5 watchdog periods, the plant every step;
+    the clock node stamps each step with the staircase the filters cut."""
+    rt = rt_args(*_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"), "-p", "scenario:=x", "-p", "index:=1",
+                 "-p", "use_sim_time:=true")
+    from tsquad_bringup.clock_node import ClockNode
+    from tsquad_controller.controller_node import ControllerNode
+    from tsquad_dynamics.dynamics_node import DynamicsNode
+    from tsquad_formation.formation_node import FormationNode
+    from tsquad_formation.leader_node import LeaderNode
+    from tsquad_formation.markers_node import MarkersNode
+    from tsquad_msgs_py.clock_stamps import source_stamp, weights
+    ms = 1_000_000
+    w = weights()
+    kept = {"leader": (LeaderNode(namespace="/quad0"), w[20 * ms]),
+            "formation": (FormationNode(namespace="/quad1"), w[20 * ms]),
+            "markers": (MarkersNode(), w[100 * ms]),
+            "controller": (ControllerNode(namespace="/quad1"), w[50 * ms]),
+            "tight controller": (ControllerNode(namespace="/quad2", parameter_overrides=[
+                rt.Parameter("odom_timeout_s", value=0.06)]), 0),
+            "plant": (DynamicsNode(namespace="/quad1"), 0)}
+    assert {k: n._clock_sub.minimum_separation_ns for k, (n, _) in kept.items()} == \
+        {k: want for k, (_, want) in kept.items()}
+    clock = ClockNode(parameter_overrides=[rt.Parameter("use_sim_time", value=False)])
+    sent = []
+    clock._publish_at = lambda msg, stamp: sent.append((msg.clock.sec * 10**9 + msg.clock.nanosec, stamp))
+    for k in range(12):
+        clock.k = k
+        clock.publish_step()
+    assert sent == [(k * 10 * ms, source_stamp(clock._stamp_anchor, k * 10 * ms)) for k in range(12)]

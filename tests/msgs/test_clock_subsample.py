@@ -137,3 +137,19 @@ def test_a_clock_with_wall_stamps_reaches_a_subsampled_node_in_full(sim_rt):
     _publish_ticks(rt, ex, pub, ticks, lambda t: time.time_ns())    # as rclpy or a simulator stamps
     assert seen == ticks
     assert fired == [t for t in ticks if t % (20 * MS) == 0]
+
+
+def test_a_reset_timer_refits_the_filter_and_fires_on_its_new_phase(sim_rt):
+    rt = sim_rt
+    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
+    pub = _clock_publisher(rt, 1)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(sub)
+    anchor = time.time_ns()
+    _publish_ticks(rt, ex, pub, [k * 10 * MS for k in range(1, 6)], lambda t: source_stamp(anchor, t))
+    assert sub.get_clock().now().nanoseconds == 50 * MS           # kept: a 50 ms step
+    sub.timers[-1].reset()                                         # deadlines now 70, 90 ... ms
+    assert pub.wait_for_subscribers(1, 10.0)
+    _publish_ticks(rt, ex, pub, [k * 10 * MS for k in range(6, 11)], lambda t: source_stamp(anchor, t))
+    assert fired == [20 * MS, 40 * MS, 70 * MS, 90 * MS]
+    assert seen[-5:] == [k * 10 * MS for k in range(6, 11)]      # every step: no coarser level fits

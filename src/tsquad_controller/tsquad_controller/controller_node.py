@@ -112,9 +112,11 @@ class ControllerNode(rt.Node):
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
         self.create_timer(1.0 / wd_rate, self.watchdog)
         # the control step runs on odometry and reads the time only for its input check and the
-        # watchdog: a clock that ticks at the watchdog's rate (the odometry is then stamped up to one
-        # watchdog period ahead of it) does for both, unless max_stamp_age_s is that tight
-        if max_age <= 0 or max_age > 1.0 / wd_rate:
+        # watchdog: a clock that ticks at the watchdog's rate does for both. The odometry is then up
+        # to one watchdog period (and a lost step) ahead of the node's clock, and the time since the
+        # last odometry reads up to that long at a watchdog tick: not when a limit is that tight
+        lag = 1.5 / wd_rate
+        if odom_timeout >= lag and (max_age <= 0 or max_age >= lag):
             subsample_clock(self)
         self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
         self.redesign = GainRedesign()

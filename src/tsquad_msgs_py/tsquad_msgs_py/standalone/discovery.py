@@ -23,13 +23,15 @@ def gid(guid) -> object:
 
 def entity_gid(owner, entity) -> object:
     """The Gid of ``entity`` (a DataReader or DataWriter of ``owner``), built once and kept on
-    ``owner``: the announcement is rebuilt at every endpoint a process creates, and cyclonedds's
-    ``guid`` makes a uuid object per call (a composed fleet of 16 vehicles asked ~400,000 times)."""
+    ``owner`` by the entity's DDS handle (not the entity: a destroyed endpoint must not stay alive
+    for its cache): the announcement is rebuilt at every endpoint a process creates, and
+    cyclonedds's ``guid`` makes a uuid object per call (a composed fleet of 16 vehicles asked
+    ~400,000 times)."""
     cache = owner.__dict__.setdefault("_gid_cache", {})
-    got = cache.get(id(entity))
-    if got is None or got[0] is not entity:
-        got = cache[id(entity)] = (entity, gid(entity.guid))
-    return got[1]
+    got = cache.get(entity._ref)
+    if got is None:
+        got = cache[entity._ref] = gid(entity.guid)
+    return got
 
 
 class GraphAnnouncer:

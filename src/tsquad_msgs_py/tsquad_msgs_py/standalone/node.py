@@ -670,10 +670,14 @@ class Node:
 
     def _refit_clock_filter(self) -> None:
         """A new /clock reader when the filter its timers need changed (Cyclone fixes a reader's
-        TIME_BASED_FILTER when it is created)."""
-        old = self._clock_sub
-        if old is not None and old.minimum_separation_ns != self._clock_separation_ns():
-            self._clock_sub = self._clock_subscription()     # the new one first: no tick falls between
+        TIME_BASED_FILTER when it is created). The new one is made first and what the old one still
+        holds is taken before it goes, so no step is lost (one may come twice: the same time)."""
+        with self._lock:
+            old = self._clock_sub
+            if old is None or old.minimum_separation_ns == self._clock_separation_ns():
+                return
+            self._clock_sub = self._clock_subscription()
+            old.drain()
             self.destroy_subscription(old)
 
 
