@@ -94,6 +94,15 @@ def _clock_publisher(rt, readers):
     return pub
 
 
+def _one_subsampled_node(rt):
+    """A subsampled node with a 20 ms timer, its executor and a /clock publisher it is matched with."""
+    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
+    pub = _clock_publisher(rt, 1)
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(sub)
+    return sub, seen, fired, pub, ex
+
+
 def _publish_ticks(rt, ex, pub, ticks, stamp):
     from tsquad_msgs_py.msg import Clock, Time
     for t in ticks:
@@ -129,10 +138,7 @@ def test_a_subsampled_node_takes_only_its_timer_ticks_and_fires_as_before(sim_rt
 
 def test_a_clock_with_wall_stamps_reaches_a_subsampled_node_in_full(sim_rt):
     rt = sim_rt
-    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
-    pub = _clock_publisher(rt, 1)
-    ex = rt.SingleThreadedExecutor()
-    ex.add_node(sub)
+    sub, seen, fired, pub, ex = _one_subsampled_node(rt)
     ticks = [k * 10 * MS for k in range(1, 31)]
     _publish_ticks(rt, ex, pub, ticks, lambda t: time.time_ns())    # as rclpy or a simulator stamps
     assert seen == ticks
@@ -141,10 +147,7 @@ def test_a_clock_with_wall_stamps_reaches_a_subsampled_node_in_full(sim_rt):
 
 def test_a_reset_timer_refits_the_filter_and_fires_on_its_new_phase(sim_rt):
     rt = sim_rt
-    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
-    pub = _clock_publisher(rt, 1)
-    ex = rt.SingleThreadedExecutor()
-    ex.add_node(sub)
+    sub, seen, fired, pub, ex = _one_subsampled_node(rt)
     anchor = time.time_ns()
     _publish_ticks(rt, ex, pub, [k * 10 * MS for k in range(1, 6)], lambda t: source_stamp(anchor, t))
     assert sub.get_clock().now().nanoseconds == 50 * MS           # kept: a 50 ms step
