@@ -5,7 +5,8 @@ TIME_BASED_FILTER of one step's weight keeps the first tick of every window of t
 pure part is checked against the filter rule Cyclone DDS applies (dds_rhc_default.c: a sample is
 dropped when its source timestamp minus minimum_separation is before the last kept one); the
 node part on the standalone runtime, where a local reader is served inside the write, so after
-``publish_at`` returns the sample is stored or was dropped."""
+``publish_at`` returns the sample is stored or was dropped (the node tests run on the standalone
+runtime only: on rclpy the time source is rclpy's and nothing is filtered)."""
 import time
 
 import pytest
@@ -111,6 +112,7 @@ def _publish_ticks(rt, ex, pub, ticks, stamp):
             ex.spin_once(0.0)
 
 
+@pytest.mark.standalone_only          # the filter is the standalone runtime's; rclpy keeps its time source
 def test_a_subsampled_node_takes_only_its_timer_ticks_and_fires_as_before(sim_rt):
     rt = sim_rt
     sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
@@ -136,6 +138,7 @@ def test_a_subsampled_node_takes_only_its_timer_ticks_and_fires_as_before(sim_rt
     assert sub.get_clock().now().nanoseconds == more[-1]
 
 
+@pytest.mark.standalone_only          # the filter is the standalone runtime's; rclpy keeps its time source
 def test_a_clock_with_wall_stamps_reaches_a_subsampled_node_in_full(sim_rt):
     rt = sim_rt
     sub, seen, fired, pub, ex = _one_subsampled_node(rt)
@@ -145,6 +148,7 @@ def test_a_clock_with_wall_stamps_reaches_a_subsampled_node_in_full(sim_rt):
     assert fired == [t for t in ticks if t % (20 * MS) == 0]
 
 
+@pytest.mark.standalone_only          # the filter is the standalone runtime's; rclpy keeps its time source
 def test_a_reset_timer_refits_the_filter_and_fires_on_its_new_phase(sim_rt):
     rt = sim_rt
     sub, seen, fired, pub, ex = _one_subsampled_node(rt)
