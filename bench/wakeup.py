@@ -159,8 +159,7 @@ def main() -> int:
     res["clock_50hz_timer_pct"] = {"every_tick": [c for s, c, _ in runs if not s],
                                    "subsampled": [c for s, c, _ in runs if s]}
     res["clock_steps_taken"] = {"every_tick": [f for s, _, f in runs if not s], "subsampled": [f for s, _, f in runs if s]}
-    res.update({"cores": os.cpu_count(),
-           "load_avg_1min": os.getloadavg()[0]})
+    res.update({"cores": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()
     print(json.dumps(res))
     return 0

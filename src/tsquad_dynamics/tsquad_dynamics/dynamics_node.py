@@ -266,7 +266,7 @@ class DynamicsNode(rt.Node):
         if not self.commanded:
             self.commanded = True
             self.get_logger().info("first command received: flying")
-        sent = self._pub_wall.pop(stamp, None) if self.latency_log else None
+        sent = self._pub_wall.pop(stamp, None)       # filled only with latency_log
         if sent is not None:
             self.latencies_ms.append((time.monotonic_ns() - sent) / 1e6)
 

@@ -48,33 +48,38 @@ class Publisher:
                 return
             raise TypeError(f"publisher on {self.topic_name} expects {self.msg_type.__name__}, "
                             f"got {type(msg).__name__}")
-        ser = self._ser
-        if ser is None:
+        data = self._serialize(msg)
+        if data is None:
             self._write(msg)
-            return
-        try:
-            buf = ser(msg, bytearray(self._header))
-        except Exception:       # noqa: BLE001 - DataWriter.write raises the explaining TypeError
-            self._write(msg)
-            return
-        if len(buf) & 3:
-            buf += b"\x00" * (-len(buf) & 3)
-        rc = self._ddspy_write(self._writer._ref, bytes(buf))
-        if rc < 0:
-            from cyclonedds.core import DDSException
-            raise DDSException(rc, f"Occurred while writing a sample on {self.topic_name}")
+        else:
+            self._check(self._ddspy_write(self._writer._ref, data))
 
     def publish_at(self, msg, source_timestamp_ns: int) -> None:
         """tsquad extension: publish ``msg`` with this DDS source timestamp instead of the wall
         time of the write (the clock node's /clock staircase, ``clock_stamps``)."""
-        from cyclonedds._clayer import ddspy_write_ts
-        if self._ser is None:
-            self._writer.write(msg, timestamp=int(source_timestamp_ns))
-            return
-        buf = self._ser(msg, bytearray(self._header))
+        data = self._serialize(msg)
+        if data is None:
+            self._write(msg, timestamp=int(source_timestamp_ns))
+        else:
+            from cyclonedds._clayer import ddspy_write_ts
+            self._check(ddspy_write_ts(self._writer._ref, data, int(source_timestamp_ns)))
+
+    def _serialize(self, msg) -> bytes | None:
+        """The bytes DataWriter.write would send (the generated serializer, padded to 4), or None
+        where DataWriter.write is to write it: no generated codec, or a message the codec refuses
+        (DataWriter.write then raises the explaining TypeError)."""
+        ser = self._ser
+        if ser is None:
+            return None
+        try:
+            buf = ser(msg, bytearray(self._header))
+        except Exception:       # noqa: BLE001
+            return None
         if len(buf) & 3:
             buf += b"\x00" * (-len(buf) & 3)
-        rc = ddspy_write_ts(self._writer._ref, bytes(buf), int(source_timestamp_ns))
+        return bytes(buf)
+
+    def _check(self, rc: int) -> None:
         if rc < 0:
             from cyclonedds.core import DDSException
             raise DDSException(rc, f"Occurred while writing a sample on {self.topic_name}")
@@ -257,7 +262,7 @@ class Timer:
         self.clock = clock
         self._canceled = not autostart
         self._next = clock.now_ns() + self.timer_period_ns
-        self.on_rephase = None      # set by a node that subsamples /clock to its timers' ticks
+        self.on_rephase = None      # its node refits its /clock filter when the deadlines move (reset)
 
     @property
     def timer_period_sec(self):
@@ -433,7 +438,7 @@ class Node:
         t = Timer(timer_period_sec, callback, clock or self._clock, autostart)
         with self._lock:
             self.timers.append(t)
-        if self._clock_subsampled and t.clock is self._clock:
+        if t.clock is self._clock:      # a sim-time timer: the /clock filter may have to fit it
             t.on_rephase = self._refit_clock_filter
             self._refit_clock_filter()
         self.generation += 1
@@ -654,9 +659,6 @@ class Node:
         the clock node's staircase of source timestamps (``clock_stamps``; a /clock stamped with the
         wall time is never filtered). Timers created or reset later refit the filter."""
         self._clock_subsampled = True
-        for t in self.timers:
-            if t.clock is self._clock:
-                t.on_rephase = self._refit_clock_filter
         self._refit_clock_filter()
 
     def _clock_separation_ns(self) -> int:
@@ -675,7 +677,7 @@ class Node:
         with self._lock:
             old = self._clock_sub
             if old is None or old.minimum_separation_ns == self._clock_separation_ns():
-                return
+                return          # also every node that does not subsample: 0 == 0
             self._clock_sub = self._clock_subscription()
             old.drain()
             self.destroy_subscription(old)
