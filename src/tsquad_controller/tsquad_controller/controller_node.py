@@ -25,11 +25,11 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.codec import stamped_reader, stamped_values, trajectory_reader, trajectory_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
                                     announce_ready, body_frame, create_read_subscription, declare,
                                     declare_thread_priority,
-                                    finite_or_none, require, run_node, stamp_ns, subsample_clock)
+                                    finite_or_none, require, run_node, subsample_clock)
 from tsquad_msgs_py.params_file import ConfigError, Fields
 
 from tsquad_dynamics.model import PSI, X, Y, Z
@@ -107,8 +107,9 @@ class ControllerNode(rt.Node):
                                             stamped_values("nav_msgs/msg/Odometry"))
         # the reference is used at the next odometry only: read then, its arrival wakes nobody
         self.inputs = TickInputs()
-        ref_sub = self.inputs.add(self.create_subscription(MultiDOFJointTrajectory, "reference", self.on_reference,
-                                                           rt.QoSProfile(depth=REF_DEPTH)))
+        ref_sub = self.inputs.add(create_read_subscription(self, MultiDOFJointTrajectory, "reference", self.on_reference,
+                                                           rt.QoSProfile(depth=REF_DEPTH), trajectory_reader(),
+                                                           trajectory_values))
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
         self.create_timer(1.0 / wd_rate, self.watchdog)
         # the control step runs on odometry and reads the time only for its input check and the
@@ -185,11 +186,14 @@ class ControllerNode(rt.Node):
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def on_reference(self, msg) -> None:
-        ref = finite_or_none(convert.trajectory_to_reference, msg)
-        if self.ref_gate.check(self._ref_topic, msg.header, ref, self._now()) is not None:
+    def on_reference(self, got) -> None:
+        """One reference (stamp ns, frame_id, first point's transform, velocity, acceleration;
+        ``codec.trajectory_reader``): kept for the odometry it applies to."""
+        stamp, frame, tf, vel, _acc = got
+        ref = finite_or_none(convert.trajectory_values_to_reference, tf, vel)
+        if self.ref_gate.check_stamped(self._ref_topic, frame, stamp, ref, self._now()) is not None:
             return
-        self.logic.refs.put(stamp_ns(msg.header), ref)
+        self.logic.refs.put(stamp, ref)
 
     def on_odom(self, got) -> None:
         """One odometry (stamp ns, frame_id, its 85 values, (child_frame_id,)): the control step."""

@@ -50,7 +50,7 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.codec import stamped_reader, stamped_values, trajectory_reader, trajectory_values
 from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, create_read_subscription, declare,
                                     finite_or_none, require, run_node, stamp_ns, subsample_clock)
@@ -129,7 +129,8 @@ class FormationNode(rt.Node):
         odom_read, odom_values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
         essential = [sub(create_read_subscription(self, Odometry, f"{leader_ns}/odom", self._leader_odom, qos,
                                                   odom_read, odom_values))]
-        sub(self.create_subscription(MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos))
+        sub(create_read_subscription(self, MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos,
+                                     trajectory_reader(), trajectory_values))
         nums = [follower_number(ns, prefix) for ns in self.nb]
         self.nb_indices = None if any(k is None for k in nums) else nums
         self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
@@ -299,9 +300,16 @@ class FormationNode(rt.Node):
         x = finite_or_none(convert.odometry_to_state, msg)
         topic = msg.child_frame_id.split("/")[0] + "/odom" if msg.child_frame_id else "odom"
         if box is not self.own and box is not self.leader:    # a neighbour (position_topic: odom)
-            self.ages.setdefault("/" + topic.lstrip("/"), delay.AgeStats()).record(stamp_ns(msg.header), self._now())
+            self._age_stats("/" + topic.lstrip("/")).record(stamp_ns(msg.header), self._now())
         if self.gate.check(topic, msg.header, x, self._now()) is None:
             box.put(stamp_ns(msg.header), x)
+
+    def _age_stats(self, topic: str) -> delay.AgeStats:
+        """The age statistics of a neighbour ``topic`` (made on its first sample only)."""
+        stats = self.ages.get(topic)
+        if stats is None:
+            stats = self.ages[topic] = delay.AgeStats()
+        return stats
 
     def _pose_subscription(self, topic: str, box: StampedHistory, name: str, qos):
         """The PoseStamped input ``topic`` into ``box``, read as (stamp, frame, the 7 values)
@@ -317,19 +325,21 @@ class FormationNode(rt.Node):
     def _pose(self, stamp: int, frame: str, x, box: StampedHistory, topic: str) -> None:
         now = self._now()
         if box is not self.own:
-            self.ages.setdefault(topic, delay.AgeStats()).record(stamp, now)
+            self._age_stats(topic).record(stamp, now)
         if self.age_log and topic != "pose":
             self._ages.append((follower_number(topic.rsplit("/", 1)[0], self.prefix) or -1, stamp, now))
         if self.gate.check_stamped(topic, frame, stamp, x, now) is None:
             box.put(stamp, x)
 
-    def _lref(self, msg) -> None:
-        r = finite_or_none(convert.trajectory_to_reference, msg)
-        if self.gate.check("leader reference", msg.header, r, self._now()) is None:
-            self.leader_ref.put(stamp_ns(msg.header), r)
-            acc = msg.points[0].accelerations[0].linear if msg.points[0].accelerations else None
-            if acc is not None and all(math.isfinite(v) for v in (acc.x, acc.y, acc.z)):
-                self.leader_acc.put(stamp_ns(msg.header), np.array([acc.x, acc.y, acc.z]))
+    def _lref(self, got) -> None:
+        """The leader's reference (stamp ns, frame_id, first point's transform, velocity,
+        acceleration; ``codec.trajectory_reader``) and its linear acceleration."""
+        stamp, frame, tf, vel, acc = got
+        r = finite_or_none(convert.trajectory_values_to_reference, tf, vel)
+        if self.gate.check_stamped("leader reference", frame, stamp, r, self._now()) is None:
+            self.leader_ref.put(stamp, r)
+            if acc is not None and all(math.isfinite(v) for v in acc[:3]):
+                self.leader_acc.put(stamp, np.array(acc[:3]))
 
     def _fresh(self, box: StampedHistory, t: int):
         got = box.before(t)

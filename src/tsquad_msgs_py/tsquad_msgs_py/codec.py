@@ -659,3 +659,96 @@ def stamped_values(type_name: str):
         return (int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec), h.frame_id, tuple(vals), tuple(strings))
 
     return values
+
+
+TRAJECTORY = "trajectory_msgs/msg/MultiDOFJointTrajectory"
+#: bytes on the wire of one geometry_msgs/Transform (7 float64) and one Twist (6 float64)
+_TRANSFORM_SIZE, _TWIST_SIZE = 56, 48
+#: fewest bytes of one MultiDOFJointTrajectoryPoint: three sequence lengths and a Duration
+_POINT_LEAST = 20
+_F7 = {0: struct.Struct(">7d"), 1: struct.Struct("<7d")}
+_F6 = {0: struct.Struct(">6d"), 1: struct.Struct("<6d")}
+
+
+def _count(data, pos: int, kind: int, least: int, what: str):
+    """(n, position after it) of the uint32 length of a sequence at ``pos`` whose elements take at
+    least ``least`` bytes each; refused as the decoder refuses it (no room, or too long for the sample)."""
+    end = len(data)
+    pos += -(pos - 4) % 4
+    if pos + 4 > end:
+        raise DecodeError(TRAJECTORY, pos, f"{what}: no room for its length")
+    n = _U32[kind].unpack_from(data, pos)[0]
+    pos += 4
+    if n * least > end - pos:
+        raise DecodeError(TRAJECTORY, pos - 4, f"{what}: {n} elements of at least {least} bytes but "
+                          f"{end - pos} bytes left")
+    return n, pos
+
+
+def _fixed_seq(data, pos: int, kind: int, size: int, first, what: str):
+    """(the first element's values or None, position after it) of a sequence of fixed ``size``-byte
+    structs of float64 at ``pos`` (``first``: their struct, or None to skip them)."""
+    n, pos = _count(data, pos, kind, size, what)
+    if not n:
+        return None, pos
+    pos += -(pos - 4) % 8
+    if pos + n * size > len(data):
+        raise DecodeError(TRAJECTORY, pos, f"{what}: {n} x {size} bytes do not fit after their alignment")
+    return (first[kind].unpack_from(data, pos) if first is not None else None), pos + n * size
+
+
+def trajectory_reader():
+    """``read(data) -> (stamp_ns, frame_id, transform, velocity, acceleration)`` for a serialized
+    ``trajectory_msgs/MultiDOFJointTrajectory``, without building the message: the first point's
+    first transform (7 values: translation x, y, z, rotation x, y, z, w), velocity and acceleration
+    (6 values each: linear x, y, z, angular x, y, z), each None where its sequence (or ``points``)
+    is empty. The references the controller and the formation nodes read at 50 Hz are one point
+    (``convert.reference_to_trajectory``); the generic decode built ~15 objects for each.
+
+    Every part of the sample is checked as :func:`decoder` checks it (the encapsulation, each string,
+    each sequence length against the bytes left, at most ``MAX_TRAILING`` bytes after the end), so it
+    refuses what the decoder refuses, raising :class:`DecodeError`."""
+    def read(data):
+        data, kind, stamp = _header_start(data, TRAJECTORY)
+        frame, pos = _string(data, 12, kind, TRAJECTORY, "header.frame_id")
+        names, pos = _count(data, pos, kind, 5, "joint_names")
+        for _ in range(names):
+            _text, pos = _string(data, pos, kind, TRAJECTORY, "a joint name")
+        points, pos = _count(data, pos, kind, _POINT_LEAST, "points")
+        tf = vel = acc = None
+        for i in range(points):
+            f7, f6 = (_F7, _F6) if i == 0 else (None, None)     # later points: checked, not read
+            t, pos = _fixed_seq(data, pos, kind, _TRANSFORM_SIZE, f7, "transforms")
+            v, pos = _fixed_seq(data, pos, kind, _TWIST_SIZE, f6, "velocities")
+            a, pos = _fixed_seq(data, pos, kind, _TWIST_SIZE, f6, "accelerations")
+            if i == 0:
+                tf, vel, acc = t, v, a
+            pos += -(pos - 4) % 4
+            if pos + 8 > len(data):
+                raise DecodeError(TRAJECTORY, pos, "time_from_start: no room for its 8 bytes")
+            pos += 8
+        if len(data) - pos > MAX_TRAILING:
+            raise DecodeError(TRAJECTORY, pos, f"{len(data) - pos} bytes after the end of the message "
+                              f"(at most {MAX_TRAILING} padding bytes allowed)")
+        return stamp, frame, tf, vel, acc
+
+    return read
+
+
+def trajectory_values(msg):
+    """What :func:`trajectory_reader` reads from a sample, taken from a message object instead (any
+    runtime's class) — for the runtimes that hand over messages (``nodekit.create_read_subscription``)."""
+    h = msg.header
+    tf = vel = acc = None
+    if msg.points:
+        pt = msg.points[0]
+        if pt.transforms:
+            t, q = pt.transforms[0].translation, pt.transforms[0].rotation
+            tf = (t.x, t.y, t.z, q.x, q.y, q.z, q.w)
+        vel = _twist_values(pt.velocities[0]) if pt.velocities else None
+        acc = _twist_values(pt.accelerations[0]) if pt.accelerations else None
+    return int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec), h.frame_id, tf, vel, acc
+
+
+def _twist_values(tw) -> tuple:
+    return (tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z)

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from . import codec
 from . import msg as M
 
 IDX_PHI, IDX_THETA, IDX_PSI, IDX_X, IDX_Y, IDX_Z = 0, 2, 4, 6, 8, 10
@@ -215,18 +216,22 @@ def reference_to_trajectory(x_ref, stamp_ns: int, frame_id: str = "odom", accel=
 
 def trajectory_to_reference(msg) -> np.ndarray:
     """First point of a MultiDOFJointTrajectory -> 12-state reference."""
-    if not msg.points or not msg.points[0].transforms:
+    _stamp, _frame, tf, vel, _acc = codec.trajectory_values(msg)
+    return trajectory_values_to_reference(tf, vel)
+
+
+def trajectory_values_to_reference(tf, vel) -> np.ndarray:
+    """The first point of a MultiDOFJointTrajectory as ``codec.trajectory_reader`` reads it (its
+    transform's 7 values, its velocity's 6 or None) -> 12-state reference (zero rates without a
+    velocity). ValueError without a transform."""
+    if tf is None:
         raise ValueError("MultiDOFJointTrajectory has no point/transform")
-    pt = msg.points[0]
-    tf = pt.transforms[0]
-    q = tf.rotation
-    phi, theta, psi = quaternion_to_euler(q.x, q.y, q.z, q.w)
-    t = tf.translation
-    if not pt.velocities:
-        return np.array([phi, 0.0, theta, 0.0, psi, 0.0, t.x, 0.0, t.y, 0.0, t.z, 0.0])
-    v = pt.velocities[0]
-    w, lv = v.angular, v.linear
-    return np.array([phi, w.x, theta, w.y, psi, w.z, t.x, lv.x, t.y, lv.y, t.z, lv.z])
+    tx, ty, tz, qx, qy, qz, qw = tf
+    phi, theta, psi = quaternion_to_euler(qx, qy, qz, qw)
+    if vel is None:
+        return np.array([phi, 0.0, theta, 0.0, psi, 0.0, tx, 0.0, ty, 0.0, tz, 0.0])
+    vx, vy, vz, wx, wy, wz = vel
+    return np.array([phi, wx, theta, wy, psi, wz, tx, vx, ty, vy, tz, vz])
 
 
 # --- command ------------------------------------------------------------------------------
