@@ -609,6 +609,9 @@ def test_sim_time_nodes_take_clock_only_at_their_timers_steps(rt_args):
             "tight controller": (ControllerNode(namespace="/quad2", parameter_overrides=[
                 rt.Parameter("odom_timeout_s", value=0.06)]), 0),
             "plant": (DynamicsNode(namespace="/quad1"), 0)}
+    ex = rt.SingleThreadedExecutor()
+    for n, _ in kept.values():
+        ex.add_node(n)                  # which makes each /clock reader, once the node's timers exist
     assert {k: n._clock_sub.minimum_separation_ns for k, (n, _) in kept.items()} == \
         {k: want for k, (_, want) in kept.items()}
     clock = ClockNode(parameter_overrides=[rt.Parameter("use_sim_time", value=False)])

@@ -71,18 +71,19 @@ def sim_rt():
     rt.shutdown()
 
 
-def _clock_node(rt, name, period_s, subsample):
+def _clock_node(rt, name, period_s, subsample, ex):
+    """A sim-time node with one timer, in ``ex`` (which makes its /clock reader)."""
     from tsquad_msgs_py.nodekit import subsample_clock
     node = rt.Node(name)
     seen, fired = [], []
     clock = node.get_clock()
     original = clock._set_sim_time
     clock._set_sim_time = lambda ns: (seen.append(ns), original(ns))
-    node._clock_sub.callback = clock._set_sim_time
     node.create_timer(period_s, lambda: fired.append(clock.now().nanoseconds))
     if subsample:
         subsample_clock(node)
-        node._clock_sub.callback = clock._set_sim_time       # the filtered reader replaced the first
+    ex.add_node(node)
+    node._clock_sub.callback = clock._set_sim_time
     return node, seen, fired
 
 
@@ -97,10 +98,9 @@ def _clock_publisher(rt, readers):
 
 def _one_subsampled_node(rt):
     """A subsampled node with a 20 ms timer, its executor and a /clock publisher it is matched with."""
-    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
-    pub = _clock_publisher(rt, 1)
     ex = rt.SingleThreadedExecutor()
-    ex.add_node(sub)
+    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True, ex)
+    pub = _clock_publisher(rt, 1)
     return sub, seen, fired, pub, ex
 
 
@@ -115,12 +115,10 @@ def _publish_ticks(rt, ex, pub, ticks, stamp):
 @pytest.mark.standalone_only          # the filter is the standalone runtime's; rclpy keeps its time source
 def test_a_subsampled_node_takes_only_its_timer_ticks_and_fires_as_before(sim_rt):
     rt = sim_rt
-    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True)
-    full, seen_full, fired_full = _clock_node(rt, "unfiltered", 0.02, False)
-    pub = _clock_publisher(rt, 2)
     ex = rt.SingleThreadedExecutor()
-    ex.add_node(sub)
-    ex.add_node(full)
+    sub, seen, fired = _clock_node(rt, "formation_like", 0.02, True, ex)
+    full, seen_full, fired_full = _clock_node(rt, "unfiltered", 0.02, False, ex)
+    pub = _clock_publisher(rt, 2)
     ticks = [k * 10 * MS for k in range(1, 61)]
     anchor = time.time_ns()
     _publish_ticks(rt, ex, pub, ticks, lambda t: source_stamp(anchor, t))
@@ -160,3 +158,30 @@ def test_a_reset_timer_refits_the_filter_and_fires_on_its_new_phase(sim_rt):
     _publish_ticks(rt, ex, pub, [k * 10 * MS for k in range(6, 11)], lambda t: source_stamp(anchor, t))
     assert fired == [20 * MS, 40 * MS, 70 * MS, 90 * MS]
     assert seen[-5:] == [k * 10 * MS for k in range(6, 11)]      # every step: no coarser level fits
+
+
+@pytest.mark.standalone_only          # the standalone runtime's /clock reader
+def test_the_clock_reader_is_made_once_with_its_filter_when_an_executor_takes_the_node(sim_rt):
+    """use_sim_time comes before a node's timers and subsample_clock; the reader waits for the
+    executor, so it is made once, already filtered, and not replaced (a second reader's discovery
+    for every sim-time node at start-up)."""
+    from tsquad_msgs_py.clock_stamps import weights
+    from tsquad_msgs_py.nodekit import subsample_clock
+    rt = sim_rt
+    node = rt.Node("made_once")
+    made = []
+    impl = getattr(node, "_impl", node)
+    original = impl._clock_subscription
+    impl._clock_subscription = lambda: (made.append(1), original())[1]
+    assert node._clock_sub is None and node.get_clock().ros_time_is_active
+    node.create_timer(0.02, lambda: None)
+    subsample_clock(node)
+    assert node._clock_sub is None and not made
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    assert len(made) == 1 and node._clock_sub.minimum_separation_ns == weights()[20 * MS]
+    assert [s.topic_name for s in node.subscriptions].count("/clock") == 1
+    node.set_parameters([rt.Parameter("use_sim_time", value=False)])   # in the executor: at once
+    assert node._clock_sub is None and "/clock" not in [s.topic_name for s in node.subscriptions]
+    node.set_parameters([rt.Parameter("use_sim_time", value=True)])
+    assert len(made) == 2 and node._clock_sub is not None

@@ -64,6 +64,7 @@ class SingleThreadedExecutor:
             self._nodes.append(node)
             node._executor = self
             self._generation = None
+        node._sync_clock_reader()                 # use_sim_time's /clock reader, now its timers exist
         if getattr(node, "_parameter_services", None) is not None:
             node._parameter_services.start()      # ~/get_parameters ... (standalone/param_services.py)
         self.wake()

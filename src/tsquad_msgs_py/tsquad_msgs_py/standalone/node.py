@@ -369,6 +369,7 @@ class Node:
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
+        self._sim_time = False              # use_sim_time; its /clock reader is made once an executor has the node
         self._clock_subsampled = False      # subsample_clock(): /clock kept at the timers' ticks only
         from .param_services import ParameterServices   # ~/get_parameters ..., /parameter_events
         self._parameter_services = ParameterServices(self) if start_parameter_services else None
@@ -636,12 +637,24 @@ class Node:
 
     # --- sim time --------------------------------------------------------------------------
     def _apply_sim_time(self, enabled: bool):
-        if enabled and self._clock_sub is None:
-            self._clock_sub = self._clock_subscription()
-        elif not enabled and self._clock_sub is not None:
-            self.destroy_subscription(self._clock_sub)
-            self._clock_sub = None
+        self._sim_time = enabled
+        if self._executor is not None:
+            self._sync_clock_reader()
         self._clock._set_ros_time_override_active(enabled)
+
+    def _sync_clock_reader(self) -> None:
+        """The /clock reader that use_sim_time asks for, made or destroyed. A node declares
+        use_sim_time in its constructor, before its timers and its ``subsample_clock``; so the
+        reader is made only when an executor takes the node (``add_node``, before the node can take
+        a sample), with the filter those timers need, rather than made and at once replaced: that
+        cost every sim-time node a second reader's discovery at start-up, and a step sent while the
+        clock knew only the first could miss the second."""
+        with self._lock:
+            if self._sim_time and self._clock_sub is None:
+                self._clock_sub = self._clock_subscription()
+            elif not self._sim_time and self._clock_sub is not None:
+                self.destroy_subscription(self._clock_sub)
+                self._clock_sub = None
 
 
     def _clock_subscription(self):
