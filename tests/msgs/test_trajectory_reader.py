@@ -102,6 +102,7 @@ def test_refuses_what_the_decoder_refuses():
         read(b"\x00\x09" + M().serialize()[2:])
 
 
+@pytest.mark.standalone_only    # .serialize() is the standalone class's; on rclpy test_nodes reads the nodes' bytes
 def test_reference_from_the_read_values_is_the_message_reference():
     x = np.linspace(-1.0, 1.0, 12)
     x[[0, 2, 4]] = (0.1, -0.2, 0.3)                 # attitude within the quaternion's one-to-one range
@@ -115,3 +116,20 @@ def test_reference_from_the_read_values_is_the_message_reference():
     np.testing.assert_allclose(ref[[1, 3, 5, 7, 9, 11]], 0.0)
     with pytest.raises(ValueError, match="no point/transform"):
         convert.trajectory_values_to_reference(None, None)
+
+
+@pytest.mark.standalone_only    # .serialize() is the standalone class's; on rclpy test_nodes reads the nodes' bytes
+def test_reference_bytes_are_the_serialized_message():
+    """What the formation and leader nodes publish: the bytes of reference_to_trajectory's message,
+    for every alignment of what follows the frame_id, with and without an acceleration."""
+    rng = np.random.default_rng(8)
+    for k in range(40):
+        x, frame = rng.uniform(-2.0, 2.0, 12), "m" * (k % 10)
+        accel = rng.uniform(-3.0, 3.0, 3) if k % 2 else None
+        stamp = int(rng.integers(0, 10**12))
+        data = convert.reference_to_trajectory_bytes(x, stamp, frame, accel=accel)
+        assert data == convert.reference_to_trajectory(x, stamp, frame, accel=accel).serialize()
+        assert len(data) % 4 == 0
+        got = trajectory_reader()(data)
+        assert got[:2] == (stamp, frame)
+        np.testing.assert_array_equal(got[4][:3], accel if accel is not None else np.zeros(3))

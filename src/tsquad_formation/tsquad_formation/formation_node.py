@@ -382,7 +382,7 @@ class FormationNode(rt.Node):
         if self.waiting is not None and self.published:
             self.get_logger().info("inputs are back: publishing references again")
         self.waiting = None
-        self.pub.publish(convert.reference_to_trajectory(ref, t, self.world_frame))
+        self.pub.publish(convert.reference_to_trajectory_bytes(ref, t, self.world_frame))
         self.published += 1
         if self.ref_record is not None:
             self.ref_record.write(t, ref, False)

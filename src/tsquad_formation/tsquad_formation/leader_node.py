@@ -66,7 +66,7 @@ class LeaderNode(rt.Node):
             self.t0_ns = now
         t = max(0.0, (now - self.t0_ns) / 1e9) if self.t0_ns is not None else 0.0
         ref, acc = leader_reference_accel(self.sc, t)
-        self.pub.publish(convert.reference_to_trajectory(ref, now, self.world_frame, accel=acc))
+        self.pub.publish(convert.reference_to_trajectory_bytes(ref, now, self.world_frame, accel=acc))
         self.published += 1
         if self.ref_record is not None:
             self.ref_record.write(now, ref, False)

@@ -214,6 +214,15 @@ def reference_to_trajectory(x_ref, stamp_ns: int, frame_id: str = "odom", accel=
     return m
 
 
+def reference_to_trajectory_bytes(x_ref, stamp_ns: int, frame_id: str = "odom", accel=None) -> bytes:
+    """:func:`reference_to_trajectory`'s message as its serialized sample (``codec.trajectory_bytes``),
+    for ``publisher.publish(bytes)`` on either runtime: the formation and leader nodes' 50 Hz output."""
+    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x_ref).tolist()
+    ax, ay, az = (0.0, 0.0, 0.0) if accel is None else np.asarray(accel, dtype=float).reshape(3).tolist()
+    return codec.trajectory_bytes(stamp_ns, frame_id, (px, py, pz, *euler_to_quaternion(phi, theta, psi)),
+                                  (vx, vy, vz, dphi, dtheta, dpsi), (ax, ay, az, 0.0, 0.0, 0.0))
+
+
 def trajectory_to_reference(msg) -> np.ndarray:
     """First point of a MultiDOFJointTrajectory -> 12-state reference."""
     _stamp, _frame, tf, vel, _acc = codec.trajectory_values(msg)
