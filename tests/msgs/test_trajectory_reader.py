@@ -1,4 +1,4 @@
-"""``codec.trajectory_reader``: a MultiDOFJointTrajectory reference read from its bytes (the
+"""``wire_bytes.trajectory_reader``: a MultiDOFJointTrajectory reference read from its bytes (the
 controller's and the formation nodes' 50 Hz input; issue 13) gives what the full decode gives,
 and refuses every sample the full decode refuses (issue 12: no malformed sample gets through)."""
 import random
@@ -9,7 +9,8 @@ import pytest
 from cyclonedds.idl._support import Endianness
 
 from tsquad_msgs_py import convert
-from tsquad_msgs_py.codec import TRAJECTORY, DecodeError, trajectory_reader, trajectory_values
+from tsquad_msgs_py.codec import DecodeError
+from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader, trajectory_values
 from tsquad_msgs_py.idl import message_class
 
 M = message_class(TRAJECTORY)

@@ -25,7 +25,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values, trajectory_reader, trajectory_values
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
                                     announce_ready, body_frame, create_read_subscription, declare,
                                     declare_thread_priority,
@@ -99,7 +100,6 @@ class ControllerNode(rt.Node):
         self.hold_log = StateLog(self.warner, "hold", "resume")
         self.hold_episodes = 0
         self.commands = 0
-        self._cmd = WrenchStamped()
         self.cmd_pub = self.create_publisher(WrenchStamped, "cmd_wrench", rt.QoSProfile(depth=CMD_DEPTH))
         # the state as (stamp, frame, values) read from the sample's bytes (no message built)
         odom_sub = create_read_subscription(self, Odometry, "odom", self.on_odom, rt.QoSProfile(depth=ODOM_DEPTH),
@@ -188,7 +188,7 @@ class ControllerNode(rt.Node):
 
     def on_reference(self, got) -> None:
         """One reference (stamp ns, frame_id, first point's transform, velocity, acceleration;
-        ``codec.trajectory_reader``): kept for the odometry it applies to."""
+        ``wire_bytes.trajectory_reader``): kept for the odometry it applies to."""
         stamp, frame, tf, vel, _acc = got
         ref = finite_or_none(convert.trajectory_values_to_reference, tf, vel)
         if self.ref_gate.check_stamped(self._ref_topic, frame, stamp, ref, self._now()) is not None:
@@ -231,8 +231,7 @@ class ControllerNode(rt.Node):
         return "reference is back: tracking it again"
 
     def publish(self, u, t_ns: int) -> None:
-        convert.command_to_wrench(u, self.p.l, t_ns, self.body_frame, msg=self._cmd)
-        self.cmd_pub.publish(self._cmd)
+        self.cmd_pub.publish(convert.command_to_wrench_bytes(u, self.p.l, t_ns, self.body_frame))
         self.commands += 1
 
     def watchdog(self) -> None:

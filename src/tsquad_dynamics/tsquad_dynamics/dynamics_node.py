@@ -133,7 +133,6 @@ class DynamicsNode(rt.Node):
             self.record = StateRecord(record)
         self.warner = Warner(self.get_logger())
         self.gate = InputGate(self.warner, self.body_frame, max_age)
-        self._odom = Odometry()
         self._pose = PoseStamped()
         self._pub_wall: dict[int, int] = {}
         self.latencies_ms: list[float] = []
@@ -329,13 +328,13 @@ class DynamicsNode(rt.Node):
             if self.publish_tf and self.tf_pub.get_subscription_count() > 0:
                 convert.state_to_transform(self.x, stamp, self.world_frame, self.body_frame, msg=self._tf.transforms[0])
                 self.tf_pub.publish(self._tf)
-        convert.state_to_odometry(self._measured(stamp), stamp, self.world_frame, self.body_frame, msg=self._odom)
+        odom = convert.state_to_odometry_bytes(self._measured(stamp), stamp, self.world_frame, self.body_frame)
         if self.latency_log:
             self._pub_wall[stamp] = time.monotonic_ns()
             if len(self._pub_wall) > 64:
                 for k in sorted(self._pub_wall)[:-32]:
                     del self._pub_wall[k]
-        self.odom_pub.publish(self._odom)
+        self.odom_pub.publish(odom)          # its bytes (wire_bytes.stamped_writer): no message built
         if self.record is not None:
             self.record.write(stamp, self.x, pose_tick)
         self._failsafe_step(stamp)

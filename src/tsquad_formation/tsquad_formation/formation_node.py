@@ -50,7 +50,8 @@ import numpy as np
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values, trajectory_reader, trajectory_values
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, create_read_subscription, declare,
                                     finite_or_none, require, run_node, stamp_ns, subsample_clock)
@@ -333,7 +334,7 @@ class FormationNode(rt.Node):
 
     def _lref(self, got) -> None:
         """The leader's reference (stamp ns, frame_id, first point's transform, velocity,
-        acceleration; ``codec.trajectory_reader``) and its linear acceleration."""
+        acceleration; ``wire_bytes.trajectory_reader``) and its linear acceleration."""
         stamp, frame, tf, vel, acc = got
         r = finite_or_none(convert.trajectory_values_to_reference, tf, vel)
         if self.gate.check_stamped("leader reference", frame, stamp, r, self._now()) is None:

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from . import codec
+from . import wire_bytes
 from . import msg as M
 
 IDX_PHI, IDX_THETA, IDX_PSI, IDX_X, IDX_Y, IDX_Z = 0, 2, 4, 6, 8, 10
@@ -115,24 +115,51 @@ def state_to_odometry(x, stamp_ns: int, frame_id: str = "odom", child_frame_id: 
     :func:`euler_rates_to_body_rates`, written out in Python floats: every plant tick builds one,
     and the 3×3 matrix with numpy scalars took ~58 µs of a 280 µs tick (``tests/msgs/test_convert.py``
     checks it against the matrix form)."""
-    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x).tolist()
+    px, py, pz, qx, qy, qz, qw, lx, ly, lz, ax, ay, az = state_to_odometry_values(x)
     m = msg if msg is not None else M.Odometry()
     stamp_from_ns(stamp_ns, m.header.stamp)
     m.header.frame_id = frame_id
     m.child_frame_id = child_frame_id
-    pos = m.pose.pose.position
+    pos, q = m.pose.pose.position, m.pose.pose.orientation
     pos.x, pos.y, pos.z = px, py, pz
-    _set_quat(m.pose.pose.orientation, phi, theta, psi)
+    q.x, q.y, q.z, q.w = qx, qy, qz, qw
+    lin, ang = m.twist.twist.linear, m.twist.twist.angular
+    lin.x, lin.y, lin.z = lx, ly, lz
+    ang.x, ang.y, ang.z = ax, ay, az
+    return m
+
+
+def state_to_odometry_values(x) -> tuple:
+    """12-state -> the 13 values of :func:`state_to_odometry`'s message, in Python floats: position
+    x, y, z, orientation x, y, z, w, body linear velocity x, y, z, body rates x, y, z."""
+    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x).tolist()
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
-    lin = m.twist.twist.linear                  # the columns of R, dotted with v_world
-    lin.x = cp * ct * vx + sp * ct * vy - st * vz
-    lin.y = (cp * st * sf - sp * cf) * vx + (sp * st * sf + cp * cf) * vy + ct * sf * vz
-    lin.z = (cp * st * cf + sp * sf) * vx + (sp * st * cf - cp * sf) * vy + ct * cf * vz
-    ang = m.twist.twist.angular
-    ang.x, ang.y, ang.z = dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi
-    return m
+    return (px, py, pz, *euler_to_quaternion(phi, theta, psi),
+            cp * ct * vx + sp * ct * vy - st * vz,              # the columns of R, dotted with v_world
+            (cp * st * sf - sp * cf) * vx + (sp * st * sf + cp * cf) * vy + ct * sf * vz,
+            (cp * st * cf + sp * sf) * vx + (sp * st * cf - cp * sf) * vy + ct * cf * vz,
+            dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi)
+
+
+_WRITERS: dict = {}
+_ZERO36 = (0.0,) * 36
+
+
+def _writer(type_name: str):
+    w = _WRITERS.get(type_name)
+    if w is None:
+        w = _WRITERS[type_name] = wire_bytes.stamped_writer(type_name)
+    return w
+
+
+def state_to_odometry_bytes(x, stamp_ns: int, frame_id: str = "odom", child_frame_id: str = "base_link") -> bytes:
+    """:func:`state_to_odometry`'s message as its serialized sample (``wire_bytes.stamped_writer``;
+    zero covariances), for ``publisher.publish(bytes)`` on either runtime: the plant's 100 Hz output."""
+    v = state_to_odometry_values(x)
+    return _writer("nav_msgs/msg/Odometry")(stamp_ns, frame_id, (*v[:7], *_ZERO36, *v[7:], *_ZERO36),
+                                            (child_frame_id,))
 
 
 def odometry_to_state(msg) -> np.ndarray:
@@ -215,22 +242,22 @@ def reference_to_trajectory(x_ref, stamp_ns: int, frame_id: str = "odom", accel=
 
 
 def reference_to_trajectory_bytes(x_ref, stamp_ns: int, frame_id: str = "odom", accel=None) -> bytes:
-    """:func:`reference_to_trajectory`'s message as its serialized sample (``codec.trajectory_bytes``),
+    """:func:`reference_to_trajectory`'s message as its serialized sample (``wire_bytes.trajectory_bytes``),
     for ``publisher.publish(bytes)`` on either runtime: the formation and leader nodes' 50 Hz output."""
     phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x_ref).tolist()
     ax, ay, az = (0.0, 0.0, 0.0) if accel is None else np.asarray(accel, dtype=float).reshape(3).tolist()
-    return codec.trajectory_bytes(stamp_ns, frame_id, (px, py, pz, *euler_to_quaternion(phi, theta, psi)),
+    return wire_bytes.trajectory_bytes(stamp_ns, frame_id, (px, py, pz, *euler_to_quaternion(phi, theta, psi)),
                                   (vx, vy, vz, dphi, dtheta, dpsi), (ax, ay, az, 0.0, 0.0, 0.0))
 
 
 def trajectory_to_reference(msg) -> np.ndarray:
     """First point of a MultiDOFJointTrajectory -> 12-state reference."""
-    _stamp, _frame, tf, vel, _acc = codec.trajectory_values(msg)
+    _stamp, _frame, tf, vel, _acc = wire_bytes.trajectory_values(msg)
     return trajectory_values_to_reference(tf, vel)
 
 
 def trajectory_values_to_reference(tf, vel) -> np.ndarray:
-    """The first point of a MultiDOFJointTrajectory as ``codec.trajectory_reader`` reads it (its
+    """The first point of a MultiDOFJointTrajectory as ``wire_bytes.trajectory_reader`` reads it (its
     transform's 7 values, its velocity's 6 or None) -> 12-state reference (zero rates without a
     velocity). ValueError without a transform."""
     if tf is None:
@@ -255,6 +282,16 @@ def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", m
     _set_xyz(m.wrench.force, 0.0, 0.0, u[0])
     _set_xyz(m.wrench.torque, l * u[1], l * u[2], l * u[3])
     return m
+
+
+def command_to_wrench_bytes(u, l: float, stamp_ns: int, frame_id: str = "base_link") -> bytes:
+    """:func:`command_to_wrench`'s message as its serialized sample (``wire_bytes.stamped_writer``):
+    the controller's 100 Hz output."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    if u.shape != (4,):
+        raise ValueError(f"command must have 4 elements (u1..u4), got shape {u.shape}")
+    u1, u2, u3, u4 = u.tolist()
+    return _writer("geometry_msgs/msg/WrenchStamped")(stamp_ns, frame_id, (0.0, 0.0, u1, l * u2, l * u3, l * u4))
 
 
 def wrench_to_command(msg, l: float) -> np.ndarray:

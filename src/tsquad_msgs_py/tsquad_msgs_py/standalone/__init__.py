@@ -41,11 +41,26 @@ def _delete_participant(participant) -> None:
         return
     from cyclonedds.core import Entity
     ref = participant._ref
-    for r, e in list(Entity._entities.items()):      # forget the children: their handles die with it
+    for r, e in _entities_snapshot(Entity):       # forget the children: their handles die with it
         if r != ref and e._get_participant(r) == ref:
             Entity._entities.pop(r, None)
     if Entity._entities.pop(ref, None) is not None:
         participant._delete(ref)
+
+
+def _entities_snapshot(Entity) -> list:
+    """cyclonedds-python's registry of live entities (a WeakValueDictionary), copied with the cyclic
+    garbage collector held off: a collection during the copy finalises unreachable entities, whose
+    ``__del__`` removes them from the registry, and the copy then fails ("dictionary changed size
+    during iteration"; seen at shutdown after a test whose nodes were left to the collector)."""
+    import gc
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        return list(Entity._entities.items())
+    finally:
+        if was:
+            gc.enable()
 
 
 def make_node(facade, node_name, namespace, **kwargs):
