@@ -11,8 +11,13 @@ Three figures, CPU time per event (user + system of the process, all threads):
   (``every_tick``) and with ``nodekit.subsample_clock`` (``subsampled``: its reader keeps the
   timer's ticks only, tsquad_msgs_py.clock_stamps); two interleaved runs of each, and the share
   of the clock's steps each took (``clock_steps_taken``).
+* ``floor_us``: what a sample costs its reader process below any node code, on bare
+  cyclonedds-python (a small struct at 100 Hz, per sample): ``no_python`` (a reader no Python code
+  reads: Cyclone's receive thread only), ``python_callback`` (a listener whose Python callback does
+  nothing: the price of entering the interpreter once per sample), ``python_take`` (that callback
+  takes the sample). The 3 % per-node target is 300 us per 10 ms step, all threads.
 
-Usage: ``python bench/wakeup.py [--seconds S]`` (~55 s); JSON on the last line.
+Usage: ``python bench/wakeup.py [--seconds S]`` (~80 s); JSON on the last line.
 """
 from __future__ import annotations
 
@@ -118,6 +123,71 @@ def clock_case(subsample: bool, seconds: float) -> tuple[float, float]:
     return round(out["cpu_pct"], 2), round(out["clock_taken"] / k[0], 2)
 
 
+FLOOR_MODES = ("no_python", "python_callback", "python_take")
+
+
+def _floor_topic():
+    from cyclonedds.core import Policy, Qos
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.idl import make_idl_struct, types
+    from cyclonedds.topic import Topic
+    Counter = make_idl_struct("Counter", "wakeup::Counter", {"i": types.int64, "x": types.float64})
+    qos = Qos(Policy.Reliability.Reliable(0), Policy.History.KeepLast(1))
+    dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+    return dp, Topic(dp, "wakeup_floor", Counter, qos=qos), Counter, qos
+
+
+def floor_reader(mode: str, seconds: float) -> None:
+    """Child: a bare cyclonedds-python reader of :func:`_floor_topic` in ``mode``; its CPU per
+    sample over ``seconds`` (the samples sent in that window, from their counters)."""
+    from cyclonedds.core import Listener
+    from cyclonedds.sub import DataReader
+    dp, topic, _cls, qos = _floor_topic()
+    got = []
+    listener = None
+    if mode == "python_callback":
+        listener = Listener(on_data_available=lambda _r: None)
+    elif mode == "python_take":
+        listener = Listener(on_data_available=lambda r: got.extend(r.take(10)))
+    reader = DataReader(dp, topic, qos=qos, listener=listener)
+    print("READY", flush=True)
+
+    def last() -> int:              # the newest counter: taken (no_python) or seen by the callback
+        while True:
+            if mode == "python_take":
+                if got:
+                    return got[-1].i
+            else:
+                s = reader.read(1)
+                if s:
+                    return s[-1].i
+            time.sleep(0.01)
+    time.sleep(1.0)
+    i0, c0, w0 = last(), time.process_time(), time.monotonic()
+    time.sleep(seconds)
+    c1, i1 = time.process_time(), last()
+    print(json.dumps({"per_sample_us": (c1 - c0) / max(i1 - i0, 1) * 1e6,
+                      "rate_hz": (i1 - i0) / (time.monotonic() - w0)}), flush=True)
+
+
+def floor_case(mode: str, seconds: float) -> float:
+    """:func:`floor_reader` in ``mode`` under a 100 Hz publisher: its CPU per sample, us."""
+    from cyclonedds.pub import DataWriter
+    child = subprocess.Popen([sys.executable, __file__, "--floor-child", mode, "--seconds", str(seconds)],
+                             stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().startswith("READY")
+    dp, topic, cls, qos = _floor_topic()
+    writer, k = DataWriter(dp, topic, qos=qos), [0]
+
+    def send():
+        k[0] += 1
+        writer.write(cls(i=k[0], x=1.0))
+    _paced(child, send)
+    out = json.loads(child.stdout.read().strip().splitlines()[-1])
+    assert out["rate_hz"] > 50.0, out
+    return round(out["per_sample_us"], 1)
+
+
 def publish(topics: int, seconds: float) -> dict:
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.msg import PoseStamped
@@ -144,7 +214,11 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--child", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--clock-child", type=int, default=-1, help=argparse.SUPPRESS)
+    ap.add_argument("--floor-child", choices=FLOOR_MODES, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.floor_child:
+        floor_reader(a.floor_child, a.seconds)
+        return 0
     if a.child:
         subscriber(a.child, a.seconds)
         return 0
@@ -159,6 +233,8 @@ def main() -> int:
     res["clock_50hz_timer_pct"] = {"every_tick": [c for s, c, _ in runs if not s],
                                    "subsampled": [c for s, c, _ in runs if s]}
     res["clock_steps_taken"] = {"every_tick": [f for s, _, f in runs if not s], "subsampled": [f for s, _, f in runs if s]}
+    floor = [(m, floor_case(m, a.seconds)) for m in FLOOR_MODES * 2]      # interleaved, twice each
+    res["floor_us"] = {m: [v for k, v in floor if k == m] for m in FLOOR_MODES}
     res.update({"cores": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()
     print(json.dumps(res))
