@@ -34,6 +34,8 @@ class Publisher:
         # DataWriter.write would send (same codec, padded to 4) without its two Python wrappers
         # (~3 µs a message); anything unusual goes through DataWriter.write
         self._ser = None
+        from cyclonedds._clayer import ddspy_write
+        self._raw_write = ddspy_write           # publish_serialized: the hot outputs go as bytes (wire_bytes)
         if getattr(self._writer, "_use_version_2", True) is False:
             from cyclonedds._clayer import ddspy_write
             from .. import codec, idl
@@ -43,6 +45,9 @@ class Publisher:
     def publish(self, msg) -> None:
         """Publish a message, or (as rclpy) an already serialized sample given as bytes."""
         if type(msg) is not self.msg_type:
+            if type(msg) is bytes:
+                self.publish_serialized(msg)
+                return
             if isinstance(msg, (bytes, bytearray, memoryview)):
                 self.publish_serialized(bytes(msg))
                 return
@@ -92,10 +97,9 @@ class Publisher:
         with zeros to a multiple of 4 bytes as cyclonedds-python's DataWriter.write does (an unpadded
         payload makes the RTPS submessage that follows it misaligned, and the receiver
         drops the whole packet as malformed)."""
-        from cyclonedds._clayer import ddspy_write
         if len(data) & 3:
             data = data + b"\x00" * (-len(data) & 3)
-        rc = ddspy_write(self._writer._ref, data)
+        rc = self._raw_write(self._writer._ref, data)
         if rc < 0:
             raise ValueError(f"Cyclone DDS refused a {len(data)}-byte serialized sample on "
                              f"{self.topic_name} (rc {rc}: it does not parse as {_ros_type(self.msg_type)})")
