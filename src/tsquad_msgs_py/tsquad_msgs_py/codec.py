@@ -529,14 +529,18 @@ def clock_msg_ns(msg) -> int:
     return msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
 
 
+def _length(data, pos: int, kind: int, type_name: str, what: str):
+    """(the uint32 length of a string or sequence at ``pos``, aligned to 4; the position after it)."""
+    pos += -(pos - 4) % 4
+    if pos + 4 > len(data):
+        raise DecodeError(type_name, pos, f"{what}: no room for its length")
+    return _U32[kind].unpack_from(data, pos)[0], pos + 4
+
+
 def _string(data, pos: int, kind: int, type_name: str, what: str):
     """(the string at ``pos``, the position after it): length aligned to 4, NUL, UTF-8 checked."""
     end = len(data)
-    pos += -(pos - 4) % 4
-    if pos + 4 > end:
-        raise DecodeError(type_name, pos, f"{what}: no room for its length")
-    n = _U32[kind].unpack_from(data, pos)[0]
-    pos += 4
+    n, pos = _length(data, pos, kind, type_name, what)
     if n < 1 or pos + n > end:
         raise DecodeError(type_name, pos - 4, f"{what} length {n} does not fit the {end}-byte sample")
     if data[pos + n - 1]:
@@ -587,16 +591,11 @@ def _stamped_plan(type_name: str) -> list:
     return plan
 
 
-def stamped_reader(type_name: str):
-    """``read(data) -> (stamp_ns, frame_id, values, strings)`` for a type made of a
-    ``std_msgs/Header``, then strings and fixed-size fields whose primitives all have one size
-    (PoseStamped: 7 float64; Odometry: child_frame_id and 85 float64 …): the header, every fixed
-    value flattened in wire order (a tuple), and the other strings (a tuple), without building the
-    message — a few µs where the generic decode of an Odometry builds ~12 objects.
-
-    It checks what :func:`decoder` would: the encapsulation, each string (length, NUL, UTF-8),
-    that the values fit and that at most 3 padding bytes follow. Raises :class:`DecodeError`."""
-    runs: list = []             # "s" (a string) or the struct codes of a run of fixed values
+def _stamped_runs(type_name: str) -> tuple[list, int]:
+    """What follows the header of ``type_name`` as runs: ``"s"`` (a string) or the struct codes of
+    a run of fixed values, and the one size (the alignment) of those values. ValueError where
+    the fixed fields have mixed sizes (padding between them) or the type is no fixed layout."""
+    runs: list = []
     for _path, kind, codes in _stamped_plan(type_name):
         if kind == "s":
             runs.append("s")
@@ -607,7 +606,19 @@ def stamped_reader(type_name: str):
     sizes = {struct.calcsize(c) for run in runs if run != "s" for c in run}
     if len(sizes) > 1:
         raise ValueError(f"{type_name}: fields of mixed sizes {sorted(sizes)} (padding between them)")
-    align = sizes.pop() if sizes else 1
+    return runs, (sizes.pop() if sizes else 1)
+
+
+def stamped_reader(type_name: str):
+    """``read(data) -> (stamp_ns, frame_id, values, strings)`` for a type made of a
+    ``std_msgs/Header``, then strings and fixed-size fields whose primitives all have one size
+    (PoseStamped: 7 float64; Odometry: child_frame_id and 85 float64 …): the header, every fixed
+    value flattened in wire order (a tuple), and the other strings (a tuple), without building the
+    message — a few µs where the generic decode of an Odometry builds ~12 objects.
+
+    It checks what :func:`decoder` would: the encapsulation, each string (length, NUL, UTF-8),
+    that the values fit and that at most 3 padding bytes follow. Raises :class:`DecodeError`."""
+    runs, align = _stamped_runs(type_name)
     steps = {k: [None if run == "s" else struct.Struct(e + run) for run in runs]
              for k, e in ((0, ">"), (1, "<"))}
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import struct
 
-from .codec import MAX_TRAILING, DecodeError, _header_start, _stamped_plan, _string, _U32
+from .codec import MAX_TRAILING, DecodeError, _header_start, _length, _stamped_runs, _string
 
 
 TRAJECTORY = "trajectory_msgs/msg/MultiDOFJointTrajectory"
@@ -33,11 +33,7 @@ def _count(data, pos: int, kind: int, least: int, what: str):
     """(n, position after it) of the uint32 length of a sequence at ``pos`` whose elements take at
     least ``least`` bytes each; refused as the decoder refuses it (no room, or too long for the sample)."""
     end = len(data)
-    pos += -(pos - 4) % 4
-    if pos + 4 > end:
-        raise DecodeError(TRAJECTORY, pos, f"{what}: no room for its length")
-    n = _U32[kind].unpack_from(data, pos)[0]
-    pos += 4
+    n, pos = _length(data, pos, kind, TRAJECTORY, what)
     if n * least > end - pos:
         raise DecodeError(TRAJECTORY, pos - 4, f"{what}: {n} elements of at least {least} bytes but "
                           f"{end - pos} bytes left")
@@ -151,18 +147,7 @@ def stamped_writer(type_name: str):
     frame_id, values, strings)`` (every fixed value in wire order, the other strings), the bytes the
     message's serializer gives, without building the message. ValueError for a type
     ``stamped_reader`` cannot read (no leading header, or sequences)."""
-    runs: list = []
-    for _path, kind, codes in _stamped_plan(type_name):
-        if kind == "s":
-            runs.append("s")
-        elif runs and runs[-1] != "s":
-            runs[-1] += codes
-        else:
-            runs.append(codes)
-    sizes = {struct.calcsize(c) for run in runs if run != "s" for c in run}
-    if len(sizes) > 1:
-        raise ValueError(f"{type_name}: fields of mixed sizes {sorted(sizes)} (padding between them)")
-    align = sizes.pop() if sizes else 1
+    runs, align = _stamped_runs(type_name)
     steps = [None if run == "s" else (struct.Struct("<" + run), len(run)) for run in runs]
     zeros = b"\x00" * 8
     n_values, n_strings = sum(k for step in steps if step is not None for k in step[1:]), runs.count("s")
