@@ -670,4 +670,3 @@ def stamped_values(type_name: str):
         return (int(h.stamp.sec) * 1_000_000_000 + int(h.stamp.nanosec), h.frame_id, tuple(vals), tuple(strings))
 
     return values
-

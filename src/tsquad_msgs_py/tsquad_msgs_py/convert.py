@@ -17,6 +17,7 @@ attitude as ZYX Euler angles (R = Rz(ψ)·Ry(θ)·Rx(φ), body→world).
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -143,15 +144,12 @@ def state_to_odometry_values(x) -> tuple:
             dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi)
 
 
-_WRITERS: dict = {}
 _ZERO36 = (0.0,) * 36
 
 
+@functools.cache
 def _writer(type_name: str):
-    w = _WRITERS.get(type_name)
-    if w is None:
-        w = _WRITERS[type_name] = wire_bytes.stamped_writer(type_name)
-    return w
+    return wire_bytes.stamped_writer(type_name)
 
 
 def state_to_odometry_bytes(x, stamp_ns: int, frame_id: str = "odom", child_frame_id: str = "base_link") -> bytes:
@@ -226,28 +224,33 @@ def pose_values_to_position_euler(v) -> np.ndarray:
 # --- reference trajectory -----------------------------------------------------------------
 def reference_to_trajectory(x_ref, stamp_ns: int, frame_id: str = "odom", accel=None, msg=None):
     """12-state reference -> MultiDOFJointTrajectory with one point (see module doc)."""
-    s = _state(x_ref)
+    (tx, ty, tz, qx, qy, qz, qw), vel_values, acc_values = _reference_point(x_ref, accel)
     m = msg if msg is not None else M.MultiDOFJointTrajectory()
     stamp_from_ns(stamp_ns, m.header.stamp)
     m.header.frame_id = frame_id
     tf, vel, acc = M.Transform(), M.Twist(), M.Twist()
-    _set_xyz(tf.translation, s[6], s[8], s[10])
-    _set_quat(tf.rotation, s[0], s[2], s[4])
-    _set_xyz(vel.linear, s[7], s[9], s[11])
-    _set_xyz(vel.angular, s[1], s[3], s[5])
-    if accel is not None:
-        _set_xyz(acc.linear, *np.asarray(accel, dtype=float).reshape(3))
+    _set_xyz(tf.translation, tx, ty, tz)
+    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = qx, qy, qz, qw
+    for tw, v in ((vel, vel_values), (acc, acc_values)):
+        _set_xyz(tw.linear, *v[:3])
+        _set_xyz(tw.angular, *v[3:])
     m.points = [M.MultiDOFJointTrajectoryPoint(transforms=[tf], velocities=[vel], accelerations=[acc])]
     return m
+
+
+def _reference_point(x_ref, accel=None) -> tuple:
+    """The one point of :func:`reference_to_trajectory` as (transform 7 values, velocity 6,
+    acceleration 6; ``wire_bytes.trajectory_reader``'s order), Python floats."""
+    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x_ref).tolist()
+    ax, ay, az = (0.0, 0.0, 0.0) if accel is None else np.asarray(accel, dtype=float).reshape(3).tolist()
+    return ((px, py, pz, *euler_to_quaternion(phi, theta, psi)), (vx, vy, vz, dphi, dtheta, dpsi),
+            (ax, ay, az, 0.0, 0.0, 0.0))
 
 
 def reference_to_trajectory_bytes(x_ref, stamp_ns: int, frame_id: str = "odom", accel=None) -> bytes:
     """:func:`reference_to_trajectory`'s message as its serialized sample (``wire_bytes.trajectory_bytes``),
     for ``publisher.publish(bytes)`` on either runtime: the formation and leader nodes' 50 Hz output."""
-    phi, dphi, theta, dtheta, psi, dpsi, px, vx, py, vy, pz, vz = _state(x_ref).tolist()
-    ax, ay, az = (0.0, 0.0, 0.0) if accel is None else np.asarray(accel, dtype=float).reshape(3).tolist()
-    return wire_bytes.trajectory_bytes(stamp_ns, frame_id, (px, py, pz, *euler_to_quaternion(phi, theta, psi)),
-                                  (vx, vy, vz, dphi, dtheta, dpsi), (ax, ay, az, 0.0, 0.0, 0.0))
+    return wire_bytes.trajectory_bytes(stamp_ns, frame_id, *_reference_point(x_ref, accel))
 
 
 def trajectory_to_reference(msg) -> np.ndarray:

@@ -7,7 +7,7 @@ The counterparts of ``codec.stamped_reader`` for what it cannot read and for the
   formation nodes read), with every check of the full decoder;
 - :func:`trajectory_bytes`: the one-point reference a formation or leader node publishes;
 - :func:`stamped_writer`: the inverse of ``codec.stamped_reader`` for the header-first fixed-layout
-  types (the plant's Odometry and PoseStamped, the controller's WrenchStamped).
+  types (the plant's Odometry, the controller's WrenchStamped).
 
 Every writer gives the bytes of the message's own serializer (XCDR1 little-endian, padded to a
 multiple of 4; tests/msgs/test_trajectory_reader.py, tests/msgs/test_stamped_writer.py); both
@@ -60,7 +60,7 @@ def trajectory_reader():
     is empty. The references the controller and the formation nodes read at 50 Hz are one point
     (``convert.reference_to_trajectory``); the generic decode built ~15 objects for each.
 
-    Every part of the sample is checked as :func:`decoder` checks it (the encapsulation, each string,
+    Every part of the sample is checked as ``codec.decoder`` checks it (the encapsulation, each string,
     each sequence length against the bytes left, at most ``MAX_TRAILING`` bytes after the end), so it
     refuses what the decoder refuses, raising :class:`DecodeError`."""
     def read(data):

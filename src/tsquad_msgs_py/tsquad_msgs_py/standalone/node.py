@@ -35,12 +35,11 @@ class Publisher:
         # (~3 µs a message); anything unusual goes through DataWriter.write
         self._ser = None
         from cyclonedds._clayer import ddspy_write
-        self._raw_write = ddspy_write           # publish_serialized: the hot outputs go as bytes (wire_bytes)
+        self._ddspy_write = ddspy_write         # also publish_serialized's: the hot outputs go as bytes (wire_bytes)
         if getattr(self._writer, "_use_version_2", True) is False:
-            from cyclonedds._clayer import ddspy_write
             from .. import codec, idl
             self._ser = codec.serializer(_ros_type(msg_type), idl.message_class)
-            self._header, self._ddspy_write = codec.HEADER_LE, ddspy_write
+            self._header = codec.HEADER_LE
 
     def publish(self, msg) -> None:
         """Publish a message, or (as rclpy) an already serialized sample given as bytes."""
@@ -99,7 +98,7 @@ class Publisher:
         drops the whole packet as malformed)."""
         if len(data) & 3:
             data = data + b"\x00" * (-len(data) & 3)
-        rc = self._raw_write(self._writer._ref, data)
+        rc = self._ddspy_write(self._writer._ref, data)
         if rc < 0:
             raise ValueError(f"Cyclone DDS refused a {len(data)}-byte serialized sample on "
                              f"{self.topic_name} (rc {rc}: it does not parse as {_ros_type(self.msg_type)})")
