@@ -27,6 +27,7 @@ ARGS = (
 
 def _nodes(context):
     from tsquad_bringup.fleet import clock_readers, clock_spec, fleet_nodes
+    from tsquad_bringup.gain_cache import warm_gain_cache
     from tsquad_formation.scenario import load_scenario, with_overrides
     from tsquad_msgs_py.params_file import config_dir
 
@@ -34,6 +35,7 @@ def _nodes(context):
     sc = with_overrides(load_scenario(arg["scenario"]), int(arg["followers"]) or None)
     sim_time = arg["use_sim_time"].lower() in ("true", "1", "yes")
     specs = fleet_nodes(sc, sc.path, arg["ops"], config_dir(), arg["plant"])
+    warm_gain_cache(sc, arg["ops"], specs)      # designed once here, not in every controller at once
     if sim_time:
         duration = float(arg["duration"]) or sc.duration
         clock = clock_spec(sc, config_dir(), duration, clock_readers(specs) - 1, None)

@@ -99,20 +99,16 @@ def _fires(t_ns: int, rate_hz: float) -> bool:
     return t_ns > 0 and t_ns % period == 0
 
 
-def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
+def vehicle_controllers(sc: Scenario, ops: str, specs=None, skip_bad: bool = False) -> list:
     """One ``PDCController`` per vehicle, built from what its ``controller_node`` is given.
 
     With the fleet description (``specs``) each vehicle's controller reads the parameters of its
     own node — the params files for ``/quadK/controller`` (node-specific sections included) and
     the launcher's overrides — exactly as the node does; without, every vehicle gets the
-    ``config/`` defaults of ``make_closed_loop(ops)``. Equal configurations share one controller."""
+    ``config/`` defaults of ``make_closed_loop(ops)``. Equal configurations share one controller.
+    ``skip_bad``: a vehicle whose configuration does not build (a ``ValueError``: a bad parameter,
+    no stabilising design) gets None instead of raising."""
     from tsquad_controller.closed_loop import make_closed_loop
-    from dataclasses import replace
-
-    from tsquad_controller.baselines import make_controller
-    from tsquad_controller.pdc import controller_config_from_fields
-    from tsquad_dynamics.operating_points import load_operating_points
-    from tsquad_dynamics.params import params_from_fields
 
     if not specs:
         ctrl = make_closed_loop(ops, plant="nonlinear", backend="numpy").controller
@@ -130,14 +126,30 @@ def vehicle_controllers(sc: Scenario, ops: str, specs=None) -> list:
         key = repr(sorted((n, v) for n, v in values.items()
                           if n.startswith(("quad.", "controller.")) or n in ("ops", "control_law", "control_rate_hz")))
         if key not in cache or kind == "pid":           # the PID has state: one per vehicle
-            f = Fields({n: v for n, v in values.items() if n.startswith(("quad.", "controller."))},
-                       f"parameters of /quad{k}/controller")
-            cfg = controller_config_from_fields(f)
-            if kind == "pid":
-                cfg = replace(cfg, rate_hz=float(values.get("control_rate_hz", 100.0)))
-            cache[key] = make_controller(kind, params_from_fields(f), load_operating_points(values.get("ops", ops)), cfg)
+            try:
+                cache[key] = _controller(values, kind, ops, f"parameters of /quad{k}/controller")
+            except ValueError:
+                if not skip_bad:
+                    raise
+                cache[key] = None
         out.append(cache[key])
     return out
+
+
+def _controller(values: dict, kind: str, ops: str, where: str):
+    """``make_controller`` from one controller node's parameters (``vehicle_controllers``)."""
+    from dataclasses import replace
+
+    from tsquad_controller.baselines import make_controller
+    from tsquad_controller.pdc import controller_config_from_fields
+    from tsquad_dynamics.operating_points import load_operating_points
+    from tsquad_dynamics.params import params_from_fields
+
+    f = Fields({n: v for n, v in values.items() if n.startswith(("quad.", "controller."))}, where)
+    cfg = controller_config_from_fields(f)
+    if kind == "pid":
+        cfg = replace(cfg, rate_hz=float(values.get("control_rate_hz", 100.0)))
+    return make_controller(kind, params_from_fields(f), load_operating_points(values.get("ops", ops)), cfg)
 
 
 def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None = None,

@@ -358,6 +358,11 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
             s_.params[key] = val.format(ns=s_.namespace.strip("/")) if isinstance(val, str) else val
     if node_params and any(s_.hosts for s_ in specs):
         _composed_node_params(specs, node_params, log_dir)
+    from .gain_cache import warm_gain_cache
+    designed = warm_gain_cache(sc, ops, specs)     # once here, not in every controller at once
+    if designed and not quiet:
+        print(f"tsquad launch: designed the LQR gains of {len(designed)} controller configuration(s) "
+              f"once, cached in {designed[0].parent}", file=sys.stderr)
     advice = layout_advice(sc.n_vehicles, composition or "none")
     if advice and not quiet:
         print(f"tsquad launch: note: {advice}", file=sys.stderr)
