@@ -71,3 +71,21 @@ def test_name_expansion_and_remap():
         names.expand_topic_name("bad topic", "n", "/")
     with pytest.raises(names.InvalidNameError):
         names.validate_node_name("1abc")
+
+
+def test_what_a_node_is_given_is_its_own_copy(tmp_path):
+    """The launcher asks for every node's parameters from the parsed files kept in memory; a caller
+    that changes what it got must not change what the next node is given."""
+    from tsquad_msgs_py.params_file import node_parameters, read_params_file
+    f = tmp_path / "p.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    start: [1.0, 2.0]\n"
+                 "/quad1/dynamics:\n  ros__parameters:\n    rate_hz: 7.0\n")
+    a = node_parameters([f], "/quad1/dynamics")
+    assert a == {"start": [1.0, 2.0], "rate_hz": 7.0}
+    a["start"].append(3.0)
+    a["rate_hz"] = 0.0
+    assert node_parameters([f], "/quad2/dynamics") == {"start": [1.0, 2.0]}
+    b = read_params_file(f, "/quad1/dynamics")
+    assert b == {"start": [1.0, 2.0], "rate_hz": 7.0}
+    b["start"].clear()
+    assert node_parameters([f], "quad1/dynamics")["start"] == [1.0, 2.0]

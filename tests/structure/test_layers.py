@@ -70,3 +70,16 @@ def test_importing_a_node_module_binds_no_runtime():
             "'dds': 'cyclonedds' in sys.modules, 'rclpy': 'rclpy' in sys.modules}))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert json.loads(r.stdout.strip().splitlines()[-1]) == {"bound": False, "dds": False, "rclpy": False}
+
+
+def test_the_command_line_builds_its_parser_without_the_heavy_libraries():
+    """``tsquad <anything>`` builds the whole parser first: the experiments' libraries (python-control,
+    scipy.signal, matplotlib, numba) load only when a command that needs them runs, not at the
+    start-up of every command (``tsquad launch`` paid ~2 s for them before it started a node)."""
+    heavy = ["control", "scipy.signal", "matplotlib", "numba"]
+    code = ("import json, sys\n"
+            "from tsquad_bringup.cli import build_parser\n"
+            "build_parser().parse_args(['launch', '--scenario', 'x', '--out', 'o'])\n"
+            f"print(json.dumps([m for m in {heavy!r} if m in sys.modules]))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == []

@@ -64,7 +64,8 @@ def load_rates(cfg: Path | None = None, specs=None) -> GraphRates:
         by = {}
         for s in specs:
             for name, ns in s.nodes:
-                by.setdefault(name, s.given(name, ns))
+                if name not in by:          # the first node of each name (not every node's parameters)
+                    by[name] = s.given(name, ns)
         d, c, lead, form = (by.get(k, {}) for k in ("dynamics", "controller", "leader", "formation"))
     else:
         cfg = Path(cfg) if cfg else config_dir()

@@ -20,9 +20,8 @@ from tsquad_dynamics.model import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THET
 from tsquad_dynamics.operating_points import OperatingPoints
 from tsquad_dynamics.params import QuadParams
 
+from .names import CONTROLLERS  # noqa: F401 (the choices of --controller; re-exported)
 from .pdc import ControllerConfig, PDCController
-
-CONTROLLERS = ("pdc", "lqr_hover", "pid")
 
 
 def hover_operating_points() -> OperatingPoints:

@@ -19,11 +19,11 @@ from tsquad_dynamics.integrate import rk4_step
 from tsquad_dynamics.model import f as nonlinear_f
 from tsquad_dynamics.model import saturate
 from tsquad_dynamics.params import QuadParams
+from tsquad_dynamics.plant import PLANTS  # noqa: F401 (re-exported)
 
 from . import kernel
 from .pdc import PDCController
 
-PLANTS = ("nonlinear", "ts")
 
 
 class ClosedLoop:

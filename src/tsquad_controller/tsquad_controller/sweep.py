@@ -47,11 +47,11 @@ from tsquad_msgs_py.params_file import ConfigError, load_fields
 from . import kernel, sweep_kernel
 from .baselines import CONTROLLERS, PIDGains, lqr_hover_controller, make_controller, pid_constants
 from .experiment_config import load_experiment_config
+from .names import STUDIES
 from .pdc import load_controller_config
 from .references import StepReference
 from .results import write_csv, write_json
 
-STUDIES = ("robustness",)
 #: the (controller, operating-point set) combinations of the study; the baselines use no set
 COMBOS = (("pdc", "original"), ("pdc", "uniform"), ("lqr_hover", None), ("pid", None))
 DT = 1e-3

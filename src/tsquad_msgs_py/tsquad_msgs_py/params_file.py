@@ -20,6 +20,7 @@ entries winning. Values are validated with errors that name the file and the fie
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import os
 import re
@@ -99,6 +100,11 @@ def load_sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
     ConfigError
         if the file is missing, not YAML, or not shaped as a params file (naming the entry).
     """
+    return copy.deepcopy(_sections(path))
+
+
+def _sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
+    """:func:`load_sections` as parsed and kept (``_SECTIONS``): not to be changed by the caller."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -113,7 +119,7 @@ def load_sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
         if len(_SECTIONS) >= _SECTIONS_MAX:
             _SECTIONS.pop(next(iter(_SECTIONS)))
         _SECTIONS[key] = got
-    return copy.deepcopy(got)
+    return got
 
 
 #: parsed files by (path, text): a launcher reads the same few files for every node of a fleet (a
@@ -153,6 +159,7 @@ def _parse_sections(path: Path, text: str) -> list[tuple[str, dict[str, Any]]]:
     return out
 
 
+@functools.lru_cache(maxsize=4096)
 def _pattern_regex(pattern: str) -> re.Pattern:
     parts = []
     for tok in pattern.strip("/").split("/"):
@@ -182,7 +189,7 @@ def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, An
         if the file is missing, not YAML, not a params file, or has no section for ``node``.
     """
     fqn = "/" + node.lstrip("/")
-    sections = load_sections(path)
+    sections = _sections(path)
     params: dict[str, Any] = {}
     matched = False
     for pattern, values in sections:
@@ -192,18 +199,21 @@ def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, An
     if not matched:
         raise ConfigError(path, None, f"no section for '{fqn}' with 'ros__parameters:' "
                           "(expected a ROS 2 params file)")
-    return params
+    return copy.deepcopy(params)
 
 
 def node_parameters(files, fqn: str) -> dict[str, Any]:
     """What several params files (applied in order, as ``--params-file`` repeated) give ``fqn``;
     a file with no section for it contributes nothing."""
     out: dict[str, Any] = {}
+    fqn = "/" + fqn.lstrip("/")
     for f in files:
-        for pattern, values in load_sections(f):
-            if node_matches(pattern, "/" + fqn.lstrip("/")):
+        for pattern, values in _sections(f):
+            if node_matches(pattern, fqn):
                 out.update(values)
-    return out
+    # a copy of only what applies: a launcher asks for every node of a fleet (a 16-vehicle
+    # flight's start ~100 times), and copying whole files each time was seconds of it
+    return copy.deepcopy(out)
 
 
 class Fields:

@@ -10,9 +10,9 @@ import sys
 from pathlib import Path
 
 from tsquad_controller.results import markdown_table, write_json
+from tsquad_dynamics.plant import PLANTS
 
 OPS = ("original", "uniform")
-PLANTS = ("nonlinear", "ts")
 SINGLE_COLUMNS = ("experiment", "ops", "plant", "settling_time_s", "overshoot_pct", "max_tilt_deg",
                   "final_position_error_m", "tracking_rms_m", "ripple", "ripple_settled",
                   "closed_loop_max_real_eig")

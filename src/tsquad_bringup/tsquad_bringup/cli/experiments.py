@@ -5,7 +5,7 @@ import argparse
 import json
 import sys
 
-from tsquad_controller.closed_loop import PLANTS
+from tsquad_dynamics.plant import PLANTS
 
 OPS_HELP = "operating-point set: original (Tables 3.1-3.3), uniform (Tables 3.5-3.6) or a path"
 
@@ -29,7 +29,7 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
 
 
 def _controller(p: argparse.ArgumentParser) -> None:
-    from tsquad_controller.baselines import CONTROLLERS
+    from tsquad_controller.names import CONTROLLERS
     p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
                    help="pdc: the thesis's PDC-LQR (eq. 4.5); lqr_hover: one LQR designed at hover; "
                    "pid: cascaded position-velocity-attitude-rate PID (docs/robustness.md) (default: pdc)")
@@ -44,14 +44,19 @@ def _run(fn):
     return wrapped
 
 
-def register(sub) -> None:
-    from tsquad_controller import experiments as ex
+def _ex():
+    # imported when an experiment runs, not when the parser is built: ~2 s of scipy.signal,
+    # matplotlib and numba that every other tsquad command (tsquad launch ...) paid at start-up
+    from tsquad_controller import experiments
+    return experiments
 
+
+def register(sub) -> None:
     p = sub.add_parser("validate", help="PRBS validation of the T-S model against the nonlinear model",
                        description="Feed the same PRBS rotor speeds (eq. 3.18) to the nonlinear and "
                        "the T-S model from hover, open loop; plot and score them state by state.")
     _common(p, plant=False)
-    p.set_defaults(func=_run(lambda a: ex.validate_experiment(a.ops, a.out)))
+    p.set_defaults(func=_run(lambda a: _ex().validate_experiment(a.ops, a.out)))
 
     p = sub.add_parser("step", help="step response (thesis section 4.4.1 a)",
                        description="Step from rest at the origin to a target position and yaw.")
@@ -61,11 +66,11 @@ def register(sub) -> None:
     p.add_argument("--yaw-deg", type=float, default=None, metavar="PSI",
                    help="target yaw in degrees (default 60)")
     _controller(p)
-    p.set_defaults(func=_run(lambda a: ex.step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg,
+    p.set_defaults(func=_run(lambda a: _ex().step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg,
                                                           controller=a.controller)))
 
     p = sub.add_parser("sine", help="sinusoidal tracking (thesis section 4.4.1 b)",
                        description="Track r(t) = A sin(wt + phi) on x, y, z (config/experiments.yaml).")
     _common(p)
     _controller(p)
-    p.set_defaults(func=_run(lambda a: ex.sine_experiment(a.ops, a.plant, a.out, controller=a.controller)))
+    p.set_defaults(func=_run(lambda a: _ex().sine_experiment(a.ops, a.plant, a.out, controller=a.controller)))

@@ -49,7 +49,7 @@ def _comm(args):
 
 
 def register(subparsers) -> None:
-    from tsquad_controller.baselines import CONTROLLERS
+    from tsquad_controller.names import CONTROLLERS
     """Add the ``formation`` subcommand."""
     p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
                               description="Fly a leader and n followers in formation on the nonlinear plant; "

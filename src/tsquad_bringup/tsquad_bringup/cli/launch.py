@@ -5,7 +5,7 @@ import argparse
 
 
 def register(subparsers) -> None:
-    from tsquad_controller.baselines import CONTROLLERS
+    from tsquad_controller.names import CONTROLLERS
     p = subparsers.add_parser(
         "launch", help="fly a scenario as a node graph (one process per vehicle)",
         description="Start dynamics/controller per vehicle, the leader, one formation node per follower, the "
