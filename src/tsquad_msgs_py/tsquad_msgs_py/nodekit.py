@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from . import interrupts
+from . import interrupts, lean_imports
 
 #: Exit code of a node that stopped at start-up because of a bad parameter/config.
 EXIT_CONFIG = 2
@@ -436,6 +436,7 @@ def run_node(factory, args=None, name: str = "node") -> int:
     from .params_file import ConfigError
     global _NODE_PROCESS
     _NODE_PROCESS = True
+    lean_imports.install()
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()
@@ -481,6 +482,7 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
     from .params_file import ConfigError
     global _NODE_PROCESS
     _NODE_PROCESS = True
+    lean_imports.install()
     install_signal_handlers()
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         set_parent_death_signal()

@@ -17,7 +17,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from .params_file import ConfigError, load_sections, node_matches  # noqa: F401 (node_matches re-exported)
+from .params_file import ConfigError, load_sections, node_matches, node_parameters  # noqa: F401 (re-exported)
 
 
 class ParameterError(ConfigError):
@@ -148,10 +148,10 @@ def overrides_for(fqn: str, node_name: str, sources) -> dict:
     out: dict = {}
     for src in sources:
         if src[0] == "file":
-            for pattern, params in load_params_file(src[1]):
-                if node_matches(pattern, fqn):
-                    for k, v in params.items():
-                        out[k] = (v, f"params file {src[1]}")
+            # what the file's matching sections give the node, in file order (a copy of those
+            # only: a composed process's params file has a section for every node of the fleet)
+            for k, v in node_parameters([src[1]], fqn).items():
+                out[k] = (v, f"params file {src[1]}")
         else:
             _, node, name, value = src
             if node is None or node in (node_name, fqn, fqn.lstrip("/")):
