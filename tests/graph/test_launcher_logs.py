@@ -54,3 +54,28 @@ def test_a_bad_ros_domain_id_is_refused_before_anything_starts(tmp_path, monkeyp
     err = capsys.readouterr().err
     assert "ROS_DOMAIN_ID must be in 0..232, got 233" in err and "Traceback" not in err
     assert not (tmp_path / "logs").exists() or not list((tmp_path / "logs").glob("*.log"))
+
+
+def test_node_processes_get_one_blas_thread_unless_the_user_chose(monkeypatch):
+    """child_env: numpy's BLAS starts no worker pool in a node process (its algebra is 12 x 12); a
+    user's own setting is kept."""
+    import os
+    import subprocess
+    import sys
+
+    import pytest
+    from tsquad_bringup.launcher import BLAS_THREAD_VARS, child_env
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: a BLAS pool would be one thread either way")
+    for var in BLAS_THREAD_VARS:
+        monkeypatch.delenv(var, raising=False)
+    code = "import os, numpy; print(len(os.listdir('/proc/self/task')))"
+
+    def threads(env):
+        return int(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                  check=True).stdout)
+    env = child_env("standalone")
+    assert all(env[v] == "1" for v in BLAS_THREAD_VARS)
+    assert threads(env) < threads({k: v for k, v in env.items() if k not in BLAS_THREAD_VARS})
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    assert child_env("standalone")["OPENBLAS_NUM_THREADS"] == "2"

@@ -54,7 +54,16 @@ def child_env(runtime: str) -> dict:
     env["TSQUAD_RUNTIME"] = runtime
     env["TSQUAD_PDEATHSIG"] = "1"
     env["PYTHONUNBUFFERED"] = "1"
+    # one BLAS thread per node process unless the user chose otherwise: a node's linear algebra is
+    # 12 x 12, and OpenBLAS's worker pool cost 0.13 s of CPU at numpy's import in each of a fleet's
+    # processes (a 41-vehicle start: ~6 s of CPU), and could spin beside a SCHED_FIFO control loop
+    for var in BLAS_THREAD_VARS:
+        env.setdefault(var, "1")
     return env
+
+
+#: the thread-count variables of numpy's BLAS builds (OpenBLAS, OpenMP, MKL)
+BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 class Child:
