@@ -6,32 +6,36 @@ defaults and constants. Importing this module binds nothing: the classes are bou
 runtime at the first attribute access (PEP 562), or by ``runtime.init()`` through
 :func:`bind`, from ``--runtime`` / ``$TSQUAD_RUNTIME`` (see :mod:`tsquad_msgs_py.select`).
 So a node module can import it at module level and stay free of side effects; once bound,
-a process keeps one runtime. Each class is built (or imported from rclpy's packages) when it is
-first asked for: a node process uses a third of the 42 types, and building them all was 0.12 s
-of CPU in each of a fleet's processes at start-up.
+a process keeps one runtime.
 """
 from __future__ import annotations
 
 import importlib
-import threading
 
 from .. import defs
 from .. import select as _select
 
 __all__ = [defs.short_name(full) for full in defs.PUBLIC]
-_FULL = {defs.short_name(full): full for full in defs.PUBLIC}
 _bound: str | None = None
-_lock = threading.RLock()
 
 
 def bind(runtime: str | None = None) -> str:
     """Bind the classes to ``runtime`` (default: what ``select.resolve()`` picks) unless already
     bound; returns the runtime the module is bound to (which may differ from the one asked)."""
     global _bound
-    with _lock:
-        if _bound is None:
-            _bound = runtime or _select.resolve()
-            globals()["RUNTIME"] = _bound
+    if _bound is None:
+        name = runtime or _select.resolve()
+        g = globals()
+        for full in defs.PUBLIC:
+            short = defs.short_name(full)
+            if name == "rclpy":
+                cls = getattr(importlib.import_module(full.split("/")[0] + ".msg"), short)
+            else:
+                from ..idl import message_class
+                cls = message_class(full)
+            g[short] = cls
+        g["RUNTIME"] = name
+        _bound = name
     return _bound
 
 
@@ -39,30 +43,13 @@ def is_bound() -> bool:
     return _bound is not None
 
 
-def _load(short: str) -> type:
-    """The class ``short`` of the bound runtime, made once and kept as a module attribute."""
-    name = bind()
-    with _lock:
-        cls = globals().get(short)
-        if cls is None:
-            full = _FULL[short]
-            if name == "rclpy":
-                cls = getattr(importlib.import_module(full.split("/")[0] + ".msg"), short)
-            else:
-                from ..idl import message_class
-                cls = message_class(full)
-            globals()[short] = cls
-    return cls
-
-
 def __getattr__(item: str):
     if item.startswith("__"):
         raise AttributeError(item)
-    if item == "RUNTIME":
-        return bind()
-    if item not in _FULL:
+    if item != "RUNTIME" and item not in __all__:
         raise AttributeError(f"tsquad_msgs_py.msg has no message {item!r} (known: {', '.join(__all__)})")
-    return _load(item)
+    bind()
+    return globals()[item]
 
 
 def __dir__():
@@ -73,6 +60,7 @@ def by_type_name(full_name: str):
     """Class for ``pkg/msg/Type`` (standalone structs for internal rmw_dds_common types)."""
     short = defs.short_name(full_name)
     if full_name in defs.PUBLIC:
-        return _load(short)
+        bind()
+        return globals()[short]
     from ..idl import message_class
     return message_class(full_name)
