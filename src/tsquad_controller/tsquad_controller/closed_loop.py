@@ -25,7 +25,6 @@ from . import kernel
 from .pdc import PDCController
 
 
-
 class ClosedLoop:
     """Controller + plant for N vehicles with the input held over each step (ZOH).
 

@@ -52,8 +52,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``sweep`` subcommand."""
-    from tsquad_controller.names import CONTROLLERS
-    from tsquad_controller.names import STUDIES
+    from tsquad_controller.names import CONTROLLERS, STUDIES
 
     p = subparsers.add_parser("sweep", help="robustness study: uncertainty x disturbance x controller x ops set",
                               description="Fly every case of the study as one vehicle of a compiled batch; write "
