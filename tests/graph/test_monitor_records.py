@@ -30,6 +30,8 @@ def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     from tsquad_bringup.graph_monitor import GraphMonitor
     from tsquad_dynamics.state_record import StateRecord
     from tsquad_msgs_py import msg as M
+    from tsquad_msgs_py.codec import stamped_values
+    odom_values = stamped_values("nav_msgs/msg/Odometry")
     n, ticks, step = 3, 7, 10_000_000
     xs = _states(n, ticks)
     paths = [tmp_path / f"quad{k}_state.bin" for k in range(n)]
@@ -40,7 +42,7 @@ def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     for t in range(ticks):
         for k in range(n):
             recs[k].write(t * step, xs[t, k], pose=t % 2 == 1)
-            from_odom._odom(k, _odom(M, t * step, xs[t, k]))
+            from_odom._odom_read(k, odom_values(_odom(M, t * step, xs[t, k])))   # as taken unrecorded
             if t % 2 == 0:          # references at half the rate, 1 m above the state
                 ref = xs[t, k] + np.eye(12)[10]
                 ref_recs[k].write(t * step, ref, pose=False)

@@ -110,6 +110,48 @@ def test_read_subscription_hands_over_the_read_values_on_both_runtimes(rt):
         assert len(got) == 1
 
 
+def test_bytes_subscription_hands_over_the_wire_bytes_and_drops_what_its_reader_refuses(rt):
+    """What the recording launcher takes (``nodekit.create_bytes_subscription``): the sample's bytes
+    exactly as the writer serialized them, with the values read from them, on both runtimes; a sample
+    the reader refuses is neither handed over nor lost silently: a warning names the topic."""
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.codec import stamped_reader
+    from tsquad_msgs_py.msg import Odometry
+    from tsquad_msgs_py.nodekit import create_bytes_subscription
+    import numpy as np
+    node = rt.Node("bytes_sub")
+    warned = []
+    if rt.get_runtime_name() == "standalone":
+        node._logger.warning = lambda text, **_: warned.append(text)
+    else:
+        class Logger:
+            def warning(self, text, **_):
+                warned.append(text)
+        node.get_logger = Logger
+    ex = rt.SingleThreadedExecutor()
+    ex.add_node(node)
+    got = []
+    name = "nav_msgs/msg/Odometry"
+    create_bytes_subscription(node, Odometry, "/bytes_odom", got.append, 10, stamped_reader(name))
+    pub = node.create_publisher(Odometry, "/bytes_odom", 10)
+    assert spin_until(rt, ex, lambda: pub.get_subscription_count() >= 1)
+    x = np.arange(12) * 0.1 - 0.4
+    wire = convert.state_to_odometry(x, 5_000_000_007, "map", "quad1/base_link", msg=message_class(name)()).serialize()
+    pub.publish(wire)
+    assert spin_until(rt, ex, lambda: got)
+    data, (stamp, frame, values, strings) = got[0]
+    assert bytes(data) == wire
+    assert (stamp, frame, strings) == (5_000_000_007, "map", ("quad1/base_link",))
+    assert np.allclose(convert.odometry_values_to_state(values), x, atol=1e-12)
+    bad = wire[:16] + b"\xff" + wire[17:]          # frame_id "\xffap": not UTF-8
+    pub.publish(bad)
+    pub.publish(wire)                               # after it: the reader goes on
+    assert spin_until(rt, ex, lambda: warned and len(got) == 2)
+    assert "dropped malformed sample on /bytes_odom" in warned[0] and "UTF-8" in warned[0]
+    assert bytes(got[1][0]) == wire
+    node.destroy_node()
+
+
 @pytest.mark.parametrize("name", ["geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped",
                                   "nav_msgs/msg/Odometry"])
 @pytest.mark.parametrize("endian", [Endianness.Little, Endianness.Big])

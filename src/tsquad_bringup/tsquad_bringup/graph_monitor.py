@@ -7,8 +7,10 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
-from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import TickInputs, create_read_subscription, stamp_ns
+from tsquad_msgs_py.codec import clock_ns, decoder, header_stamp_ns, stamped_reader, stamped_values
+from tsquad_msgs_py.idl import message_class
+from tsquad_msgs_py.nodekit import TickInputs, create_bytes_subscription, create_read_subscription, stamp_ns
+from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader
 from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
@@ -19,6 +21,8 @@ RECORD_QOS = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 #: ~2000 msg/s on a busy machine: a KEEP_LAST 200 reader then overwrote half the recording.
 #: KEEP_ALL keeps every sample in the reader (memory grows while behind; the writers never block)
 RECORD_QOS_RCLPY = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
+ODOM, POSE, WRENCH = "nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped"
+MARKERS = "visualization_msgs/msg/MarkerArray"
 
 
 class GraphMonitor(rt.Node):
@@ -55,7 +59,7 @@ class GraphMonitor(rt.Node):
         qos = RECORD_QOS_RCLPY if rt.get_runtime_name() == "rclpy" else RECORD_QOS
         # without a recording (which writes the messages) each odometry is read from its bytes:
         # the launcher takes every vehicle's 100 Hz state (nodekit.create_read_subscription)
-        read, values = stamped_reader("nav_msgs/msg/Odometry"), stamped_values("nav_msgs/msg/Odometry")
+        read, values = stamped_reader(ODOM), stamped_values(ODOM)
         self.records = None if recorder is not None or not records else [str(p) for p in records]
         self.reference_records = (None if recorder is not None or not reference_records
                                   else [str(p) for p in reference_records])
@@ -66,21 +70,32 @@ class GraphMonitor(rt.Node):
             elif recorder is None:
                 sub = create_read_subscription(self, M.Odometry, f"{ns}/odom", lambda got, k=k: self._odom_read(k, got),
                                                qos, read, values)
-            else:
-                sub = self.create_subscription(M.Odometry, f"{ns}/odom", lambda m, k=k: self._odom(k, m), qos)
+            else:       # recorded: the bytes as they came, the state read from them
+                sub = create_bytes_subscription(self, M.Odometry, f"{ns}/odom",
+                                                lambda got, k=k: self._odom_bytes(k, got), qos, read)
             if sub is not None:
                 self.subs.append(self.inputs.add(sub))
-            if self.reference_records is None:
+            if self.reference_records is None and recorder is None:
                 self.subs.append(self.inputs.add(self.create_subscription(
                     M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
+            elif self.reference_records is None:
+                self.subs.append(create_bytes_subscription(self, M.MultiDOFJointTrajectory, f"{ns}/reference",
+                                                           lambda got, k=k: self._ref_bytes(k, got), qos,
+                                                           trajectory_reader()))
             if recorder is not None:
-                self.create_subscription(M.WrenchStamped, f"{ns}/cmd_wrench",
-                                         lambda m, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, m), qos)
-                self.create_subscription(M.PoseStamped, f"{ns}/pose",
-                                         lambda m, t=f"{ns}/pose": self._record(t, m), qos)
+                create_bytes_subscription(self, M.WrenchStamped, f"{ns}/cmd_wrench",
+                                          lambda got, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, got), qos,
+                                          lambda d: header_stamp_ns(d, WRENCH))
+                create_bytes_subscription(self, M.PoseStamped, f"{ns}/pose",
+                                          lambda got, t=f"{ns}/pose": self._record_bytes(t, POSE, *got), qos,
+                                          lambda d: header_stamp_ns(d, POSE))
         if recorder is not None:
-            self.create_subscription(M.MarkerArray, "/markers", lambda m: self._record("/markers", m), qos)
-            self.create_subscription(M.Clock, "/clock", lambda m: self._record("/clock", m), qos)
+            # every sample checked by the full decoder, as a typed reader would (10 Hz)
+            create_bytes_subscription(self, M.MarkerArray, "/markers",
+                                      lambda got: self._record_bytes("/markers", MARKERS, got[0]), qos,
+                                      decoder(MARKERS, message_class))
+            create_bytes_subscription(self, M.Clock, "/clock", lambda got: self._record_bytes("/clock", "rosgraph_msgs/msg/Clock", got[0]),
+                                      qos, clock_ns)
 
     def drain(self) -> int:
         """Take what arrived since the last call (the launcher calls it after each spin)."""
@@ -89,23 +104,22 @@ class GraphMonitor(rt.Node):
     def _now(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def _record(self, topic, msg) -> None:
-        if self.rec is not None:
-            hdr = getattr(msg, "header", None)
-            self.rec.write(topic, msg, self._now(), stamp_ns(hdr) if hdr is not None else None)
+    def _record_bytes(self, topic: str, type_name: str, data, stamp: int | None = None) -> None:
+        """Record a sample as it came off the wire (``nodekit.create_bytes_subscription``)."""
+        self.rec.write_bytes(topic, type_name, data, self._now(), stamp)
 
-    def _cmd(self, k: int, topic: str, msg) -> None:
-        self.last_cmd[k] = max(self.last_cmd[k], stamp_ns(msg.header))
-        self._record(topic, msg)
+    def _cmd(self, k: int, topic: str, got) -> None:
+        data, s = got
+        self.last_cmd[k] = max(self.last_cmd[k], s)
+        self._record_bytes(topic, WRENCH, data, s)
 
-    def _odom(self, k: int, msg) -> None:
-        s = stamp_ns(msg.header)
+    def _odom_bytes(self, k: int, got) -> None:
+        data, (s, _frame, values, _) = got
         try:
-            self._state(k, s, convert.odometry_to_state(msg))
+            self._state(k, s, convert.odometry_values_to_state(values))
         except ValueError:
             pass
-        if self.rec is not None:
-            self.rec.write(f"/quad{k}/odom", msg, self._now(), s)
+        self._record_bytes(f"/quad{k}/odom", ODOM, data, s)
 
     def _odom_read(self, k: int, got) -> None:
         s, _frame, values, _ = got
@@ -160,8 +174,14 @@ class GraphMonitor(rt.Node):
             self.refs[k].append((s, convert.trajectory_to_reference(msg)))
         except ValueError:
             pass
-        if self.rec is not None:
-            self.rec.write(f"/quad{k}/reference", msg, self._now(), s)
+
+    def _ref_bytes(self, k: int, got) -> None:
+        data, (s, _frame, tf, vel, _acc) = got
+        try:
+            self.refs[k].append((s, convert.trajectory_values_to_reference(tf, vel)))
+        except ValueError:
+            pass
+        self._record_bytes(f"/quad{k}/reference", TRAJECTORY, data, s)
 
     # --- launcher queries -----------------------------------------------------------------------
     def wait_publishers(self, timeout: float = 0.0) -> bool:
@@ -191,6 +211,10 @@ class GraphMonitor(rt.Node):
     def has_tick(self, k: int) -> bool:
         t = k * self.step_ns
         return all(t in o for o in self.odom)
+
+    def progress(self) -> tuple:
+        """What has arrived so far, in a form that changes with every new state or command."""
+        return tuple(self.last_odom), tuple(self.last_cmd)
 
     def missing_final(self, k: int) -> list[str]:
         """Topics whose final sample of a flight ending at tick ``k`` has not arrived yet: every

@@ -523,28 +523,34 @@ def _cpu_now(f: Flight, cpu0: dict) -> dict:
     return {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c is not f.clock and c.poll() is None}
 
 
-def _drain(f: Flight, timeout: float = 10.0) -> None:
+def _drain(f: Flight, timeout: float = 10.0, cap: float = 300.0) -> None:
     """Spin until every topic's final sample of the flight has arrived (odometry of the last tick
-    and, when recording, the command answering it), at most ``timeout`` s; names what did not."""
+    and, when recording, the command answering it); names what did not. It waits while the samples
+    keep coming, ``timeout`` s at most without a new one and ``cap`` s in all: a launcher behind a
+    loaded graph catches up from its KEEP_ALL readers once the clock has stopped (rclpy, recording,
+    CI's ROS 2 stage: 0.5 s of sim time behind at the final step)."""
     if f.monitor.records is not None:
         return          # measured from the nodes' records, complete once the nodes have exited
     last_k = int(round(f.duration * f.monitor.rate_hz))
-    end = time.monotonic() + timeout
+    now = time.monotonic()
+    end, quiet_end = now + cap, now + timeout
     # a vehicle a fault left down has no final sample to wait for
     up = {c.spec.fqn for c in f.children if c.poll() is None}
     gone = tuple(f"{s.namespace}/" for s in f.specs if s.name == "dynamics" and s.fqn not in up)
 
     def missing_final():
         return [m for m in f.monitor.missing_final(last_k) if not (gone and m.startswith(gone))]
-    missing = missing_final()
-    while missing and time.monotonic() < end:
+    missing, seen = missing_final(), f.monitor.progress()
+    while missing and time.monotonic() < min(end, quiet_end):
         f.executor.spin_once(timeout_sec=0.05)
         f.monitor.drain()
-        missing = missing_final()
+        missing, now_seen = missing_final(), f.monitor.progress()
+        if now_seen != seen:
+            seen, quiet_end = now_seen, time.monotonic() + timeout
     f.recording_missing = missing
     if missing:
-        print(f"tsquad launch: warning: the final sample (tick {last_k}) of {missing} did not arrive within "
-              f"{timeout:g} s", file=sys.stderr)
+        print(f"tsquad launch: warning: the final sample (tick {last_k}) of {missing} did not arrive "
+              f"(nothing new for {timeout:g} s, or {cap:g} s in all)", file=sys.stderr)
 
 
 def _collect(f: Flight) -> None:

@@ -116,10 +116,18 @@ class McapRecorder:
         return ch
 
     def write(self, topic: str, msg, log_time_ns: int, publish_time_ns: int | None = None) -> None:
+        """Record a message (serialized here, by the runtime it came from)."""
+        if not self.closed:
+            self.write_bytes(topic, type_name_of(msg), self._ser(msg), log_time_ns, publish_time_ns)
+
+    def write_bytes(self, topic: str, type_name: str, data: bytes, log_time_ns: int,
+                    publish_time_ns: int | None = None) -> None:
+        """Record a sample already serialized (XCDR with its encapsulation header, as taken off the
+        wire): ``type_name`` is its ROS type, ``pkg/msg/Type``."""
         if self.closed:
             return
-        ch = self._channel(topic, type_name_of(msg))
-        self._w.add_message(channel_id=ch, log_time=int(log_time_ns), data=self._ser(msg),
+        ch = self._channel(topic, type_name)
+        self._w.add_message(channel_id=ch, log_time=int(log_time_ns), data=data,
                             publish_time=int(log_time_ns if publish_time_ns is None else publish_time_ns),
                             sequence=self.count)
         self.count += 1

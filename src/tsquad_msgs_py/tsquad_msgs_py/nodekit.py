@@ -119,6 +119,33 @@ def create_read_subscription(node, msg_type, topic: str, callback, qos_profile, 
     return node.create_subscription(msg_type, topic, lambda msg: callback(from_msg(msg)), qos_profile)
 
 
+def create_bytes_subscription(node, msg_type, topic: str, callback, qos_profile, read):
+    """A subscription whose callback gets ``(data, read(data))``: the serialized sample (XCDR,
+    encapsulation header included: what an MCAP recording stores) and the values ``read`` takes
+    from it (``codec.stamped_reader``, ``codec.header_stamp_ns``, ``codec.clock_ns``).
+
+    For a node that records what it takes (the launcher's ``GraphMonitor``): no message object is
+    built and none is serialized again. On rclpy that was a third of the recording launcher's CPU
+    (``serialize_message`` 18 %, the message take 16 %: it fell 16 s of sim time behind a 28 s
+    flight of 4 vehicles, docs/performance.md 2026-12-24). ``read`` checks the sample; one it
+    refuses (``DecodeError``) is dropped and warned about naming the topic, at most once a second,
+    on both runtimes (standalone: the runtime's decoder path, counted in ``input_diagnostics``)."""
+    from . import runtime as rt
+    if rt.get_runtime_name() == "standalone":
+        return node.create_subscription(msg_type, topic, callback, qos_profile, decoder=lambda d: (d, read(d)))
+    from .codec import DecodeError
+    warner = Warner(node.get_logger())
+
+    def on_bytes(data):
+        try:
+            got = read(data)
+        except DecodeError as exc:
+            warner.warn(topic, f"dropped malformed sample on {topic}: {exc}")
+            return
+        callback((data, got))
+    return node.create_subscription(msg_type, topic, on_bytes, qos_profile, raw=True)
+
+
 def subsample_clock(node) -> None:
     """Declare that ``node`` reads the sim time only in its timers, once they exist (a subscription's
     callback may then see the time of the last tick a timer fired on). On the standalone runtime its
