@@ -16,10 +16,12 @@ def test_status_reads_the_newest_odometry_and_is_built_only_when_shown(rt_args):
     from tsquad_bringup.graph_monitor import GraphMonitor
     from tsquad_bringup.launcher import Progress
     from tsquad_msgs_py import msg as M
+    from tsquad_msgs_py.codec import stamped_values
+    values = stamped_values("nav_msgs/msg/Odometry")     # what the monitor reads from an odometry
     mon = GraphMonitor(3)
     for t, xs in ((0.02, (0.0, 1.0, 2.0)), (0.01, (5.0, 5.0, 5.0)), (0.03, (1.0, 2.5, 4.0))):
         for k, x in enumerate(xs):
-            mon._odom(k, _odom(M, k, t, x))          # arrival order is not stamp order
+            mon._odom_read(k, values(_odom(M, k, t, x)))     # arrival order is not stamp order
     assert mon.last_odom == [30_000_000] * 3
     # at t = 0.03 s: the leader at x = 1, followers 1.5 m and 3 m from it
     assert mon.status().endswith("follower distance 1.50-3.00 m")

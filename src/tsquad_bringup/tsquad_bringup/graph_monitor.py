@@ -7,7 +7,7 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
 
-from tsquad_msgs_py.codec import clock_ns, decoder, header_stamp_ns, stamped_reader, stamped_values
+from tsquad_msgs_py.codec import clock_ns, decoder, stamped_reader, stamped_values
 from tsquad_msgs_py.idl import message_class
 from tsquad_msgs_py.nodekit import TickInputs, create_bytes_subscription, create_read_subscription, stamp_ns
 from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader
@@ -22,7 +22,7 @@ RECORD_QOS = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 #: KEEP_ALL keeps every sample in the reader (memory grows while behind; the writers never block)
 RECORD_QOS_RCLPY = rt.QoSProfile(depth=200, history=rt.HistoryPolicy.KEEP_ALL)
 ODOM, POSE, WRENCH = "nav_msgs/msg/Odometry", "geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/WrenchStamped"
-MARKERS = "visualization_msgs/msg/MarkerArray"
+MARKERS, CLOCK = "visualization_msgs/msg/MarkerArray", "rosgraph_msgs/msg/Clock"
 
 
 class GraphMonitor(rt.Node):
@@ -65,37 +65,38 @@ class GraphMonitor(rt.Node):
                                   else [str(p) for p in reference_records])
         for k in range(n_vehicles):
             ns = f"/quad{k}"
-            if self.records is not None:
-                sub = None          # the states come from the plants' records (load_records)
-            elif recorder is None:
-                sub = create_read_subscription(self, M.Odometry, f"{ns}/odom", lambda got, k=k: self._odom_read(k, got),
-                                               qos, read, values)
-            else:       # recorded: the bytes as they came, the state read from them
-                sub = create_bytes_subscription(self, M.Odometry, f"{ns}/odom",
-                                                lambda got, k=k: self._odom_bytes(k, got), qos, read)
-            if sub is not None:
-                self.subs.append(self.inputs.add(sub))
-            if self.reference_records is None and recorder is None:
+            if recorder is not None:
+                self._recorded(k, qos, read)
+                continue
+            if self.records is None:
+                self.subs.append(self.inputs.add(create_read_subscription(
+                    self, M.Odometry, f"{ns}/odom", lambda got, k=k: self._odom_read(k, got), qos, read, values)))
+            # else: the states come from the plants' records (load_records)
+            if self.reference_records is None:
                 self.subs.append(self.inputs.add(self.create_subscription(
                     M.MultiDOFJointTrajectory, f"{ns}/reference", lambda m, k=k: self._ref(k, m), qos)))
-            elif self.reference_records is None:
-                self.subs.append(create_bytes_subscription(self, M.MultiDOFJointTrajectory, f"{ns}/reference",
-                                                           lambda got, k=k: self._ref_bytes(k, got), qos,
-                                                           trajectory_reader()))
-            if recorder is not None:
-                create_bytes_subscription(self, M.WrenchStamped, f"{ns}/cmd_wrench",
-                                          lambda got, k=k, t=f"{ns}/cmd_wrench": self._cmd(k, t, got), qos,
-                                          lambda d: header_stamp_ns(d, WRENCH))
-                create_bytes_subscription(self, M.PoseStamped, f"{ns}/pose",
-                                          lambda got, t=f"{ns}/pose": self._record_bytes(t, POSE, *got), qos,
-                                          lambda d: header_stamp_ns(d, POSE))
         if recorder is not None:
             # every sample checked by the full decoder, as a typed reader would (10 Hz)
             create_bytes_subscription(self, M.MarkerArray, "/markers",
                                       lambda got: self._record_bytes("/markers", MARKERS, got[0]), qos,
                                       decoder(MARKERS, message_class))
-            create_bytes_subscription(self, M.Clock, "/clock", lambda got: self._record_bytes("/clock", "rosgraph_msgs/msg/Clock", got[0]),
-                                      qos, clock_ns)
+            create_bytes_subscription(self, M.Clock, "/clock",
+                                      lambda got: self._record_bytes("/clock", CLOCK, got[0]), qos, clock_ns)
+
+    def _recorded(self, k: int, qos, read_odom) -> None:
+        """Vehicle k's topics when recording: each sample's bytes as they came off the wire, the
+        stamp and the values the flight is measured from read from them, every field checked
+        (``nodekit.create_bytes_subscription``)."""
+        ns = f"/quad{k}"
+        self.subs.append(create_bytes_subscription(self, M.Odometry, f"{ns}/odom",
+                                                   lambda got: self._odom_bytes(k, got), qos, read_odom))
+        self.subs.append(create_bytes_subscription(self, M.MultiDOFJointTrajectory, f"{ns}/reference",
+                                                   lambda got: self._ref_bytes(k, got), qos, trajectory_reader()))
+        create_bytes_subscription(self, M.WrenchStamped, f"{ns}/cmd_wrench", lambda got: self._cmd(k, got), qos,
+                                  stamped_reader(WRENCH))
+        create_bytes_subscription(self, M.PoseStamped, f"{ns}/pose",
+                                  lambda got: self._record_bytes(f"{ns}/pose", POSE, got[0], got[1][0]), qos,
+                                  stamped_reader(POSE))
 
     def drain(self) -> int:
         """Take what arrived since the last call (the launcher calls it after each spin)."""
@@ -108,10 +109,10 @@ class GraphMonitor(rt.Node):
         """Record a sample as it came off the wire (``nodekit.create_bytes_subscription``)."""
         self.rec.write_bytes(topic, type_name, data, self._now(), stamp)
 
-    def _cmd(self, k: int, topic: str, got) -> None:
-        data, s = got
+    def _cmd(self, k: int, got) -> None:
+        data, (s, _frame, _values, _) = got
         self.last_cmd[k] = max(self.last_cmd[k], s)
-        self._record_bytes(topic, WRENCH, data, s)
+        self._record_bytes(f"/quad{k}/cmd_wrench", WRENCH, data, s)
 
     def _odom_bytes(self, k: int, got) -> None:
         data, (s, _frame, values, _) = got

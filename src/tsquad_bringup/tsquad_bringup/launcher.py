@@ -523,7 +523,7 @@ def _cpu_now(f: Flight, cpu0: dict) -> dict:
     return {c.pid: cpu_seconds(c.pid) for c in f.children if c.pid in cpu0 and c is not f.clock and c.poll() is None}
 
 
-def _drain(f: Flight, timeout: float = 10.0, cap: float = 300.0) -> None:
+def _drain(f: Flight, timeout: float = 10.0, cap: float = 300.0, clock=time.monotonic) -> None:
     """Spin until every topic's final sample of the flight has arrived (odometry of the last tick
     and, when recording, the command answering it); names what did not. It waits while the samples
     keep coming, ``timeout`` s at most without a new one and ``cap`` s in all: a launcher behind a
@@ -532,7 +532,7 @@ def _drain(f: Flight, timeout: float = 10.0, cap: float = 300.0) -> None:
     if f.monitor.records is not None:
         return          # measured from the nodes' records, complete once the nodes have exited
     last_k = int(round(f.duration * f.monitor.rate_hz))
-    now = time.monotonic()
+    now = clock()
     end, quiet_end = now + cap, now + timeout
     # a vehicle a fault left down has no final sample to wait for
     up = {c.spec.fqn for c in f.children if c.poll() is None}
@@ -541,12 +541,12 @@ def _drain(f: Flight, timeout: float = 10.0, cap: float = 300.0) -> None:
     def missing_final():
         return [m for m in f.monitor.missing_final(last_k) if not (gone and m.startswith(gone))]
     missing, seen = missing_final(), f.monitor.progress()
-    while missing and time.monotonic() < min(end, quiet_end):
+    while missing and clock() < min(end, quiet_end):
         f.executor.spin_once(timeout_sec=0.05)
         f.monitor.drain()
         missing, now_seen = missing_final(), f.monitor.progress()
         if now_seen != seen:
-            seen, quiet_end = now_seen, time.monotonic() + timeout
+            seen, quiet_end = now_seen, clock() + timeout
     f.recording_missing = missing
     if missing:
         print(f"tsquad launch: warning: the final sample (tick {last_k}) of {missing} did not arrive "
