@@ -9,8 +9,8 @@ from tsquad_msgs_py import msg as M
 
 from tsquad_msgs_py.codec import clock_ns, decoder, stamped_reader, stamped_values
 from tsquad_msgs_py.idl import message_class
-from tsquad_msgs_py.nodekit import TickInputs, create_bytes_subscription, create_read_subscription, stamp_ns
-from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader
+from tsquad_msgs_py.nodekit import TickInputs, create_bytes_subscription, create_read_subscription
+from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader, trajectory_values
 from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
@@ -115,12 +115,9 @@ class GraphMonitor(rt.Node):
         self._record_bytes(f"/quad{k}/cmd_wrench", WRENCH, data, s)
 
     def _odom_bytes(self, k: int, got) -> None:
-        data, (s, _frame, values, _) = got
-        try:
-            self._state(k, s, convert.odometry_values_to_state(values))
-        except ValueError:
-            pass
-        self._record_bytes(f"/quad{k}/odom", ODOM, data, s)
+        data, read = got
+        self._odom_read(k, read)
+        self._record_bytes(f"/quad{k}/odom", ODOM, data, read[0])
 
     def _odom_read(self, k: int, got) -> None:
         s, _frame, values, _ = got
@@ -170,19 +167,20 @@ class GraphMonitor(rt.Node):
         return odom[max(odom)] if odom else None
 
     def _ref(self, k: int, msg) -> None:
-        s = stamp_ns(msg.header)
-        try:
-            self.refs[k].append((s, convert.trajectory_to_reference(msg)))
-        except ValueError:
-            pass
+        self._ref_read(k, trajectory_values(msg))
 
     def _ref_bytes(self, k: int, got) -> None:
-        data, (s, _frame, tf, vel, _acc) = got
+        data, read = got
+        self._ref_read(k, read)
+        self._record_bytes(f"/quad{k}/reference", TRAJECTORY, data, read[0])
+
+    def _ref_read(self, k: int, read) -> None:
+        """A reference as ``wire_bytes.trajectory_reader`` reads it (or ``trajectory_values``)."""
+        s, _frame, tf, vel, _acc = read
         try:
             self.refs[k].append((s, convert.trajectory_values_to_reference(tf, vel)))
         except ValueError:
             pass
-        self._record_bytes(f"/quad{k}/reference", TRAJECTORY, data, s)
 
     # --- launcher queries -----------------------------------------------------------------------
     def wait_publishers(self, timeout: float = 0.0) -> bool:

@@ -270,7 +270,7 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
         old_int = signal.signal(signal.SIGINT, on_term)
         if record:
             from .recorder import McapRecorder
-            recorder = McapRecorder(record, flight.runtime)
+            recorder = McapRecorder(record)
         _spawn(flight, recorder)
         code = _discover(flight, discovery_timeout)
         if code == EXIT_OK:

@@ -65,25 +65,10 @@ def ros2msg_schema(full: str) -> str:
     return "\n".join(parts) + "\n"
 
 
-def _serializer(runtime_name: str):
-    if runtime_name == "rclpy":
-        from rclpy.serialization import serialize_message
-        return serialize_message
-    return lambda msg: msg.serialize()
-
-
-def type_name_of(msg) -> str:
-    name = getattr(type(msg), "_ros_type_name", None)
-    if name:
-        return name
-    mod = type(msg).__module__.split(".")          # rclpy: nav_msgs.msg._odometry
-    return f"{mod[0]}/msg/{type(msg).__name__}"
-
-
 class McapRecorder:
-    """Write ROS 2 messages to an MCAP file; ``write(topic, msg, log_ns, pub_ns)``."""
+    """Write serialized ROS 2 samples to an MCAP file; ``write_bytes(topic, type, data, log_ns, pub_ns)``."""
 
-    def __init__(self, path: str | Path, runtime_name: str = "standalone", flush_period_s: float = 0.5):
+    def __init__(self, path: str | Path, flush_period_s: float = 0.5):
         from mcap.writer import CompressionType, Writer
         try:
             import zstandard  # noqa: F401
@@ -97,7 +82,6 @@ class McapRecorder:
         self._w.start(profile="ros2", library="tsquad recorder")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self._ser = _serializer(runtime_name)
         self._period = flush_period_s
         self._last_flush = time.monotonic()
         self.count = 0
@@ -114,11 +98,6 @@ class McapRecorder:
                 topic=topic, message_encoding="cdr", schema_id=sid,
                 metadata={"offered_qos_profiles": ""})
         return ch
-
-    def write(self, topic: str, msg, log_time_ns: int, publish_time_ns: int | None = None) -> None:
-        """Record a message (serialized here, by the runtime it came from)."""
-        if not self.closed:
-            self.write_bytes(topic, type_name_of(msg), self._ser(msg), log_time_ns, publish_time_ns)
 
     def write_bytes(self, topic: str, type_name: str, data: bytes, log_time_ns: int,
                     publish_time_ns: int | None = None) -> None:
