@@ -8,7 +8,8 @@ Figure sets (``--set``; one command each, JSON on the last line):
      4-vehicle x flight one process per node (``latency_ms``), and the same at 16 vehicles
      (``latency_ms_16``);
   2. CPU per node of a 4-vehicle flight one process per node without the latency log (user+system
-     time of each node process over the flight / wall time, all threads, Cyclone's included);
+     time of each node process over the flight / wall time, all threads, Cyclone's included), the
+     median of three flights (``cpu_per_node_pct_flights``: each of them, sorted);
      ``cpu_per_node_pct_latency_run`` is the same for the timed flight of 1., whose plants take
      each command on arrival to time it;
   3. the largest fleet holding real time (real-time factor >= 0.97, no late clock step) in the
@@ -52,6 +53,8 @@ if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run 
     claim_into_environment(201, 230)
 
 LAYOUTS = ("none", "vehicle", "fleet", "split")
+#: flights whose median is ``cpu_per_node_pct`` (its spread from one flight to the next is wider than a change)
+CPU_FLIGHTS = 3
 
 
 def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: str, latency: bool = False,
@@ -130,9 +133,12 @@ def largest(tmp, sizes, layout, duration, runtime, first=None) -> tuple[int, dic
 def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
     from tsquad_bringup.fleet import DEFAULT_COMPOSITION
     timed = run(tmp, 4, "none", duration, runtime, latency=True)
-    # CPU from a flight without the latency log: to time each command the plant takes it on arrival
-    # (an extra wake-up per step); flying, it reads it at its next step (dynamics_node)
-    base = run(tmp, 4, "none", duration, runtime)
+    # CPU from flights without the latency log: to time each command the plant takes it on arrival
+    # (an extra wake-up per step); flying, it reads it at its next step (dynamics_node). The median
+    # of CPU_FLIGHTS: the same code gave 1.9-4.0 % per node in flights a minute apart on this VM
+    bases = sorted((run(tmp, 4, "none", duration, runtime) for _ in range(CPU_FLIGHTS)),
+                   key=lambda r: r["cpu_per_node_pct"] if r["cpu_per_node_pct"] is not None else float("inf"))
+    base = bases[len(bases) // 2]
     r16 = run(tmp, 16, "none", duration, runtime, latency=True)
     first = r16 if DEFAULT_COMPOSITION == "none" else None
     best, best_run = largest(tmp, [4, 8, 16, 24, 32], DEFAULT_COMPOSITION, duration, runtime, first)
@@ -143,6 +149,7 @@ def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
         "latency_ms_16": {k: (r16.get("latency_ms") or {}).get(k) for k in ("p50", "p99")},
         "cpu_per_node_pct": base["cpu_per_node_pct"],
         "cpu_per_node_pct_at_rt": base["cpu_per_node_pct_at_rt"],
+        "cpu_per_node_pct_flights": [r["cpu_per_node_pct"] for r in bases],
         "cpu_pct_by_node_kind": base.get("cpu_pct_by_node_kind"),
         "cpu_per_node_pct_latency_run": timed["cpu_per_node_pct"],
         "real_time_factor_16_none": r16["real_time_factor"],
