@@ -26,6 +26,9 @@ Figure sets (``--set``; one command each, JSON on the last line):
   in the default layout: time from the launch to the clock starting, and whether it flew;
 * ``all``: the three.
 
+Every set also prints ``machine_before`` and ``machine_after`` (``machine()``): this VM's speed moves
+by 2.5x within an hour, more than any change to the code, so a figure is read beside its hour.
+
 ``--runtime rclpy`` runs a set on rclpy (ROS 2 sourced); with ``--runtime both`` (the default
 when rclpy imports) ``targets`` also runs on rclpy in a child process and its figures are printed
 beside the standalone ones (``"rclpy": {...}``). Usage:
@@ -258,6 +261,16 @@ def set_startup(tmp: Path, runtime: str) -> dict:
                                    "real_time_factor": big["real_time_factor"]}}
 
 
+def machine() -> dict:
+    """How fast this machine is right now, to read the figures beside: the CPU time of a fixed
+    pure-Python loop (about 40 ms on this VM in a fast hour, 110 ms in a slow one) and the load."""
+    c0 = time.process_time()
+    for _ in range(20):
+        sum(range(200_000))
+    return {"python_loop_ms": round(1e3 * (time.process_time() - c0), 1),
+            "load_avg_1min": round(os.getloadavg()[0], 2)}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", default="targets", choices=("targets", "scaling", "startup", "all"))
@@ -275,7 +288,7 @@ def main() -> int:
     here = "rclpy" if runtime == "rclpy" else "standalone"
     os.environ["TSQUAD_RUNTIME"] = here
     t0 = time.monotonic()
-    summary: dict = {}
+    summary: dict = {"machine_before": machine()}
     with tempfile.TemporaryDirectory(prefix="tsquad_bench_graph_") as d:
         tmp = Path(d)
         if args.set in ("targets", "all"):
@@ -293,6 +306,7 @@ def main() -> int:
             summary["rclpy"] = json.loads(lines[-1])
         except (IndexError, json.JSONDecodeError):
             summary["rclpy"] = {"error": f"exit {child.returncode}: {child.stderr[-500:]}"}
+    summary["machine_after"] = machine()
     summary["bench_wall_s"] = round(time.monotonic() - t0, 1)
     print(json.dumps(summary))
     return 0
