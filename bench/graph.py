@@ -138,7 +138,7 @@ def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
     timed = run(tmp, 4, "none", duration, runtime, latency=True)
     # CPU from flights without the latency log: to time each command the plant takes it on arrival
     # (an extra wake-up per step); flying, it reads it at its next step (dynamics_node). The median
-    # of CPU_FLIGHTS: the same code gave 1.9-4.0 % per node in flights a minute apart on this VM
+    # of CPU_FLIGHTS: the same code gave 1.9-4.2 % per node in flights a minute apart on this VM
     bases = sorted((run(tmp, 4, "none", duration, runtime) for _ in range(CPU_FLIGHTS)),
                    key=lambda r: r["cpu_per_node_pct"] if r["cpu_per_node_pct"] is not None else float("inf"))
     base = bases[len(bases) // 2]
@@ -263,7 +263,7 @@ def set_startup(tmp: Path, runtime: str) -> dict:
 
 def machine() -> dict:
     """How fast this machine is right now, to read the figures beside: the CPU time of a fixed
-    pure-Python loop (about 40 ms on this VM in a fast hour, 110 ms in a slow one) and the load."""
+    pure-Python loop (about 40 ms on this VM in a fast hour, 110-180 ms in a slow one) and the load."""
     c0 = time.process_time()
     for _ in range(20):
         sum(range(200_000))
