@@ -263,11 +263,16 @@ def set_startup(tmp: Path, runtime: str) -> dict:
 
 def machine() -> dict:
     """How fast this machine is right now, to read the figures beside: the CPU time of a fixed
-    pure-Python loop (about 40 ms on this VM in a fast hour, 110-180 ms in a slow one) and the load."""
+    pure-Python loop (40-180 ms on this VM, but 73-79 ms in its fastest hour: it does not follow what
+    a node costs), the CPU time of one wake-up of a 100 Hz ``time.sleep`` loop over 1 s
+    (``bench/wakeup.py``'s ``sleep_wake_us``, which does: 20 us at 15:32 on 12-24 with CPU per node at
+    1.8 %, 60 us at 14:48 with 3.6 %) and the load."""
+    from wakeup import sleep_wake       # bench/ is on sys.path: this file is run as a script
     c0 = time.process_time()
     for _ in range(20):
         sum(range(200_000))
-    return {"python_loop_ms": round(1e3 * (time.process_time() - c0), 1),
+    loop = time.process_time() - c0
+    return {"python_loop_ms": round(1e3 * loop, 1), "sleep_wake_us": round(sleep_wake(1.0), 1),
             "load_avg_1min": round(os.getloadavg()[0], 2)}
 
 
