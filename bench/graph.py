@@ -12,11 +12,11 @@ Figure sets (``--set``; one command each, JSON on the last line):
      median of three flights (``cpu_per_node_pct_flights``: each of them, sorted);
      ``cpu_per_node_pct_latency_run`` is the same for the timed flight of 1., whose plants take
      each command on arrival to time it;
-  3. the largest fleet holding real time (real-time factor >= 0.97, no late clock step) in the
-     launcher's default layout (``max_vehicles_real_time``; sizes 4, 8, 16, 24, 32) and with the
-     fleet split over the cores (``max_vehicles_real_time_composed``; 16, 24, 32, 40, 48), with the
-     formation metrics of the largest such runs (``formation_at_max``: each against the offline
-     simulation of the same graph, and the separation floor);
+  3. the largest fleet holding real time (real-time factor >= 0.97, no late clock step) and the
+     formation targets (``formation_check``) in the launcher's default layout
+     (``max_vehicles_real_time``; sizes 4, 8, 16, 24, 32) and with the fleet split over the cores
+     (``max_vehicles_real_time_composed``; 16, 24, 32, 40, 48), with the formation metrics of the
+     largest such runs (``formation_at_max``); a resized fleet starts a few cm from its slots (``run``);
 * ``scaling`` (~12 min): messages/s, CPU (all processes, % of one core), CPU per node and
   real-time factor for 4, 8, 16, 32 vehicles in each layout (none, vehicle, fleet, split), as a
   markdown table (the README's) and JSON;
@@ -62,13 +62,20 @@ CPU_FLIGHTS = 3
 
 def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: str, latency: bool = False,
         timeout: float = 240.0) -> dict:
-    """One flight of the x scenario with ``vehicles`` (leader + followers); its figures as a dict."""
+    """One flight of the x scenario with ``vehicles`` (leader + followers); its figures as a dict.
+
+    x's own 3 followers start where the thesis starts them; a resized fleet starts a few cm from its
+    formation's slots as they do (``--starts formation``), so its 6 s flight measures how the graph
+    holds the formation at that size (from random starts it would measure the law gathering them,
+    tens of seconds, offline as in the graph)."""
     from tsquad_bringup.launcher import run_launch
+    from tsquad_formation.scenario import load_scenario
+    starts = "auto" if vehicles == load_scenario("x").n_vehicles else "formation"
     out = tmp / f"{runtime}_{composition}_{vehicles}"
     params = {"dynamics": {"latency_log": str(out / "latency_{ns}.txt")}} if latency else None
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
-    code = run_launch("x", followers=vehicles - 1, duration=duration, runtime=runtime, out=str(out),
+    code = run_launch("x", followers=vehicles - 1, starts=starts, duration=duration, runtime=runtime, out=str(out),
                       real_time_factor=1.0, quiet=True, composition=composition, node_params=params,
                       discovery_timeout=timeout)
     m = json.loads((out / "metrics.json").read_text()) if code == 0 else {}
@@ -101,10 +108,11 @@ def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: st
 
 
 def formation_check(m: dict) -> dict:
-    """The flight's formation metrics against the offline simulation of the same graph (same law,
-    rates and starts, no middleware) and the separation floor; ``ok`` when within 1 mm of it (random
-    starts of a resized fleet can begin below the floor, offline too, and have not settled to the 5 cm
-    of a thesis case in a few seconds; what the graph must not do is fly worse than its law)."""
+    """The flight's formation metrics against the formation targets (radial and spacing RMS < 5 cm,
+    no two vehicles closer than the separation floor 0.5·min(R, d): ``within_5cm``,
+    ``above_separation_floor``) and against the offline simulation of the same graph (same law, rates
+    and starts, no middleware: ``max_diff_to_offline_m``); ``ok`` when all three hold, the last to
+    1 mm."""
     off = m.get("offline_graph_sim") or {}
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m")
     out = {k: m.get(k) for k in keys}
@@ -116,18 +124,17 @@ def formation_check(m: dict) -> dict:
     out["within_5cm"] = bool((m.get("radial_error_rms_m") or 1) < 0.05 and (m.get("spacing_error_rms_m") or 1) < 0.05)
     floor = m.get("separation_floor_m") or 0
     out["above_separation_floor"] = bool((m.get("min_separation_m") or 0) >= floor)
-    # the graph flies its law: within 1 mm of the offline twin, and no closer approach than it had
-    closest = min(floor, off.get("min_separation_m") or 0) - 1e-3
-    out["ok"] = bool(diff < 1e-3 and (m.get("min_separation_m") or 0) >= closest)
+    out["ok"] = bool(diff < 1e-3 and out["within_5cm"] and out["above_separation_floor"])
     return out
 
 
 def largest(tmp, sizes, layout, duration, runtime, first=None) -> tuple[int, dict | None]:
-    """Grow the fleet until a size does not hold real time; (largest that did, its run)."""
+    """Grow the fleet until a size does not hold real time or misses the formation targets
+    (``formation_check``); (largest that did both, its run)."""
     best, best_run = 0, None
     for n in sizes:
         r = first if (first is not None and n == first["vehicles"]) else run(tmp, n, layout, duration, runtime)
-        if not r["holds_real_time"]:
+        if not (r["holds_real_time"] and (r.get("formation") or {}).get("ok")):
             break
         best, best_run = n, r
     return best, best_run

@@ -4,7 +4,8 @@ import pytest
 
 from tsquad_msgs_py.params_file import ConfigError, config_dir
 from tsquad_formation.neighbours import all_pairs, neighbour_pairs
-from tsquad_formation.scenario import THESIS_CASES, leader_reference, load_scenario, random_follower_starts
+from tsquad_formation.scenario import (THESIS_CASES, formation_follower_starts, leader_reference, load_scenario,
+                                       random_follower_starts, with_overrides)
 from tsquad_formation.trajectories import min_jerk
 
 
@@ -122,6 +123,43 @@ def test_random_starts_keep_min_sep_from_the_leader_too(n):
         assert rho.min() >= sep - 1e-12 and rho.max() <= 1.5 * R + 1e-12
     with pytest.raises(ValueError):
         random_follower_starts(3, centre, R, d, min_sep=1.6 * R)
+
+
+@pytest.mark.parametrize("n", [1, 3, 15, 47])
+def test_formation_starts_are_near_the_slots_and_apart(n):
+    # follower i within 0.05 min(R, d) of the slot at angle 2 pi i / n on the circle of radius R
+    R = 1.5
+    d = 2 * R * np.sin(np.pi / n) if n > 1 else 0.0
+    jitter = 0.05 * (min(R, d) if d > 0 else R)
+    centre = np.array([1.0, 0, 2])
+    a = formation_follower_starts(n, centre, R, d, seed=3)
+    assert np.array_equal(a, formation_follower_starts(n, centre, R, d, seed=3))
+    ang = 2 * np.pi * np.arange(n) / n
+    slots = centre + R * np.stack([np.cos(ang), np.sin(ang), np.zeros(n)], axis=1)
+    off = np.linalg.norm(a - slots, axis=1)
+    assert off.max() <= jitter + 1e-12 and off.max() > 0.2 * jitter     # moved, within the disc
+    np.testing.assert_allclose(a[:, 2], 2.0)
+    if n > 1:       # neighbours' slots are d apart: each start moves at most jitter = 0.05 d
+        dist = np.linalg.norm(a[:, None] - a[None], axis=-1) + np.eye(n) * 1e9
+        assert dist.min() >= 0.9 * d - 1e-12
+    with pytest.raises(ValueError, match="jitter"):
+        formation_follower_starts(n, centre, R, d, jitter=-1.0)
+
+
+def test_overrides_choose_the_starts():
+    x = load_scenario("x")
+    assert with_overrides(x) is x and with_overrides(x, starts="auto") is x
+    slots = with_overrides(x, starts="formation")           # at the file's n too
+    assert slots.n == 3 and slots.planar and slots.notes["starts"] == "formation"
+    np.testing.assert_allclose(np.linalg.norm(slots.follower_starts - x.leader_start, axis=1), x.radius,
+                               atol=0.05 * x.radius)
+    assert not np.allclose(slots.follower_starts, x.follower_starts)
+    big = with_overrides(x, 15)                             # auto at another n: random, as before
+    assert "starts" not in big.notes
+    np.testing.assert_array_equal(big.follower_starts,
+                                  random_follower_starts(15, x.leader_start, x.radius, big.spacing, x.seed))
+    with pytest.raises(ConfigError, match="starts"):
+        with_overrides(x, 15, starts="circle")
 
 
 @pytest.mark.parametrize("N", [2, 5, 64, 65])

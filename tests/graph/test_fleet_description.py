@@ -55,6 +55,42 @@ def test_every_node_gets_its_params_files_and_overrides():
     assert dyn.parameters()["initial_position"] == [float(v) for v in sc.follower_starts[2]]
 
 
+def test_a_resized_fleet_from_formation_starts_is_the_same_scenario_in_every_node():
+    # tsquad launch --followers 7 --starts formation: the plants start where the launcher's (and the
+    # offline twin's) scenario says, and each node that loads the scenario from its parameters
+    # (declare_scenario) builds the same one, geometry and starts
+    from types import SimpleNamespace
+
+    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_formation.scenario import declare_scenario, load_scenario, with_overrides
+    from tsquad_msgs_py.params_file import config_dir
+    sc = with_overrides(load_scenario("x"), 7, starts="formation")
+    specs = fleet_nodes(sc, "x", "original", config_dir())
+    loaders = [s for s in specs if s.name in ("leader", "formation", "markers")]
+    assert len(loaders) == 1 + 7 + 1
+
+    class Node:
+        def __init__(self, given):
+            self.given = given
+
+        def declare_parameter(self, name, default, description=""):
+            return SimpleNamespace(value=self.given.get(name, default))
+
+    for spec in loaders:
+        assert spec.params["starts"] == "formation" and spec.params["followers"] == 7
+        mine = declare_scenario(Node(spec.params))
+        np.testing.assert_array_equal(mine.follower_starts, sc.follower_starts)
+        assert (mine.n, mine.spacing, mine.planar) == (7, sc.spacing, True)
+    for k in range(1, 8):
+        dyn = next(s for s in specs if s.fqn == f"/quad{k}/dynamics")
+        start = np.array(dyn.parameters()["initial_position"])
+        np.testing.assert_array_equal(start, sc.follower_starts[k - 1])
+        # a few cm from its slot: within 0.05 min(R, d) of radius R around the leader
+        assert abs(np.linalg.norm(start - sc.leader_start) - sc.radius) <= 0.05 * min(sc.radius, sc.spacing)
+    plain = fleet_nodes(load_scenario("x"), "x", "original", config_dir())
+    assert all("starts" not in s.params for s in plain)       # the file's starts: nothing to pass
+
+
 def test_default_layout_is_one_process_per_vehicle_and_large_layouts_get_advice():
     from tsquad_bringup.fleet import DEFAULT_COMPOSITION, layout_advice, process_count
     assert DEFAULT_COMPOSITION == "vehicle"

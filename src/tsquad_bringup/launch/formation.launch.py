@@ -5,7 +5,7 @@ The formation as a ROS 2 launch: the same node list as ``tsquad launch`` (both c
 namespace and parameters. Arguments:
 
 * ``scenario`` (x, xy, xyz, sine or a scenario file), ``ops`` (original, uniform),
-  ``followers`` (0: the scenario's), ``plant`` (nonlinear, ts);
+  ``followers`` (0: the scenario's), ``starts`` (auto, random, formation), ``plant`` (nonlinear, ts);
 * each node respawns as ``config/respawn.yaml`` says (launch_ros ``respawn``, ``respawn_delay``);
 * ``use_sim_time`` (default false: every node on the wall clock; true adds ``clock_node``,
   the lock-step ``/clock`` owner, flying ``duration`` s).
@@ -19,6 +19,8 @@ ARGS = (
     ("scenario", "x", "scenario name (config/scenarios) or path to a scenario file"),
     ("ops", "original", "operating-point set: original (Table 3.1) or uniform (Table 3.5)"),
     ("followers", "0", "number of followers (0: the scenario's)"),
+    ("starts", "auto", "followers' starts: auto (the file's; random when followers changes the count), "
+     "random or formation (a few cm from the slots)"),
     ("plant", "nonlinear", "plant model of dynamics_node: nonlinear or ts"),
     ("use_sim_time", "false", "true: lock-step /clock from clock_node; false: wall clock"),
     ("duration", "0", "with use_sim_time: seconds of sim time to fly (0: the scenario's)"),
@@ -32,7 +34,7 @@ def _nodes(context):
     from tsquad_msgs_py.params_file import config_dir
 
     arg = {name: LaunchConfiguration(name).perform(context) for name, _, _ in ARGS}
-    sc = with_overrides(load_scenario(arg["scenario"]), int(arg["followers"]) or None)
+    sc = with_overrides(load_scenario(arg["scenario"]), int(arg["followers"]) or None, starts=arg["starts"])
     sim_time = arg["use_sim_time"].lower() in ("true", "1", "yes")
     specs = fleet_nodes(sc, sc.path, arg["ops"], config_dir(), arg["plant"])
     warm_gain_cache(sc, arg["ops"], specs)      # designed once here, not in every controller at once

@@ -97,6 +97,8 @@ def fleet_nodes(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
     common = {"scenario": scenario_arg}
     if sc.notes.get("followers_override"):
         common["followers"] = int(sc.n)
+    if sc.notes.get("starts"):
+        common["starts"] = sc.notes["starts"]
     specs = []
     starts = [sc.leader_start] + list(sc.follower_starts)
     for k in range(sc.n_vehicles):

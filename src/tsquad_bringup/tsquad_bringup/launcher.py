@@ -222,8 +222,10 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
                discovery_timeout: float = 60.0, quiet: bool = False, composition: str | None = None,
                node_params: dict | None = None, faults: list | None = None, faults_files: list | None = None,
                hosts: str = "local", clock: str | None = None,
-               links: list | None = None, partitions: list | None = None) -> int:
+               links: list | None = None, partitions: list | None = None, starts: str = "auto") -> int:
     """Fly the scenario as a node graph; returns the exit code (module doc).
+
+    ``starts``: where the followers start (``tsquad_formation.scenario.STARTS``, ``with_overrides``).
 
     Stages: ``_prepare`` (runtime, scenario, node list) → ``_spawn`` → ``_discover`` →
     ``_fly`` (clock, progress) → ``_drain`` (the last samples) → ``_collect`` (metrics, plots)."""
@@ -233,7 +235,7 @@ def _run_launch(scenario: str, ops: str = "original", followers: int | None = No
     # records instead of their topics (RECORDS, graph_monitor.GraphMonitor; docs/performance.md)
     from_records = not record and not (faults or faults_files) and hosts == "local" and clock != "wall"
     flight = _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
-                      from_records)
+                      from_records, starts)
     if isinstance(flight, int):
         return flight
     from .fault_report import partitions_of, prepare_faults
@@ -313,7 +315,7 @@ RECORDS = (("dynamics", "state_record", "state.bin"), ("formation", "reference_r
 
 
 def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, composition, node_params, quiet,
-             from_records: bool = False):
+             from_records: bool = False, starts: str = "auto"):
     """Runtime, scenario and the fleet's node list; an exit code (2) on bad input. ``from_records``:
     the nodes write their records (``RECORDS``) into the log folder, which the flight is measured from."""
     from tsquad_msgs_py import select as rt_select
@@ -342,7 +344,7 @@ def _prepare(scenario, ops, followers, duration, runtime, record, out, plant, co
     log_dir = out_dir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     try:
-        sc = with_overrides(load_scenario(scenario), followers)
+        sc = with_overrides(load_scenario(scenario), followers, starts=starts)
         ks = (node_params or {}).get("formation", {}).get("k_spacing")
         if ks is not None:            # the formation nodes get it as a parameter; the offline twin from sc
             from tsquad_formation.logic import reshaped

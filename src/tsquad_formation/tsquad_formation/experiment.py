@@ -47,7 +47,7 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
                   plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None,
-                  k_spacing: float | None = None) -> dict:
+                  k_spacing: float | None = None, starts: str = "auto") -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -55,7 +55,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     NaN are written as null, so ``settle_time_s: null`` means never settled). Raises
     ``FloatingPointError`` if the flight diverges. Returns the metrics dict (see
     ``formation_metrics``) plus ``case``, ``ops``, ``scenario_file``. ``followers``
-    / ``radius`` override the file's n / R (random starts when n changes). ``wind``: a
+    / ``radius`` override the file's n / R (random starts when n changes; ``starts``: where the
+    followers start, ``scenario.STARTS``). ``wind``: a
     ``tsquad_dynamics.wind.WindConfig`` (``fleet_sim.simulate``); ``controller``: ``pdc``,
     ``lqr_hover`` or ``pid`` for every vehicle. None flies in still air and
     the metrics are as without it. ``comm``: a ``delay.CommSettings`` (the formation inputs over a
@@ -64,7 +65,7 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     spacing spring's gain (beyond the thesis; None: the scenario's, 0 in the thesis files).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    sc = with_overrides(sc, followers=followers, radius=radius)
+    sc = with_overrides(sc, followers=followers, radius=radius, starts=starts)
     if k_spacing is not None:
         from .logic import reshaped
         sc = reshaped(sc, sc, "k_spacing", k_spacing)

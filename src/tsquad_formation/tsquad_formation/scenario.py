@@ -192,14 +192,49 @@ def random_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, 
     return out
 
 
-def with_overrides(sc: Scenario, followers: int | None = None, radius: float | None = None) -> Scenario:
+STARTS = ("auto", "random", "formation")
+"""Where ``with_overrides`` starts the followers: ``auto`` the file's starts at the file's follower
+count and ``random`` otherwise; ``random`` (``random_follower_starts``); ``formation``
+(``formation_follower_starts``)."""
+
+
+def formation_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, seed: int = 0,
+                              jitter: float | None = None) -> np.ndarray:
+    """Seeded start positions (n, 3) near the formation's slots, in the leader's horizontal plane.
+
+    Follower i (0-based) starts at the slot of the regular n-gon of radius ``radius`` (m) around
+    ``centre`` (3,), at angle 2πi/n, moved by a seeded offset uniform in a disc of radius
+    ``jitter`` (m; default 0.05·min(R, d), so no two starts are closer than 0.9·d and none is
+    nearer the leader than R − jitter). The thesis's cases start this way, each follower a few cm
+    from a slot (docs/formation.md, "Starts"): a flight from these starts measures how the
+    formation is held, not how it is gathered from far. Deterministic for a given seed.
+    """
+    centre = np.asarray(centre, dtype=float)
+    jitter = 0.05 * (min(radius, d) if d > 0 else radius) if jitter is None else float(jitter)
+    if not (jitter >= 0 and math.isfinite(jitter)):
+        raise ValueError(f"jitter must be a finite distance >= 0, got {jitter}")
+    rng = np.random.default_rng(seed)
+    ang = 2.0 * math.pi * np.arange(n) / max(n, 1)
+    r = jitter * np.sqrt(rng.uniform(0.0, 1.0, n))
+    a = rng.uniform(0.0, 2.0 * math.pi, n)
+    out = np.empty((n, 3))
+    out[:, 0] = centre[0] + radius * np.cos(ang) + r * np.cos(a)
+    out[:, 1] = centre[1] + radius * np.sin(ang) + r * np.sin(a)
+    out[:, 2] = centre[2]
+    return out
+
+
+def with_overrides(sc: Scenario, followers: int | None = None, radius: float | None = None,
+                   starts: str = "auto") -> Scenario:
     """The scenario with another follower count and/or radius (the CLI's --followers/--radius).
 
     A different follower count replaces the file's start positions by seeded random
-    ones (``random_follower_starts``). d is recomputed; D is raised to keep D ≥ d in the
-    file's proportion D/d (or 1.2 d when the file has n = 1). A changed follower count
-    also makes the formation horizontal (``planar``): the random starts are in the
-    leader's plane and there the regular n-gon is the only equilibrium.
+    ones (``random_follower_starts``), or ``starts="formation"`` by seeded ones a few cm from
+    the formation's slots (``formation_follower_starts``), at any follower count; ``STARTS``
+    lists the choices. d is recomputed; D is raised to keep D ≥ d in the file's proportion D/d
+    (or 1.2 d when the file has n = 1). Replaced starts also make the formation horizontal
+    (``planar``): they are in the leader's plane and there the regular n-gon is the only
+    equilibrium.
     """
     n = sc.n if followers is None else int(followers)
     R = sc.radius if radius is None else float(radius)
@@ -207,18 +242,25 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
         raise ConfigError(sc.path, "followers", f"must be >= 1, got {n}")
     if not (R > 0 and math.isfinite(R)):
         raise ConfigError(sc.path, "radius_m", f"must be > 0, got {R}")
-    if n == sc.n and R == sc.radius:
+    if starts not in STARTS:
+        raise ConfigError(sc.path, "starts", f"must be one of {', '.join(STARTS)}, got {starts!r}")
+    kind = starts if starts != "auto" else ("file" if n == sc.n else "random")
+    if kind == "file" and R == sc.radius:
         return sc
     d = formation_spacing(n, R)
     ratio = sc.sensing_range / sc.spacing if sc.spacing > 0 else 1.2
     D = max(ratio * d, 1e-6)
-    starts = sc.follower_starts if n == sc.n else random_follower_starts(n, sc.leader_start, R, d, sc.seed)
-    if n == sc.n and R != sc.radius:
-        # scale the file's start offsets with the radius so the geometry is the same
-        starts = sc.leader_start + (sc.follower_starts - sc.leader_start) * (R / sc.radius)
+    if kind == "random":
+        follower_starts = random_follower_starts(n, sc.leader_start, R, d, sc.seed)
+    elif kind == "formation":
+        follower_starts = formation_follower_starts(n, sc.leader_start, R, d, sc.seed)
+    else:   # the file's start offsets scaled with the radius, so the geometry is the same
+        follower_starts = sc.leader_start + (sc.follower_starts - sc.leader_start) * (R / sc.radius)
     notes = dict(sc.notes, followers_override=followers, radius_override=radius)
-    planar = sc.planar or n != sc.n
-    return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=starts, planar=planar,
+    if starts != "auto":        # the nodes are given it as a parameter (``fleet.fleet_nodes``)
+        notes["starts"] = starts
+    planar = sc.planar or kind != "file"
+    return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=follower_starts, planar=planar,
                    notes=notes)
 
 
@@ -242,7 +284,7 @@ def leader_reference_accel(scenario: Scenario, t) -> tuple[np.ndarray, np.ndarra
 
 
 def declare_scenario(node) -> Scenario:
-    """Declare ``scenario`` / ``followers`` / ``radius_m`` on a node and load the scenario.
+    """Declare ``scenario`` / ``followers`` / ``radius_m`` / ``starts`` on a node and load the scenario.
 
     ``node``: anything with rclpy's ``declare_parameter``. A bad file or value raises
     ConfigError naming the file and field."""
@@ -251,4 +293,6 @@ def declare_scenario(node) -> Scenario:
     name = value("scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
     followers = value("followers", 0, "override the scenario's follower count (0: the file's)")
     radius = value("radius_m", 0.0, "override the formation radius R, m (0: the file's)")
-    return with_overrides(load_scenario(name), followers or None, radius or None)
+    starts = value("starts", "auto", "followers' starts: auto (the file's; random when followers "
+                   "changes the count), random or formation (a few cm from the slots)")
+    return with_overrides(load_scenario(name), followers or None, radius or None, starts)
