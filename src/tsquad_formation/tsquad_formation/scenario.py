@@ -196,6 +196,9 @@ STARTS = ("auto", "random", "formation")
 """Where ``with_overrides`` starts the followers: ``auto`` the file's starts at the file's follower
 count and ``random`` otherwise; ``random`` (``random_follower_starts``); ``formation``
 (``formation_follower_starts``)."""
+STARTS_HELP = ("followers' starts: auto (the file's; seeded random ones when the follower count is changed), "
+               "random, or formation (a few cm from the formation's slots)")
+"""``STARTS`` described, for the ``starts`` node parameter and the ``--starts`` options."""
 
 
 def formation_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, seed: int = 0,
@@ -293,6 +296,5 @@ def declare_scenario(node) -> Scenario:
     name = value("scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
     followers = value("followers", 0, "override the scenario's follower count (0: the file's)")
     radius = value("radius_m", 0.0, "override the formation radius R, m (0: the file's)")
-    starts = value("starts", "auto", "followers' starts: auto (the file's; random when followers "
-                   "changes the count), random or formation (a few cm from the slots)")
+    starts = value("starts", "auto", STARTS_HELP)
     return with_overrides(load_scenario(name), followers or None, radius or None, starts)

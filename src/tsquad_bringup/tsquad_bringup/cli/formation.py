@@ -52,16 +52,14 @@ def _comm(args):
 def register(subparsers) -> None:
     """Add the ``formation`` subcommand."""
     from tsquad_controller.names import CONTROLLERS
-    from tsquad_formation.scenario import STARTS
+    from tsquad_formation.scenario import STARTS, STARTS_HELP
     p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
                               description="Fly a leader and n followers in formation on the nonlinear plant; "
                               "write plots, trajectories.csv and metrics.json into --out.")
     p.add_argument("--scenario", required=True, help="x | xy | xyz | sine | PATH to a scenario file")
     p.add_argument("--ops", default="original", help="operating-point set: original | uniform | PATH")
     p.add_argument("--followers", type=int, default=None, help="number of followers (random seeded starts)")
-    p.add_argument("--starts", choices=STARTS, default="auto",
-                   help="followers' starts: the file's (auto; seeded random ones when --followers changes the "
-                   "count), random, or formation (a few cm from the formation's slots)")
+    p.add_argument("--starts", choices=STARTS, default="auto", help=STARTS_HELP)
     p.add_argument("--radius", type=float, default=None, help="formation radius R, m")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--wind", default=None, metavar="PRESET|FILE",

@@ -6,7 +6,7 @@ import argparse
 
 def register(subparsers) -> None:
     from tsquad_controller.names import CONTROLLERS
-    from tsquad_formation.scenario import STARTS
+    from tsquad_formation.scenario import STARTS, STARTS_HELP
     p = subparsers.add_parser(
         "launch", help="fly a scenario as a node graph (one process per vehicle)",
         description="Start dynamics/controller per vehicle, the leader, one formation node per follower, the "
@@ -17,9 +17,7 @@ def register(subparsers) -> None:
     p.add_argument("--scenario", default="x", help="x, xy, xyz, sine or a path to a scenario file")
     p.add_argument("--ops", default="original", help="operating-point set: original, uniform or a path")
     p.add_argument("--followers", type=int, default=None, help="override the scenario's follower count")
-    p.add_argument("--starts", choices=STARTS, default="auto",
-                   help="followers' starts: the file's (auto; seeded random ones when --followers changes the "
-                   "count), random, or formation (a few cm from the formation's slots)")
+    p.add_argument("--starts", choices=STARTS, default="auto", help=STARTS_HELP)
     p.add_argument("--duration", type=float, default=None, help="sim seconds to fly (default: the scenario's)")
     p.add_argument("--runtime", choices=("auto", "rclpy", "standalone"), default="auto",
                    help="node runtime: rclpy if importable (auto) or the standalone Cyclone DDS runtime")
