@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # ./test.sh [PYTEST ARGS...] — the project's test command (README Quick start; .ci/run runs it).
-# Creates the venv on first use, runs the whole pytest suite, then the colcon workspace check.
+# Creates the venv on first use, lints (ruff, ruff.toml), runs the whole pytest suite, then the colcon
+# workspace check.
 source "$(dirname "$0")/scripts/env.sh"
 cd "$TSQUAD_ROOT"
+python -m ruff check --quiet . || { echo "test.sh: ruff's findings above (ruff check --fix sorts imports)"; exit 1; }
 python -m pytest -q -p no:cacheprovider tests "$@"
 if [ -x .ci/colcon_check.sh ] && [ "$#" -eq 0 ] && [ -z "${TSQUAD_SKIP_COLCON:-}" ]; then
   .ci/colcon_check.sh

@@ -111,11 +111,12 @@ def main():
     a = ap.parse_args()
 
     import numpy as np
-    from tsquad_msgs_py.params_file import config_dir
+
     from tsquad_bringup.launcher import Child, NodeSpec, child_env
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
+    from tsquad_msgs_py.params_file import config_dir
 
     cfg = config_dir()
     logdir = Path(tempfile.mkdtemp(prefix="tsquad_flood_"))
@@ -201,7 +202,8 @@ def main():
         "exit_code": code,
         "junk_rate_hz": round(junk_rate),
         "junk_reported_dropped": int(m.group(1)) if m else 0,
-        "baseline": {"commands_per_s": round(b_ans / (t1 - t0), 1), "answered_fraction": round(b_ans / max(b_sent, 1), 4),
+        "baseline": {"commands_per_s": round(b_ans / (t1 - t0), 1),
+                     "answered_fraction": round(b_ans / max(b_sent, 1), 4),
                      "cpu_percent": round(100 * (c1 - c0) / (t1 - t0), 1)},
         "flood": {"seconds": round(t3 - t2, 2), "commands_per_s": round(cmds_flood / (t3 - t2), 1),
                   "answered_fraction": round(f_ans / max(f_sent, 1), 4),

@@ -274,7 +274,7 @@ def machine() -> dict:
     a node costs), the CPU time of one wake-up of a 100 Hz ``time.sleep`` loop over 1 s
     (``bench/wakeup.py``'s ``sleep_wake_us``, which does: 20 us at 15:32 on 12-24 with CPU per node at
     1.8 %, 60 us at 14:48 with 3.6 %) and the load."""
-    from wakeup import sleep_wake       # bench/ is on sys.path: this file is run as a script
+    from wakeup import sleep_wake  # bench/ is on sys.path: this file is run as a script
     c0 = time.process_time()
     for _ in range(20):
         sum(range(200_000))

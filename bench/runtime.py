@@ -93,7 +93,7 @@ def run(mode: str, rate: float, seconds: float):
         seqs.append(int(m.pose.pose.position.x))
     # the flood run uses a deeper reader history so short scheduling hiccups are absorbed;
     # "sustained" = no sequence gap over the whole run
-    sub = node.create_subscription(Odometry, "/bench/odom", cb, 10 if mode == "timer" else 1000)
+    node.create_subscription(Odometry, "/bench/odom", cb, 10 if mode == "timer" else 1000)
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
     child = subprocess.Popen([sys.executable, __file__, "--child", mode, str(rate), str(seconds)])
@@ -146,6 +146,7 @@ def decode_us(n: int = 20000, repeats: int = 5) -> dict:
 def stages_us(n: int = 20000) -> dict:
     """Per-stage cost of one odometry message in a controller_node (module doc), µs."""
     import numpy as np
+
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.nodekit import finite_or_none
@@ -154,8 +155,8 @@ def stages_us(n: int = 20000) -> dict:
     files = [a for f in ("quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml")
              for a in ("--params-file", str(c / f))]
     rt.init(["bench", "--ros-args", *files])
-    from tsquad_msgs_py.msg import Odometry
     from tsquad_controller.controller_node import ControllerNode
+    from tsquad_msgs_py.msg import Odometry
     node = ControllerNode(namespace="/bench")
     # the node loads the compiled law on a thread: wait for it (calling compile_step again while
     # that thread loads returns at once, and the numpy law was measured as "compiled")

@@ -232,8 +232,9 @@ def main() -> int:
     runs = [(sub, *clock_case(sub, a.seconds)) for sub in (False, True, False, True)]
     res["clock_50hz_timer_pct"] = {"every_tick": [c for s, c, _ in runs if not s],
                                    "subsampled": [c for s, c, _ in runs if s]}
-    res["clock_steps_taken"] = {"every_tick": [f for s, _, f in runs if not s], "subsampled": [f for s, _, f in runs if s]}
-    floor = [(m, floor_case(m, a.seconds)) for m in FLOOR_MODES * 2]      # interleaved, twice each
+    res["clock_steps_taken"] = {"every_tick": [f for s, _, f in runs if not s],
+                                "subsampled": [f for s, _, f in runs if s]}
+    floor = [(m, floor_case(m, a.seconds)) for m in FLOOR_MODES * 2]  # interleaved, twice each
     res["floor_us"] = {m: [v for k, v in floor if k == m] for m in FLOOR_MODES}
     res.update({"cores": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()

@@ -13,7 +13,8 @@ _here = os.path.dirname(os.path.abspath(__file__))
 _config = os.path.relpath(os.path.join(_here, "..", "..", "config"), _here)
 _config_files = []
 _KINDS = ("*.yaml", "*.rviz")          # params files and the RViz configuration
-for folder in sorted({os.path.dirname(f) for k in _KINDS for f in glob(os.path.join(_config, "**", k), recursive=True)}):
+_folders = {os.path.dirname(f) for k in _KINDS for f in glob(os.path.join(_config, "**", k), recursive=True)}
+for folder in sorted(_folders):
     sub = os.path.relpath(folder, _config)
     dest = os.path.normpath(os.path.join("share", package_name, "config", sub))
     _config_files.append((dest, sorted(f for k in _KINDS for f in glob(os.path.join(folder, k)))))
@@ -34,7 +35,8 @@ setup(
     zip_safe=True,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",
-    description="Bringup of the tsquad fleet: fleet description, tsquad launch and formation.launch.py, graph monitor, recorder, clock and composed nodes, the tsquad command; installs config/.",
+    description=("Bringup of the tsquad fleet: fleet description, tsquad launch and formation.launch.py, graph "
+                 "monitor, recorder, clock and composed nodes, the tsquad command; installs config/."),
     license="Apache-2.0",
     python_requires=">=3.10",
     entry_points={"console_scripts": [

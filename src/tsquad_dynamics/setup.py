@@ -15,10 +15,13 @@ setup(
     zip_safe=True,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",
-    description="Nonlinear quadrotor model, Takagi-Sugeno fuzzy model and RK4 integration (thesis ch. 3), batched over vehicles.",
+    description=("Nonlinear quadrotor model, Takagi-Sugeno fuzzy model and RK4 integration (thesis ch. 3), "
+                 "batched over vehicles."),
     license="Apache-2.0",
     python_requires=">=3.10",
-    entry_points={"console_scripts": [
-        "dynamics_node = tsquad_dynamics.dynamics_node:main",
-    ]},
+    entry_points={
+        "console_scripts": [
+            "dynamics_node = tsquad_dynamics.dynamics_node:main",
+        ]
+    },
 )

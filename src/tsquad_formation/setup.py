@@ -15,7 +15,8 @@ setup(
     zip_safe=True,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",
-    description="Leader-follower artificial-potential-field formation (thesis ch. 5), the offline fleet simulator, leader/formation/markers nodes.",
+    description=("Leader-follower artificial-potential-field formation (thesis ch. 5), the offline fleet "
+                 "simulator, leader/formation/markers nodes."),
     license="Apache-2.0",
     python_requires=">=3.10",
     entry_points={"console_scripts": [

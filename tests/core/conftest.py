@@ -1,7 +1,7 @@
 import pytest
 
-from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_controller.pdc import PDCController, load_controller_config
+from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import load_quad_params
 
 

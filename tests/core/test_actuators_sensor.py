@@ -1,6 +1,5 @@
 """The node graph's actuator and odometry models (tsquad_dynamics.disturbances), against their equations."""
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest

@@ -4,15 +4,21 @@ import control
 import numpy as np
 import pytest
 
-from tsquad_dynamics.compiled import pack_params
-from tsquad_dynamics.linearize import ts_model
-from tsquad_dynamics.operating_points import OperatingPoints, load_operating_points
 from tsquad_controller import kernel, sweep_kernel
-from tsquad_controller.baselines import (PIDController, PIDGains, hover_operating_points, lqr_hover_controller,
-                                         make_controller, pid_constants)
+from tsquad_controller.baselines import (
+    PIDController,
+    PIDGains,
+    hover_operating_points,
+    lqr_hover_controller,
+    make_controller,
+    pid_constants,
+)
 from tsquad_controller.closed_loop import ClosedLoop
 from tsquad_controller.pdc import PDCController, load_controller_config
 from tsquad_controller.references import StepReference
+from tsquad_dynamics.compiled import pack_params
+from tsquad_dynamics.linearize import ts_model
+from tsquad_dynamics.operating_points import OperatingPoints, load_operating_points
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +67,8 @@ def test_pid_holds_hover_from_a_perturbed_start(params, cfg):
         x = loop.step(x, ref, 1e-3)
     assert np.abs(x[:, [6, 8, 10]]).max() < 0.05          # back near the set-point after 4 s
     assert np.abs(x[:, [0, 1, 2, 3, 5]]).max() < 0.01      # level and still
-    for x0 in np.array([[0.15, 0, -0.1, 0, 0.3, 0, 0.5, 0, -0.4, 0, 0.3, 0], [0, 1.0, 0, -0.5, 0, 0, 0, 1.0, 0, 0, 0, -0.5]]):
+    for x0 in np.array([[0.15, 0, -0.1, 0, 0.3, 0, 0.5, 0, -0.4, 0, 0.3, 0],
+                        [0, 1.0, 0, -0.5, 0, 0, 0, 1.0, 0, 0, 0, -0.5]]):
         xf, _ = _batch("pid", params, cfg, 20000, x0, np.zeros((1, 12)))      # the same law compiled, 20 s
         assert np.abs(xf).max() < 2e-3
     with pytest.raises(ValueError, match="numba"):
@@ -130,9 +137,10 @@ def test_hover_lqr_fails_the_60_degree_step_unless_errors_are_rotated_into_the_h
     """docs/robustness.md: the single LQR designed at ψ = 0 loses the default step (60° yaw);
     with ``heading_frame`` it settles it in < 5 s, as the PDC does."""
     from dataclasses import replace
-    from tsquad_controller.simulate import simulate
+
     from tsquad_controller.experiment_config import load_experiment_config
     from tsquad_controller.experiments import step_metrics
+    from tsquad_controller.simulate import simulate
     run = load_experiment_config().step
     out = {}
     for hf in (False, True):

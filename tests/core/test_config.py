@@ -4,10 +4,10 @@ from pathlib import Path
 
 import pytest
 
-from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_controller.pdc import load_controller_config
-from tsquad_msgs_py.params_file import ConfigError, config_dir
+from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import load_quad_params
+from tsquad_msgs_py.params_file import ConfigError, config_dir
 
 
 def _edit(tmp_path: Path, name: str, pattern: str, repl: str) -> Path:

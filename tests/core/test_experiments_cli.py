@@ -48,7 +48,9 @@ def test_bad_target_is_rejected(capsys):
 def test_bad_config_exits_2_naming_file_and_field(tmp_path, capsys):
     from tsquad_msgs_py.params_file import config_dir
     bad = tmp_path / "ops.yaml"
-    bad.write_text((config_dir() / "ops" / "uniform.yaml").read_text().replace("sigma_psi:   [0.2,", "sigma_psi:   [-0.2,"))
+    bad.write_text(
+        (config_dir() / "ops" / "uniform.yaml").read_text().replace("sigma_psi:   [0.2,", "sigma_psi:   [-0.2,")
+    )
     assert main(["step", "--ops", str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert f"tsquad step: {bad}: ops.sigma_psi:" in err
@@ -58,8 +60,9 @@ def test_bad_config_exits_2_naming_file_and_field(tmp_path, capsys):
 def test_negative_numbers_are_values_as_typed():
     """`tsquad step --target -2,1,3 --yaw-deg -30`: argparse alone reads -2,1,3 as an option."""
     from tsquad_bringup.cli import attach_negative_values, build_parser
+
     argv = ["step", "--target", "-2,1,3", "--yaw-deg", "-30", "--out", "o"]
     with pytest.raises(SystemExit):
-        build_parser().parse_args(argv)              # what users hit before
+        build_parser().parse_args(argv)  # what users hit before
     a = build_parser().parse_args(attach_negative_values(argv))
     assert tuple(a.target) == (-2.0, 1.0, 3.0) and a.yaw_deg == -30.0

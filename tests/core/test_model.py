@@ -1,8 +1,16 @@
 """The nonlinear model (eq. 3.2-3.3, docs/readings.md §2)."""
 import numpy as np
 
-from tsquad_dynamics.model import (DZ, PHI, f, hover_input, inputs_from_speeds_sq, rotor_speeds_sq,
-                                   saturate, saturate_one)
+from tsquad_dynamics.model import (
+    DZ,
+    PHI,
+    f,
+    hover_input,
+    inputs_from_speeds_sq,
+    rotor_speeds_sq,
+    saturate,
+    saturate_one,
+)
 
 
 def test_hover_speed_matches_eq_3_18(params):

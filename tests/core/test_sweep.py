@@ -6,9 +6,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsquad_dynamics.disturbances import load_disturbances
-from tsquad_dynamics.operating_points import load_operating_points
-from tsquad_dynamics.params import load_quad_params
 from tsquad_controller import sweep, sweep_kernel
 from tsquad_controller.baselines import make_controller
 from tsquad_controller.closed_loop import make_closed_loop
@@ -17,6 +14,9 @@ from tsquad_controller.experiments import step_metrics
 from tsquad_controller.pdc import load_controller_config
 from tsquad_controller.references import StepReference
 from tsquad_controller.simulate import simulate
+from tsquad_dynamics.disturbances import load_disturbances
+from tsquad_dynamics.operating_points import load_operating_points
+from tsquad_dynamics.params import load_quad_params
 
 SMALL = """/**:
   ros__parameters:

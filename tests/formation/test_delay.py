@@ -287,7 +287,8 @@ def test_the_compiled_loop_and_the_nodes_functions_give_the_same_reference(cl, m
         else:
             leader, lr, nb = lead[-1][1], ref_items[-1][1], [its[-1][1] for its in nbs]
         own = _state(pose_hist[k // periods[1], v, :3], yaw=pose_hist[k // periods[1], v, 3])
-        want = follower_reference(sc, own, leader, nb, lr, index=v, neighbour_indices=[j for j in range(1, N) if j != v])
+        want = follower_reference(sc, own, leader, nb, lr, index=v,
+                                  neighbour_indices=[j for j in range(1, N) if j != v])
         np.testing.assert_allclose(a["work"][3][v], want, rtol=0, atol=1e-9)
 
 

@@ -158,8 +158,8 @@ def test_divergence_raises_with_time_and_vehicle(hover_scenario, backend):
 
 
 def test_cli_reports_divergence_with_nonzero_exit(tmp_path, hover_scenario, monkeypatch, capsys):
-    from tsquad_formation import experiment
     from tsquad_bringup.cli import main
+    from tsquad_formation import experiment
 
     base = hover_scenario(2.0)
     bad = dataclasses.replace(base, trajectory=_NanAfter(base.leader_start, 0.5, 2.0))

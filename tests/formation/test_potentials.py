@@ -5,8 +5,13 @@ import numpy as np
 import pytest
 
 from tsquad_formation.offsets import follower_offset, follower_offsets, limit_step
-from tsquad_formation.potentials import (attractive_force, attractive_potential, formation_spacing,
-                                         repulsive_force, repulsive_potential)
+from tsquad_formation.potentials import (
+    attractive_force,
+    attractive_potential,
+    formation_spacing,
+    repulsive_force,
+    repulsive_potential,
+)
 
 
 def _num_grad(fun, p, h=1e-6):

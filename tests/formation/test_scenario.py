@@ -2,11 +2,17 @@
 import numpy as np
 import pytest
 
-from tsquad_msgs_py.params_file import ConfigError, config_dir
 from tsquad_formation.neighbours import all_pairs, neighbour_pairs
-from tsquad_formation.scenario import (THESIS_CASES, formation_follower_starts, leader_reference, load_scenario,
-                                       random_follower_starts, with_overrides)
+from tsquad_formation.scenario import (
+    THESIS_CASES,
+    formation_follower_starts,
+    leader_reference,
+    load_scenario,
+    random_follower_starts,
+    with_overrides,
+)
 from tsquad_formation.trajectories import min_jerk
+from tsquad_msgs_py.params_file import ConfigError, config_dir
 
 
 def test_thesis_files_hold_the_thesis_set_up():

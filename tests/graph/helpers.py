@@ -35,4 +35,4 @@ class CapturingLogger:
         return self._rec("error", msg, **kw)
 
     def text(self, lvl=None):
-        return "\n".join(m for l, m in self.records if lvl is None or l == lvl)
+        return "\n".join(m for lv, m in self.records if lvl is None or lv == lvl)

@@ -6,13 +6,12 @@ import signal
 
 import numpy as np
 import pytest
-
 from helpers import spin_until
 
 
 def _start(tmp_path):
-    from tsquad_msgs_py.params_file import config_dir
     from tsquad_bringup.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py.params_file import config_dir
     cfg = config_dir()
     fleet, nodes = cfg / "fleet.yaml", cfg / "nodes"
     specs = [
@@ -63,9 +62,9 @@ def rig(tmp_path_factory):
     """Started once for the module's cases; stopped (and checked for exit code 0) at the end."""
     tmp = tmp_path_factory.mktemp("bad_input")
     children = _start(tmp)
+    from tsquad_dynamics.params import load_quad_params
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py import runtime as rt
-    from tsquad_dynamics.params import load_quad_params
     rt.init(["test"])
     try:
         node = rt.Node("bad_publisher")
@@ -185,6 +184,7 @@ def test_warnings_are_rate_limited(rig):
 def test_malformed_parameter_exits_2_naming_it(tmp_path, module, args, needle):
     import subprocess
     import sys
+
     from tsquad_bringup.launcher import child_env
     r = subprocess.run([sys.executable, "-m", module, "--ros-args", *args], env=child_env("standalone"),
                        capture_output=True, text=True, timeout=60)

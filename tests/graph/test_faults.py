@@ -36,7 +36,6 @@ import os
 
 import numpy as np
 import pytest
-
 from test_graph import _alive
 
 RTF = 1.0

@@ -105,8 +105,8 @@ def test_default_layout_is_one_process_per_vehicle_and_large_layouts_get_advice(
 def test_per_node_parameters_reach_nodes_in_composed_processes(tmp_path):
     """--controller pid (and the benchmark's latency log) are per-node-name parameters: in a composed
     layout they go in a params file with one section per hosted node, which the offline twin reads too."""
-    from tsquad_bringup.launcher import _composed_node_params
     from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.launcher import _composed_node_params
     from tsquad_formation.scenario import load_scenario
     from tsquad_msgs_py.params_file import config_dir, node_parameters
     sc = load_scenario("x")

@@ -3,7 +3,6 @@
 reports the neighbour poses' ages in its shutdown line."""
 import numpy as np
 import pytest
-
 from helpers import CapturingLogger, spin_until
 
 MS = 1_000_000
@@ -22,11 +21,11 @@ def test_predict_feeds_the_law_every_input_moved_to_the_tick(rt_args):
     at the tick's time (exact for constant velocity), not where its newest sample says it was."""
     rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "index:=1", "-p", "rate_hz:=50.0",
                  "-p", "delay_compensation:=predict", "-p", "odom_timeout_s:=5.0", "-p", "max_stamp_age_s:=5.0")
-    from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
+    from tsquad_formation import delay
     from tsquad_formation.formation_node import FormationNode
     from tsquad_formation.logic import follower_reference
-    from tsquad_formation import delay
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
     node = FormationNode()
     cap = CapturingLogger(node.get_logger())
     node._impl._logger = cap
@@ -80,8 +79,8 @@ def test_predict_feeds_the_law_every_input_moved_to_the_tick(rt_args):
 
 def test_a_bad_delay_compensation_stops_the_node_naming_it(rt_args):
     rt_args("-r", "__ns:=/quad1", "-p", "delay_compensation:=guess")
-    from tsquad_msgs_py.params_file import ConfigError
     from tsquad_formation.formation_node import FormationNode
+    from tsquad_msgs_py.params_file import ConfigError
     with pytest.raises((ConfigError, ValueError)) as ei:
         FormationNode()
     assert "delay_compensation" in str(ei.value)

@@ -12,15 +12,14 @@ odometry is answered at once.
 depends on the kernel's socket buffers, so it asserts the failsafe and the recovery instead.)
 """
 import numpy as np
-
 from helpers import spin_until
 
 
 def test_resumed_controller_drops_the_stale_backlog_and_answers_fresh_odometry(rt_args):
     rt = rt_args("-r", "__ns:=/quad1", "-p", "use_sim_time:=true", "-p", "max_stamp_age_s:=0.5")
+    from tsquad_controller.controller_node import ControllerNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import msg as M
-    from tsquad_controller.controller_node import ControllerNode
     ctrl = ControllerNode()
     probe = rt.Node("probe")
     clock = probe.create_publisher(M.Clock, "/clock", 10)

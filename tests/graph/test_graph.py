@@ -84,7 +84,8 @@ def _check_run(code, out, rec):
     assert (out / "graph_formation.png").is_file() and (out / "trajectories.csv").is_file()
     pids = json.loads((out / "logs" / "pids.json").read_text())
     assert len(pids) == 14 and not [n for n, p in pids.items() if _alive(p)]
-    _check_thread_priority(out, ["clock", "markers"] + [f"quad{k}_{n}" for k in range(4) for n in ("dynamics", "controller")],
+    chain = ["clock", "markers"] + [f"quad{k}_{n}" for k in range(4) for n in ("dynamics", "controller")]
+    _check_thread_priority(out, chain,
                            ["quad0_leader"] + [f"quad{k}_formation" for k in range(1, 4)])
     return m
 
@@ -100,7 +101,8 @@ _KINDS = {"clock": ["clock"], "markers": ["markers"], "composed": ["dynamics", "
 
 
 def _check_thread_priority(out, chain, others):
-    """The lock-step chain's processes (plants, controllers, the clock, the markers' fleet summary) took the thread_priority of
+    """The lock-step chain's processes (plants, controllers, the clock, the markers' fleet summary) took the
+    thread_priority of
     config/nodes once loaded (a vehicle's process: its plant's and controller's), each saying so
     once: SCHED_FIFO, or why not (docs/runtime.md); no other process asked for it."""
     for name in chain:

@@ -28,7 +28,6 @@ def test_a_launch_leaves_the_callers_runtime_choice_as_it_was(tmp_path, monkeypa
 
 def test_a_launch_on_another_runtime_than_the_process_is_bound_to_is_refused(tmp_path, capsys):
     import tsquad_msgs_py.msg as msg
-
     from tsquad_bringup.launcher import run_launch
     bound = msg.bind()
     other = "standalone" if bound == "rclpy" else "rclpy"
@@ -64,6 +63,7 @@ def test_node_processes_get_one_blas_thread_unless_the_user_chose(monkeypatch):
     import sys
 
     import pytest
+
     from tsquad_bringup.launcher import BLAS_THREAD_VARS, child_env
     if (os.cpu_count() or 1) < 2:
         pytest.skip("one core: a BLAS pool would be one thread either way")

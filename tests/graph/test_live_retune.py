@@ -6,7 +6,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from helpers import spin_until
 
 pytestmark = [pytest.mark.standalone_only, pytest.mark.long_flight]   # the standalone runtime pinned

@@ -22,7 +22,9 @@ import pytest
 from tsquad_bringup import hosts, netns
 
 WHY = hosts.netns_problem(shaping=True)
-pytestmark = [pytest.mark.standalone_only, pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"), pytest.mark.long_flight]
+pytestmark = [pytest.mark.standalone_only,
+              pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"),
+              pytest.mark.long_flight]
 
 LINK = "delay=100ms,loss=10%"
 DELAY_MS, LOSS = 100.0, 0.10
@@ -32,7 +34,8 @@ def root_snapshot() -> dict:
     """The root namespace's network configuration (comment lines with dates dropped)."""
     cmds = {"addr": ["ip", "-j", "addr"], "route": ["ip", "-j", "route", "show", "table", "all"],
             "route6": ["ip", "-6", "-j", "route", "show", "table", "all"], "link": ["ip", "-j", "link"],
-            "nft": ["nft", "list", "ruleset"], "iptables": ["iptables-save"], "iptables-legacy": ["iptables-legacy-save"]}
+            "nft": ["nft", "list", "ruleset"], "iptables": ["iptables-save"],
+            "iptables-legacy": ["iptables-legacy-save"]}
     out = {}
     for name, argv in cmds.items():
         if shutil.which(argv[0]):
@@ -142,6 +145,7 @@ def test_three_hosts_fly_the_formation_over_a_delayed_lossy_network_and_through_
     # is ≤ 6.25 cm, on top of this 2-follower case's own convergence (the offline lock-step twin's
     # radial RMS over t ≥ 5 s, a perfect network)
     import numpy as np
+
     from tsquad_formation.formation_metrics import formation_errors
     d = np.genfromtxt(out / "trajectories.csv", delimiter=",", names=True)
     t = np.unique(d["t_s"])
@@ -159,7 +163,8 @@ def test_three_hosts_fly_the_formation_over_a_delayed_lossy_network_and_through_
     hold = (t >= CUT_S + 1.5) & (t < CUT_S + CUT_LEN)
     speed = np.linalg.norm(np.column_stack([d[a][d["vehicle"] == 1] for a in ("vx_m_s", "vy_m_s", "vz_m_s")]), axis=1)
     assert speed[hold].max() < 0.2, speed[hold].max()     # a hover: the leader meanwhile moves at up to 0.6 m/s
-    lines = [ln for f in (out / "logs").glob("*.log") for ln in f.read_text().splitlines() if "[quad1.controller]" in ln]
+    lines = [ln for f in (out / "logs").glob("*.log") for ln in f.read_text().splitlines()
+             if "[quad1.controller]" in ln]
     assert any("holding hover" in ln for ln in lines) and any("reference is back" in ln for ln in lines)
     net = m["network"]
     assert set(net["hosts"]) == {"ground", "quad0", "quad1", "quad2"}

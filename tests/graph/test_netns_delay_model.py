@@ -19,7 +19,9 @@ import pytest
 from tsquad_bringup import hosts
 
 WHY = hosts.netns_problem(shaping=True)
-pytestmark = [pytest.mark.standalone_only, pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"), pytest.mark.long_flight]
+pytestmark = [pytest.mark.standalone_only,
+              pytest.mark.skipif(WHY is not None, reason=f"netns hosts unavailable: {WHY}"),
+              pytest.mark.long_flight]
 
 DELAY_S, JITTER_S, LOSS, DURATION = 0.15, 0.02, 0.10, 20.0
 

@@ -290,9 +290,11 @@ def test_start_time_asks_again_when_a_reply_is_lost(monkeypatch):
             return Fut(None if len(sent) == 1 else ok)          # the first reply is lost
 
     waited = []
-    f = SimpleNamespace(monitor=SimpleNamespace(create_client=lambda *a: Client()),
-                        executor=SimpleNamespace(spin_until_future_complete=lambda fut, timeout_sec: waited.append(timeout_sec)),
-                        say=lambda text: None)
+    f = SimpleNamespace(
+        monitor=SimpleNamespace(create_client=lambda *a: Client()),
+        executor=SimpleNamespace(spin_until_future_complete=lambda fut, timeout_sec: waited.append(timeout_sec)),
+        say=lambda text: None,
+    )
     t0, why = wallclock.set_start(f, timeout=30.0, attempt_s=0.05)
     assert why is None and len(sent) == 2 and t0 / 1e9 == pytest.approx(sent[-1], abs=1e-6)
     assert max(waited) <= 0.05

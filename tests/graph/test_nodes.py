@@ -3,7 +3,6 @@ import math
 
 import numpy as np
 import pytest
-
 from helpers import CapturingLogger, spin_until
 
 QUAD = ["--params-file", "config/quadrotor.yaml"]
@@ -82,9 +81,9 @@ def test_plant_flies_the_numpy_rk4_while_the_compiled_one_loads_then_switches():
 
 def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
     rt = rt_args("-r", "__ns:=/quad5", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[1.0, 2.0, 3.0]")
+    from tsquad_dynamics.dynamics_node import DynamicsNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
-    from tsquad_dynamics.dynamics_node import DynamicsNode
     dyn = DynamicsNode()
     cap = capture(dyn)
     probe = rt.Node("probe")
@@ -99,18 +98,18 @@ def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
     assert first.header.frame_id == "map" and first.child_frame_id == "quad5/base_link"
     np.testing.assert_allclose(convert.odometry_to_state(first)[[6, 8, 10]], [1, 2, 3])   # frozen
     now = lambda: probe.get_clock().now().nanoseconds  # noqa: E731
-    l, mg = dyn.p.l, dyn.p.m * dyn.p.g
-    bad = convert.command_to_wrench([mg, 0, 0, 0], l, now(), "quad5/base_link")
+    arm, mg = dyn.p.l, dyn.p.m * dyn.p.g
+    bad = convert.command_to_wrench([mg, 0, 0, 0], arm, now(), "quad5/base_link")
     bad.wrench.force.z = float("nan")
     # the command subscription keeps only the latest message (depth 1): one at a time
-    for i, m in enumerate([bad, convert.command_to_wrench([mg, 0, 0, 0], l, now(), "wrong_frame"),
-                           convert.command_to_wrench([mg, 0, 0, 0], l, now() - 5_000_000_000, "quad5/base_link")]):
+    for i, m in enumerate([bad, convert.command_to_wrench([mg, 0, 0, 0], arm, now(), "wrong_frame"),
+                           convert.command_to_wrench([mg, 0, 0, 0], arm, now() - 5_000_000_000, "quad5/base_link")]):
         cmd.publish(m)
         assert spin_until(ex, lambda: dyn.gate.dropped >= i + 1)
     assert not dyn.commanded
     text = cap.text("warning")
     assert "NaN/inf" in text and "frame_id 'wrong_frame'" in text and "stale stamp" in text
-    cmd.publish(convert.command_to_wrench([mg * 1.2, 0, 0, 0], l, now(), "quad5/base_link"))
+    cmd.publish(convert.command_to_wrench([mg * 1.2, 0, 0, 0], arm, now(), "quad5/base_link"))
     assert spin_until(ex, lambda: dyn.commanded)
     n0 = len(got)
     assert spin_until(ex, lambda: len(got) >= n0 + 20)
@@ -121,9 +120,10 @@ def test_dynamics_node_frozen_then_flies_and_drops_bad_commands(rt_args):
 def test_dynamics_node_broadcasts_tf_to_whoever_listens(rt_args):
     """/tf (world -> body frame at the pose rate) reaches a listener that arrives after the node
     started; while nobody listens nothing is published (ROS tools, RViz)."""
-    rt = rt_args("-r", "__ns:=/quad4", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[1.0, -2.0, 3.0]")
-    from tsquad_msgs_py.msg import PoseStamped, TFMessage
+    rt = rt_args("-r", "__ns:=/quad4", *_cfg("quadrotor.yaml", "fleet.yaml"),
+                 "-p", "initial_position:=[1.0, -2.0, 3.0]")
     from tsquad_dynamics.dynamics_node import DynamicsNode
+    from tsquad_msgs_py.msg import PoseStamped, TFMessage
     dyn = DynamicsNode()
     probe = rt.Node("probe")
     poses, tfs, sent = [], [], []
@@ -145,9 +145,9 @@ def test_dynamics_node_broadcasts_tf_to_whoever_listens(rt_args):
 def test_controller_tracks_holds_and_falls_back_to_hover_thrust(rt_args):
     rt = rt_args("-r", "__ns:=/quad6", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
                  "-p", "odom_timeout_s:=0.1", "-p", "reference_timeout_s:=0.2")
+    from tsquad_controller.controller_node import ControllerNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
-    from tsquad_controller.controller_node import ControllerNode
     ctl = ControllerNode()
     cap = capture(ctl)
     probe = rt.Node("probe")
@@ -206,10 +206,10 @@ def test_controller_tracks_holds_and_falls_back_to_hover_thrust(rt_args):
 
 def test_leader_node_publishes_the_scenario_reference(rt_args):
     rt = rt_args("-r", "__ns:=/quad0", "-p", "scenario:=x", "-p", "rate_hz:=50.0")
-    from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MultiDOFJointTrajectory
     from tsquad_formation.leader_node import LeaderNode
     from tsquad_formation.scenario import leader_reference
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory
     lead = LeaderNode()
     probe = rt.Node("probe")
     got = []
@@ -226,11 +226,11 @@ def test_leader_node_publishes_the_scenario_reference(rt_args):
 
 def test_formation_node_applies_the_offset_law(rt_args):
     rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "index:=1", "-p", "rate_hz:=50.0")
-    from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
     from tsquad_formation.formation_node import FormationNode
     from tsquad_formation.logic import follower_reference
     from tsquad_formation.scenario import leader_reference
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
     node = FormationNode()
     probe = rt.Node("probe")
     # the leader's odometry (feed-forward), the followers' pose (position and yaw)
@@ -263,9 +263,9 @@ def test_formation_node_applies_the_offset_law(rt_args):
 
 def test_markers_node_draws_vehicles_circle_and_trails(rt_args):
     rt = rt_args("-p", "scenario:=x", "-p", "rate_hz:=20.0")
+    from tsquad_formation.markers_node import MarkersNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import MarkerArray, PoseStamped
-    from tsquad_formation.markers_node import MarkersNode
     node = MarkersNode()
     probe = rt.Node("probe")
     pub = probe.create_publisher(PoseStamped, "/quad0/pose", 10)
@@ -310,8 +310,8 @@ def test_malformed_scenario_names_file_and_field(rt_args, tmp_path):
     text = (config_dir() / "scenarios" / "x.yaml").read_text().replace("radius_m: 1.5", "radius_m: -1.5")
     bad.write_text(text)
     rt_args("-p", f"scenario:={bad}")
-    from tsquad_msgs_py.params_file import ConfigError
     from tsquad_formation.leader_node import LeaderNode
+    from tsquad_msgs_py.params_file import ConfigError
     with pytest.raises(ConfigError) as ei:
         LeaderNode()
     assert "bad.yaml" in str(ei.value) and "radius_m" in str(ei.value)
@@ -321,6 +321,7 @@ def test_dynamics_node_flies_in_the_configured_wind(rt_args, tmp_path):
     """A steady 3 m/s east wind (config/disturbances.yaml with the wind on, no turbulence): at hover
     thrust the vehicle drifts downwind, with the drag force K_w·v_w of the offline model."""
     import yaml
+
     from tsquad_msgs_py.params_file import config_dir
     doc = yaml.safe_load((config_dir() / "disturbances.yaml").read_text())
     w = doc["/**"]["ros__parameters"]["wind"]
@@ -329,9 +330,9 @@ def test_dynamics_node_flies_in_the_configured_wind(rt_args, tmp_path):
     f.write_text(yaml.safe_dump(doc))
     rt = rt_args("-r", "__ns:=/quad7", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[0.0, 0.0, 2.0]",
                  "-p", f"disturbances:={f}", "-p", "wait_for_command:=false")
+    from tsquad_dynamics.dynamics_node import DynamicsNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry
-    from tsquad_dynamics.dynamics_node import DynamicsNode
     dyn = DynamicsNode()
     assert dyn.wind is not None and dyn.wind.on
     K = float(dyn.wind.K_w[0])
@@ -396,6 +397,7 @@ def test_dynamics_node_reports_noisy_odometry_and_lags_its_rotors(rt_args, tmp_p
     """disturbances with odometry noise, a motor lag and a delay: the published odometry scatters with
     the configured σ around the true state, and the node integrates through the actuator model."""
     import yaml
+
     from tsquad_msgs_py.params_file import config_dir
     doc = yaml.safe_load((config_dir() / "disturbances.yaml").read_text())
     body = doc["/**"]["ros__parameters"]
@@ -405,9 +407,9 @@ def test_dynamics_node_reports_noisy_odometry_and_lags_its_rotors(rt_args, tmp_p
     f.write_text(yaml.safe_dump(doc))
     rt = rt_args("-r", "__ns:=/quad9", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "initial_position:=[0.0, 0.0, 2.0]",
                  "-p", f"disturbances:={f}")
+    from tsquad_dynamics.dynamics_node import DynamicsNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
-    from tsquad_dynamics.dynamics_node import DynamicsNode
     dyn = DynamicsNode()
     assert dyn.sensor is not None and dyn.actuators is not None and dyn.actuators.D == 5
     probe = rt.Node("probe")
@@ -433,10 +435,10 @@ def test_formation_node_listens_only_to_neighbours_in_reach(rt_args):
     the reference still equals the law over every neighbour, because the far ones add nothing."""
     rt = rt_args("-r", "__ns:=/quad1", "-p", "scenario:=x", "-p", "followers:=8", "-p", "index:=1",
                  "-p", "neighbour_margin_m:=0.5")
-    from tsquad_msgs_py import convert
-    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped, TFMessage
     from tsquad_formation.formation_node import FormationNode
     from tsquad_formation.logic import follower_reference
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped, TFMessage
     node = FormationNode()
     reach = min(node.sc.spacing, node.sc.sensing_range)
     assert node.nbset.margin == 0.5
@@ -496,9 +498,9 @@ def test_dynamics_node_on_sim_time_catches_up_a_clock_that_skipped_ticks(rt_args
     (free fall from rest: z = z0 - g t^2 / 2 with the thrust at zero, eq. 3.2)."""
     rt = rt_args("-r", "__ns:=/quad7", *_cfg("quadrotor.yaml", "fleet.yaml"), "-p", "use_sim_time:=true",
                  "-p", "initial_position:=[0.0, 0.0, 10.0]")
+    from tsquad_dynamics.dynamics_node import DynamicsNode
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import msg as M
-    from tsquad_dynamics.dynamics_node import DynamicsNode
     dyn = DynamicsNode()
     probe = rt.Node("probe")
     got = []
@@ -538,9 +540,9 @@ def test_plant_and_controller_say_compiled_code_ready_only_once_it_is_loaded(rt_
     controller's compiled code loaded, so their first lock-step answer does not wait for it."""
     rt = rt_args("-r", "__ns:=/quad27", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
                  "-p", "use_sim_time:=true")
-    from tsquad_msgs_py.nodekit import READY_MARK
     from tsquad_controller.controller_node import ControllerNode
     from tsquad_dynamics.dynamics_node import DynamicsNode
+    from tsquad_msgs_py.nodekit import READY_MARK
     ctl, dyn = ControllerNode(), DynamicsNode()
     caps = {"ctl": capture(ctl), "dyn": capture(dyn)}
     ex = rt.SingleThreadedExecutor()
@@ -565,9 +567,9 @@ def test_controller_says_endpoints_matched_only_once_its_plant_and_reference_are
     on rclpy a node an earlier test left for the garbage collector still has its endpoints."""
     rt = rt_args("-r", "__ns:=/quad28", *_cfg("quadrotor.yaml", "controller.yaml", "fleet.yaml"),
                  "-p", "use_sim_time:=true")
+    from tsquad_controller.controller_node import ControllerNode
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py.nodekit import MATCHED_MARK
-    from tsquad_controller.controller_node import ControllerNode
     ctl = ControllerNode()
     cap = capture(ctl)
     probe = rt.Node("probe")

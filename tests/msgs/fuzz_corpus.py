@@ -11,8 +11,8 @@ import struct
 from dataclasses import dataclass
 
 from cyclonedds.idl._support import Endianness
-
 from samples import sample
+
 from tsquad_msgs_py import defs
 from tsquad_msgs_py.fieldtype import FieldType, parse
 from tsquad_msgs_py.idl import message_class

@@ -15,6 +15,7 @@ def main():
     pubs = []
     if mode == "all_types":
         from samples import runtime_sample, topic_for
+
         from tsquad_msgs_py.msg import by_type_name
         for name in defs.PUBLIC:
             pubs.append((node.create_publisher(by_type_name(name), topic_for(name), 10), runtime_sample(name)))

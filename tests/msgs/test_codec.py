@@ -1,8 +1,8 @@
 """The generated XCDR1 codecs must produce exactly cyclonedds-python's (= rmw_cyclonedds's) bytes."""
 import pytest
 from cyclonedds.idl._support import Endianness
-
 from samples import sample
+
 from tsquad_msgs_py import defs
 from tsquad_msgs_py.idl import message_class
 
@@ -60,8 +60,6 @@ def test_bad_value_is_reported_with_type():
                     reason="rclpy is not importable on this machine (no ROS 2 Jazzy)")
 def test_bytes_equal_rclpy_serialize_message():
     """The same values serialized by rmw (rclpy.serialization) and by the standalone codec: same bytes."""
-    import json
-    import os
     import json
     import os
     import subprocess

@@ -51,7 +51,7 @@ def test_odometry_roundtrip(i):
 def _through_wire(m):
     if hasattr(type(m), "deserialize"):          # standalone struct
         return type(m).deserialize(m.serialize())
-    from rclpy.serialization import deserialize_message, serialize_message   # rclpy message
+    from rclpy.serialization import deserialize_message, serialize_message  # rclpy message
     return deserialize_message(serialize_message(m), type(m))
 
 

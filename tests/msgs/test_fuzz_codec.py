@@ -16,12 +16,12 @@ import os
 import struct
 import tracemalloc
 
+import fuzz_corpus as fc
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import fuzz_corpus as fc
 from tsquad_msgs_py.codec import MAX_TRAILING, DecodeError
 from tsquad_msgs_py.idl import message_class
 

@@ -15,9 +15,9 @@ import re
 import signal
 import time
 
+import fuzz_corpus as fc
 import pytest
 
-import fuzz_corpus as fc
 from tsquad_msgs_py.codec import DecodeError
 from tsquad_msgs_py.idl import message_class
 
@@ -65,8 +65,8 @@ def guid_text(writer):
 
 
 def start_node(tmp_path, name, ns, module, files, params=None, runtime="standalone"):
-    from tsquad_msgs_py.params_file import config_dir
     from tsquad_bringup.launcher import Child, NodeSpec, child_env
+    from tsquad_msgs_py.params_file import config_dir
     cfg = config_dir()
     spec = NodeSpec(name, ns, module, [cfg / f for f in files], params=params or {}, sim_time=False)
     env = child_env(runtime)
@@ -151,9 +151,10 @@ def fuzz_controller(tmp_path, rt, runtime):
     """controller_node on ``runtime`` fed valid odometry at RATE_HZ with the odometry corpus between:
     it must hold the control rate, answer the valid odometry and exit 0 on SIGINT. Returns
     (junk sent, refused by Cyclone, command rate, valid answered, valid sent, SIGINT->exit s, log, writer GUID)."""
+    import numpy as np
+
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
-    import numpy as np
     child = start_node(tmp_path, "controller", "/quad1", "tsquad_controller.controller_node",
                        ["quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml"], runtime=runtime)
     try:
@@ -200,9 +201,9 @@ def test_controller_node_survives_malformed_odometry(tmp_path, rt):
 def test_dynamics_node_survives_malformed_commands(tmp_path, rt):
     """dynamics takes cmd_wrench with depth 1 (latest command wins): junk can displace a valid
     command, which only holds the previous one; odometry must keep flowing at its rate."""
+    from tsquad_dynamics.params import load_quad_params
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import Odometry, WrenchStamped
-    from tsquad_dynamics.params import load_quad_params
     p = load_quad_params()
     child = start_node(tmp_path, "dynamics", "/quad2", "tsquad_dynamics.dynamics_node",
                        ["quadrotor.yaml", "fleet.yaml", "nodes/dynamics.yaml"], {"initial_position": [0.0, 0.0, 1.0]})
@@ -239,9 +240,10 @@ def test_dynamics_node_survives_malformed_commands(tmp_path, rt):
 def test_formation_node_survives_malformed_leader_odometry_and_pose(tmp_path, rt):
     """formation_node (follower 1): junk on the leader's odom and on its own pose, valid
     leader odometry and own pose at 100 Hz: it keeps publishing references at its 50 Hz."""
+    import numpy as np
+
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
-    import numpy as np
     child = start_node(tmp_path, "formation", "/quad1", "tsquad_formation.formation_node",
                        ["fleet.yaml", "nodes/formation.yaml"], {"scenario": "x", "index": 1})
     try:

@@ -17,7 +17,8 @@ sys.exit(run_node({kind}, ["node"], "test_node"))
 
 
 @pytest.mark.parametrize("kind, code, says, not_says", [
-    ("config_error", 2, "bad parameter or configuration, not starting: controller.yaml: controller.R_diag", "Traceback"),
+    ("config_error", 2, "bad parameter or configuration, not starting: controller.yaml: controller.R_diag",
+     "Traceback"),
     ("bug", 1, "Traceback", "bad parameter"),
 ])
 def test_only_config_errors_exit_2(kind, code, says, not_says):

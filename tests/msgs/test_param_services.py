@@ -77,7 +77,8 @@ def make_node(rt):
         description="formation radius", floating_point_range=[rt.FloatingPointRange(from_value=0.2, to_value=10.0)]))
     n.declare_parameter("k_att", 1.0, "attraction gain")
     n.declare_parameter("count", 4, rt.ParameterDescriptor(description="fleet size", read_only=True,
-                                                           integer_range=[rt.IntegerRange(from_value=1, to_value=16, step=1)]))
+                                                           integer_range=[rt.IntegerRange(from_value=1, to_value=16,
+                                                                                          step=1)]))
     n.declare_parameter("frames.world", "map", "world frame")
     n.declare_parameter("frames.deep.x", 1.0)
     n.declare_parameter("gains.q", [10.0, 0.5], "LQR Q diagonal")
@@ -249,7 +250,8 @@ def test_get_parameters_latency_p99_below_100ms(rt):
             assert v == 100.0
         times.sort()
         p50, p99 = times[49] * 1e3, times[98] * 1e3
-        print(f"get_parameters round trip over 100 calls: p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {times[-1] * 1e3:.2f} ms")
+        print(f"get_parameters round trip over 100 calls: p50 {p50:.2f} ms, p99 {p99:.2f} ms, "
+              f"max {times[-1] * 1e3:.2f} ms")
         assert p99 < 100.0, f"p99 {p99:.1f} ms"
     finally:
         p.kill()

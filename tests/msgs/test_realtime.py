@@ -6,9 +6,9 @@ import subprocess
 import sys
 
 import pytest
+from test_state_log import Log  # a logger that keeps its lines
 
 from tsquad_msgs_py import realtime
-from test_state_log import Log          # a logger that keeps its lines
 
 pytestmark = pytest.mark.skipif(not realtime.fifo_available() or not os.path.isdir("/proc/self/task"),
                                 reason="SCHED_FIFO and /proc/self/task are Linux's")

@@ -74,6 +74,7 @@ def test_writer_qos_is_rclpy_rosout_qos(rt):
     from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
     from cyclonedds.core import Policy
     from cyclonedds.domain import DomainParticipant
+
     from tsquad_msgs_py import typehash
     n = rt.Node("qos_check")
     quiet = rt.Node("quiet", enable_rosout=False)

@@ -5,8 +5,8 @@ import sys
 import time
 
 import pytest
-
 from samples import runtime_sample, topic_for
+
 from tsquad_msgs_py import defs, select
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -114,7 +114,8 @@ def test_best_effort_subscriber_receives_from_reliable_publisher(rt):
 def test_reliable_subscriber_does_not_match_best_effort_publisher(rt):
     from tsquad_msgs_py.msg import String
     a, b = rt.Node("a"), rt.Node("b")
-    pub = a.create_publisher(String, "qos_mismatch", rt.QoSProfile(depth=5, reliability=rt.ReliabilityPolicy.BEST_EFFORT))
+    qos = rt.QoSProfile(depth=5, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
+    pub = a.create_publisher(String, "qos_mismatch", qos)
     b.create_subscription(String, "qos_mismatch", lambda m: None, 10)
     assert not pub.wait_for_subscribers(1, 1.0)     # requested reliable > offered best effort
 
@@ -124,7 +125,7 @@ def test_keep_last_depth_and_reliable_order(rt):
     node = rt.Node("kl")
     pub = node.create_publisher(String, "kl", 10)
     got = []
-    sub = node.create_subscription(String, "kl", lambda m: got.append(int(m.data)), rt.QoSProfile(depth=10))
+    node.create_subscription(String, "kl", lambda m: got.append(int(m.data)), rt.QoSProfile(depth=10))
     assert pub.wait_for_subscribers(1)
     for i in range(50):
         pub.publish(String(data=str(i)))        # nothing spins: the reader history keeps the last 10
@@ -224,7 +225,6 @@ def test_composition_two_nodes_one_executor(rt):
     ex.add_node(b)
     pub.publish(String(data="hi"))
     assert spin_until(rt, ex, lambda: got)
-    names = a.get_node_names_and_namespaces()
     assert spin_until(rt, ex, lambda: {("a", "/quad1"), ("b", "/quad2")} <= set(a.get_node_names_and_namespaces()))
 
 
@@ -238,7 +238,8 @@ dp = DomainParticipant(domain_id())
 r = BuiltinDataReader(dp, BuiltinTopicDcpsPublication)
 end = time.monotonic() + 10
 while time.monotonic() < end:
-    eps = [s for s in r.read(5000) if s.topic_name == sys.argv[1]]   # every endpoint of the domain: nodes now have ~14 more (services, rosout)
+    # every endpoint of the domain: nodes now have ~14 more (services, rosout)
+    eps = [s for s in r.read(5000) if s.topic_name == sys.argv[1]]
     if eps:
         ud = [p for p in eps[0].qos if isinstance(p, Policy.Userdata)]
         print(eps[0].type_name, ud[0].data.decode() if ud else "-")

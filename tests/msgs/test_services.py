@@ -113,12 +113,13 @@ def _wrapper_struct(typename, fields):
 @needs_standalone
 def test_plain_dds_client_sees_rmw_cyclonedds_wire(rt):
     from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
-    from cyclonedds.core import Policy, Qos, WaitSet, ReadCondition, SampleState, ViewState, InstanceState
+    from cyclonedds.core import InstanceState, Policy, Qos, ReadCondition, SampleState, ViewState, WaitSet
     from cyclonedds.domain import DomainParticipant
     from cyclonedds.pub import DataWriter
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
+
     from tsquad_msgs_py.srv import SetBool
 
     node = rt.Node("wire", namespace="/quad3")
@@ -130,9 +131,11 @@ def test_plain_dds_client_sees_rmw_cyclonedds_wire(rt):
     qos = [Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10),
            Policy.DataRepresentation(use_cdrv0_representation=True)]
     w = DataWriter(dp, Topic(dp, "rq/quad3/wire/armRequest", Req),
-                   qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;" + typehash.user_data("std_srvs/srv/SetBool_Request"))))
+                   qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;"
+                                                 + typehash.user_data("std_srvs/srv/SetBool_Request"))))
     r = DataReader(dp, Topic(dp, "rr/quad3/wire/armReply", Rep),
-                   qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;" + typehash.user_data("std_srvs/srv/SetBool_Response"))))
+                   qos=Qos(*qos, Policy.Userdata(b"clientid=01.02;"
+                                                 + typehash.user_data("std_srvs/srv/SetBool_Response"))))
     # the service's endpoints: names, types, USER_DATA as rmw_cyclonedds_cpp writes them (waiting on
     # the builtin topics' read conditions until discovery has delivered both)
     any_state = SampleState.Any | ViewState.Any | InstanceState.Any
@@ -145,7 +148,8 @@ def test_plain_dds_client_sees_rmw_cyclonedds_wire(rt):
     deadline = time.monotonic() + 10
     while not (subs and pubs) and time.monotonic() < deadline:
         bws.wait(duration(milliseconds=500))
-        subs += [s for s in brs.take(200) if s.topic_name == "rq/quad3/wire/armRequest" and s.participant_key != dp.guid]
+        subs += [s for s in brs.take(200)
+                 if s.topic_name == "rq/quad3/wire/armRequest" and s.participant_key != dp.guid]
         pubs += [s for s in brp.take(200) if s.topic_name == "rr/quad3/wire/armReply" and s.participant_key != dp.guid]
     assert len(subs) == 1 and len(pubs) == 1
     assert subs[0].type_name == "std_srvs::srv::dds_::SetBool_Request_"
@@ -180,6 +184,7 @@ def test_service_endpoints_are_in_ros_discovery_info(rt):
     from cyclonedds.domain import DomainParticipant
     from cyclonedds.sub import DataReader
     from cyclonedds.topic import Topic
+
     from tsquad_msgs_py import qos as Q
     from tsquad_msgs_py.idl import message_class
     from tsquad_msgs_py.srv import Trigger
@@ -248,8 +253,8 @@ def test_service_across_runtimes(rt):
 
 @needs_standalone
 def test_malformed_request_is_dropped_with_a_warning_and_the_service_keeps_serving(rt, capfd):
-    from tsquad_msgs_py.standalone import service as S
     from tsquad_msgs_py.srv import GetParameters
+    from tsquad_msgs_py.standalone import service as S
     with pytest.raises(ValueError, match="GetParameters_Request"):
         S.unwrap("rcl_interfaces/srv/GetParameters_Request", b"\x00\x01\x00\x00" + b"\x07" * 3)
     good = S.wrap("rcl_interfaces/srv/GetParameters_Request", 5, 9, GetParameters.Request(names=["abc"])).serialize()
@@ -271,6 +276,7 @@ def test_malformed_request_is_dropped_with_a_warning_and_the_service_keeps_servi
 
 def test_blocking_call_while_another_thread_spins(rt):
     import threading
+
     from tsquad_msgs_py.srv import SetBool
     node = rt.Node("threaded")
     node.create_service(SetBool, "~/arm", lambda q, r: fill(r, success=q.data, message="spun elsewhere"))

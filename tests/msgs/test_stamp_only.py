@@ -3,9 +3,9 @@ without decoding the rest, and ``nodekit.create_stamp_subscription`` (raw subscr
 runtimes) hands a node just that — what the lock-step clock counts answers with."""
 import pytest
 from cyclonedds.idl._support import Endianness
-
 from samples import sample
 from test_runtime import spin_until
+
 from tsquad_msgs_py import defs
 from tsquad_msgs_py.codec import DecodeError, header_stamp_ns
 from tsquad_msgs_py.idl import message_class
@@ -77,11 +77,12 @@ def test_read_subscription_hands_over_the_read_values_on_both_runtimes(rt):
     """The same (stamp, frame, values, strings) whether read from the bytes (standalone) or taken
     from the message (rclpy); on the standalone runtime a sample the reader refuses is dropped,
     named with its writer and counted, as the message decoder's refusals are."""
+    import numpy as np
+
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.codec import stamped_reader, stamped_values
     from tsquad_msgs_py.msg import Odometry
     from tsquad_msgs_py.nodekit import create_read_subscription
-    import numpy as np
     node = rt.Node("read_sub")
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
@@ -114,11 +115,12 @@ def test_bytes_subscription_hands_over_the_wire_bytes_and_drops_what_its_reader_
     """What the recording launcher takes (``nodekit.create_bytes_subscription``): the sample's bytes
     exactly as the writer serialized them, with the values read from them, on both runtimes; a sample
     the reader refuses is neither handed over nor lost silently: a warning names the topic."""
+    import numpy as np
+
     from tsquad_msgs_py import convert
     from tsquad_msgs_py.codec import stamped_reader
     from tsquad_msgs_py.msg import Odometry
     from tsquad_msgs_py.nodekit import create_bytes_subscription
-    import numpy as np
     node = rt.Node("bytes_sub")
     warned = []
     if rt.get_runtime_name() == "standalone":

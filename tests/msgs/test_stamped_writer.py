@@ -3,8 +3,8 @@ bytes (issue 13) are the bytes of the message's own serializer, and read back to
 import numpy as np
 import pytest
 from cyclonedds.idl._support import Endianness
-
 from samples import sample
+
 from tsquad_msgs_py import convert
 from tsquad_msgs_py.codec import stamped_reader
 from tsquad_msgs_py.idl import message_class

@@ -75,7 +75,7 @@ def test_default_config_is_loopback_and_locators_are_loopback(tmp_path):
         log = trace.read_text()
         assert "selected interfaces: lo" in log
         prefix = guid.replace("-", "")[:8].lstrip("0")
-        spdp = [l for l in log.splitlines() if "SPDP" in l and " NEW " in l and prefix in l]
+        spdp = [ln for ln in log.splitlines() if "SPDP" in ln and " NEW " in ln and prefix in ln]
         assert spdp, "no SPDP record of the runtime participant in the trace"
         addrs = re.findall(r"udp/([0-9.]+):\d+", " ".join(spdp))
         assert addrs and all(x.startswith("127.") for x in addrs), addrs
@@ -92,7 +92,8 @@ def test_explicit_cyclonedds_uri_is_respected():
     assert r.stdout.strip().endswith("#mine")
 
 
-@pytest.mark.parametrize("env,expected", [("standalone", "standalone"), ("auto", "rclpy" if select.rclpy_available() else "standalone")])
+@pytest.mark.parametrize("env,expected", [("standalone", "standalone"),
+                                          ("auto", "rclpy" if select.rclpy_available() else "standalone")])
 def test_runtime_from_env(env, expected):
     r = run_py("""
         from tsquad_msgs_py import runtime as rt
@@ -110,7 +111,8 @@ def test_runtime_flag_and_bad_values():
     r = run_py("from tsquad_msgs_py import runtime as rt; rt.init([])", {"TSQUAD_RUNTIME": "bogus"})
     assert r.returncode != 0 and "bogus" in r.stderr
     if not select.rclpy_available():
-        r = run_py("from tsquad_msgs_py import runtime as rt; rt.init([], runtime='rclpy')", {"TSQUAD_RUNTIME": "rclpy"})
+        r = run_py("from tsquad_msgs_py import runtime as rt; rt.init([], runtime='rclpy')",
+                   {"TSQUAD_RUNTIME": "rclpy"})
         assert r.returncode != 0 and "rclpy is not importable" in r.stderr
 
 
@@ -169,7 +171,8 @@ def test_echo_format_matches_ros2():
     m.header.frame_id = "odom"
     m.pose.position.x = 1.5
     text = message_to_yaml(m)
-    assert text.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: odom\npose:\n  position:\n    x: 1.5\n")
+    assert text.startswith("header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: odom\npose:\n"
+                           "  position:\n    x: 1.5\n")
     assert "  orientation:\n    x: 0.0\n    y: 0.0\n    z: 0.0\n    w: 1.0\n" in text
 
 

@@ -10,8 +10,8 @@ from cyclonedds.idl._support import Endianness
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py.codec import DecodeError
-from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader, trajectory_values
 from tsquad_msgs_py.idl import message_class
+from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader, trajectory_values
 
 M = message_class(TRAJECTORY)
 POINT = message_class("trajectory_msgs/msg/MultiDOFJointTrajectoryPoint")

@@ -31,7 +31,8 @@ REFERENCE = {
     "geometry_msgs/msg/Wrench": "018e8519d57c16adbe97c9fe1460ef21fec7e31bc541de3d653a35895677ce52",
     "geometry_msgs/msg/WrenchStamped": "8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77",
     "nav_msgs/msg/Odometry": "3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0",
-    "trajectory_msgs/msg/MultiDOFJointTrajectoryPoint": "6ada1085b5ee64eaa069b074968e69f0e27c8c5e6f5bb0586dd1c834ef0e32b8",
+    "trajectory_msgs/msg/MultiDOFJointTrajectoryPoint":
+        "6ada1085b5ee64eaa069b074968e69f0e27c8c5e6f5bb0586dd1c834ef0e32b8",
     "trajectory_msgs/msg/MultiDOFJointTrajectory": "3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a",
     "sensor_msgs/msg/CompressedImage": "15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a",
     "visualization_msgs/msg/UVCoordinate": "f27f7ed21fe360c6066944f856b801a0c0d1e94e815b6886444b42d90b196a26",
@@ -56,7 +57,8 @@ def test_reference_covers_every_type():
 
 
 def test_user_data_is_what_rmw_cyclonedds_writes():
-    assert typehash.user_data("std_msgs/msg/String") == b"typehash=RIHS01_" + REFERENCE["std_msgs/msg/String"].encode() + b";"
+    want = b"typehash=RIHS01_" + REFERENCE["std_msgs/msg/String"].encode() + b";"
+    assert typehash.user_data("std_msgs/msg/String") == want
 
 
 def test_referenced_types_sorted_and_complete():
@@ -91,10 +93,13 @@ REFERENCE.update({
     "rcl_interfaces/srv/GetParameters_Response": "9fa773b46e39cc5d02db6224d8fd520bb9caeeffc2b27c96c1e59431baba9f2a",
     "rcl_interfaces/srv/SetParameters_Request": "130d46386b7e84ea9ecf60608a4d83cbe5e5cb7c6cc5b712b7a4e3a6c254e932",
     "rcl_interfaces/srv/SetParameters_Response": "7a0e8140a0b8d98308fa81a5403a766e610af29a239caf54b7553227906fc266",
-    "rcl_interfaces/srv/SetParametersAtomically_Request": "db0bd950ed5ed867a0e90b225e44dea382d762c0762ff3e0ee842190042a59e5",
-    "rcl_interfaces/srv/SetParametersAtomically_Response": "31b1a38c5b0b9d893ee24da45f69638f4561c78461d82d52750f429b534502b8",
+    "rcl_interfaces/srv/SetParametersAtomically_Request":
+        "db0bd950ed5ed867a0e90b225e44dea382d762c0762ff3e0ee842190042a59e5",
+    "rcl_interfaces/srv/SetParametersAtomically_Response":
+        "31b1a38c5b0b9d893ee24da45f69638f4561c78461d82d52750f429b534502b8",
     "rcl_interfaces/srv/DescribeParameters_Request": "05dd1c2bc87dec2627105c8070d6f9725c781a4f2ab852975bf105462b82b644",
-    "rcl_interfaces/srv/DescribeParameters_Response": "ad6747319613c6131589e062e095b469a46cc764f7d0f12a001a49e6cd893995",
+    "rcl_interfaces/srv/DescribeParameters_Response":
+        "ad6747319613c6131589e062e095b469a46cc764f7d0f12a001a49e6cd893995",
     "rcl_interfaces/srv/GetParameterTypes_Request": "87d7ec5ef545d4daa289d500025d31fb2437bc8b8365ca367161c4dac4be33fd",
     "rcl_interfaces/srv/GetParameterTypes_Response": "ac1335dce67c478e669434f6ac2fbff34fcd529580f272d3006785ba8b54e47f",
     "std_srvs/srv/Empty_Request": "458eaf200a3f63d9cc53d19436edebc0c140ef4c93ca75d5bd4ce19fd7759e35",

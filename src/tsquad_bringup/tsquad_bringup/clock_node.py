@@ -5,10 +5,12 @@ default) from t = 0, paced to ``real_time_factor`` × the wall clock (0: as fast
 the graph can go).  With ``lockstep`` the next step is published only once every
 topic of ``lockstep_topics`` (the vehicles' ``cmd_wrench``) has answered the current
 one (a message stamped ≥ t) and every topic of ``lockstep_reference_topics`` (the formation
-and leader references, at their own period: ``tsquad_bringup.lockstep``) its latest, or after ``lockstep_timeout_s`` of wall time (counted
+and leader references, at their own period: ``tsquad_bringup.lockstep``) its latest, or after
+``lockstep_timeout_s`` of wall time (counted
 and reported as a late step; the topics that did not answer are dropped from the lock-step
 set — a dead or frozen vehicle does not stall the fleet — and re-added when they answer a
-step again, or at the step after a hold: ``tsquad_bringup.lockstep``).  So a loaded machine slows the simulation down instead
+step again, or at the step after a hold: ``tsquad_bringup.lockstep``).  So a loaded machine slows the
+simulation down instead
 of breaking it, and the multi-process graph computes the same numbers as the offline
 graph simulation (``tsquad_bringup.graph_metrics``).
 
@@ -22,16 +24,21 @@ import sys
 import time
 from functools import partial
 
-from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py import msg as M
-
-from tsquad_msgs_py.clock_stamps import source_stamp
-from tsquad_msgs_py.events import event
-from tsquad_msgs_py.codec import header_stamp_ns
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, create_read_subscription, declare, declare_thread_priority, require,
-                                    stamp_ns, take_thread_priority)
-
 from tsquad_bringup.lockstep import LockstepSet
+from tsquad_msgs_py import msg as M
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.clock_stamps import source_stamp
+from tsquad_msgs_py.codec import header_stamp_ns
+from tsquad_msgs_py.events import event
+from tsquad_msgs_py.nodekit import (
+    WARM_WAIT_S,
+    create_read_subscription,
+    declare,
+    declare_thread_priority,
+    require,
+    stamp_ns,
+    take_thread_priority,
+)
 
 CLOCK_QOS = rt.QoSProfile(depth=10)
 
@@ -107,7 +114,8 @@ class ClockNode(rt.Node):
         while rt.ok() and self.resumed < t and time.monotonic() - t0 < self.pause_timeout:
             executor.spin_once(timeout_sec=0.05)
         if self.resumed < t:
-            self.get_logger().warning(f"pause at t = {t / 1e9:.2f} s: no resume after {self.pause_timeout:g} s; going on")
+            self.get_logger().warning(f"pause at t = {t / 1e9:.2f} s: no resume after {self.pause_timeout:g} s; "
+                                      "going on")
         self.wall_start += time.monotonic() - t0
 
     def wait_for_graph(self) -> bool:

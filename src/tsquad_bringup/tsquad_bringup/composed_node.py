@@ -14,7 +14,6 @@ from __future__ import annotations
 import sys
 
 from tsquad_msgs_py import runtime as rt
-
 from tsquad_msgs_py.nodekit import spin_composed
 
 
@@ -32,7 +31,6 @@ def _settings():
 def factories():
     from tsquad_controller.controller_node import ControllerNode
     from tsquad_dynamics.dynamics_node import DynamicsNode
-
     from tsquad_formation.formation_node import FormationNode
     from tsquad_formation.leader_node import LeaderNode
     from tsquad_formation.markers_node import MarkersNode

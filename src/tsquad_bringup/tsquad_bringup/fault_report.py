@@ -101,11 +101,13 @@ def fault_metrics_for(flight, graph, offline=None) -> dict:
     if offline is not None and faults_at:
         # the offline twin flies no faults: it agrees with the graph up to the first one
         from dataclasses import replace as _r
+
         from .graph_metrics import agreement
         cut = t < faults_at[0][1]
         if cut.any():
             a = agreement(_r(graph, t=t[cut], pos=graph.pos[cut]), offline)
-            extra = {"agreement_before_faults": a["agreement"], "agreement_before_faults_samples": a["agreement_samples"]}
+            extra = {"agreement_before_faults": a["agreement"],
+                     "agreement_before_faults_samples": a["agreement_samples"]}
     return {**extra, "faults": figures, "restarts": rep["restarts"], "crashes": rep["crashes"],
             "crash_details": rep["crash_details"], "fault_actions": rep["fault_actions"],
             "respawns": rep["respawns"], "fault_events": events,

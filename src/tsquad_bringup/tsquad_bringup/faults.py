@@ -149,7 +149,8 @@ def validate(faults: list[Fault], nodes_of: dict[int, list[str]], duration_s: fl
                                  f"(quad0..quad{max(nodes_of)})")
         names = nodes_of[f.vehicle]
         if f.node is not None and f.node not in names:
-            raise FaultSpecError(f"fault '{f.spec}': quad{f.vehicle} has no {f.node} node (its nodes: {', '.join(names)})")
+            raise FaultSpecError(f"fault '{f.spec}': quad{f.vehicle} has no {f.node} node "
+                                 f"(its nodes: {', '.join(names)})")
         if f.end_s > duration_s:
             raise FaultSpecError(f"fault '{f.spec}': at {f.end_s:g} s it ends after the flight ({duration_s:g} s)")
         targets = [f.node] if f.node else names

@@ -112,7 +112,8 @@ def fleet_nodes(sc, scenario_arg: str, ops: str, cfg: Path, plant: str = "nonlin
                               params={"ops": ops}))
         if k == 0:
             specs.append(NodeSpec("leader", ns, "tsquad_formation.leader_node",
-                                  [fleet, nodes / "leader.yaml"], "tsquad_formation", "leader_node", params=dict(common)))
+                                  [fleet, nodes / "leader.yaml"], "tsquad_formation", "leader_node",
+                                  params=dict(common)))
         else:
             specs.append(NodeSpec("formation", ns, "tsquad_formation.formation_node",
                                   [fleet, nodes / "formation.yaml"], "tsquad_formation", "formation_node",

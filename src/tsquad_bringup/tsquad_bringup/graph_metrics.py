@@ -27,11 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_msgs_py.params_file import Fields, config_dir, node_parameters
 from tsquad_dynamics.model import POS, PSI, VEL
-
 from tsquad_formation.fleet_sim import SimResult, initial_state
 from tsquad_formation.scenario import Scenario, leader_reference
+from tsquad_msgs_py.params_file import Fields, config_dir, node_parameters
 
 
 @dataclass(frozen=True)

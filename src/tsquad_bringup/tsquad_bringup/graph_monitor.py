@@ -3,15 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from tsquad_dynamics.model import POS, PSI, VEL
 from tsquad_msgs_py import convert
-from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py import msg as M
-
+from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import clock_ns, decoder, stamped_reader, stamped_values
 from tsquad_msgs_py.idl import message_class
 from tsquad_msgs_py.nodekit import TickInputs, create_bytes_subscription, create_read_subscription
 from tsquad_msgs_py.wire_bytes import TRAJECTORY, trajectory_reader, trajectory_values
-from tsquad_dynamics.model import POS, PSI, VEL
 
 #: reliable and deep: the launcher must not miss a sample of the flight it measures — KEEP_ALL, so a
 #: launcher that stalls for seconds on a loaded machine (seen: 3 s, every vehicle's samples lost past

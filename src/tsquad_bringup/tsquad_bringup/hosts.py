@@ -31,7 +31,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .links import GROUND, LinkSpec, SpecError, parse_links, parse_partitions, vehicle_hosts
+from .links import GROUND, SpecError, parse_links, parse_partitions
 
 HOSTS = ("local", "netns")
 #: SCHED_RR priority of the wall-clock control loop (and of the shapers: tsquad_bringup.shaper)
@@ -247,7 +247,8 @@ class NetSession:
         if self.realtime(spec):            # no BLAS worker threads spinning at real-time priority
             env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         if self.netns:
-            env.update(_NETNS_ENV, CYCLONEDDS_URI="file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml"))
+            uri = "file://" + str(self.host_dir / self.host_of(spec) / "cyclonedds.xml")
+            env.update(_NETNS_ENV, CYCLONEDDS_URI=uri)
             env.pop("ROS_STATIC_PEERS", None)
         return env
 

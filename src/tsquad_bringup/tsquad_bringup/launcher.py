@@ -40,8 +40,15 @@ from pathlib import Path
 
 from tsquad_msgs_py import interrupts
 
-from .fleet import (DEFAULT_COMPOSITION, NodeSpec, clock_readers, clock_spec, fleet_nodes,  # noqa: F401
-                    layout_advice, lockstep_references)
+from .fleet import (  # noqa: F401
+    DEFAULT_COMPOSITION,
+    NodeSpec,
+    clock_readers,
+    clock_spec,
+    fleet_nodes,
+    layout_advice,
+    lockstep_references,
+)
 
 EXIT_OK, EXIT_NODE_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 
@@ -418,7 +425,7 @@ def _spawn(f: Flight, recorder) -> None:
         f.children.append(Child(s, f.net.env(s, f.env), f.log_dir, f.net.argv(s)))
     _write_pids(f.log_dir, f.children)
     from .supervisor import Supervisor
-    f.supervisor = Supervisor(f, f.faults, f.hosts, 
+    f.supervisor = Supervisor(f, f.faults, f.hosts,
                               lambda spec: Child(spec, f.net.env(spec, f.env), f.log_dir, f.net.argv(spec),
                                                  append=True))
     f.say(f"tsquad launch: {f.sc.name} ({f.sc.n} followers), ops {f.ops}, {f.duration:g} s, runtime {f.runtime}: "
@@ -608,7 +615,8 @@ def _collect(f: Flight) -> None:
             from .fault_report import fault_table
             print(fault_table(metrics))
         if f.net.wall:
-            print(json.dumps({"network": {k: metrics["network"][k] for k in ("link", "pose_age_ms", "delivered_fraction")},
+            net = {k: metrics["network"][k] for k in ("link", "pose_age_ms", "delivered_fraction")}
+            print(json.dumps({"network": net,
                               "partitions": metrics["partitions"]}, indent=2))
         print(f"tsquad launch: wrote {f.out_dir / 'metrics.json'}" + (f" and {f.record}" if f.record else ""),
               file=sys.stderr)

@@ -22,7 +22,6 @@ time its first answer takes; a topic still silent is dropped again after one tim
 """
 from __future__ import annotations
 
-
 #: consecutive steps a dropped topic must answer before the clock waits for it again
 READMIT_STEPS = 3
 

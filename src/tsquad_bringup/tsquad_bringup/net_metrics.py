@@ -38,7 +38,8 @@ def truth_result(sc, ops: str, records: list, refs: list, t0_ns: int, duration_s
     t = np.arange(n_steps + 1) * (step_ns / 1e9)
     when = t0_ns + np.arange(n_steps + 1, dtype=np.int64) * step_ns
     N = len(records)
-    pos, vel, yaw, ref = np.zeros((t.size, N, 3)), np.zeros((t.size, N, 3)), np.zeros((t.size, N)), np.zeros((t.size, N, 3))
+    pos, vel, ref = np.zeros((t.size, N, 3)), np.zeros((t.size, N, 3)), np.zeros((t.size, N, 3))
+    yaw = np.zeros((t.size, N))
     for k, rows in enumerate(records):
         if rows.size == 0:
             raise ValueError(f"vehicle {k}: empty state record")

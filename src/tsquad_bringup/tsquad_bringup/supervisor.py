@@ -33,7 +33,6 @@ from dataclasses import replace
 
 from .faults import Fault, FaultSchedule, LocalHosts
 
-
 #: wall seconds the clock is held at most for a starting node
 HOLD_TIMEOUT_S = 120.0
 #: wall seconds after a node's first log line that it may take to report its endpoints matched before the

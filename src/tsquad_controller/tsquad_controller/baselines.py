@@ -125,7 +125,8 @@ class PIDController:
         v_sp[:, 2] = np.clip(v_sp[:, 2], -vz, vz)
         e_v = v_sp - vel
         # the integral term K_i ∫ e_v is clamped to ±i_max_acc (anti-windup)
-        self.i_vel = np.clip(self.i_vel + e_v * self.dt, -imv / np.maximum(ki_vel, 1e-12), imv / np.maximum(ki_vel, 1e-12))
+        lim_v = imv / np.maximum(ki_vel, 1e-12)
+        self.i_vel = np.clip(self.i_vel + e_v * self.dt, -lim_v, lim_v)
         a = kp_vel * e_v + ki_vel * self.i_vel
         ah = np.hypot(a[:, 0], a[:, 1])
         a[:, :2] *= np.minimum(1.0, g * tan_tilt / np.maximum(ah, 1e-12))[:, None]

@@ -107,9 +107,9 @@ def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str 
     ``kind``: the controller, ``pdc`` (eq. 4.5), ``lqr_hover`` or ``pid``
     (``tsquad_controller.baselines``; ``ops`` is then unused).
     """
+    from tsquad_dynamics.operating_points import load_operating_points
     from tsquad_dynamics.params import load_quad_params
 
-    from tsquad_dynamics.operating_points import load_operating_points
     from .pdc import load_controller_config
 
     p = load_quad_params(quad)

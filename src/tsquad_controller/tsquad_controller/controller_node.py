@@ -23,19 +23,31 @@ from dataclasses import replace
 
 import numpy as np
 
-from tsquad_msgs_py import convert
-from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, StateLog, TickInputs, Warner, announce_matched,
-                                    announce_ready, body_frame, create_read_subscription, declare,
-                                    declare_thread_priority,
-                                    finite_or_none, require, run_node, subsample_clock)
-from tsquad_msgs_py.params_file import ConfigError, Fields
-
 from tsquad_dynamics.model import PSI, X, Y, Z
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import declare_quad_params
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.codec import stamped_reader, stamped_values
+from tsquad_msgs_py.nodekit import (
+    WARM_WAIT_S,
+    InputGate,
+    StateLog,
+    TickInputs,
+    Warner,
+    announce_matched,
+    announce_ready,
+    body_frame,
+    create_read_subscription,
+    declare,
+    declare_thread_priority,
+    finite_or_none,
+    require,
+    run_node,
+    subsample_clock,
+)
+from tsquad_msgs_py.params_file import ConfigError, Fields
+from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 
 from .baselines import CONTROLLERS, make_controller
 from .logic import ControllerLogic, GainRedesign
@@ -51,7 +63,8 @@ def build_controller(node):
     p = declare_quad_params(node)
     d = ControllerConfig()
     values = {
-        "controller.Q_diag": declare(node, "controller.Q_diag", [float(v) for v in d.Q], "LQR Q diagonal (state order)"),
+        "controller.Q_diag": declare(node, "controller.Q_diag", [float(v) for v in d.Q],
+                                     "LQR Q diagonal (state order)"),
         "controller.R_diag": declare(node, "controller.R_diag", [float(v) for v in d.R], "LQR R diagonal (u1..u4)"),
         "controller.min_cos_tilt": declare(node, "controller.min_cos_tilt", d.min_cos,
                                            "lower bound of cos(phi)cos(theta) in the thrust feed-forward"),
@@ -68,7 +81,8 @@ def build_controller(node):
                    "integration period")
     require(kind in CONTROLLERS, "control_law", f"must be one of {CONTROLLERS}, got {kind!r}", node)
     require(rate > 0, "control_rate_hz", "must be > 0", node)
-    return make_controller(kind, p, load_operating_points(ops), replace(cfg, rate_hz=float(rate)) if kind == "pid" else cfg)
+    return make_controller(kind, p, load_operating_points(ops),
+                           replace(cfg, rate_hz=float(rate)) if kind == "pid" else cfg)
 
 
 class ControllerNode(rt.Node):
@@ -107,7 +121,8 @@ class ControllerNode(rt.Node):
                                             stamped_values("nav_msgs/msg/Odometry"))
         # the reference is used at the next odometry only: read then, its arrival wakes nobody
         self.inputs = TickInputs()
-        ref_sub = self.inputs.add(create_read_subscription(self, MultiDOFJointTrajectory, "reference", self.on_reference,
+        ref_sub = self.inputs.add(create_read_subscription(self, MultiDOFJointTrajectory, "reference",
+                                                           self.on_reference,
                                                            rt.QoSProfile(depth=REF_DEPTH), trajectory_reader(),
                                                            trajectory_values))
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
@@ -125,7 +140,8 @@ class ControllerNode(rt.Node):
         kind = self.get_parameter("control_law").value
         if isinstance(ctrl, PDCController):
             self.get_logger().info(f"{'PDC-LQR' if kind == 'pdc' else 'LQR at hover'} with {ctrl.ops.size} local "
-                                   f"models ({ctrl.ops.name}), max Re eig(A-BK) = {ctrl.closed_loop_max_real_eig:.3f} 1/s")
+                                   f"models ({ctrl.ops.name}), max Re eig(A-BK) = "
+                                   f"{ctrl.closed_loop_max_real_eig:.3f} 1/s")
         else:
             self.get_logger().info(f"cascaded PID (baseline, docs/robustness.md) at {1.0 / ctrl.dt:g} Hz")
         # on /clock (lock-step) the first command waits for the compiled law (the clock waits for it),

@@ -5,7 +5,6 @@ import math
 import os
 from dataclasses import dataclass
 
-
 from tsquad_dynamics.validate import ValidateConfig
 from tsquad_msgs_py.params_file import load_fields
 

@@ -12,19 +12,19 @@ from pathlib import Path
 
 import numpy as np
 
+from tsquad_dynamics.linearize import ts_model
 from tsquad_dynamics.model import POS, PSI, STATE_NAMES, wrap_angle
+from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import load_quad_params
+from tsquad_dynamics.validate import run_validation
 
 from . import plots
 from .closed_loop import make_closed_loop
 from .experiment_config import load_experiment_config
-from tsquad_dynamics.linearize import ts_model
 from .metrics import max_tilt_deg, overshoot_pct, ripple, rms, settling_time
-from tsquad_dynamics.operating_points import load_operating_points
 from .references import StepReference
 from .results import write_csv, write_json
 from .simulate import simulate
-from tsquad_dynamics.validate import run_validation
 
 #: the step's ripple is taken from 1 s (the step edge itself excluded), so it measures the
 #: wiggles on the transient that section 4.4.4 looks at; ``ripple_settled`` from 6 s

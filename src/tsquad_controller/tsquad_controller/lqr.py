@@ -62,7 +62,7 @@ def gains_solve_are(A, B, Q, R, K, P, rtol: float = 1e-8) -> bool:
 
 
 def _design(A, B, Q, R):
-    import control          # ~1 s: only when a configuration is designed for the first time
+    import control  # ~1 s: only when a configuration is designed for the first time
     K = np.empty((A.shape[0], B.shape[2], A.shape[1]))
     P = np.empty((A.shape[0], A.shape[1], A.shape[1]))
     for i in range(A.shape[0]):

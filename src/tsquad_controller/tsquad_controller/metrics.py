@@ -65,7 +65,7 @@ def ripple(t: np.ndarray, error: np.ndarray, cutoff_hz: float = RIPPLE_CUTOFF_HZ
     fs = 1.0 / float(np.mean(np.diff(t)))
     if cutoff_hz >= 0.5 * fs:
         return 0.0
-    from scipy import signal        # ~0.6 s to import: not on a node's start-up path (issue 13)
+    from scipy import signal  # ~0.6 s to import: not on a node's start-up path (issue 13)
     b, a = signal.butter(4, cutoff_hz / (0.5 * fs))
     slow = signal.filtfilt(b, a, e, axis=0)
     return rms(np.linalg.norm(e - slow, axis=1))

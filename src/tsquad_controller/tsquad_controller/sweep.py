@@ -40,7 +40,7 @@ from tsquad_dynamics.disturbances import load_disturbances
 from tsquad_dynamics.model import PSI
 from tsquad_dynamics.operating_points import load_operating_points
 from tsquad_dynamics.params import QuadParams, load_quad_params
-from tsquad_dynamics.uncertainty import ParamErrors, lag_factor, delay_steps
+from tsquad_dynamics.uncertainty import ParamErrors, delay_steps, lag_factor
 from tsquad_dynamics.wind import W20_PRESETS, WindConfig, n_wind_samples, wind_normals, wind_velocity, with_drag
 from tsquad_msgs_py.params_file import ConfigError, load_fields
 
@@ -264,7 +264,8 @@ def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, d
     mout = np.zeros((N, len(sweep_kernel.METRICS)))
     t0, c0 = time.perf_counter(), time.process_time()
     sweep_kernel.run_batch(x, np.ascontiguousarray(ref), 1 if kind == "pid" else 0, pdc, pidc, pack_params(design),
-                           pp, wind, int(round(wind_cfg_dt(wind_cfg) / DT)), has_wind, noise, int(round(ODOMETRY_DT / DT)), bias,
+                           pp, wind, int(round(wind_cfg_dt(wind_cfg) / DT)), has_wind, noise,
+                           int(round(ODOMETRY_DT / DT)), bias,
                            has_noise,
                            lag, delay, DT, n_steps, mset, mout)
     wall = time.perf_counter() - t0
@@ -468,7 +469,8 @@ def comparison_markdown(summary: dict) -> str:
               + f"; motor lag {c['motor_lag_s'] * 1000:.0f} ms, delay {c['delay_s'] * 1000:.0f} ms; drag "
               f"{c['drag_model']} {c['drag_N_s_m']} N·s/m; Dryden at h = {c['altitude_m']} m, V = "
               f"{c['airspeed_m_s']} m/s. Kernel throughput {summary['throughput']['vehicle_steps_per_s']:,.0f} "
-              f"vehicle-steps per wall second, {summary['throughput']['vehicle_steps_per_cpu_s']:,.0f} per CPU second.", ""]
+              f"vehicle-steps per wall second, {summary['throughput']['vehicle_steps_per_cpu_s']:,.0f} "
+              "per CPU second.", ""]
     return "\n".join(lines)
 
 

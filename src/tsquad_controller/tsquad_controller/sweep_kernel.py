@@ -202,7 +202,7 @@ if AVAILABLE:
                 else:
                     for j in range(12):
                         xm[j] = xv[j]
-                    msf, mcf, mst, mct, msp, mcp = sf0, cf0, st0, ct0, sp0, cp0
+                    mcf, mct, msp, mcp = cf0, ct0, sp0, cp0
                 # 2. control
                 if kind == 0:
                     u1, u2, u3, u4 = _pdc(xm, rv, mcp, msp, mcf, mct, ctrl, Kst, centres, hiv, e, lw, g)

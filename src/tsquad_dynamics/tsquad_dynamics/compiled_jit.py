@@ -35,7 +35,7 @@ def deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k):
     ``u1..u4`` the applied input, ``om`` the residual rotor speed Ω_r, ``fx, fy, fz``
     an external world-frame force (N).
     """
-    m, l, Ix, Iy, Iz = pp[0], pp[1], pp[2], pp[3], pp[4]
+    m, l, Ix, Iy, Iz = pp[0], pp[1], pp[2], pp[3], pp[4]  # noqa: E741 (l: the thesis's arm length)
     dphi, dth, dpsi = s[1], s[3], s[5]
     k[0] = dphi
     k[1] = (dth * dpsi * (Iy - Iz) / Ix - (pp[13] / Ix) * om * dth

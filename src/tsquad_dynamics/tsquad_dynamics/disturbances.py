@@ -8,9 +8,9 @@ the file and field. The ``sweep.*`` keys belong to ``tsquad_controller.sweep``.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, field, replace
 
 import numpy as np
-from dataclasses import dataclass, field, replace
 
 from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 

@@ -38,18 +38,29 @@ import time
 
 import numpy as np
 
-from tsquad_msgs_py import convert
-from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (WARM_WAIT_S, InputGate, Warner, all_finite, announce_matched, announce_ready,
-                                    body_frame, create_read_subscription, declare, declare_thread_priority,
-                                    TickInputs, finite_or_none, require, run_node)
-
-from tsquad_msgs_py.events import event
-
 from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig
 from tsquad_dynamics.params import declare_quad_params
 from tsquad_dynamics.plant import PLANTS, HeldInputPlant
+from tsquad_msgs_py import convert
+from tsquad_msgs_py import runtime as rt
+from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
+from tsquad_msgs_py.events import event
+from tsquad_msgs_py.nodekit import (
+    WARM_WAIT_S,
+    InputGate,
+    TickInputs,
+    Warner,
+    all_finite,
+    announce_matched,
+    announce_ready,
+    body_frame,
+    create_read_subscription,
+    declare,
+    declare_thread_priority,
+    finite_or_none,
+    require,
+    run_node,
+)
 
 #: /clock ticks skipped by at most this many are caught up tick by tick (each published); beyond, tick()
 #: treats the gap as a stall and skips ahead (one tick's physics)

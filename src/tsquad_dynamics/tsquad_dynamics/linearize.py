@@ -7,8 +7,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsquad_dynamics.model import (DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THETA, X, Y, Z,
-                                   f_smooth, hover_input, residual_speed, rotor_speeds_sq)
+from tsquad_dynamics.model import (
+    DPHI,
+    DPSI,
+    DTHETA,
+    DX,
+    DY,
+    DZ,
+    PHI,
+    PSI,
+    THETA,
+    X,
+    Y,
+    Z,
+    f_smooth,
+    hover_input,
+    residual_speed,
+    rotor_speeds_sq,
+)
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel
 

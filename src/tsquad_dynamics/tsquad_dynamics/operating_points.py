@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsquad_msgs_py.params_file import load_fields
 from tsquad_dynamics.model import DPHI, DPSI, DTHETA, PHI, PSI, THETA
+from tsquad_msgs_py.params_file import load_fields
 
 _ROWS = (("phi", PHI), ("dphi", DPHI), ("theta", THETA), ("dtheta", DTHETA), ("psi", PSI),
          ("dpsi", DPSI))

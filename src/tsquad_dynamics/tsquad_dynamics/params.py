@@ -13,7 +13,7 @@ class QuadParams:
     """Physical parameters, SI units. Names follow eq. 3.2-3.3."""
 
     m: float = 0.486
-    l: float = 0.225
+    l: float = 0.225  # noqa: E741 (the thesis's symbol for the arm length)
     Ix: float = 4.856e-3
     Iy: float = 4.856e-3
     Iz: float = 8.801e-3

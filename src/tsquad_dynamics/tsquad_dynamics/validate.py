@@ -16,7 +16,6 @@ from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel
 
 
-
 @dataclass(frozen=True)
 class ValidateConfig:
     """PRBS validation settings (``validate.*`` of ``config/experiments.yaml``): horizon and

@@ -201,9 +201,9 @@ class DrydenFilters:
         if not (V > 0 and dt > 0):
             raise ValueError(f"airspeed and dt must be > 0, got V={V}, dt={dt}")
         mats = []
-        for kind, s, l in zip("uvw", sigma, L):
+        for kind, s, scale in zip("uvw", sigma, L):
             # built at σ = 1 and scaled on output, so σ = 0 is allowed
-            A, B, C = _dryden_ss(kind, 1.0, float(l), V)
+            A, B, C = _dryden_ss(kind, 1.0, float(scale), V)
             Ad, Ld = discretise(A, B, dt)
             mats.append((Ad, Ld, C * float(s)))
         return cls(np.asarray(sigma, float), np.asarray(L, float), V, dt, mats)

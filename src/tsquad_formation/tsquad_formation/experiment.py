@@ -76,7 +76,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
         from tsquad_controller.closed_loop import make_closed_loop
         cl = make_closed_loop(ops, kind=controller)
     result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
-    metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path, **formation_metrics(result)}
+    metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path,
+               **formation_metrics(result)}
     if controller != "pdc":
         metrics["controller"] = controller
     if wind is not None and wind.enabled:

@@ -37,7 +37,8 @@ odometry with its velocity and the acceleration of its two newest, the reference
 acceleration and the jerk of its two newest, a neighbour's pose with the secant velocity of
 its two newest poses — the pose carries no velocity, and the secant costs no message, where
 every neighbour's 100 Hz odometry would double the neighbour message rate and multiply its
-bytes about ninefold: an Odometry carries two 36-element covariances). The age (receive time − stamp) of every neighbour pose as received is kept, and printed
+bytes about ninefold: an Odometry carries two 36-element covariances). The age (receive time − stamp)
+of every neighbour pose as received is kept, and printed
 at shutdown in one line, ``delay.format_age_line`` (``pose age diagnostics: <topic>: received
 N p50_ms … p99_ms … delivered …; …``), which ``delay.parse_age_line`` reads back.
 """
@@ -48,23 +49,31 @@ import sys
 
 import numpy as np
 
+from tsquad_controller.logic import StampedHistory
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
-from tsquad_msgs_py.params_file import ConfigError
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, announce_matched, create_read_subscription, declare,
-                                    finite_or_none, require, run_node, stamp_ns, subsample_clock)
-
-from tsquad_controller.logic import StampedHistory
-
 from tsquad_msgs_py.events import event
+from tsquad_msgs_py.nodekit import (
+    InputGate,
+    TickInputs,
+    Warner,
+    announce_matched,
+    create_read_subscription,
+    declare,
+    finite_or_none,
+    require,
+    run_node,
+    stamp_ns,
+    subsample_clock,
+)
+from tsquad_msgs_py.params_file import ConfigError
+from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 
-from . import delay
+from . import delay, reference_record
 from .logic import SHAPE_PARAMETERS, follower_number, reshaped
 from .membership import FollowerDecision, MembershipConfig
 from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
-from . import reference_record
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -82,11 +91,12 @@ def pose_values_to_state(v) -> np.ndarray:
 class FormationNode(rt.Node):
     def __init__(self, node_name: str = "formation", **kw):
         super().__init__(node_name, **kw)
-        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, PoseStamped
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
         self.sc = declare_scenario(self)
         rel = declare(self, "input_reliability", "reliable", "QoS reliability of the inputs: reliable, or best_effort "
                       "(across a lossy link a retransmitted state is stale and holds back the newer ones)")
-        require(rel in ("reliable", "best_effort"), "input_reliability", f"must be reliable or best_effort, got {rel!r}", self)
+        require(rel in ("reliable", "best_effort"), "input_reliability",
+                f"must be reliable or best_effort, got {rel!r}", self)
         qos = rt.QoSProfile(depth=INPUT_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT if rel == "best_effort"
                             else rt.ReliabilityPolicy.RELIABLE)
         self.index = declare(self, "index", 1, "this follower's number i (1..n); its namespace is /quad<i>")
@@ -123,7 +133,8 @@ class FormationNode(rt.Node):
         self.leader_ref = StampedHistory(INPUT_HISTORY)
         self.leader_acc = StampedHistory(INPUT_HISTORY)     # the reference's accelerations[0], same stamps
         self.own = StampedHistory(INPUT_HISTORY)
-        self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != self.get_namespace().rstrip("/")}
+        own = self.get_namespace().rstrip("/")
+        self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != own}
         # read at the tick only (lock-step); event-driven on a wall clock, where each arrival's age is logged
         self.inputs = TickInputs(enabled=bool(self.get_parameter("use_sim_time").value))
         sub = self.inputs.add

@@ -23,9 +23,19 @@ from tsquad_msgs_py import convert
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import stamped_reader, stamped_values
-from tsquad_msgs_py.nodekit import (InputGate, TickInputs, Warner, create_read_subscription, declare,
-                                    declare_thread_priority, finite_or_none, require, run_node, subsample_clock,
-                                    take_thread_priority)
+from tsquad_msgs_py.nodekit import (
+    InputGate,
+    TickInputs,
+    Warner,
+    create_read_subscription,
+    declare,
+    declare_thread_priority,
+    finite_or_none,
+    require,
+    run_node,
+    subsample_clock,
+    take_thread_priority,
+)
 
 from .scenario import declare_scenario
 

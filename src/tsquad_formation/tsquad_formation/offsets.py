@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsquad_dynamics.model import DPSI, PSI, POS, VEL
+from tsquad_dynamics.model import DPSI, POS, PSI, VEL
 
 from .potentials import EPS, attractive_force, repulsive_force, spacing_spring_force
 

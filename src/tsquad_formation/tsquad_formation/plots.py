@@ -95,7 +95,9 @@ def _path_3d(plt, c: _Context, path: Path) -> Path:
         ax.plot(*c.pos[:, i].T, lw=0.8, label=f"follower {i}" if c.sc.n <= 6 else None)
     _group(ax, c.pos[-1], c.pairs_end)
     ax.scatter(*c.pos[0, 1:].T, c="tab:gray", marker="o", s=12, label="start")
-    ax.set_xlabel("x (m)"); ax.set_ylabel("y (m)"); ax.set_zlabel("z (m)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
     _cube(ax, c.pos)
     ax.set_title(f"Group path (3-D)\n{c.title}")
     ax.legend(fontsize=7, loc="upper left")
@@ -110,10 +112,14 @@ def _views(plt, c: _Context, path: Path) -> Path:
         for i in c.drawn:
             ax.plot(c.pos[:, i, ia], c.pos[:, i, ib], lw=0.8, label=f"follower {i}" if c.sc.n <= 6 else None)
         _group(ax, c.pos[-1], c.pairs_end, dims=(ia, ib))
-        ax.set_xlabel(f"{a} (m)"); ax.set_ylabel(f"{b} (m)"); ax.set_title(f"{a.upper()}-{b.upper()} view")
-        ax.set_aspect("equal", adjustable="datalim"); ax.grid(alpha=0.3)
+        ax.set_xlabel(f"{a} (m)")
+        ax.set_ylabel(f"{b} (m)")
+        ax.set_title(f"{a.upper()}-{b.upper()} view")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
     axs[0].legend(fontsize=7)
-    fig.suptitle(c.title); fig.tight_layout()
+    fig.suptitle(c.title)
+    fig.tight_layout()
     return _save(plt, fig, path)
 
 
@@ -129,7 +135,10 @@ def _snapshot(plt, c: _Context, ts: float, label: str, path: Path) -> Path:
         ax.plot(*pos[: s + 1, i].T, lw=0.6)
     _group(ax, P, pairs)
     _cube(ax, pos[: s + 1])
-    ax.set_xlabel("x (m)"); ax.set_ylabel("y (m)"); ax.set_zlabel("z (m)"); ax.set_title("3-D")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title("3-D")
     for col, (a, b, ia, ib) in enumerate(_VIEWS, start=2):
         ax = fig.add_subplot(1, 4, col)
         ax.plot(pos[: s + 1, 0, ia], pos[: s + 1, 0, ib], "k", lw=1.2)
@@ -139,8 +148,11 @@ def _snapshot(plt, c: _Context, ts: float, label: str, path: Path) -> Path:
         ang = np.linspace(0, 2 * np.pi, 200)
         if (ia, ib) == (0, 1):
             ax.plot(P[0, 0] + sc.radius * np.cos(ang), P[0, 1] + sc.radius * np.sin(ang), ":", c="gray", lw=0.8)
-        ax.set_xlabel(f"{a} (m)"); ax.set_ylabel(f"{b} (m)"); ax.set_title(f"{a.upper()}-{b.upper()} view")
-        ax.set_aspect("equal", adjustable="datalim"); ax.grid(alpha=0.3)
+        ax.set_xlabel(f"{a} (m)")
+        ax.set_ylabel(f"{b} (m)")
+        ax.set_title(f"{a.upper()}-{b.upper()} view")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
     fig.suptitle(f"Group when {label} (t = {c.t[s]:.1f} s) - {c.title}")
     fig.tight_layout()
     return _save(plt, fig, path, dpi=100)
@@ -150,13 +162,16 @@ def _errors(plt, c: _Context, metrics: dict, path: Path) -> Path:
     radial, spacing = formation_errors(c.pos, c.sc.radius, c.sc.spacing)
     fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     axs[0].plot(c.t, radial[:, c.drawn - 1] * 100, lw=0.8)
-    axs[0].set_ylabel("r_0i - R (cm)"); axs[0].set_title(f"Formation errors - {c.title}")
+    axs[0].set_ylabel("r_0i - R (cm)")
+    axs[0].set_title(f"Formation errors - {c.title}")
     if spacing.size:
         axs[1].plot(c.t, spacing[:, : min(spacing.shape[1], MAX_DRAWN)] * 100, lw=0.8)
-    axs[1].set_ylabel("r_ij - d, adjacent (cm)"); axs[1].set_xlabel("t (s)")
+    axs[1].set_ylabel("r_ij - d, adjacent (cm)")
+    axs[1].set_xlabel("t (s)")
     win = metrics.get("metrics_window_start_s", 5.0)
     for ax in axs:
-        ax.axvline(win, c="gray", ls=":", lw=0.8); ax.grid(alpha=0.3)
+        ax.axvline(win, c="gray", ls=":", lw=0.8)
+        ax.grid(alpha=0.3)
     if metrics.get("radial_error_rms_m") is None:
         note = f"no samples at t >= {win:g} s: no steady-state metrics"
     else:

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_msgs_py.params_file import ConfigError, load_fields
 from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
+from tsquad_msgs_py.params_file import ConfigError, load_fields
 
 from .formation_metrics import WINDOW_START_S
 from .offsets import FEEDFORWARD_MODES
@@ -77,7 +77,8 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     d = formation_spacing(n, radius)
     D = f.float("sensing_range_m", positive=True)
     if d > D:
-        raise f.error("sensing_range_m", f"must be >= d = 2R sin(pi/n) = {d:.4g} m (R = {radius:g}, n = {n}), got {D:g}")
+        raise f.error("sensing_range_m", f"must be >= d = 2R sin(pi/n) = {d:.4g} m (R = {radius:g}, n = {n}), "
+                      f"got {D:g}")
     k_att = f.float("k_att", positive=True)
     k_rep = f.float("k_rep", positive=True)
     tau = f.float("tau", positive=True)

@@ -37,7 +37,7 @@ def weights(levels=LEVELS_NS) -> dict[int, int]:
     so that a climb of ``w_L`` means an ``L`` boundary was crossed."""
     w: dict[int, int] = {}
     for L in sorted(levels):
-        w[L] = 1 + sum(wl * math.ceil(L / l) for l, wl in w.items())
+        w[L] = 1 + sum(wl * math.ceil(L / lv) for lv, wl in w.items())
     return w
 
 

@@ -173,9 +173,11 @@ class _Gen:
             self.emit_align(lines, ind, 4)
             lines.append(f"{ind}buf += {self.const(struct.Struct(self.e + 'I'))}.pack(len({seq}))")
             if ft.container == "bounded_sequence":
-                lines.append(f"{ind}if len({seq}) > {ft.size}: raise ValueError('sequence longer than bound {ft.size}')")
+                lines.append(f"{ind}if len({seq}) > {ft.size}: "
+                             f"raise ValueError('sequence longer than bound {ft.size}')")
         else:
-            lines.append(f"{ind}if len({seq}) != {ft.size}: raise ValueError('array needs {ft.size} elements, got %d' % len({seq}))")
+            lines.append(f"{ind}if len({seq}) != {ft.size}: "
+                         f"raise ValueError('array needs {ft.size} elements, got %d' % len({seq}))")
         if not ft.is_nested and not ft.is_string:
             ch, size = _FMT[ft.base]
             if size > 1:  # Cyclone aligns only when there is an element to write
@@ -566,7 +568,8 @@ def header_stamp_ns(data, type_name: str = "std_msgs/msg/Header") -> int:
 def _stamped_plan(type_name: str) -> list:
     """What follows the header of ``type_name``, in wire order: ``(attribute path, kind, struct
     codes)`` with kind ``"s"`` a string (no codes), ``"v"`` a primitive (one code), ``"a"`` a fixed
-    array of n primitives (n codes); nested structs are walked. ValueError for a type without a leading std_msgs/Header or
+    array of n primitives (n codes); nested structs are walked. ValueError for a type without a leading
+    std_msgs/Header or
     with a sequence or an array of structs after it (not a fixed layout)."""
     fields = defs.MESSAGES[type_name]
     if not fields or fields[0][1] != defs.HEADER:

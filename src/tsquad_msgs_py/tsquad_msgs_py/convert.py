@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from . import wire_bytes
 from . import msg as M
+from . import wire_bytes
 
 IDX_PHI, IDX_THETA, IDX_PSI, IDX_X, IDX_Y, IDX_Z = 0, 2, 4, 6, 8, 10
 
@@ -274,7 +274,7 @@ def trajectory_values_to_reference(tf, vel) -> np.ndarray:
 
 
 # --- command ------------------------------------------------------------------------------
-def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", msg=None):
+def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", msg=None):  # noqa: E741 (l: arm length)
     """u = (u1 thrust [N], u2, u3, u4) -> WrenchStamped: force.z = u1, torque = (l·u2, l·u3, l·u4)."""
     u = np.asarray(u, dtype=float).reshape(-1)
     if u.shape != (4,):
@@ -287,7 +287,7 @@ def command_to_wrench(u, l: float, stamp_ns: int, frame_id: str = "base_link", m
     return m
 
 
-def command_to_wrench_bytes(u, l: float, stamp_ns: int, frame_id: str = "base_link") -> bytes:
+def command_to_wrench_bytes(u, l: float, stamp_ns: int, frame_id: str = "base_link") -> bytes:  # noqa: E741 (l: arm length)
     """:func:`command_to_wrench`'s message as its serialized sample (``wire_bytes.stamped_writer``):
     the controller's 100 Hz output."""
     u = np.asarray(u, dtype=float).reshape(-1)
@@ -297,13 +297,13 @@ def command_to_wrench_bytes(u, l: float, stamp_ns: int, frame_id: str = "base_li
     return _writer("geometry_msgs/msg/WrenchStamped")(stamp_ns, frame_id, (0.0, 0.0, u1, l * u2, l * u3, l * u4))
 
 
-def wrench_to_command(msg, l: float) -> np.ndarray:
+def wrench_to_command(msg, l: float) -> np.ndarray:  # noqa: E741 (l: arm length)
     """WrenchStamped -> u = (force.z, torque.x/l, torque.y/l, torque.z/l)."""
     f, t = msg.wrench.force, msg.wrench.torque
     return wrench_values_to_command((f.x, f.y, f.z, t.x, t.y, t.z), l)
 
 
-def wrench_values_to_command(w, l: float) -> np.ndarray:
+def wrench_values_to_command(w, l: float) -> np.ndarray:  # noqa: E741 (l: arm length)
     """A WrenchStamped read from its bytes (force x, y, z, torque x, y, z; ``codec.stamped_reader``)
     -> u of :func:`wrench_to_command`."""
     if l == 0:

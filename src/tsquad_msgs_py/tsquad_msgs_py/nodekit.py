@@ -439,6 +439,7 @@ def spin_bounded(nodes, executor, stop=lambda: False, step_s: float = 0.1) -> No
     the garbage collector's reach (``gc.freeze``): a full collection then walks only what the
     flight allocates, instead of stalling a node for tens of ms in the middle of a control step."""
     import gc
+
     from tsquad_msgs_py import runtime as rt
     for n in nodes:
         executor.add_node(n)
@@ -460,6 +461,7 @@ def run_node(factory, args=None, name: str = "node") -> int:
     (the error names it); 1: crashed.
     """
     from tsquad_msgs_py import runtime as rt
+
     from .params_file import ConfigError
     global _NODE_PROCESS
     _NODE_PROCESS = True
@@ -506,6 +508,7 @@ def spin_composed(factories, args=None, name: str = "composed", factories_fn=Non
     ``factories``: callables building the nodes; or ``factories_fn()`` returning them
     (called after ``rt.init``, so it may read parameters)."""
     from tsquad_msgs_py import runtime as rt
+
     from .params_file import ConfigError
     global _NODE_PROCESS
     _NODE_PROCESS = True

@@ -12,10 +12,10 @@ import threading
 
 import rclpy
 import rclpy.executors
-from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
-from rclpy.node import Node as _RclpyNode
 from rcl_interfaces.msg import ParameterDescriptor as _Descriptor
+from rclpy.executors import ConditionReachedException, ShutdownException, TimeoutException
 from rclpy.impl import rcutils_logger as _rcutils_logger
+from rclpy.node import Node as _RclpyNode
 from rclpy.parameter import Parameter
 
 from . import params as P
@@ -114,7 +114,8 @@ class _Logger(_rcutils_logger.RcutilsLogger):
 _rcutils_logger._internal_callers.append(os.path.realpath(__file__))
 
 
-class _NotDeclared(P.ParameterNotDeclaredError, __import__("rclpy.exceptions").exceptions.ParameterNotDeclaredException):
+class _NotDeclared(P.ParameterNotDeclaredError,
+                   __import__("rclpy.exceptions").exceptions.ParameterNotDeclaredException):
     def __init__(self, message):
         P.ParameterNotDeclaredError.__init__(self, message)
 
@@ -233,7 +234,8 @@ def _descriptor_msg(d):
         description=d.description, read_only=d.read_only, dynamic_typing=d.dynamic_typing,
         additional_constraints=getattr(d, "additional_constraints", "") or "",
         floating_point_range=[FloatingPointRange(from_value=float(r.from_value), to_value=float(r.to_value),
-                                                 step=float(r.step)) for r in getattr(d, "floating_point_range", [])[:1]],
+                                                 step=float(r.step))
+                             for r in getattr(d, "floating_point_range", [])[:1]],
         integer_range=[IntegerRange(from_value=int(r.from_value), to_value=int(r.to_value), step=int(r.step))
                        for r in getattr(d, "integer_range", [])[:1]])
 

@@ -22,20 +22,35 @@ from . import rosargs as _rosargs
 from . import select as _select
 from .clock import Clock, ClockType, Duration, Time  # noqa: F401
 from .future import Future  # noqa: F401
+
+# issue 14: the full rcl_interfaces descriptor (ranges), SetParametersResult for on-set callbacks
+from .param_ext import (  # noqa: F401,E402
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from .params import (  # noqa: F401
-    Parameter, ParameterAlreadyDeclaredError, ParameterError,
-    ParameterNotDeclaredError, ParameterType, ParameterTypeError,
+    Parameter,
+    ParameterAlreadyDeclaredError,
+    ParameterError,
+    ParameterNotDeclaredError,
+    ParameterType,
+    ParameterTypeError,
 )
 from .qos import (  # noqa: F401
-    DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_clock,
-    qos_profile_default, qos_profile_latched, qos_profile_parameters, qos_profile_sensor_data,
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_clock,
+    qos_profile_default,
+    qos_profile_latched,
+    qos_profile_parameters,
+    qos_profile_sensor_data,
     qos_profile_system_default,
 )
 from .rosargs import RosArgsError, remove_ros_args  # noqa: F401
-# issue 14: the full rcl_interfaces descriptor (ranges), SetParametersResult for on-set callbacks
-from .param_ext import (  # noqa: F401,E402
-    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult,
-)
 
 _backend = None     # module: tsquad_msgs_py.standalone or tsquad_msgs_py.rclpy_backend
 _runtime_name = None

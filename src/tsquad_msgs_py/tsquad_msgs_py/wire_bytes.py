@@ -19,7 +19,6 @@ import struct
 
 from .codec import MAX_TRAILING, DecodeError, _header_start, _length, _stamped_runs, _string
 
-
 TRAJECTORY = "trajectory_msgs/msg/MultiDOFJointTrajectory"
 #: bytes on the wire of one geometry_msgs/Transform (7 float64) and one Twist (6 float64)
 _TRANSFORM_SIZE, _TWIST_SIZE = 56, 48

@@ -42,7 +42,7 @@ def _participant():
 def _endpoints(dp, spin_time: float, want_topic: str | None = None):
     """{dds_topic: [(kind, type_name, qos)]}, gathered for spin_time (or until want_topic has a publisher)."""
     from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication, BuiltinTopicDcpsSubscription
-    from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+    from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
     readers = {"pub": BuiltinDataReader(dp, BuiltinTopicDcpsPublication),
                "sub": BuiltinDataReader(dp, BuiltinTopicDcpsSubscription)}
     ws = WaitSet(dp)
@@ -116,7 +116,7 @@ def _reader_for(dp, topic: str, timeout: float | None, reliability: str | None):
 
 
 def _samples(dp, reader, timeout):
-    from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+    from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
     ws = WaitSet(dp)
     ws.attach(ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any))
     deadline = None if timeout is None else time.monotonic() + timeout
@@ -169,8 +169,11 @@ def _print_rate(stamps):
     d = [b - a for a, b in zip(stamps, stamps[1:])]
     mean = sum(d) / len(d)
     std = math.sqrt(sum((x - mean) ** 2 for x in d) / len(d))
-    print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(d):.3f}s max: {max(d):.3f}s std dev: {std:.5f}s window: {len(d) + 1}",
-          flush=True)
+    print(
+        f"average rate: {1.0 / mean:.3f}\n\tmin: {min(d):.3f}s max: {max(d):.3f}s std dev: {std:.5f}s "
+        f"window: {len(d) + 1}",
+        flush=True,
+    )
 
 
 def main(argv=None) -> int:

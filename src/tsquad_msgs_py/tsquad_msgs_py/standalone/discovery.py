@@ -10,8 +10,8 @@ import threading
 
 from .. import qos as _qos
 from .. import typehash
-from ..interrupts import c_call
 from ..idl import message_class
+from ..interrupts import c_call
 
 TOPIC = "ros_discovery_info"
 TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
@@ -79,6 +79,7 @@ class GraphAnnouncer:
         is skipped (and counted in ``malformed``), it does not break the graph query."""
         from cyclonedds._clayer import ddspy_take
         from cyclonedds.core import InstanceState, SampleState, ViewState
+
         from ..codec import DecodeError
         ret = c_call(ddspy_take, self._reader._ref, SampleState.Any | ViewState.Any | InstanceState.Any, 256)
         de = message_class(TYPE).deserialize

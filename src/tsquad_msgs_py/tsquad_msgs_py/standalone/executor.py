@@ -16,10 +16,9 @@ through a callback's publishes.
 """
 from __future__ import annotations
 
+import ctypes as ct
 import threading
 import time
-
-import ctypes as ct
 
 from ..future import Future
 from ..interrupts import SECTION, raise_pending
@@ -30,6 +29,7 @@ _MAX_WAIT_NS = 3_600 * 1_000_000_000
 class SingleThreadedExecutor:
     def __init__(self, *, context=None):
         from cyclonedds.core import GuardCondition, WaitSet
+
         from . import _current_context
         self._context = context or _current_context()
         self._nodes: list = []

@@ -4,12 +4,14 @@ from __future__ import annotations
 import threading
 import time
 
-from .. import names, params as P, qos as Q, typehash
-from ..param_ext import check_range
-from .param_services import publish_event
+from .. import names, typehash
+from .. import params as P
+from .. import qos as Q
 from ..clock import Clock, ClockType
 from ..interrupts import SECTION, raise_pending
+from ..param_ext import check_range
 from .logger import Logger
+from .param_services import publish_event
 
 
 def _ros_type(msg_type) -> str:
@@ -28,7 +30,8 @@ class Publisher:
         self.qos_profile = qos_profile
         ctx = node._context
         t = ctx.topic(names.ros_to_dds_topic(topic), msg_type)
-        self._writer = DataWriter(ctx.participant, t, qos=Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type))))
+        qos = Q.to_dds(qos_profile, typehash.user_data(_ros_type(msg_type)))
+        self._writer = DataWriter(ctx.participant, t, qos=qos)
         self._write = self._writer.write
         # the hot path: the generated XCDR1 serializer straight into ddspy_write, the bytes that
         # DataWriter.write would send (same codec, padded to 4) without its two Python wrappers
@@ -117,7 +120,7 @@ class Publisher:
 class Subscription:
     def __init__(self, node, msg_type, topic, callback, qos_profile, raw=False, decoder=None,
                  minimum_separation_ns: int = 0):
-        from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState
+        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
         from cyclonedds.sub import DataReader
         self.msg_type = msg_type
         self.topic_name = topic
@@ -357,7 +360,7 @@ class Node:
         self.clients: list = []
         self.generation = 0
         self._executor = None
-        from . import rosout                 # /rosout, as every rclpy node (issue 14)
+        from . import rosout  # /rosout, as every rclpy node (issue 14)
         self._logger = rosout.attach(self, self._logger, enable_rosout)
         for note in notes:
             self._logger.warning(note)
@@ -374,7 +377,7 @@ class Node:
         self._clock_sub = None
         self._sim_time = False              # use_sim_time; its /clock reader is made once an executor has the node
         self._clock_subsampled = False      # subsample_clock(): /clock kept at the timers' ticks only
-        from .param_services import ParameterServices   # ~/get_parameters ..., /parameter_events
+        from .param_services import ParameterServices  # ~/get_parameters ..., /parameter_events
         self._parameter_services = ParameterServices(self) if start_parameter_services else None
         self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
         if automatically_declare_parameters_from_overrides:

@@ -79,10 +79,10 @@ def descriptor_to_msg(name, desc):
     m.additional_constraints = d.additional_constraints or ""
     m.read_only = bool(d.read_only)
     m.dynamic_typing = bool(d.dynamic_typing)
-    F, I = _cls("rcl_interfaces/msg/FloatingPointRange"), _cls("rcl_interfaces/msg/IntegerRange")
-    m.floating_point_range = [F(from_value=float(r.from_value), to_value=float(r.to_value), step=float(r.step))
+    FRange, IRange = _cls("rcl_interfaces/msg/FloatingPointRange"), _cls("rcl_interfaces/msg/IntegerRange")
+    m.floating_point_range = [FRange(from_value=float(r.from_value), to_value=float(r.to_value), step=float(r.step))
                               for r in d.floating_point_range[:1]]
-    m.integer_range = [I(from_value=int(r.from_value), to_value=int(r.to_value), step=int(r.step))
+    m.integer_range = [IRange(from_value=int(r.from_value), to_value=int(r.to_value), step=int(r.step))
                        for r in d.integer_range[:1]]
     return m
 

@@ -38,8 +38,9 @@ def to_dds_rosout():
 class RosoutPublisher(Publisher):
     """A Publisher on /rosout with rosout's QoS (lifespan is not in tsquad's QoSProfile)."""
 
-    def __init__(self, node):   # noqa: super().__init__ would build the writer without lifespan
+    def __init__(self, node):   # no super().__init__: it would build the writer without lifespan
         from cyclonedds.pub import DataWriter
+
         from ..idl import message_class
         self.msg_type = message_class(TYPE)
         self.topic_name = "/rosout"

@@ -29,7 +29,8 @@ import struct
 import threading
 import time
 
-from .. import codec, names, qos as Q, typehash
+from .. import codec, names, typehash
+from .. import qos as Q
 from ..future import Future
 from ..interrupts import c_call
 
@@ -147,10 +148,10 @@ class _Endpoints:
     """The reader + writer pair shared by Service and Client."""
 
     def __init__(self, node, srv_type, service_name, qos_profile, is_service):
+        from cyclonedds._clayer import ddspy_take
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
-        from cyclonedds._clayer import ddspy_take
 
         self.srv_type = srv_type
         self.srv_name = srv_type_name(srv_type)

@@ -5,11 +5,13 @@ builds them in Python (``XTBuilder``) for each type in each process: ~0.15 s of 
 process's start-up (issue 13). They depend only on the type's definition, our mapping of it to
 an IDL class and the cyclonedds version, so the serialized bytes, which are all the C layer
 reads (``__idl__._xt_bytedata``), are kept per (cyclonedds version, the mapping's source, type
-and nested definitions) in ``$TSQUAD_CACHE_DIR/xtypes`` (default ``~/.cache/tsquad/xtypes``; ``TSQUAD_CACHE_DIR=off`` disables it). The Python objects
+and nested definitions) in ``$TSQUAD_CACHE_DIR/xtypes`` (default ``~/.cache/tsquad/xtypes``;
+``TSQUAD_CACHE_DIR=off`` disables it). The Python objects
 are built only if someone asks for them (``get_type_info()``).
 
 A cache file that is unreadable or malformed is ignored and rewritten.
 """
+
 from __future__ import annotations
 
 import functools
@@ -36,6 +38,7 @@ def _builder_version() -> str:
     """cyclonedds's version and the source of the code that maps our definitions to IDL classes:
     a change to either makes new keys, so a stale entry is never read."""
     from importlib.metadata import version
+
     here = Path(__file__).resolve().parent.parent
     src = b"".join((here / f).read_bytes() for f in ("idl.py", "fieldtype.py", "standalone/service.py"))
     return version("cyclonedds") + ":" + hashlib.sha256(src).hexdigest()[:16]
@@ -44,6 +47,7 @@ def _builder_version() -> str:
 def _key(ros_type: str, variant: str = "") -> str:
     cdds_version = _builder_version()
     from ..codec import _closure
+
     order: dict = {}
     _closure(ros_type, order)
     types = [(n, defs.dds_type_name(n), defs.MESSAGES[n]) for n in order]
@@ -82,7 +86,7 @@ def prime(msg_type) -> None:
             if data.startswith(MAGIC):
                 n_info, n_map = struct.unpack_from("<II", data, len(MAGIC))
                 start = len(MAGIC) + 8
-                info, tmap = data[start:start + n_info], data[start + n_info:start + n_info + n_map]
+                info, tmap = data[start : start + n_info], data[start + n_info : start + n_info + n_map]
                 if len(info) == n_info and len(tmap) == n_map and start + n_info + n_map == len(data):
                     idl.populate()
                     idl._xt_bytedata = (info, tmap)
@@ -98,6 +102,6 @@ def prime(msg_type) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_bytes(MAGIC + struct.pack("<II", len(info), len(tmap)) + info + tmap)
-        os.replace(tmp, path)           # atomic: concurrent processes never read half a file
+        os.replace(tmp, path)  # atomic: concurrent processes never read half a file
     except OSError:
         pass
