@@ -30,7 +30,7 @@ setup(
         *_config_files,
     ],
     install_requires=["setuptools"],
-    extras_require={"standalone": ["cyclonedds>=0.10.5"],   # `tsquad topic` without ROS 2
+    extras_require={"standalone": ["cyclonedds>=11.0.1,<11.1"],   # `tsquad topic` without ROS 2
                     "netns": ["netfilterqueue>=1.1"]},      # the --hosts netns link shaper (docs/network.md)
     zip_safe=True,
     maintainer="tsquad developers",

@@ -15,7 +15,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools", "numpy", "PyYAML"],
-    extras_require={"standalone": ["cyclonedds>=0.10.5"]},
+    extras_require={"standalone": ["cyclonedds>=11.0.1,<11.1"]},
     zip_safe=False,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-from cyclonedds.idl._support import Endianness
+from cyclonedds.idl import Endianness
 from samples import sample
 
 from tsquad_msgs_py import defs

@@ -1,6 +1,6 @@
 """The generated XCDR1 codecs must produce exactly cyclonedds-python's (= rmw_cyclonedds's) bytes."""
 import pytest
-from cyclonedds.idl._support import Endianness
+from cyclonedds.idl import Endianness
 from samples import sample
 
 from tsquad_msgs_py import defs

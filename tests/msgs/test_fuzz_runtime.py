@@ -132,8 +132,8 @@ def test_malformed_graph_announcement_does_not_break_the_node_list(rt):
     good = discovery.message_class(discovery.TYPE)(gid=discovery.gid(ctx.participant.guid))
     d = good.serialize()
     bad = d + b"\x05" * 8                                # junk after the announcement
-    from cyclonedds._clayer import ddspy_write
-    assert ddspy_write(ctx.graph._writer._ref, bad) == 0
+    from tsquad_msgs_py.standalone import dds_private
+    assert dds_private.write_raw(ctx.graph._writer, bad) == 0
     ctx.graph.publish()                                  # and the real announcement after it
     # same participant: Cyclone delivers both to the graph reader synchronously on write
     assert ("graph_probe", "/") in node.get_node_names_and_namespaces()

@@ -2,7 +2,7 @@
 without decoding the rest, and ``nodekit.create_stamp_subscription`` (raw subscriptions, both
 runtimes) hands a node just that — what the lock-step clock counts answers with."""
 import pytest
-from cyclonedds.idl._support import Endianness
+from cyclonedds.idl import Endianness
 from samples import sample
 from test_runtime import spin_until
 

@@ -2,7 +2,7 @@
 bytes (issue 13) are the bytes of the message's own serializer, and read back to what was written."""
 import numpy as np
 import pytest
-from cyclonedds.idl._support import Endianness
+from cyclonedds.idl import Endianness
 from samples import sample
 
 from tsquad_msgs_py import convert

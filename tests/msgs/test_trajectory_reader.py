@@ -6,7 +6,7 @@ import struct
 
 import numpy as np
 import pytest
-from cyclonedds.idl._support import Endianness
+from cyclonedds.idl import Endianness
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py.codec import DecodeError

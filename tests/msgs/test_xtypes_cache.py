@@ -11,11 +11,11 @@ pytestmark = pytest.mark.standalone_only   # the standalone runtime's own cache
 CHILD = """
 import sys
 from tsquad_msgs_py.idl import message_class
-from tsquad_msgs_py.standalone import xtypes_cache
-import cyclonedds.idl._xt_builder as xb
+from tsquad_msgs_py.standalone import dds_private, xtypes_cache
+XTBuilder = dds_private.xtypes_builder_class()
 built = []
-orig = xb.XTBuilder.process_type
-xb.XTBuilder.process_type = classmethod(lambda cls, t: (built.append(t), orig.__func__(cls, t))[1])
+orig = XTBuilder.process_type
+XTBuilder.process_type = classmethod(lambda cls, t: (built.append(t), orig.__func__(cls, t))[1])
 out = []
 for name in sys.argv[1:]:
     if name.startswith("wire:"):           # a service request / reply wrapper
@@ -24,7 +24,7 @@ for name in sys.argv[1:]:
     else:
         cls = message_class(name)
     xtypes_cache.prime(cls)
-    info, tmap = cls.__idl__._xt_bytedata
+    info, tmap = dds_private.xtypes_bytes(cls)      # no build: prime() gave it its bytes
     out.append(info.hex() + ":" + tmap.hex())
 print(len(built)); print("|".join(out))
 """

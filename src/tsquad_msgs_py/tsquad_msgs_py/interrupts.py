@@ -57,7 +57,7 @@ def c_call(fn, *args):
 
     For the C functions that call Python code (``ddspy_take``, ``ddspy_take_endpoint``, the topic
     creation that runs the type's key machine); the hot take path of
-    ``standalone.node.Subscription`` inlines the same few lines."""
+    ``standalone.pubsub.Subscription`` inlines the same few lines."""
     s = SECTION
     s.depth += 1
     try:

@@ -1,66 +1,23 @@
 """The standalone runtime: rclpy's API on Cyclone DDS (PyPI), speaking the ROS 2 wire."""
 from __future__ import annotations
 
-_CONTEXT = None
+from . import context as _context
 
 
 def init(ros_args, domain_id=None):
-    global _CONTEXT
-    from .context import Context
-    if _CONTEXT is not None and _CONTEXT.ok():
-        raise RuntimeError("rt.init() called twice without rt.shutdown()")
-    _CONTEXT = Context(ros_args, domain_id)
-    return _CONTEXT
+    return _context.init(ros_args, domain_id)
 
 
 def _current_context():
-    if _CONTEXT is None or not _CONTEXT.ok():
-        raise RuntimeError("the standalone runtime is not initialized: call rt.init() first")
-    return _CONTEXT
+    return _context.current()
 
 
 def ok() -> bool:
-    return _CONTEXT is not None and _CONTEXT.ok()
+    return _context.ok()
 
 
 def shutdown():
-    global _CONTEXT
-    ctx, _CONTEXT = _CONTEXT, None
-    if ctx is not None:
-        ctx.shutdown()
-        part, ctx.participant = ctx.participant, None
-        _delete_participant(part)
-
-
-def _delete_participant(participant) -> None:
-    """Delete the DDS participant now, with every entity under it (and Cyclone's threads, when it is
-    the last one), as rclpy's shutdown does: the Python objects that still refer to it (topics, the
-    graph announcer, a destroyed node kept by its owner) would otherwise keep it — and its sockets
-    and timed events — alive until the process exits."""
-    if participant is None:
-        return
-    from cyclonedds.core import Entity
-    ref = participant._ref
-    for r, e in _entities_snapshot(Entity):       # forget the children: their handles die with it
-        if r != ref and e._get_participant(r) == ref:
-            Entity._entities.pop(r, None)
-    if Entity._entities.pop(ref, None) is not None:
-        participant._delete(ref)
-
-
-def _entities_snapshot(Entity) -> list:
-    """cyclonedds-python's registry of live entities (a WeakValueDictionary), copied with the cyclic
-    garbage collector held off: a collection during the copy finalises unreachable entities, whose
-    ``__del__`` removes them from the registry, and the copy then fails ("dictionary changed size
-    during iteration"; seen at shutdown after a test whose nodes were left to the collector)."""
-    import gc
-    was = gc.isenabled()
-    gc.disable()
-    try:
-        return list(Entity._entities.items())
-    finally:
-        if was:
-            gc.enable()
+    _context.shutdown()
 
 
 def make_node(facade, node_name, namespace, **kwargs):

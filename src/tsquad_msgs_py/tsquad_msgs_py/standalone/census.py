@@ -18,6 +18,7 @@ import threading
 from collections import Counter
 
 from ..interrupts import c_call
+from . import dds_private
 
 #: samples taken per call; the loop takes until the reader is empty
 TAKE_BATCH = 512
@@ -47,12 +48,11 @@ class EndpointCensus:
                          BuiltinDataReader(self._participant, BuiltinTopicDcpsSubscription))
 
     def _update(self, which: int) -> None:
-        from cyclonedds._clayer import ddspy_take_endpoint
         from cyclonedds.core import InstanceState
         reader = self._readers[which]
         topic_of, counts = self._topic_of[which], self._counts[which]
         while True:
-            got = c_call(ddspy_take_endpoint, reader._ref, TAKE_BATCH, _light, _no_qos)
+            got = c_call(dds_private.take_endpoints, reader, TAKE_BATCH, _light, _no_qos)
             if type(got) is int or not got:
                 return
             for key, topic, info in got:

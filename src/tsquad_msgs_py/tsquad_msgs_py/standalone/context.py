@@ -5,6 +5,7 @@ import threading
 
 from .. import rosargs
 from ..interrupts import c_call
+from . import dds_private
 from .config import domain_id, ensure_cyclonedds_uri
 
 
@@ -56,3 +57,36 @@ class Context:
                 n.destroy_node()
             except Exception:
                 pass
+
+
+_CURRENT: Context | None = None      # the process's context: standalone.init() .. shutdown()
+
+
+def init(ros_args, domain: int | None = None) -> Context:
+    """Make the process's context (``rt.init()``); RuntimeError if one is already running."""
+    global _CURRENT
+    if _CURRENT is not None and _CURRENT.ok():
+        raise RuntimeError("rt.init() called twice without rt.shutdown()")
+    _CURRENT = Context(ros_args, domain)
+    return _CURRENT
+
+
+def current() -> Context:
+    """The running context; RuntimeError naming the fix when there is none."""
+    if _CURRENT is None or not _CURRENT.ok():
+        raise RuntimeError("the standalone runtime is not initialized: call rt.init() first")
+    return _CURRENT
+
+
+def ok() -> bool:
+    return _CURRENT is not None and _CURRENT.ok()
+
+
+def shutdown() -> None:
+    """Shut the context down: its nodes destroyed, its participant (with every entity) deleted."""
+    global _CURRENT
+    ctx, _CURRENT = _CURRENT, None
+    if ctx is not None:
+        ctx.shutdown()
+        part, ctx.participant = ctx.participant, None
+        dds_private.delete_participant(part)

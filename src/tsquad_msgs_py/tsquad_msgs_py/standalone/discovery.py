@@ -12,6 +12,7 @@ from .. import qos as _qos
 from .. import typehash
 from ..idl import message_class
 from ..interrupts import c_call
+from . import dds_private
 
 TOPIC = "ros_discovery_info"
 TYPE = "rmw_dds_common/msg/ParticipantEntitiesInfo"
@@ -28,9 +29,10 @@ def entity_gid(owner, entity) -> object:
     cyclonedds's ``guid`` makes a uuid object per call (a composed fleet of 16 vehicles asked
     ~400,000 times)."""
     cache = owner.__dict__.setdefault("_gid_cache", {})
-    got = cache.get(entity._ref)
+    handle = dds_private.entity_handle(entity)
+    got = cache.get(handle)
     if got is None:
-        got = cache[entity._ref] = gid(entity.guid)
+        got = cache[handle] = gid(entity.guid)
     return got
 
 
@@ -77,11 +79,8 @@ class GraphAnnouncer:
 
         Any participant can write ros_discovery_info: an announcement that does not decode
         is skipped (and counted in ``malformed``), it does not break the graph query."""
-        from cyclonedds._clayer import ddspy_take
-        from cyclonedds.core import InstanceState, SampleState, ViewState
-
         from ..codec import DecodeError
-        ret = c_call(ddspy_take, self._reader._ref, SampleState.Any | ViewState.Any | InstanceState.Any, 256)
+        ret = c_call(dds_private.take_raw, self._reader, 256)
         de = message_class(TYPE).deserialize
         for data, info in ([] if type(ret) is int else ret):
             if not info.valid_data:

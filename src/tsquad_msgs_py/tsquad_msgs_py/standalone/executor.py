@@ -22,6 +22,8 @@ import time
 
 from ..future import Future
 from ..interrupts import SECTION, raise_pending
+from . import dds_private
+from .context import current
 
 _MAX_WAIT_NS = 3_600 * 1_000_000_000
 
@@ -29,17 +31,11 @@ _MAX_WAIT_NS = 3_600 * 1_000_000_000
 class SingleThreadedExecutor:
     def __init__(self, *, context=None):
         from cyclonedds.core import GuardCondition, WaitSet
-
-        from . import _current_context
-        self._context = context or _current_context()
+        self._context = context or current()
         self._nodes: list = []
         self._ws = WaitSet(self._context.participant)
         self._guard = GuardCondition(self._context.participant)
-        self._ws_ref = self._ws._ref
-        self._ws_wait = self._ws._waitset_wait
-        self._ws_attach = self._ws._waitset_attach
-        self._ws_detach = self._ws._waitset_detach
-        rc = self._ws_attach(self._ws_ref, self._guard._ref, 1)
+        rc = dds_private.waitset_attach(self._ws, self._guard, 1)
         if rc < 0:
             raise RuntimeError(f"cannot attach the guard condition to the wait set ({rc})")
         self._attached: dict = {}      # key -> Subscription
@@ -98,7 +94,7 @@ class SingleThreadedExecutor:
             s = self._attached[key]
             if sid not in wanted or wanted[sid] is not s or s._reader is None:
                 try:
-                    self._ws_detach(self._ws_ref, s._condition._ref)
+                    dds_private.waitset_detach(self._ws, s._condition)
                 except Exception:
                     pass
                 del self._keys[sid]
@@ -107,7 +103,7 @@ class SingleThreadedExecutor:
             if sid not in self._keys:
                 key = self._next_key
                 self._next_key += 1
-                rc = self._ws_attach(self._ws_ref, s._condition._ref, key)
+                rc = dds_private.waitset_attach(self._ws, s._condition, key)
                 if rc < 0:
                     raise RuntimeError(f"cannot attach {s.topic_name} to the wait set ({rc})")
                 self._keys[sid] = key
@@ -133,7 +129,7 @@ class SingleThreadedExecutor:
             elif left is not None and left <= 0:
                 wait_ns = 0
         # which conditions triggered (a zero timeout polls)
-        n = self._ws_wait(self._ws_ref, xs, len(xs), wait_ns)
+        n = dds_private.waitset_wait(self._ws, xs, wait_ns)
         if n < 0:
             raise RuntimeError(f"dds_waitset_wait failed ({n})")
         ready = [xs[i] for i in range(min(n, len(xs)))]

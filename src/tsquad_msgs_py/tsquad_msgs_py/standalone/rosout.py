@@ -15,7 +15,7 @@ import time
 from .. import names, typehash
 from .. import qos as Q
 from .logger import LEVELS, Logger
-from .node import Publisher
+from .pubsub import Publisher
 
 TYPE = "rcl_interfaces/msg/Log"
 #: rcl_qos_profile_rosout_default (lifespan 10 s added in to_dds_rosout)

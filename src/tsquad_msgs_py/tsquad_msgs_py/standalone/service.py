@@ -33,6 +33,8 @@ from .. import codec, names, typehash
 from .. import qos as Q
 from ..future import Future
 from ..interrupts import c_call
+from . import dds_private
+from .pubsub import wait_matched
 
 _HDR = struct.Struct("<Qq")
 _HDR_BE = struct.Struct(">Qq")
@@ -148,7 +150,6 @@ class _Endpoints:
     """The reader + writer pair shared by Service and Client."""
 
     def __init__(self, node, srv_type, service_name, qos_profile, is_service):
-        from cyclonedds._clayer import ddspy_take
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
@@ -177,14 +178,13 @@ class _Endpoints:
                                   qos=Q.to_dds(qos_profile, extra + typehash.user_data(self.in_type)))
         self._condition = ReadCondition(self._reader, SampleState.Any | ViewState.Any | InstanceState.Any)
         self._mask = SampleState.Any | ViewState.Any | InstanceState.Any
-        self._take = ddspy_take
         self._node = node
 
     def _take_raw(self, n=256):
         reader = self._reader
         if reader is None:
             return []
-        ret = c_call(self._take, reader._ref, self._mask, n)
+        ret = c_call(dds_private.take_raw, reader, n, self._mask)
         if type(ret) is int:
             from cyclonedds.core import DDSException
             raise DDSException(ret, f"Occurred while taking data on service {self.service_name}")
@@ -273,8 +273,7 @@ class Service(_Endpoints):
         if clientid is False:
             return False
         if clientid:
-            from .node import _wait_matched
-            if not self._client_reader_matched(clientid) and not _wait_matched(
+            if not self._client_reader_matched(clientid) and not wait_matched(
                     w, lambda: self._client_reader_matched(clientid), REPLY_MATCH_TIMEOUT_S):
                 self._node.get_logger().warning(
                     f"service {self.service_name}: client {clientid} has no matched reply reader; reply dropped")

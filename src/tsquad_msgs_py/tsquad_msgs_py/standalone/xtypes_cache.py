@@ -4,7 +4,7 @@ Every DDS topic carries its type's XTypes TypeInformation and TypeMapping. cyclo
 builds them in Python (``XTBuilder``) for each type in each process: ~0.15 s of a vehicle
 process's start-up (issue 13). They depend only on the type's definition, our mapping of it to
 an IDL class and the cyclonedds version, so the serialized bytes, which are all the C layer
-reads (``__idl__._xt_bytedata``), are kept per (cyclonedds version, the mapping's source, type
+reads (``dds_private.xtypes_bytes``), are kept per (cyclonedds version, the mapping's source, type
 and nested definitions) in ``$TSQUAD_CACHE_DIR/xtypes`` (default ``~/.cache/tsquad/xtypes``;
 ``TSQUAD_CACHE_DIR=off`` disables it). The Python objects
 are built only if someone asks for them (``get_type_info()``).
@@ -21,6 +21,7 @@ import struct
 from pathlib import Path
 
 from .. import defs
+from . import dds_private
 
 MAGIC = b"TSQXT1"
 
@@ -55,28 +56,14 @@ def _key(ros_type: str, variant: str = "") -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-class _Deferred:
-    """Stands in for the TypeInformation / TypeMapping objects: builds them on first use."""
-
-    def __init__(self, idl, index: int):
-        self._idl, self._index = idl, index
-
-    def __getattr__(self, name):
-        idl = self._idl
-        idl._xt_data = (None, None)
-        idl.fill_type_data()
-        return getattr(idl._xt_data[self._index], name)
-
-
 def prime(msg_type) -> None:
     """Give ``msg_type`` its XTypes bytes from the cache, or build them and store them. A service's
     request or reply wrapper (``service.wire_class``: every node's six parameter services have
     twelve) is cached as its payload type's ``wire`` variant."""
-    idl = getattr(msg_type, "__idl__", None)
     ros_type, variant = getattr(msg_type, "_ros_type_name", None), ""
     if ros_type is None:
         ros_type, variant = getattr(msg_type, "_xtypes_wire_of", None), "wire"
-    if idl is None or ros_type is None or idl._xt_data[0] is not None:
+    if ros_type is None or not dds_private.is_idl_type(msg_type) or dds_private.xtypes_ready(msg_type):
         return
     d = cache_dir()
     path = d / f"{_key(ros_type, variant)}.bin" if d is not None else None
@@ -88,16 +75,13 @@ def prime(msg_type) -> None:
                 start = len(MAGIC) + 8
                 info, tmap = data[start : start + n_info], data[start + n_info : start + n_info + n_map]
                 if len(info) == n_info and len(tmap) == n_map and start + n_info + n_map == len(data):
-                    idl.populate()
-                    idl._xt_bytedata = (info, tmap)
-                    idl._xt_data = (_Deferred(idl, 0), _Deferred(idl, 1))
+                    dds_private.install_xtypes_bytes(msg_type, info, tmap)
                     return
         except OSError:
             pass
-    idl.fill_type_data()
+    info, tmap = dds_private.xtypes_bytes(msg_type)
     if path is None:
         return
-    info, tmap = idl._xt_bytedata
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
