@@ -23,6 +23,10 @@ from tsquad_dynamics.params import QuadParams
 from .names import CONTROLLERS  # noqa: F401 (the choices of --controller; re-exported)
 from .pdc import ControllerConfig, PDCController
 
+__all__ = [
+    "hover_operating_points", "lqr_hover_controller", "PIDGains", "pid_constants", "PIDController", "make_controller"
+]
+
 
 def hover_operating_points() -> OperatingPoints:
     """The one-point set at hover (φ, θ, ψ) = 0; its dispersion does not matter (μ ≡ 1)."""

@@ -24,6 +24,8 @@ from tsquad_dynamics.plant import PLANTS  # noqa: F401 (re-exported)
 from . import kernel
 from .pdc import PDCController
 
+__all__ = ["ClosedLoop", "make_closed_loop"]
+
 
 class ClosedLoop:
     """Controller + plant for N vehicles with the input held over each step (ZOH).

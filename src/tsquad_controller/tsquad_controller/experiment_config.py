@@ -10,6 +10,8 @@ from tsquad_msgs_py.params_file import load_fields
 
 from .references import SineReference, StepReference
 
+__all__ = ["RunConfig", "ExperimentConfig", "load_experiment_config"]
+
 
 @dataclass(frozen=True)
 class RunConfig:

@@ -26,6 +26,12 @@ from .references import StepReference
 from .results import write_csv, write_json
 from .simulate import simulate
 
+__all__ = [
+    "STEP_RIPPLE_FROM_S", "STEP_SETTLED_FROM_S", "validate_experiment", "step_metrics", "step_experiment", "step_plots",
+    "sine_experiment"
+]
+
+
 #: the step's ripple is taken from 1 s (the step edge itself excluded), so it measures the
 #: wiggles on the transient that section 4.4.4 looks at; ``ripple_settled`` from 6 s
 #: (settling < 5 s, plus 1 s) measures what is left once the vehicle has arrived

@@ -15,6 +15,9 @@ import numpy as np
 from tsquad_dynamics.compiled import AVAILABLE, pack_params
 from tsquad_dynamics.params import QuadParams
 
+__all__ = ["pack", "step", "ZERO_FORCE", "OneVehiclePDC"]
+
+
 if AVAILABLE:  # numba is optional: without it ClosedLoop uses the numpy reference path
     import numba
 
@@ -213,3 +216,7 @@ if AVAILABLE:
             deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
             for j in range(12):
                 out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+
+
+if AVAILABLE:
+    __all__ += ["pdc_one", "pdc_step", "step_fleet"]

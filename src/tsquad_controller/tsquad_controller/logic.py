@@ -9,6 +9,8 @@ import numpy as np
 
 from tsquad_dynamics.model import PSI, X, Y, Z
 
+__all__ = ["hold_reference", "StampedHistory", "ControllerLogic", "GainRedesign"]
+
 
 def hold_reference(x: np.ndarray) -> np.ndarray:
     """Hover hold (12,) at the state's position and yaw: zero velocity, level attitude."""

@@ -18,6 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = [
+    "CACHE_VERSION", "cache_dir", "design_key", "gains_solve_are", "lqr_gains", "closed_loop_max_real_eig",
+    "lqr_unsolvable_reason"
+]
+
+
 #: bump when the design or the file layout changes (old files are then never read)
 CACHE_VERSION = b"tsquad-lqr-1"
 

@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["RIPPLE_CUTOFF_HZ", "settling_time", "overshoot_pct", "max_tilt_deg", "rms", "ripple"]
+
+
 #: cut-off of the ripple high-pass, Hz (see ``ripple``)
 RIPPLE_CUTOFF_HZ = 1.0
 

@@ -6,5 +6,8 @@ matplotlib, numba: ~2 s that every ``tsquad`` command paid at start-up, ``tsquad
 studies (``sweep.run_study``). The plants are ``tsquad_dynamics.plant.PLANTS``.
 """
 
+__all__ = ["CONTROLLERS", "STUDIES"]
+
+
 CONTROLLERS = ("pdc", "lqr_hover", "pid")
 STUDIES = ("robustness",)

@@ -20,6 +20,12 @@ from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 
 from .lqr import closed_loop_max_real_eig, lqr_gains
 
+__all__ = [
+    "DEFAULT_Q_DIAG", "DEFAULT_R_DIAG", "ControllerConfig", "controller_config_from_fields", "load_controller_config",
+    "tracking_error", "PDCController"
+]
+
+
 #: The project's LQR weights (the thesis gives none; docs/readings.md "Q and R"), in state
 #: order (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) and input order (u1..u4). config/controller.yaml
 #: carries the same values; these are the defaults of a node started without that file.

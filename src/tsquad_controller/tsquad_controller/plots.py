@@ -5,6 +5,9 @@ from pathlib import Path
 
 import matplotlib
 
+__all__ = ["plot_states", "plot_path_3d", "plot_memberships", "plot_inputs"]
+
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402

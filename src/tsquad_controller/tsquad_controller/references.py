@@ -11,6 +11,8 @@ import numpy as np
 
 from tsquad_dynamics.model import DPSI, DX, PSI, X
 
+__all__ = ["StepReference", "SineReference"]
+
 
 @dataclass(frozen=True)
 class StepReference:

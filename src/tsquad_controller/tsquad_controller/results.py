@@ -10,6 +10,8 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+__all__ = ["write_json", "write_csv", "markdown_table"]
+
 
 def _clean(v):
     if isinstance(v, Mapping):

@@ -8,6 +8,8 @@ import numpy as np
 
 from .closed_loop import ClosedLoop
 
+__all__ = ["Trajectory", "simulate"]
+
 
 @dataclass
 class Trajectory:

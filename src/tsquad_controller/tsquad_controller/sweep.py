@@ -52,6 +52,13 @@ from .pdc import load_controller_config
 from .references import StepReference
 from .results import write_csv, write_json
 
+__all__ = [
+    "COMBOS", "DT", "SMALL_STEP_M", "STABILITY_DURATION_S", "SweepConfig", "load_sweep_config", "Case", "grid_cases",
+    "all_cases", "ODOMETRY_DT", "case_inputs", "metric_settings", "run_batch", "wind_cfg_dt", "derive", "run_study",
+    "summarise", "comparison_markdown", "write_plots", "controller_choices"
+]
+
+
 #: the (controller, operating-point set) combinations of the study; the baselines use no set
 COMBOS = (("pdc", "original"), ("pdc", "uniform"), ("lqr_hover", None), ("pid", None))
 DT = 1e-3

@@ -27,6 +27,9 @@ from tsquad_dynamics.compiled import AVAILABLE
 from tsquad_dynamics.integrate import rk4_step
 from tsquad_dynamics.model import PSI, derivatives, inputs_from_speeds_sq, rotor_speeds_sq, wrap_angle
 
+__all__ = ["METRICS", "SETTINGS", "settle_from_last_out", "simulate_reference", "reference_metrics"]
+
+
 #: columns of the metrics array written by ``run_batch`` (sample indices are k = 0..n_steps)
 METRICS = ("last_out_band", "last_out_10cm", "last_out_x", "last_out_y", "last_out_z", "last_out_psi",
            "min_cos_tilt", "sum_e2", "n_e2", "max_e_after", "diverged_step", "final_e")
@@ -317,3 +320,7 @@ def reference_metrics(traj, ref, dt, mset) -> dict:
         out[name] = last(np.abs(err[:, col]) > tol) if tol >= 0 else -1.0
     out["last_out_psi"] = last(np.abs(wrap_angle(traj[:, PSI] - r[:, PSI])) > mset[6]) if mset[6] >= 0 else -1.0
     return out
+
+
+if AVAILABLE:
+    __all__ += ["run_batch"]

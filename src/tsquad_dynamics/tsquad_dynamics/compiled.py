@@ -18,6 +18,9 @@ import numpy as np
 
 from .params import QuadParams
 
+__all__ = ["AVAILABLE", "BACKENDS", "NO_FORCE", "choose_backend", "pack_params"]
+
+
 #: numba is installed (the compiled functions, defined in ``compiled_jit``, are imported at the end)
 AVAILABLE = importlib.util.find_spec("numba") is not None
 

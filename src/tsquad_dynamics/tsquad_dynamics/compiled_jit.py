@@ -7,6 +7,9 @@ import math
 import numba
 import numpy as np
 
+__all__ = ["sincos_near", "deriv", "rk4_held", "held_rk4"]
+
+
 _jit = numba.njit(cache=True, fastmath=True, nogil=True)
 #: the per-stage pieces are inlined into their callers (numba IR inlining)
 _jit_inline = numba.njit(cache=True, fastmath=True, nogil=True, inline="always")

@@ -17,6 +17,11 @@ from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 from .uncertainty import OdometryNoise, ParamErrors
 from .wind import W20_PRESETS, Gust, WindConfig
 
+__all__ = [
+    "Disturbances", "disturbances_from_fields", "load_disturbances", "disturbances_for", "VehicleWind", "Actuators",
+    "OdometrySensor"
+]
+
 
 @dataclass(frozen=True)
 class Disturbances:

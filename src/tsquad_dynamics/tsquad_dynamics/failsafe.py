@@ -26,6 +26,9 @@ import numpy as np
 from .model import DPHI, DPSI, DTHETA, PHI, POS, PSI, THETA, VEL, Z
 from .params import QuadParams
 
+__all__ = ["STATES", "FailsafeConfig", "hold_command", "CommandFailsafe"]
+
+
 STATES = ("ok", "hold", "descend", "landed")
 
 

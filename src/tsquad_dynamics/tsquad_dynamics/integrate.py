@@ -5,6 +5,8 @@ from typing import Callable
 
 import numpy as np
 
+__all__ = ["rk4_step"]
+
 
 def rk4_step(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray, dt: float) -> np.ndarray:
     """One classical Runge-Kutta step of ẋ = fun(x) (the input is held over the step).

@@ -30,6 +30,8 @@ from tsquad_dynamics.ts_model import TSModel
 
 from .operating_points import OperatingPoints
 
+__all__ = ["operating_input", "jacobians", "local_models", "ts_model"]
+
 
 def operating_input(x0: np.ndarray, p: QuadParams) -> np.ndarray:
     """u_i = (m g / (cos φ_i cos θ_i), 0, 0, 0) — docs/readings.md §3. ``(M, 12)`` -> ``(M, 4)``."""

@@ -13,6 +13,13 @@ import numpy as np
 
 from .params import QuadParams
 
+__all__ = [
+    "PHI", "DPHI", "THETA", "DTHETA", "PSI", "DPSI", "X", "DX", "Y", "DY", "Z", "DZ", "STATE_NAMES", "STATE_UNITS",
+    "POS", "VEL", "ANG", "wrap_angle", "rotor_speeds_sq", "inputs_from_speeds_sq", "saturate", "saturate_one",
+    "residual_speed", "derivatives", "f", "f_smooth", "hover_input"
+]
+
+
 #: Index of each state in the 12-vector (eq. 3.5).
 PHI, DPHI, THETA, DTHETA, PSI, DPSI, X, DX, Y, DY, Z, DZ = range(12)
 STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "x", "dx", "y", "dy", "z", "dz")

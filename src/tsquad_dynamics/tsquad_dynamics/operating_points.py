@@ -9,6 +9,9 @@ import numpy as np
 from tsquad_dynamics.model import DPHI, DPSI, DTHETA, PHI, PSI, THETA
 from tsquad_msgs_py.params_file import load_fields
 
+__all__ = ["OperatingPoints", "load_operating_points"]
+
+
 _ROWS = (("phi", PHI), ("dphi", DPHI), ("theta", THETA), ("dtheta", DTHETA), ("psi", PSI),
          ("dpsi", DPSI))
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass, fields, replace
 
 from tsquad_msgs_py.params_file import Fields, load_fields
 
+__all__ = ["QuadParams", "PARAM_KEYS", "params_from_fields", "load_quad_params", "declare_quad_params"]
+
 
 @dataclass(frozen=True)
 class QuadParams:

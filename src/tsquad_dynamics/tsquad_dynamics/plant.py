@@ -12,6 +12,9 @@ from . import compiled, model
 from .integrate import rk4_step
 from .params import QuadParams
 
+__all__ = ["PLANTS", "HeldInputPlant"]
+
+
 PLANTS = ("nonlinear", "ts")
 
 

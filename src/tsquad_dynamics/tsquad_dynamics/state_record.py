@@ -15,6 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["ROW", "StateRecord", "read_state_record", "read_last_row"]
+
+
 ROW = np.dtype([("stamp_ns", "<i8"), ("pose", "<i8"), ("x", "<f8", (12,))])
 
 

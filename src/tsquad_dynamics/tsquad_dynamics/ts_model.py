@@ -12,6 +12,9 @@ import numpy as np
 
 from .model import PHI, PSI, THETA, wrap_angle
 
+__all__ = ["XI", "decision_variables", "log_weights", "memberships", "TSModel"]
+
+
 XI = [PHI, THETA, PSI]
 
 

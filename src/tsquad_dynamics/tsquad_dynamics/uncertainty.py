@@ -37,6 +37,12 @@ import numpy as np
 
 from .params import QuadParams
 
+__all__ = [
+    "ERROR_FIELDS", "ParamErrors", "sample_errors", "OdometryNoise", "lag_factor", "delay_steps", "allocate",
+    "rotor_inputs"
+]
+
+
 #: the parameter-error names and the QuadParams fields each scales
 ERROR_FIELDS = {"mass": ("m",), "inertia": ("Ix", "Iy", "Iz"), "arm_length": ("l",),
                 "thrust_factor": ("b",), "drag_factor": ("d",)}

@@ -15,6 +15,8 @@ from tsquad_dynamics.model import STATE_NAMES, f, inputs_from_speeds_sq
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel
 
+__all__ = ["ValidateConfig", "prbs_speeds", "ValidationRun", "nrmse", "run_validation"]
+
 
 @dataclass(frozen=True)
 class ValidateConfig:

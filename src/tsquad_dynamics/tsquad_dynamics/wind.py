@@ -63,6 +63,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
+__all__ = [
+    "FT", "KNOT", "W20_PRESETS", "MIN_ALTITUDE_M", "low_altitude_dryden", "discretise", "Gust", "WindConfig",
+    "DrydenFilters", "wind_frame", "wind_velocity", "n_wind_samples", "wind_normals", "drag_force", "with_drag"
+]
+
+
 FT = 0.3048          #: m per ft
 KNOT = 0.514444      #: m/s per knot
 #: MIL-F-8785C W20 (wind speed at 20 ft) of the named low-altitude intensities, m/s

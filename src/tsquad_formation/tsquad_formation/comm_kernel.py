@@ -27,6 +27,9 @@ import math
 
 from . import delay, fleet_kernel
 
+__all__ = ["AVAILABLE"]
+
+
 AVAILABLE = fleet_kernel.AVAILABLE
 
 if AVAILABLE:
@@ -254,3 +257,10 @@ if AVAILABLE:
                 return k + 1
             k += 1
         return k
+
+
+if AVAILABLE:
+    __all__ += [
+        "extrapolate", "extrapolate_jerk", "secant_velocity", "clip_horizon", "record", "advance", "follower_row",
+        "offsets_finite", "deliver", "leader_view", "reference_view", "neighbour_view", "receiver_offset", "run_comm"
+    ]

@@ -30,6 +30,14 @@ import numpy as np
 
 from tsquad_msgs_py.params_file import ConfigError
 
+__all__ = [
+    "COMPENSATIONS", "extrapolate", "extrapolate_jerk", "secant_velocity", "clip_horizon", "POS3", "VEL3",
+    "predict_state", "predict_reference", "predict_leader", "predict_leader_reference", "predict_pose", "CommSettings",
+    "graph_comm_settings", "link_delays", "AgeStats", "delivered_fraction", "AGE_LINE", "format_age_line",
+    "parse_age_line", "merge_age_summaries", "with_compensation"
+]
+
+
 #: values of ``formation.delay_compensation``
 COMPENSATIONS = ("none", "predict")
 

@@ -6,6 +6,9 @@ from pathlib import Path
 
 from .delay_sweep import RADIAL_LIMIT_M, as_array
 
+__all__ = ["plot_delay_margin"]
+
+
 _COLOURS = {"x": "tab:blue", "xy": "tab:orange", "xyz": "tab:green", "sine": "tab:purple"}
 _STYLES = {"none": "--", "predict": "-"}
 _MARKERS = {"none": "x", "predict": "o"}

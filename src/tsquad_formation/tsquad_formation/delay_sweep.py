@@ -20,6 +20,13 @@ import numpy as np
 
 from .delay import COMPENSATIONS, graph_comm_settings
 
+__all__ = [
+    "SWEEP_CASES", "DEFAULT_DELAYS_MS", "RADIAL_LIMIT_M", "SEPARATION_FACTOR", "SWEEP_TIMEOUT_S", "separation_limit",
+    "offline_comm_metrics", "sweep_rows", "margins", "at_delay", "write_csv", "run_delay_sweep", "graph_point",
+    "delay_margin_summary", "as_array"
+]
+
+
 SWEEP_CASES = ("x", "xy", "xyz")
 DEFAULT_DELAYS_MS = tuple(range(0, 601, 25))
 RADIAL_LIMIT_M = 0.05          # radial RMS target, m

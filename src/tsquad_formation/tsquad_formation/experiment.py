@@ -17,6 +17,9 @@ from .fleet_sim import SimResult, simulate
 from .formation_metrics import formation_metrics
 from .scenario import THESIS_CASES, Scenario, load_scenario, with_overrides
 
+__all__ = ["OPS_SETS", "TABLE_METRICS", "write_csv", "run_formation", "compare_formation"]
+
+
 OPS_SETS = ("original", "uniform")
 
 #: the metrics of every compare row, in table order

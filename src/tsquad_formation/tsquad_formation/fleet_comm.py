@@ -20,6 +20,11 @@ from tsquad_msgs_py.params_file import ConfigError
 from . import comm_kernel
 from .delay import CommSettings, link_delays
 
+__all__ = [
+    "MAX_FOLLOWERS", "LinkPlan", "plan_links", "link_statistics", "hover_rows", "kernel_args", "step_range", "run"
+]
+
+
 #: largest fleet the per-link model is built for: it keeps (n+1)² links × messages in memory
 MAX_FOLLOWERS = 20
 

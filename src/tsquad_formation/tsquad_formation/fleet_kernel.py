@@ -17,6 +17,9 @@ import math
 
 from tsquad_controller import kernel
 
+__all__ = ["AVAILABLE"]
+
+
 AVAILABLE = kernel.AVAILABLE
 
 if AVAILABLE:
@@ -261,3 +264,7 @@ if AVAILABLE:
                     status[1] = v
                     return k
         return k
+
+
+if AVAILABLE:
+    __all__ += ["step_fleet", "offsets_kernel", "offsets_finite", "follower_row", "record", "advance", "run"]

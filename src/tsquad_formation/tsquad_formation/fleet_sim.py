@@ -25,6 +25,9 @@ from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
 from .offsets import follower_offsets, follower_references
 from .scenario import Scenario, leader_reference
 
+__all__ = ["DT", "SimResult", "initial_state", "simulate"]
+
+
 DT = 1e-3   #: physics and control period, s (1 kHz)
 
 

@@ -22,6 +22,12 @@ import numpy as np
 
 from tsquad_controller.metrics import ripple, rms
 
+__all__ = [
+    "WINDOW_START_S", "SETTLE_BAND_M", "adjacent_pairs", "min_pair_distance", "formation_errors", "settle_time",
+    "formation_metrics"
+]
+
+
 #: start of the window of the steady-state metrics, s
 WINDOW_START_S = 5.0
 #: band of ``settle_time_s``, m

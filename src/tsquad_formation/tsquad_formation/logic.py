@@ -17,6 +17,8 @@ from tsquad_dynamics.model import DPSI, DX, DY, DZ, PSI, X, Y, Z
 from .offset_one import offset_one
 from .offsets import FEEDFORWARD_MODES
 
+__all__ = ["follower_reference", "follower_number", "SHAPE_PARAMETERS", "reshaped"]
+
 
 def follower_reference(sc, own: np.ndarray, leader: np.ndarray, neighbours: list[np.ndarray],
                        leader_ref: np.ndarray | None, index: int | None = None,

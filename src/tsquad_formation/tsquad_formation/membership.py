@@ -35,6 +35,12 @@ from tsquad_dynamics.model import DPHI, DPSI, DTHETA, POS, VEL
 
 from .potentials import formation_spacing, repulsive_force
 
+__all__ = [
+    "DROPOUT_MODES", "MembershipConfig", "Membership", "respaced", "keep_clear_force", "at_rest", "LeaderWatch",
+    "FollowerDecision"
+]
+
+
 DROPOUT_MODES = ("respace", "keep")
 
 

@@ -31,6 +31,9 @@ from __future__ import annotations
 import math
 from typing import Iterable, Mapping, Sequence
 
+__all__ = ["DEFAULT_MARGIN_M", "repulsion_reach", "NeighbourSet", "positions_from_transforms"]
+
+
 #: default hysteresis margin m (see module doc), m
 DEFAULT_MARGIN_M = 1.0
 

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["BRUTE_FORCE_MAX", "all_pairs", "neighbour_pairs", "neighbours_of"]
+
+
 #: fleets up to this many followers use all pairs (cheaper than a tree, no rebuilds)
 BRUTE_FORCE_MAX = 48
 

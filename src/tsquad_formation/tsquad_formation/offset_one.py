@@ -16,6 +16,8 @@ import math
 
 from .potentials import EPS
 
+__all__ = ["offset_one"]
+
 
 def _norm(v) -> float:
     """|v| as ``np.linalg.norm(v, axis=-1)`` computes it for m ≤ 7 (a sequential sum of squares)."""

@@ -21,6 +21,11 @@ from tsquad_dynamics.model import DPSI, POS, PSI, VEL
 
 from .potentials import EPS, attractive_force, repulsive_force, spacing_spring_force
 
+__all__ = [
+    "FEEDFORWARD_MODES", "limit_step", "follower_offset", "follower_forces", "follower_offsets", "follower_references"
+]
+
+
 FEEDFORWARD_MODES = ("state", "reference")
 
 

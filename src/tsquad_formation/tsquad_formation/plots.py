@@ -14,6 +14,9 @@ import numpy as np
 
 from .formation_metrics import adjacent_pairs, formation_errors
 
+__all__ = ["MAX_DRAWN", "plot_all"]
+
+
 MAX_DRAWN = 60
 _VIEWS = (("x", "y", 0, 1), ("y", "z", 1, 2), ("x", "z", 0, 2))
 

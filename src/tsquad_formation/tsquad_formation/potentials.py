@@ -12,6 +12,12 @@ import math
 
 import numpy as np
 
+__all__ = [
+    "EPS", "formation_spacing", "attractive_potential", "attractive_force", "repulsive_potential", "repulsive_force",
+    "spacing_spring_force"
+]
+
+
 #: distances below this are treated as coincident (m); the force direction is then undefined
 EPS = 1e-9
 

@@ -7,6 +7,9 @@ after the flight instead of taking every vehicle's 50 Hz reference over DDS
 """
 from __future__ import annotations
 
+__all__ = ["HELP", "open_reference_record"]
+
+
 #: the ``reference_record`` parameter's description (formation_node, leader_node)
 HELP = ("if set, append every published reference to this file (tsquad_formation.reference_record: "
         "what tsquad launch measures a flight from)")

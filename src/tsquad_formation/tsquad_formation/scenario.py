@@ -22,6 +22,13 @@ from .offsets import FEEDFORWARD_MODES
 from .potentials import formation_spacing
 from .trajectories import SineTrajectory, WaypointTrajectory
 
+__all__ = [
+    "THESIS_CASES", "Scenario", "load_scenario", "safe_start_separation", "random_follower_starts", "STARTS",
+    "STARTS_HELP", "formation_follower_starts", "with_overrides", "leader_reference", "leader_reference_accel",
+    "declare_scenario"
+]
+
+
 #: the four thesis cases (§5.4.1 a–d), shipped as config/scenarios/<name>.yaml
 THESIS_CASES = ("x", "xy", "xyz", "sine")
 

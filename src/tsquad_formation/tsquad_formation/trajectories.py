@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = ["min_jerk", "WaypointTrajectory", "SineTrajectory"]
+
 
 def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quintic blend σ(s) = 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clipped) and dσ/ds, d²σ/ds²."""
