@@ -29,7 +29,14 @@ CACHE_VERSION = b"tsquad-lqr-1"
 
 
 def cache_dir() -> Path | None:
-    """Where designed gains are kept (module doc), None when caching is off."""
+    """Where designed gains are kept (module doc).
+
+    Returns
+    -------
+    Path or None
+        ``$TSQUAD_CACHE_DIR/lqr``, else ``$XDG_CACHE_HOME/tsquad/lqr``, else ``~/.cache/tsquad/lqr``;
+        None when ``TSQUAD_CACHE_DIR=off``.
+    """
     env = os.environ.get("TSQUAD_CACHE_DIR", "").strip()
     if env.lower() == "off":
         return None
@@ -40,7 +47,24 @@ def cache_dir() -> Path | None:
 
 
 def design_key(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> str:
-    """SHA-256 (hex) of the design's inputs: shapes and float64 bytes of A, B, Q, R."""
+    """Cache key of one design: SHA-256 of the shapes and float64 bytes of A, B, Q, R.
+
+    Parameters
+    ----------
+    A : ndarray, shape (M, n, n)
+        State matrices of the local models.
+    B : ndarray, shape (M, n, m)
+        Input matrices.
+    Q : ndarray, shape (n, n)
+        State weight.
+    R : ndarray, shape (m, m)
+        Input weight.
+
+    Returns
+    -------
+    str
+        64 hex digits; equal arrays give equal keys.
+    """
     h = hashlib.sha256(CACHE_VERSION)
     for a in (A, B, Q, R):
         a = np.ascontiguousarray(a, dtype=np.float64)
@@ -50,8 +74,33 @@ def design_key(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> st
 
 
 def gains_solve_are(A, B, Q, R, K, P, rtol: float = 1e-8) -> bool:
-    """True if every P_i (M, n, n) solves AᵢᵀP + PAᵢ − PBᵢR⁻¹BᵢᵀP + Q = 0 (eq. 4.11) and
-    K_i = R⁻¹BᵢᵀP_i, both to ``rtol`` relative to the size of the terms, and the closed loops are Hurwitz."""
+    """Whether cached (K, P) are the LQR design of (A, B, Q, R) (eq. 4.11).
+
+    True if every P_i solves Aᵢᵀ P + P Aᵢ − P Bᵢ R⁻¹ Bᵢᵀ P + Q = 0 and K_i = R⁻¹ Bᵢᵀ P_i, both to
+    ``rtol`` relative to the size of the terms, and every A_i − B_i K_i is Hurwitz.
+
+    Parameters
+    ----------
+    A : ndarray, shape (M, n, n)
+        State matrices.
+    B : ndarray, shape (M, n, m)
+        Input matrices.
+    Q : ndarray, shape (n, n)
+        State weight.
+    R : ndarray, shape (m, m)
+        Input weight, positive definite.
+    K : ndarray, shape (M, m, n)
+        Gains to check.
+    P : ndarray, shape (M, n, n)
+        ARE solutions to check.
+    rtol : float
+        Relative tolerance of both residuals.
+
+    Returns
+    -------
+    bool
+        False also when R is singular or the arrays do not fit together.
+    """
     try:
         Rinv = np.linalg.inv(R)
         for i in range(A.shape[0]):
@@ -99,11 +148,34 @@ def _store(path: Path, K, P) -> None:
 
 
 def lqr_gains(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, cache: bool = True) -> np.ndarray:
-    """K_i = R⁻¹ B_iᵀ P_i with P_i solving the ARE of (A_i, B_i, Q, R) — eq. 4.11.
+    """Local LQR gains K_i = R⁻¹ B_iᵀ P_i, P_i solving the ARE of (A_i, B_i, Q, R) (eq. 4.8-4.11).
 
-    ``A`` (M, n, n), ``B`` (M, n, m), ``Q`` (n, n), ``R`` (m, m) -> ``K`` (M, m, n).
-    Raises ``ValueError`` if any closed loop A_i − B_i K_i is not Hurwitz. With ``cache``
-    a verified earlier design of the same arrays is reused (module doc).
+    Designed with python-control's ``lqr``; with ``cache`` a verified earlier design of the same
+    arrays is loaded instead (module doc).
+
+    Parameters
+    ----------
+    A : ndarray, shape (M, n, n)
+        State matrices of the local models (n = 12).
+    B : ndarray, shape (M, n, m)
+        Input matrices (m = 4).
+    Q : ndarray, shape (n, n)
+        State weight, positive semi-definite (docs/readings.md §4: diag(10, 0.5, 10, ...)).
+    R : ndarray, shape (m, m)
+        Input weight, positive definite.
+    cache : bool
+        Read and write the design cache (``cache_dir``).
+
+    Returns
+    -------
+    ndarray, shape (M, m, n)
+        K_i: input (N) per unit of each state.
+
+    Raises
+    ------
+    ValueError
+        If a closed loop A_i − B_i K_i is not Hurwitz (python-control raises its own ValueError or
+        LinAlgError for weights with no stabilising solution).
     """
     A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     Q, R = np.asarray(Q, dtype=float), np.asarray(R, dtype=float)
@@ -123,7 +195,22 @@ def lqr_gains(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, cache:
 
 
 def closed_loop_max_real_eig(A: np.ndarray, B: np.ndarray, K: np.ndarray) -> float:
-    """Largest real part of the eigenvalues of every A_i − B_i K_i (1/s)."""
+    """Largest real part of the eigenvalues of every closed loop A_i − B_i K_i.
+
+    Parameters
+    ----------
+    A : ndarray, shape (M, n, n)
+        State matrices.
+    B : ndarray, shape (M, n, m)
+        Input matrices.
+    K : ndarray, shape (M, m, n)
+        State-feedback gains.
+
+    Returns
+    -------
+    float
+        max_i max Re eig(A_i − B_i K_i), 1/s; negative when every local loop is stable.
+    """
     acl = A - np.einsum("mij,mjk->mik", B, K)
     return float(max(np.linalg.eigvals(a).real.max() for a in acl))
 
@@ -133,10 +220,25 @@ def lqr_unsolvable_reason(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.nda
 
     The ARE of (A_i, B_i, Q, R) has a stabilising solution iff R > 0, Q ≥ 0, (A_i, B_i) is
     stabilisable and no mode of A_i in the closed right half plane is unobservable through
-    Q^{1/2} (Popov–Belevitch–Hautus rank tests at each eigenvalue λ with Re λ ≥ 0). This costs
-    one eigen-decomposition per model — milliseconds, against the ~0.2 s of the design — so a
+    Q^(1/2) (Popov–Belevitch–Hautus rank tests at each eigenvalue λ with Re λ ≥ 0). This costs
+    one eigen-decomposition per model (milliseconds, against the ~0.2 s of the design), so a
     node can refuse bad weights at once and design the gains off its control path.
-    ``A`` (M, n, n), ``B`` (M, n, m), ``Q`` (n, n), ``R`` (m, m).
+
+    Parameters
+    ----------
+    A : ndarray, shape (M, n, n)
+        State matrices.
+    B : ndarray, shape (M, n, m)
+        Input matrices.
+    Q : ndarray, shape (n, n)
+        State weight.
+    R : ndarray, shape (m, m)
+        Input weight.
+
+    Returns
+    -------
+    str or None
+        The reason, naming the local model (1-based) and eigenvalue; None when the design exists.
     """
     Q = np.asarray(Q, dtype=float)
     R = np.asarray(R, dtype=float)

@@ -37,12 +37,23 @@ DEFAULT_R_DIAG = (1.0, 2.0, 2.0, 1000.0)
 class ControllerConfig:
     """LQR weights and law settings from ``config/controller.yaml``.
 
-    Q : (12,) state weights, R : (4,) input weights, min_cos : bound of cos φ cos θ in
-    u_ff, rate_hz : control rate of controller_node and the offline simulator.
-    heading_frame : if True, each K_i gets the horizontal position and velocity errors
-    rotated by ψ_i − ψ (its model's design yaw minus the vehicle's), an extension beyond
-    the thesis that keeps the loop stable at any heading; False is eq. 4.5 as printed.
-    source : the file it was read from (for error messages).
+    Parameters
+    ----------
+    Q : ndarray, shape (12,)
+        Diagonal of the state weight, in state order (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż), per
+        squared state unit (docs/readings.md §4).
+    R : ndarray, shape (4,)
+        Diagonal of the input weight (u1 … u4), per N².
+    min_cos : float
+        Lower bound of cos φ cos θ in the feed-forward u_ff, dimensionless.
+    rate_hz : float
+        Control rate of controller_node and the offline simulator, Hz.
+    heading_frame : bool
+        If True each K_i gets the horizontal position and velocity errors rotated by ψ_i − ψ (its
+        model's design yaw minus the vehicle's), an extension beyond the thesis that keeps the loop
+        stable at any heading; False is eq. 4.5 as printed.
+    source : str
+        The file it was read from (for error messages).
     """
 
     Q: np.ndarray = field(default_factory=lambda: np.asarray(DEFAULT_Q_DIAG))
@@ -54,6 +65,18 @@ class ControllerConfig:
 
 
 def controller_config_from_fields(f: Fields) -> ControllerConfig:
+    """The ``controller.*`` fields of a parsed config file as a :class:`ControllerConfig`.
+
+    Parameters
+    ----------
+    f : Fields
+        The parsed file (``params_file.load_fields``); its bad values raise ``ConfigError``.
+
+    Returns
+    -------
+    ControllerConfig
+        ``source`` is the file's path.
+    """
     return ControllerConfig(
         Q=f.array("controller.Q_diag", (12,), nonnegative=True),
         R=f.array("controller.R_diag", (4,), positive=True),
@@ -65,7 +88,23 @@ def controller_config_from_fields(f: Fields) -> ControllerConfig:
 
 
 def load_controller_config(path: str | os.PathLike = "controller") -> ControllerConfig:
-    """Read ``config/controller.yaml``; ``ConfigError`` names file and field on bad values."""
+    """Read ``config/controller.yaml`` (or another file of that layout).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A name under ``config/`` or a file path.
+
+    Returns
+    -------
+    ControllerConfig
+        The weights and settings.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and field, for a bad or unknown value.
+    """
     f = load_fields(path)
     cfg = controller_config_from_fields(f)
     f.finish()
@@ -73,17 +112,44 @@ def load_controller_config(path: str | os.PathLike = "controller") -> Controller
 
 
 def tracking_error(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-    """x − x_ref with the yaw component wrapped; (N, 12) -> (N, 12)."""
+    """The error x − x_ref with its yaw component wrapped to (−π, π] (eq. 4.5).
+
+    Parameters
+    ----------
+    x : array_like, shape (N, 12)
+        States, rad, rad/s, m, m/s (eq. 3.5).
+    x_ref : array_like, shape (N, 12)
+        References, same units.
+
+    Returns
+    -------
+    ndarray, shape (N, 12)
+        The error, same units.
+    """
     e = np.asarray(x, dtype=float) - x_ref
     e[..., PSI] = wrap_angle(e[..., PSI])
     return e
 
 
 class PDCController:
-    """PDC–LQR controller for one operating-point set; batched over vehicles.
+    """PDC–LQR controller of one operating-point set (eq. 4.5), batched over vehicles.
 
-    Attributes: ``ts`` (the T-S model the gains were designed on), ``K`` (M, 4, 12)
-    local LQR gains, ``p`` the quadrotor parameters.
+    u = u_ff(x) − Σ_i μ_i(ξ) K_i (x − x_ref): the gains are designed on the T-S model of ``ops``
+    (``linearize.ts_model``, ``lqr.lqr_gains``); ``ts`` is that model and ``K`` (M, 4, 12) the gains.
+
+    Parameters
+    ----------
+    p : QuadParams
+        Quadrotor parameters (the design model's).
+    ops : OperatingPoints
+        The operating points and their memberships.
+    cfg : ControllerConfig
+        Q, R and the law's settings.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``controller.Q_diag`` when no stabilising gain exists for these Q, R.
     """
 
     def __init__(self, p: QuadParams, ops: OperatingPoints, cfg: ControllerConfig):
@@ -108,10 +174,17 @@ class PDCController:
         self._fast_done = threading.Event()     # set once compile_step has finished (either way)
 
     def compile_step(self) -> bool:
-        """Build the compiled one-vehicle step (imports numba and loads the cached kernel: ~0.4 s
-        the first time in a process, µs after). True when it is in use, False without numba.
-        ``controller_node`` calls it in a thread after its start-up (so the node is ready
-        before numba is imported); ``control_one`` flies the numpy path until it is done."""
+        """Build the compiled one-vehicle step (``kernel.OneVehiclePDC``).
+
+        Imports numba and loads the cached kernel (~0.4 s the first time in a process, µs after).
+        ``controller_node`` calls it in a thread after its start-up (so the node is ready before numba
+        is imported); ``control_one`` flies the numpy path until it is done.
+
+        Returns
+        -------
+        bool
+            True when the compiled step is in use; False without numba, or while another thread builds it.
+        """
         with self._fast_lock:
             if self._fast is None:
                 self._fast = "loading"
@@ -132,19 +205,51 @@ class PDCController:
         return bool(fast)
 
     def wait_compiled(self, timeout: float) -> bool:
-        """Block until a ``compile_step`` under way has finished (at most ``timeout`` s); True if no
-        build is pending any more. A lock-step node calls it before its first answer, so which
-        ticks fly numpy does not depend on how fast the machine loaded numba (the clock waits)."""
+        """Block until a ``compile_step`` under way has finished.
+
+        A lock-step node calls it before its first answer, so which ticks fly numpy does not depend on
+        how fast the machine loaded numba (the clock waits).
+
+        Parameters
+        ----------
+        timeout : float
+            At most this long, s.
+
+        Returns
+        -------
+        bool
+            True if no build is pending any more.
+        """
         return self._fast is None or self._fast_done.wait(timeout)
 
     def compile_finished(self) -> bool:
-        """True once a ``compile_step`` has finished, either way (False before one started)."""
+        """Whether a ``compile_step`` has finished, either way.
+
+        Returns
+        -------
+        bool
+            False before one started.
+        """
         return self._fast_done.is_set()
 
     def control_one(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-        """u (4,) for one state and reference (12,) — eq. 4.5, as ``control`` on (1, 12) arrays (equal to
-        1e-12): compiled (``kernel.OneVehiclePDC``) once built, else the numpy path. The first call
-        builds it unless another thread is building it already (then it flies numpy meanwhile)."""
+        """The input for one vehicle (eq. 4.5), as :meth:`control` on (1, 12) arrays (equal to 1e-12).
+
+        Compiled (``kernel.OneVehiclePDC``) once built, else the numpy path. The first call builds it
+        unless another thread is building it already (then it flies numpy meanwhile).
+
+        Parameters
+        ----------
+        x : array_like, shape (12,)
+            State, rad, rad/s, m, m/s (eq. 3.5).
+        x_ref : array_like, shape (12,)
+            Reference, same units.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+            Commanded input: thrust in N, roll, pitch and yaw inputs in N.
+        """
         fast = self._fast
         if fast is None:
             self.compile_step()
@@ -159,7 +264,18 @@ class PDCController:
         return closed_loop_max_real_eig(self.ts.A, self.ts.B, self.K)
 
     def memberships(self, x: np.ndarray) -> np.ndarray:
-        """μ (N, M) at states (N, 12)."""
+        """Memberships μ at states ``x`` (eq. 3.14-3.17), with the operating points' centres and dispersions.
+
+        Parameters
+        ----------
+        x : array_like, shape (N, 12)
+            States (eq. 3.5).
+
+        Returns
+        -------
+        ndarray, shape (N, M)
+            μ, each row summing to 1.
+        """
         return memberships(decision_variables(x), self.ops.centres, self.ops.sigmas)
 
     def _heading_correction(self, x: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -171,7 +287,20 @@ class PDCController:
                          s * ex + c * ey - ey, s * evx + c * evy - evy], axis=-1)
 
     def control(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-        """Commanded input u (N, 4) for states and references (N, 12) — eq. 4.5."""
+        """Commanded inputs u = u_ff(x) − Σ_i μ_i(ξ) K_i (x − x_ref) (eq. 4.5, docs/readings.md §4).
+
+        Parameters
+        ----------
+        x : array_like, shape (N, 12)
+            States, rad, rad/s, m, m/s (eq. 3.5).
+        x_ref : array_like, shape (N, 12)
+            References, same units (yaw error wrapped, :func:`tracking_error`).
+
+        Returns
+        -------
+        ndarray, shape (N, 4)
+            Commanded inputs: thrust in N, roll, pitch and yaw inputs in N (saturation is the plant's).
+        """
         x = np.asarray(x, dtype=float)
         e = tracking_error(x, x_ref)
         mu = self.memberships(x)

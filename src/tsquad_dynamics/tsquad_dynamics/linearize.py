@@ -34,12 +34,50 @@ __all__ = ["operating_input", "jacobians", "local_models", "ts_model"]
 
 
 def operating_input(x0: np.ndarray, p: QuadParams) -> np.ndarray:
-    """u_i = (m g / (cos φ_i cos θ_i), 0, 0, 0) — docs/readings.md §3. ``(M, 12)`` -> ``(M, 4)``."""
+    """Operating inputs u_i = (m g /(cos φ_i cos θ_i), 0, 0, 0) (docs/readings.md §3).
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (M, 12)
+        Operating states (eq. 3.5 units: rad, rad/s, m, m/s); only φ_i and θ_i are read.
+    p : QuadParams
+        Quadrotor parameters; uses m (kg) and g (m/s²).
+
+    Returns
+    -------
+    ndarray, shape (M, 4)
+        u_i: hover thrust of each tilted point in N, the other inputs 0.
+    """
     return hover_input(x0, p, min_cos=1e-6)
 
 
 def jacobians(x0: np.ndarray, u0: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
-    """Analytic A = ∂f/∂x (12, 12) and B = ∂f/∂u (12, 4) of eq. 3.2 at one point (x0, u0)."""
+    """Analytic A = ∂f/∂x and B = ∂f/∂u of eq. 3.2 (unsaturated) at one point (eq. 3.7-3.8).
+
+    B includes ∂Ω_r/∂u in the gyroscopic rows of φ̈ and θ̈ (Ω_r depends on u through the rotor
+    speeds), terms the printed b1…b6 (eq. 3.11) drop (docs/readings.md §3).
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (12,)
+        Operating state, rad, rad/s, m, m/s (eq. 3.5).
+    u0 : ndarray, shape (4,)
+        Operating input: thrust in N, roll, pitch and yaw inputs in N.
+    p : QuadParams
+        Quadrotor parameters.
+
+    Returns
+    -------
+    A : ndarray, shape (12, 12)
+        State Jacobian: each entry in the unit of its row of ẋ per unit of its column of x.
+    B : ndarray, shape (12, 4)
+        Input Jacobian: each entry in the unit of its row of ẋ per N of input.
+
+    Raises
+    ------
+    ValueError
+        If ``u0`` leaves a rotor at zero speed, where Ω_r is not differentiable.
+    """
     phi, dphi, theta, dtheta, psi, dpsi = x0[:6]
     u1 = u0[0]
     om = float(residual_speed(u0, p))
@@ -91,10 +129,26 @@ def jacobians(x0: np.ndarray, u0: np.ndarray, p: QuadParams) -> tuple[np.ndarray
 
 
 def local_models(ops: OperatingPoints, p: QuadParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, d) of every local model: (M, 12, 12), (M, 12, 4), (M, 12).
+    """The affine local models (A_i, B_i, d_i) of an operating-point set (eq. 3.7-3.9).
 
-    d_i = f(x_i, u_i) − A_i x_i − B_i u_i (eq. 3.9), so each affine local model equals
-    the nonlinear model at its own operating point.
+    d_i = f(x_i, u_i) − A_i x_i − B_i u_i (eq. 3.9), so each affine model A_i x + B_i u + d_i
+    equals the nonlinear model at its own operating point.
+
+    Parameters
+    ----------
+    ops : OperatingPoints
+        The M operating points (Table 3.1 or 3.5).
+    p : QuadParams
+        Quadrotor parameters.
+
+    Returns
+    -------
+    A : ndarray, shape (M, 12, 12)
+        State matrices.
+    B : ndarray, shape (M, 12, 4)
+        Input matrices.
+    d : ndarray, shape (M, 12)
+        Affine terms, in the units of ẋ.
     """
     u0 = operating_input(ops.states, p)
     A = np.empty((ops.size, 12, 12))
@@ -107,6 +161,19 @@ def local_models(ops: OperatingPoints, p: QuadParams) -> tuple[np.ndarray, np.nd
 
 
 def ts_model(ops: OperatingPoints, p: QuadParams) -> TSModel:
-    """The T-S fuzzy model (eq. 3.13 with the affine terms d_i) of an operating-point set."""
+    """The T-S fuzzy model of an operating-point set: eq. 3.13 with the affine terms d_i.
+
+    Parameters
+    ----------
+    ops : OperatingPoints
+        The M operating points with their membership centres and dispersions (Tables 3.1-3.3, 3.5-3.6).
+    p : QuadParams
+        Quadrotor parameters.
+
+    Returns
+    -------
+    TSModel
+        The local models of :func:`local_models` and the memberships of ``ops``.
+    """
     A, B, d = local_models(ops, p)
     return TSModel(A=A, B=B, d=d, centres=ops.centres, sigmas=ops.sigmas)

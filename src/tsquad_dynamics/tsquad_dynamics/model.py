@@ -30,15 +30,37 @@ ANG = [PHI, THETA, PSI]
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap radians to (−π, π] (docs/readings.md §1)."""
+    """Wrap angles to (−π, π] (docs/readings.md §1).
+
+    Parameters
+    ----------
+    a : array_like, shape (...)
+        Angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The same angles in (−π, π], rad.
+    """
     w = np.pi - np.mod(np.pi - np.asarray(a, dtype=float), 2.0 * np.pi)
     return np.where(w <= -np.pi, w + 2.0 * np.pi, w)
 
 
 def rotor_speeds_sq(u: np.ndarray, p: QuadParams) -> np.ndarray:
-    """Squared rotor speeds ω_i² (rad²/s²) that produce ``u`` — eq. 3.3 inverted.
+    """Squared rotor speeds ω_i² that produce ``u``: eq. 3.3 inverted, not clipped.
 
-    ``u`` ``(..., 4)`` -> ``(..., 4)``; not clipped (may be negative or too large).
+    Parameters
+    ----------
+    u : array_like, shape (..., 4)
+        Input (u1, u2, u3, u4): total thrust u1 in N and the roll, pitch and yaw inputs u2, u3, u4
+        in N, whose torques are l u2, l u3, l u4 in N·m (eq. 3.2-3.3, docs/readings.md §1).
+    p : QuadParams
+        Quadrotor parameters; uses the thrust factor b and the drag factor d (Table 3.4).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ω_1² … ω_4², rad²/s²; may be negative or above ω_max² (see :func:`saturate`).
     """
     u = np.asarray(u, dtype=float)
     s = u[..., 0] / p.b
@@ -51,7 +73,21 @@ def rotor_speeds_sq(u: np.ndarray, p: QuadParams) -> np.ndarray:
 
 
 def inputs_from_speeds_sq(w2: np.ndarray, p: QuadParams) -> np.ndarray:
-    """Eq. 3.3: ``u`` ``(..., 4)`` from squared rotor speeds ``(..., 4)``."""
+    """Inputs from squared rotor speeds: eq. 3.3.
+
+    Parameters
+    ----------
+    w2 : array_like, shape (..., 4)
+        ω_1² … ω_4², rad²/s².
+    p : QuadParams
+        Quadrotor parameters; uses b and d (Table 3.4).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        u1 = b Σω_i², u2 = b(ω_4² − ω_2²), u3 = b(ω_3² − ω_1²), u4 = d(ω_1² − ω_2² + ω_3² − ω_4²):
+        thrust in N and the roll, pitch and yaw inputs in N.
+    """
     w2 = np.asarray(w2, dtype=float)
     w1, w2_, w3, w4 = w2[..., 0], w2[..., 1], w2[..., 2], w2[..., 3]
     return np.stack([p.b * (w1 + w2_ + w3 + w4), p.b * (w4 - w2_), p.b * (w3 - w1),
@@ -59,10 +95,22 @@ def inputs_from_speeds_sq(w2: np.ndarray, p: QuadParams) -> np.ndarray:
 
 
 def saturate(u: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
-    """Actuator saturation: clip ω_i² to [0, ω_max²] (docs/readings.md §2).
+    """Actuator saturation: each ω_i² clipped to [0, ω_max²] (docs/readings.md §2).
 
-    Returns ``(u_applied, omega_r)``: the input the plant receives ``(..., 4)`` and
-    the residual rotor speed Ω_r = ω1 − ω2 + ω3 − ω4 (rad/s) of the clipped speeds.
+    Parameters
+    ----------
+    u : array_like, shape (..., 4)
+        Commanded input. Input (u1, u2, u3, u4): total thrust u1 in N and the roll, pitch and yaw inputs u2, u3, u4
+        in N, whose torques are l u2, l u3, l u4 in N·m (eq. 3.2-3.3, docs/readings.md §1).
+    p : QuadParams
+        Quadrotor parameters; uses b, d and the rotor speed limit ω_max (rad/s).
+
+    Returns
+    -------
+    u_applied : ndarray, shape (..., 4)
+        The input the plant receives (eq. 3.3 of the clipped speeds), units as ``u``.
+    omega_r : ndarray, shape (...)
+        Residual rotor speed Ω_r = ω1 − ω2 + ω3 − ω4 of the clipped speeds, rad/s (eq. 3.3).
     """
     w2 = np.clip(rotor_speeds_sq(u, p), 0.0, p.omega_max ** 2)
     w = np.sqrt(w2)
@@ -71,11 +119,26 @@ def saturate(u: np.ndarray, p: QuadParams) -> tuple[np.ndarray, np.ndarray]:
 
 
 def saturate_one(u, p: QuadParams) -> tuple[tuple[float, float, float, float], float]:
-    """``saturate`` for one command u (4,), in float arithmetic: ((u1, u2, u3, u4) applied, Ω_r).
+    """:func:`saturate` for one command, in float arithmetic.
 
     The same operations in the same order as ``saturate`` (eq. 3.3 inverted, ω_i² clipped to
     [0, ω_max²], eq. 3.3), so the two agree bitwise (``tests/core/test_model.py``); a plant node
-    saturates each 100 Hz command, where the batched numpy form costs ~15 small array calls."""
+    saturates each 100 Hz command, where the batched numpy form costs ~15 small array calls.
+
+    Parameters
+    ----------
+    u : sequence of 4 float
+        Commanded (u1, u2, u3, u4): thrust in N, roll, pitch and yaw inputs in N.
+    p : QuadParams
+        Quadrotor parameters; uses b, d and ω_max (rad/s).
+
+    Returns
+    -------
+    u_applied : tuple of 4 float
+        The input the plant receives, units as ``u``.
+    omega_r : float
+        Residual rotor speed Ω_r of the clipped speeds, rad/s.
+    """
     u1, u2, u3, u4 = (float(v) for v in u)
     b, dd, top = p.b, p.d, p.omega_max ** 2
     s, a, c, y = u1 / b, u2 / b, u3 / b, u4 / dd
@@ -87,7 +150,23 @@ def saturate_one(u, p: QuadParams) -> tuple[tuple[float, float, float, float], f
 
 
 def residual_speed(u: np.ndarray, p: QuadParams) -> np.ndarray:
-    """Ω_r(u) without clipping (smooth where every ω_i² > 0); used for linearisation."""
+    """Residual rotor speed Ω_r(u) without clipping; the form that is linearised (eq. 3.7).
+
+    Smooth wherever every ω_i² > 0; negative ω_i² count as zero speed.
+
+    Parameters
+    ----------
+    u : array_like, shape (..., 4)
+        Input (u1, u2, u3, u4): total thrust u1 in N and the roll, pitch and yaw inputs u2, u3, u4
+        in N, whose torques are l u2, l u3, l u4 in N·m (eq. 3.2-3.3, docs/readings.md §1).
+    p : QuadParams
+        Quadrotor parameters; uses b and d.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Ω_r = ω1 − ω2 + ω3 − ω4, rad/s (eq. 3.3).
+    """
     w = np.sqrt(np.maximum(rotor_speeds_sq(u, p), 0.0))
     return w[..., 0] - w[..., 1] + w[..., 2] - w[..., 3]
 
@@ -98,12 +177,21 @@ def derivatives(x: np.ndarray, u: np.ndarray, omega_r: np.ndarray, p: QuadParams
 
     Parameters
     ----------
-    x : (N, 12) state; u : (N, 4) applied input; omega_r : (N,) residual rotor speed, rad/s.
-    disturbance : optional (N, 3) external force in the world frame, N (wind gusts).
+    x : array_like, shape (N, 12) or (12,)
+        State (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) in rad, rad/s, m, m/s (eq. 3.5).
+    u : ndarray, shape (N, 4) or (4,)
+        Applied input: thrust u1 in N, roll, pitch and yaw inputs u2, u3, u4 in N.
+    omega_r : ndarray, shape (N,) or ()
+        Residual rotor speed Ω_r, rad/s (gyroscopic terms of φ̈ and θ̈).
+    p : QuadParams
+        Quadrotor parameters (Table 3.4 and docs/readings.md §2).
+    disturbance : ndarray, shape (N, 3), optional
+        External force in the world frame, N (wind gusts); added to the translational rows as F/m.
 
     Returns
     -------
-    (N, 12) time derivative of the state.
+    ndarray, shape of ``x``
+        Time derivative of the state: rad/s, rad/s², m/s, m/s².
     """
     x = np.asarray(x, dtype=float)
     phi, dphi, theta, dtheta, psi, dpsi = (x[..., i] for i in range(6))
@@ -135,23 +223,64 @@ def derivatives(x: np.ndarray, u: np.ndarray, omega_r: np.ndarray, p: QuadParams
 
 
 def f(x: np.ndarray, u: np.ndarray, p: QuadParams, disturbance: np.ndarray | None = None) -> np.ndarray:
-    """Nonlinear plant ẋ = f(x, sat(u)) — eq. 3.2 with rotor saturation (docs/readings.md §2).
+    """Nonlinear plant ẋ = f(x, sat(u)): eq. 3.2 with rotor saturation (docs/readings.md §2).
 
-    ``x`` (N, 12), ``u`` (N, 4) commanded input -> (N, 12).
+    Parameters
+    ----------
+    x : array_like, shape (N, 12) or (12,)
+        State (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) in rad, rad/s, m, m/s (eq. 3.5).
+    u : array_like, shape (N, 4) or (4,)
+        Commanded input (thrust in N; roll, pitch, yaw inputs in N), saturated first (:func:`saturate`).
+    p : QuadParams
+        Quadrotor parameters.
+    disturbance : ndarray, shape (N, 3), optional
+        External force in the world frame, N.
+
+    Returns
+    -------
+    ndarray, shape of ``x``
+        Time derivative of the state: rad/s, rad/s², m/s, m/s².
     """
     u_applied, omega_r = saturate(u, p)
     return derivatives(x, u_applied, omega_r, p, disturbance)
 
 
 def f_smooth(x: np.ndarray, u: np.ndarray, p: QuadParams) -> np.ndarray:
-    """Eq. 3.2 without saturation (Ω_r = Ω_r(u)): the function that is linearised (eq. 3.7)."""
+    """Eq. 3.2 without saturation (Ω_r = Ω_r(u)): the function that is linearised (eq. 3.7).
+
+    Parameters
+    ----------
+    x : array_like, shape (N, 12) or (12,)
+        State in rad, rad/s, m, m/s (eq. 3.5).
+    u : array_like, shape (N, 4) or (4,)
+        Input (thrust in N; roll, pitch, yaw inputs in N), applied as given.
+    p : QuadParams
+        Quadrotor parameters.
+
+    Returns
+    -------
+    ndarray, shape of ``x``
+        Time derivative of the state: rad/s, rad/s², m/s, m/s².
+    """
     return derivatives(x, np.asarray(u, dtype=float), residual_speed(u, p), p)
 
 
 def hover_input(x: np.ndarray, p: QuadParams, min_cos: float = 0.2) -> np.ndarray:
-    """Tilt-compensated thrust u_ff = (m g /(cos φ cos θ), 0, 0, 0) — docs/readings.md §4.
+    """Tilt-compensated hover thrust u_ff = (m g /(cos φ cos θ), 0, 0, 0) (docs/readings.md §4).
 
-    The product cos φ cos θ is bounded below by ``min_cos``. ``x`` (N, 12) -> (N, 4).
+    Parameters
+    ----------
+    x : array_like, shape (N, 12) or (12,)
+        States; only φ and θ (rad) are read.
+    p : QuadParams
+        Quadrotor parameters; uses the mass m (kg) and g (m/s²).
+    min_cos : float
+        Lower bound of cos φ cos θ (dimensionless), so the thrust stays finite at large tilts.
+
+    Returns
+    -------
+    ndarray, shape (N, 4) or (4,)
+        u_ff: thrust m g /max(cos φ cos θ, min_cos) in N, the other three inputs 0.
     """
     x = np.asarray(x, dtype=float)
     c = np.maximum(np.cos(x[..., PHI]) * np.cos(x[..., THETA]), min_cos)

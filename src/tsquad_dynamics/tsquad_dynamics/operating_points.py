@@ -18,11 +18,18 @@ _ROWS = (("phi", PHI), ("dphi", DPHI), ("theta", THETA), ("dtheta", DTHETA), ("p
 
 @dataclass(frozen=True)
 class OperatingPoints:
-    """M operating points with their Gaussian membership parameters.
+    """M operating points with their Gaussian membership parameters (Tables 3.1-3.3, 3.5-3.6).
 
-    states : (M, 12) operating states (positions and velocities 0), rad, rad/s.
-    centres, sigmas : (M, 3) membership centres c_ij and dispersions σ_ij over
-    ξ = (φ, θ, ψ), rad (eq. 3.16; centres = operating points, Table 3.2/3.6).
+    Parameters
+    ----------
+    name : str
+        The set's name (``original``: Table 3.1, nine points; ``uniform``: Table 3.5, five points).
+    states : ndarray, shape (M, 12)
+        Operating states (φ, φ̇, θ, θ̇, ψ, ψ̇ set; positions and velocities 0), rad, rad/s.
+    centres : ndarray, shape (M, 3)
+        Membership centres c_ij over ξ = (φ, θ, ψ), rad: the operating points (Table 3.2 / 3.6).
+    sigmas : ndarray, shape (M, 3)
+        Dispersions σ_ij over ξ, rad (Table 3.3; 0.2 for the uniform set, Table 3.6).
     """
 
     name: str
@@ -32,14 +39,28 @@ class OperatingPoints:
 
     @property
     def size(self) -> int:
+        """Number of operating points M."""
         return self.states.shape[0]
 
 
 def load_operating_points(name_or_path: str | os.PathLike) -> OperatingPoints:
-    """Read ``config/ops/<name>.yaml`` (``original`` or ``uniform``) or a file path.
+    """Read an operating-point set from ``config/ops/<name>.yaml`` or a file path.
 
-    Raises ``ConfigError`` naming the file and field for a missing field, rows of
-    different lengths, NaN/inf or a non-positive dispersion.
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        ``original`` or ``uniform`` (a file of ``config/ops``), or the path of such a file.
+
+    Returns
+    -------
+    OperatingPoints
+        The points; the centres are the points' (φ, θ, ψ).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and field, for a missing field, rows of different lengths, NaN/inf or a
+        non-positive dispersion.
     """
     f = load_fields(name_or_path, subdir="ops")
     name = f.str("ops.name")

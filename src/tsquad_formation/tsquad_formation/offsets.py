@@ -30,7 +30,20 @@ FEEDFORWARD_MODES = ("state", "reference")
 
 
 def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
-    """Scale each row of ``step`` (..., m) down to Euclidean length ≤ ``max_step`` (m)."""
+    """Scale each row of ``step`` down to a Euclidean length of at most ``max_step``.
+
+    Parameters
+    ----------
+    step : array_like, shape (..., m)
+        Moves, m.
+    max_step : float
+        Longest move, m; ``inf`` leaves every row as it is.
+
+    Returns
+    -------
+    ndarray, shape (..., m)
+        The moves, each no longer than ``max_step`` and in its own direction.
+    """
     step = np.asarray(step, dtype=float)
     if not np.isfinite(max_step):
         return step
@@ -43,20 +56,53 @@ def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, ra
                     d: float, k_att: float, k_rep: float, tau: float,
                     max_step: float = np.inf, planar: bool = False, index: int | None = None,
                     neighbour_indices=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
-    """Offset o_i (m,) of one follower: what the ROS formation node computes per follower.
+    """Offset o_i of one follower (eq. 5.3, 5.9): what the ROS formation node computes per follower.
 
-    p_i, p_0 : (m,) follower and leader position (m = 3, or 4 with yaw, eq. 5.13).
-    neighbours : (k, m) positions of the followers it senses (within D; may be empty).
-    radius R, d : desired leader distance and adjacent spacing, m. k_att, k_rep, tau : gains.
-    planar : horizontal formation (see ``follower_offsets``).
-    index, neighbour_indices : the follower's number and those of its neighbours (k,),
-    used only to break the tie of coincident vehicles exactly as ``follower_offsets``
-    and the fleet kernel do: of two coincident followers the lower index is pushed
-    along +x, the higher along −x. Without them the follower counts as lower than all
-    of its neighbours (+x; two nodes called without indices would push the same way).
+    Same implementation as :func:`follower_offsets` (called with this follower and its neighbours
+    as the fleet), so the two agree to rounding.
 
-    Same implementation as ``follower_offsets`` (it is called with this follower and its
-    neighbours as the fleet), so the two agree to rounding.
+    Parameters
+    ----------
+    p_i : array_like, shape (m,)
+        Follower position (x, y, z in m; m = 4 adds ψ in rad, eq. 5.13).
+    p_0 : array_like, shape (m,)
+        Leader position, same units.
+    neighbours : array_like, shape (k, m)
+        Positions of the followers it senses (within D; k may be 0).
+    radius : float
+        Desired leader distance R, m.
+    d : float
+        Adjacent spacing (eq. 5.6), m.
+    k_att : float
+        Attraction gain (eq. 5.7; with 1, forces are in m).
+    k_rep : float
+        Repulsion gain (eq. 5.8).
+    tau : float
+        Step gain τ of the offset law (dimensionless: τ F is a move in m).
+    max_step : float
+        Longest move per update, m (docs/readings.md §5: 0.5 m).
+    planar : bool
+        A horizontal formation (see :func:`follower_offsets`).
+    index : int, optional
+        The follower's number, for the tie-break of coincident vehicles: of two coincident followers
+        the lower number is pushed along +x, the higher along −x (as :func:`follower_offsets` and the
+        fleet kernel do). Without it the follower counts as lower than all of its neighbours.
+    neighbour_indices : array_like of int, shape (k,), optional
+        The neighbours' numbers; given together with ``index``.
+    extra_force : array_like, shape (m,), optional
+        A force added before the step limit (e.g. keeping clear of a silent vehicle), in force units.
+    k_spacing : float
+        Gain of the spacing spring (beyond the thesis; 0 disables it).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        o_i = (P_i − P_0) + clip(τ F, max_step), m.
+
+    Raises
+    ------
+    ValueError
+        If only one of ``index`` and ``neighbour_indices`` is given, or their lengths differ.
     """
     p_i = np.asarray(p_i, dtype=float)
     nb = np.asarray(neighbours, dtype=float).reshape(-1, p_i.shape[-1])
@@ -80,11 +126,35 @@ def follower_offset(p_i: np.ndarray, p_0: np.ndarray, neighbours: np.ndarray, ra
 
 def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
                     k_att: float, k_rep: float, order=None) -> np.ndarray:
-    """Total force F_0 + Σ_j F_ij (n, m) on every follower; ``pairs`` (M, 2) index rows of P.
+    """Total force F_0 + Σ_j F_ij on every follower (eq. 5.23 and 5.28 in gradient form).
 
-    Coincident pairs (r_ij = 0, direction undefined) are separated along ±x: the member
-    with the lower ``order`` (n,) value — by default the lower row — gets +x, the other
-    −x, whichever way round the pair is listed (the fleet kernel's rule).
+    Coincident pairs (r_ij = 0, direction undefined) are separated along ±x: the member with the
+    lower ``order`` value (by default the lower row) gets +x, the other −x, whichever way round the
+    pair is listed (the fleet kernel's rule).
+
+    Parameters
+    ----------
+    P : array_like, shape (n, m)
+        Follower positions (x, y, z in m; m = 4 adds ψ in rad).
+    p_0 : array_like, shape (m,)
+        Leader position, same units.
+    pairs : array_like, shape (M, 2)
+        Row indices into ``P`` of the sensed pairs; pairs farther apart than d add nothing.
+    radius : float
+        Desired leader distance R, m.
+    d : float
+        Adjacent spacing (eq. 5.6), m.
+    k_att : float
+        Attraction gain (eq. 5.7; with 1, forces are in m).
+    k_rep : float
+        Repulsion gain (eq. 5.8).
+    order : array_like of int, shape (n,), optional
+        The followers' numbers for the tie-break; default the row index.
+
+    Returns
+    -------
+    ndarray, shape (n, m)
+        The force on each follower.
     """
     P = np.asarray(P, dtype=float)
     force = attractive_force(P, np.asarray(p_0, dtype=float), radius, k_att)
@@ -103,18 +173,46 @@ def follower_forces(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: f
 def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
                      k_att: float, k_rep: float, tau: float, max_step: float = np.inf,
                      planar: bool = False, order=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
-    """Batched offset law: o (n, m) for followers at P (n, m), leader at p_0 (m,).
+    """Batched offset law o_i = (P_i − P_0) + clip(τ (F_0 + Σ_j F_ij), max_step) (eq. 5.3, 5.9).
 
-    ``planar``: a horizontal formation — the z part of each move τF is replaced by the
-    way back to the leader's altitude (the free 3-D law has many equilibria on the sphere
-    of radius R for n ≥ 4; in the leader's plane the regular n-gon is the only one).
+    ``planar``: a horizontal formation, the z part of each move τF replaced by the way back to the
+    leader's altitude (the free 3-D law has many equilibria on the sphere of radius R for n ≥ 4; in
+    the leader's plane the regular n-gon is the only one).
 
-    ``pairs`` (M, 2): the sensed follower pairs (``neighbours.neighbour_pairs``); pairs
-    farther apart than d contribute nothing, so any superset of the pairs closer than
-    d gives the same result. ``order`` (n,): the followers' numbers for the tie-break of
-    coincident vehicles (``follower_forces``); default the row index. ``extra_force`` (n, m):
-    forces added before the step limit (e.g. keeping clear of a silent vehicle's last position).
-    ``k_spacing`` > 0 adds the spacing spring (beyond the thesis; ``potentials.spacing_spring_force``).
+    Parameters
+    ----------
+    P : array_like, shape (n, m)
+        Follower positions (x, y, z in m; m = 4 adds ψ in rad, eq. 5.13).
+    p_0 : array_like, shape (m,)
+        Leader position, same units.
+    pairs : array_like, shape (M, 2)
+        The sensed follower pairs (``neighbours.neighbour_pairs``); any superset of the pairs closer
+        than d gives the same result.
+    radius : float
+        Desired leader distance R, m.
+    d : float
+        Adjacent spacing (eq. 5.6), m.
+    k_att : float
+        Attraction gain (eq. 5.7; with 1, forces are in m).
+    k_rep : float
+        Repulsion gain (eq. 5.8).
+    tau : float
+        Step gain τ (dimensionless: τ F is a move in m).
+    max_step : float
+        Longest move per update, m.
+    planar : bool
+        Keep the formation in the leader's horizontal plane.
+    order : array_like of int, shape (n,), optional
+        The followers' numbers for the tie-break of coincident vehicles (:func:`follower_forces`).
+    extra_force : array_like, shape (n, m), optional
+        Forces added before the step limit (e.g. keeping clear of a silent vehicle's last position).
+    k_spacing : float
+        Gain of the spacing spring (``potentials.spacing_spring_force``); 0 disables it.
+
+    Returns
+    -------
+    ndarray, shape (n, m)
+        The offsets o_i, m (and rad in a 4th column).
     """
     P = np.asarray(P, dtype=float)
     force = follower_forces(P, p_0, pairs, radius, d, k_att, k_rep, order=order)
@@ -131,12 +229,32 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
 
 def follower_references(leader_state: np.ndarray, offsets: np.ndarray, mode: str = "state",
                         leader_ref: np.ndarray | None = None) -> np.ndarray:
-    """References r_i = x_0 + x_i^OFF (n, 12) (eq. 5.3) for offsets (n, 3) or (n, 4).
+    """Follower references r_i = x_0 + o_i (eq. 5.3).
 
-    ``mode="state"``: x_0 is the leader's measured state (eq. 5.3 as written);
-    ``mode="reference"``: x_0 is the leader's own reference ``leader_ref`` (12,).
-    Position = x_0 position + offset; velocity, yaw, yaw rate = the leader's; roll,
-    pitch and their rates 0. With a 4-column offset the yaw gets the 4th column added.
+    Position = x_0's position + offset; velocity, yaw and yaw rate = the leader's; roll, pitch and
+    their rates 0. With a 4-column offset the yaw gets the 4th column added.
+
+    Parameters
+    ----------
+    leader_state : array_like, shape (12,)
+        The leader's measured state (eq. 3.5), rad, rad/s, m, m/s.
+    offsets : array_like, shape (n, 3) or (n, 4)
+        Offsets o_i, m (4th column ψ, rad).
+    mode : {"state", "reference"}
+        x_0 is the leader's state (eq. 5.3 as written) or its reference ``leader_ref``
+        (docs/readings.md §5, the default of the formation node).
+    leader_ref : array_like, shape (12,), optional
+        The leader's reference, for ``mode="reference"``.
+
+    Returns
+    -------
+    ndarray, shape (n, 12)
+        References, units of eq. 3.5.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``mode``.
     """
     if mode not in FEEDFORWARD_MODES:
         raise ValueError(f"mode must be one of {FEEDFORWARD_MODES}, got {mode!r}")

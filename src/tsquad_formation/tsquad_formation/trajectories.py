@@ -20,7 +20,22 @@ __all__ = ["min_jerk", "WaypointTrajectory", "SineTrajectory"]
 
 
 def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quintic blend σ(s) = 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] (clipped) and dσ/ds, d²σ/ds²."""
+    """Quintic blend σ(s) = 10s³ − 15s⁴ + 6s⁵ on s ∈ [0, 1] and its first two derivatives.
+
+    Parameters
+    ----------
+    s : array_like, shape (...)
+        Normalised time of the transition, clipped to [0, 1], dimensionless.
+
+    Returns
+    -------
+    sigma : ndarray, shape (...)
+        σ(s), from 0 to 1.
+    dsigma : ndarray, shape (...)
+        dσ/ds.
+    ddsigma : ndarray, shape (...)
+        d²σ/ds² (zero with dσ/ds at both ends: the reference is C²).
+    """
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     s2 = s * s
     sig = s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
@@ -31,7 +46,21 @@ def min_jerk(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class WaypointTrajectory:
-    """Start (3,), waypoints (k, 3) m; hover, transition and dwell times, s."""
+    """Waypoints with dwell (thesis §5.4): hover, then per waypoint a minimum-jerk move and a dwell.
+
+    Parameters
+    ----------
+    start : ndarray, shape (3,)
+        Where the leader starts and hovers, m.
+    waypoints : ndarray, shape (k, 3)
+        The waypoints in order, m.
+    hover_s : float
+        Hover at the start, s.
+    transition_s : float
+        Duration of each move (:func:`min_jerk`), s.
+    dwell_s : float
+        Dwell at each waypoint, s.
+    """
 
     start: np.ndarray
     waypoints: np.ndarray
@@ -45,18 +74,53 @@ class WaypointTrajectory:
         return self.hover_s + len(self.waypoints) * (self.transition_s + self.dwell_s)
 
     def arrival_times(self) -> np.ndarray:
-        """Time the leader's reference reaches each waypoint (end of its transition), s (k,)."""
+        """Times the reference reaches each waypoint (the end of its move).
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            s.
+        """
         k = np.arange(1, len(self.waypoints) + 1)
         return self.hover_s + k * self.transition_s + (k - 1) * self.dwell_s
 
     def snapshot_times(self) -> np.ndarray:
-        """End of the dwell at each waypoint, s (k,): the group has settled there (Fig. 5.3–5.8)."""
+        """Times of the end of the dwell at each waypoint, when the group has settled there (Fig. 5.3-5.8).
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            s.
+        """
         return self.arrival_times() + self.dwell_s
 
     def snapshot_labels(self) -> list[str]:
+        """Captions of the snapshots, one per waypoint.
+
+        Returns
+        -------
+        list of str
+            ``"leader at (x, y, z)"``.
+        """
         return ["leader at (" + ", ".join(f"{v:g}" for v in w) + ")" for w in self.waypoints]
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The leader's reference position, velocity and acceleration at ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, s.
+
+        Returns
+        -------
+        position : ndarray, shape (..., 3)
+            m.
+        velocity : ndarray, shape (..., 3)
+            m/s.
+        acceleration : ndarray, shape (..., 3)
+            m/s².
+        """
         t = np.asarray(t, dtype=float)
         pts = np.vstack([np.asarray(self.start, dtype=float)[None, :], np.asarray(self.waypoints, dtype=float)])
         period = self.transition_s + self.dwell_s
@@ -77,7 +141,23 @@ class WaypointTrajectory:
 
 @dataclass(frozen=True)
 class SineTrajectory:
-    """r(t) = A sin(ω (t − hover_s) + φ) + c per axis; A, ω, φ, c (3,) in m, rad/s, rad, m."""
+    """Sinusoid r(t) = A sin(ω (t − hover_s) + φ) + c per axis after a hover at r(hover_s) (§5.4.1 d).
+
+    Parameters
+    ----------
+    amplitude : ndarray, shape (3,)
+        A, m.
+    omega : ndarray, shape (3,)
+        ω, rad/s.
+    phase : ndarray, shape (3,)
+        φ, rad.
+    offset : ndarray, shape (3,)
+        c, m.
+    hover_s : float
+        Hover before the sinusoid, s.
+    sine_s : float
+        Duration of the sinusoid, s.
+    """
 
     amplitude: np.ndarray
     omega: np.ndarray
@@ -88,16 +168,46 @@ class SineTrajectory:
 
     @property
     def duration(self) -> float:
+        """Time the sinusoid ends, s."""
         return self.hover_s + self.sine_s
 
     def snapshot_times(self) -> np.ndarray:
-        """Eight evenly spaced instants of the sinusoidal part, s."""
+        """Eight evenly spaced instants of the sinusoidal part.
+
+        Returns
+        -------
+        ndarray, shape (8,)
+            s.
+        """
         return self.hover_s + self.sine_s * np.arange(1, 9) / 8.0
 
     def snapshot_labels(self) -> list[str]:
+        """Captions of the snapshots.
+
+        Returns
+        -------
+        list of str
+            ``"t = 12.5 s"`` and so on.
+        """
         return [f"t = {t:.1f} s" for t in self.snapshot_times()]
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The leader's reference position, velocity and acceleration at ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, s.
+
+        Returns
+        -------
+        position : ndarray, shape (..., 3)
+            m.
+        velocity : ndarray, shape (..., 3)
+            m/s.
+        acceleration : ndarray, shape (..., 3)
+            m/s².
+        """
         t = np.asarray(t, dtype=float)
         a, w, ph, c = (np.asarray(v, dtype=float) for v in (self.amplitude, self.omega, self.phase, self.offset))
         tau = np.maximum(t - self.hover_s, 0.0)[..., None]
