@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .delay_sweep import RADIAL_LIMIT_M, as_array
+import numpy as np
+
+from .delay_targets import RADIAL_LIMIT_M
 
 _COLOURS = {"x": "tab:blue", "xy": "tab:orange", "xyz": "tab:green", "sine": "tab:purple"}
 _STYLES = {"none": "--", "predict": "-"}
@@ -58,3 +60,13 @@ def plot_delay_margin(rows, path, graph_points=None) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def as_array(rows, case: str, mode: str, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """(delays ms, values) of one case and mode, worst seed per delay (largest radial RMS,
+    smallest separation)."""
+    sel = [r for r in rows if r["case"] == case and r["compensation"] == mode]
+    ds = np.array(sorted({r["delay_ms"] for r in sel}))
+    pick = min if key == "min_separation_m" else max
+    vals = np.array([pick(r[key] for r in sel if r["delay_ms"] == d) for d in ds], dtype=float)
+    return ds, vals

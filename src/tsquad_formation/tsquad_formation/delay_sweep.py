@@ -16,22 +16,14 @@ import csv
 import math
 from pathlib import Path
 
-import numpy as np
-
 from .delay import COMPENSATIONS, graph_comm_settings
+from .delay_targets import RADIAL_LIMIT_M, SEPARATION_FACTOR, separation_limit
 
 SWEEP_CASES = ("x", "xy", "xyz")
 DEFAULT_DELAYS_MS = tuple(range(0, 601, 25))
-RADIAL_LIMIT_M = 0.05          # radial RMS target, m
-SEPARATION_FACTOR = 0.5        # min separation target, × min(R, d)
 #: input timeout of the sweep: above every swept delay + jitter, so the timeout (a dead-link
 #: failsafe) does not decide the margin; the shipped 0.2 s would cut every input off beyond it
 SWEEP_TIMEOUT_S = 1.0
-
-
-def separation_limit(sc) -> float:
-    """SEPARATION_FACTOR · min(R, d), m."""
-    return SEPARATION_FACTOR * min(float(sc.radius), float(sc.spacing))
 
 
 def offline_comm_metrics(scenario, comm=None, ops: str = "original", closed_loop=None) -> dict:
@@ -209,12 +201,3 @@ def delay_margin_summary(ops: str = "original", delays_ms=DEFAULT_DELAYS_MS, cas
             "radial_rms_cm": {"nominal": round(nominal, 3), "delay150_loss10": round(worst["predict"], 3),
                               "delay150_loss10_none": round(worst["none"], 3)}}
 
-
-def as_array(rows, case: str, mode: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """(delays ms, values) of one case and mode, worst seed per delay (largest radial RMS,
-    smallest separation)."""
-    sel = [r for r in rows if r["case"] == case and r["compensation"] == mode]
-    ds = np.array(sorted({r["delay_ms"] for r in sel}))
-    pick = min if key == "min_separation_m" else max
-    vals = np.array([pick(r[key] for r in sel if r["delay_ms"] == d) for d in ds], dtype=float)
-    return ds, vals

@@ -19,6 +19,7 @@ from tsquad_msgs_py.params_file import ConfigError
 
 from . import comm_kernel
 from .delay import CommSettings, link_delays
+from .divergence import raise_diverged
 
 #: largest fleet the per-link model is built for: it keeps (n+1)² links × messages in memory
 MAX_FOLLOWERS = 20
@@ -159,9 +160,7 @@ def step_range(a: dict, k0: int, k_end: int) -> int:
 def run(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_every, m, recs, bar, wind_v) -> dict:
     """Fly with ``comm_kernel.run_comm``; x (N, 12) is advanced in place and recs filled.
     Returns ``link_statistics`` plus the settings (``comm`` in metrics.json).
-    Raises FloatingPointError via ``fleet_sim._diverged`` on divergence."""
-    from .fleet_sim import _diverged
-
+    Raises FloatingPointError (``divergence.raise_diverged``) on divergence."""
     if not comm_kernel.AVAILABLE:
         raise RuntimeError("the network model (--comm-*) needs numba")
     a = kernel_args(cl, sc, comm, x, lref, lacc, n_steps, dt, rec_every, m, recs, wind_v)
@@ -170,7 +169,7 @@ def run(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_every, m, re
     while k < n_steps:
         k_new = step_range(a, k, min(n_steps, k + chunk))
         if a["status"][0] >= 0:
-            _diverged(sc, int(a["status"][0]), x, int(a["status"][1]), off=a["work"][2][:, :m])
+            raise_diverged(sc, int(a["status"][0]) * dt, x, int(a["status"][1]), off=a["work"][2][:, :m])
         if bar is not None:
             bar.update(round((k_new - k) * dt, 3))
         k = k_new

@@ -21,6 +21,7 @@ import numpy as np
 from tsquad_dynamics.model import POS, PSI, VEL
 
 from . import fleet_kernel
+from .divergence import raise_diverged
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
 from .offsets import follower_offsets, follower_references
 from .scenario import Scenario, leader_reference
@@ -82,6 +83,35 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    backend = _backend(backend, cl, sc, comm)
+    cl, wind_v = _with_wind(cl, wind, sc, backend)
+    if cl.backend != backend:
+        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
+    n_steps = int(round(sc.duration / DT))
+    rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
+    n_rec = (n_steps + rec_every - 1) // rec_every
+    lref = np.ascontiguousarray(leader_reference(sc, np.arange(n_steps + 1) * DT))
+    x = initial_state(sc)
+    _check_start(sc, x, lref)
+    N = sc.n_vehicles
+    recs = (np.zeros((n_rec, N, 3)), np.zeros((n_rec, N, 3)), np.zeros((n_rec, N)), np.zeros((n_rec, N, 3)))
+    bar = _progress_bar(sc, ops) if progress else None
+    t0 = time.perf_counter()
+    try:
+        rebuilds, comm_stats = _fly(cl, sc, backend, comm, x, lref, n_steps, rec_every, recs, bar, wind_v)
+        wall = time.perf_counter() - t0
+        if not np.all(np.isfinite(x)):
+            raise_diverged(sc, n_steps * DT, x)
+    finally:
+        if bar is not None:
+            bar.close()
+    t = np.arange(n_rec) * rec_every * DT
+    return SimResult(sc, str(ops), t, *recs, wall, rebuilds, comm_stats)
+
+
+def _backend(backend: str, cl, sc: Scenario, comm) -> str:
+    """The loop that flies: ``auto`` is numba when the kernel and ``cl`` are compiled; a spacing
+    spring (numpy law only) forces numpy. ValueError for an unknown name or an impossible pair."""
     if backend == "auto":
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
@@ -91,66 +121,61 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             raise ValueError("k_spacing > 0: the delayed network model (comm) runs the compiled law only, "
                              "which has no spacing spring")
         backend = "numpy"
-    wind_v = None
-    if wind is not None and wind.enabled:
-        from tsquad_dynamics.wind import wind_velocity, with_drag
+    return backend
 
-        K_w = wind.drag_coefficients(cl.p)
-        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=with_drag(cl.p, K_w), backend=backend)
-        rng = np.random.default_rng(wind.seed)
-        nw = 1 if wind.correlation == "shared" else sc.n_vehicles
-        w, wdt = wind_velocity(wind, sc.duration, rng, batch=nw)
-        wind_v = (np.ascontiguousarray(w), max(1, int(round(wdt / DT))), np.ascontiguousarray(K_w, dtype=float))
-    if cl.backend != backend:
-        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
-    n_steps = int(round(sc.duration / DT))
-    spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
-    rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
-    n_rec = (n_steps + rec_every - 1) // rec_every
-    N = sc.n_vehicles
-    lref = np.ascontiguousarray(leader_reference(sc, np.arange(n_steps + 1) * DT))
-    x = initial_state(sc)
+
+def _with_wind(cl, wind, sc: Scenario, backend: str):
+    """(closed loop, wind) of a flight in ``wind``: the plant with the drag K_w and the wind
+    velocity (w (V, S, 3) m/s with V = 1 shared or N independent, steps per sample, K_w (3,));
+    ``(cl, None)`` in still air."""
+    if wind is None or not wind.enabled:
+        return cl, None
+    from tsquad_controller.closed_loop import ClosedLoop
+    from tsquad_dynamics.wind import wind_velocity, with_drag
+
+    K_w = wind.drag_coefficients(cl.p)
+    cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=with_drag(cl.p, K_w), backend=backend)
+    rng = np.random.default_rng(wind.seed)
+    nw = 1 if wind.correlation == "shared" else sc.n_vehicles
+    w, wdt = wind_velocity(wind, sc.duration, rng, batch=nw)
+    return cl, (np.ascontiguousarray(w), max(1, int(round(wdt / DT))), np.ascontiguousarray(K_w, dtype=float))
+
+
+def _check_start(sc: Scenario, x: np.ndarray, lref: np.ndarray) -> None:
+    """FloatingPointError before the flight if the leader's reference lref (K+1, 12) or the start
+    state x (N, 12) is not finite."""
     for k_bad in np.flatnonzero(~np.all(np.isfinite(lref), axis=1))[:1]:
-        _diverged(sc, int(k_bad), x, 0, ref=lref[k_bad][None, :].repeat(N, axis=0))
+        raise_diverged(sc, int(k_bad) * DT, x, 0, ref=lref[k_bad][None, :].repeat(sc.n_vehicles, axis=0))
     if not np.all(np.isfinite(x)):
-        _diverged(sc, 0, x)
-    rec_pos = np.zeros((n_rec, N, 3))
-    rec_vel = np.zeros((n_rec, N, 3))
-    rec_yaw = np.zeros((n_rec, N))
-    rec_ref = np.zeros((n_rec, N, 3))
-    m = 4 if sc.use_yaw else 3
-    bar = None
-    if progress:
-        try:
-            from tqdm import tqdm
-            bar = tqdm(total=round(sc.duration, 3), unit="sim-s", desc=f"{sc.name}/{ops}", leave=False)
-        except ImportError:  # pragma: no cover
-            bar = None
-    t0 = time.perf_counter()
-    rebuilds = 0
-    comm_stats = None
-    try:
-        if comm is not None:
-            from . import fleet_comm
+        raise_diverged(sc, 0.0, x)
 
-            if backend != "numba":
-                raise ValueError("the network model (comm) runs on the compiled loop only (backend numba)")
-            _, _, lacc = sc.trajectory.evaluate(np.arange(n_steps + 1) * DT)
-            comm_stats = fleet_comm.run(cl, sc, comm, x, lref, np.ascontiguousarray(lacc, dtype=float), n_steps,
-                                        DT, rec_every, m, (rec_pos, rec_vel, rec_yaw, rec_ref), bar, wind_v)
-        elif backend == "numba":
-            rebuilds = _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref,
-                                  bar, wind_v)
-        else:
-            _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar, wind_v)
-        wall = time.perf_counter() - t0
-        if not np.all(np.isfinite(x)):
-            _diverged(sc, n_steps, x)
-    finally:
-        if bar is not None:
-            bar.close()
-    t = np.arange(n_rec) * rec_every * DT
-    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds, comm_stats)
+
+def _progress_bar(sc: Scenario, ops: str):
+    """A tqdm bar in sim seconds, or None without tqdm."""
+    try:
+        from tqdm import tqdm
+        return tqdm(total=round(sc.duration, 3), unit="sim-s", desc=f"{sc.name}/{ops}", leave=False)
+    except ImportError:  # pragma: no cover
+        return None
+
+
+def _fly(cl, sc: Scenario, backend: str, comm, x, lref, n_steps: int, rec_every: int, recs, bar, wind_v):
+    """Run the loop of ``backend`` (the network model's with ``comm``), advancing x (N, 12) in place
+    and filling ``recs`` (positions, velocities, yaws, references); (neighbour rebuilds, comm stats)."""
+    spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
+    m = 4 if sc.use_yaw else 3
+    if comm is not None:
+        from . import fleet_comm
+
+        if backend != "numba":
+            raise ValueError("the network model (comm) runs on the compiled loop only (backend numba)")
+        _, _, lacc = sc.trajectory.evaluate(np.arange(n_steps + 1) * DT)
+        return 0, fleet_comm.run(cl, sc, comm, x, lref, np.ascontiguousarray(lacc, dtype=float), n_steps, DT,
+                                 rec_every, m, recs, bar, wind_v)
+    if backend == "numba":
+        return _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, *recs, bar, wind_v), None
+    _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, *recs, bar, wind_v)
+    return 0, None
 
 
 def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
@@ -187,29 +212,13 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
                                  (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
                                  status, *wind_v)
         if status[0] >= 0:
-            _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
+            raise_diverged(sc, int(status[0]) * DT, x, int(status[1]), off=off[:, :m])
         if bar is not None and k_new > k:
             bar.update(round((k_new - k) * DT, 3))
         if k_new < k_end:
             need_pairs = True
         k = k_new
     return rebuilds
-
-
-def _diverged(sc: Scenario, k: int, x: np.ndarray, vehicle: int | None = None, ref: np.ndarray | None = None,
-              off: np.ndarray | None = None) -> None:
-    """Raise FloatingPointError: at step k the state x (N, 12), the reference ref (N, 12) or
-    the follower offset off (N, m) (row 0 unused) of a vehicle is not finite."""
-    rows = {"state": x, "reference": ref, "formation offset": off}
-    bad = {w: ~np.all(np.isfinite(a), axis=1) for w, a in rows.items() if a is not None}
-    if off is not None:
-        bad["formation offset"][0] = False
-    if vehicle is None:
-        vehicle = int(np.flatnonzero(np.any(list(bad.values()), axis=0))[0])
-    what = next((w for w, b in bad.items() if b[vehicle]), "state")
-    who = "the leader" if vehicle == 0 else f"follower {vehicle}"
-    raise FloatingPointError(f"state diverged at t = {k * DT:.3f} s: vehicle {vehicle} ({who}) has a non-finite "
-                             f"{what} (scenario {sc.name!r})")
 
 
 def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
@@ -232,7 +241,7 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             rec_yaw[s] = x[:, PSI]
             rec_ref[s] = ref[:, POS]
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
-            _diverged(sc, k, x, ref=ref)
+            raise_diverged(sc, k * DT, x, ref=ref)
         dist = None
         if wind_v is not None:
             w, sub, K_w = wind_v
