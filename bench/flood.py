@@ -112,7 +112,8 @@ def main():
 
     import numpy as np
 
-    from tsquad_bringup.launcher import Child, NodeSpec, child_env
+    from tsquad_bringup.graph.fleet import NodeSpec
+    from tsquad_bringup.graph.processes import Child, child_env
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import runtime as rt
     from tsquad_msgs_py.msg import Odometry, WrenchStamped

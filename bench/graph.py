@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tsquad_bringup.launcher import cpu_seconds
+from tsquad_bringup.graph.processes import cpu_seconds
 from tsquad_msgs_py import LOOPBACK_CONFIG
 
 os.environ.setdefault("CYCLONEDDS_URI", "file://" + LOOPBACK_CONFIG)
@@ -68,16 +68,16 @@ def run(tmp: Path, vehicles: int, composition: str, duration: float, runtime: st
     formation's slots as they do (``--starts formation``), so its 6 s flight measures how the graph
     holds the formation at that size (from random starts it would measure the law gathering them,
     tens of seconds, offline as in the graph)."""
-    from tsquad_bringup.launcher import run_launch
+    from tsquad_bringup.launcher import LaunchOptions, run_launch
     from tsquad_formation.scenario import load_scenario
     starts = "auto" if vehicles == load_scenario("x").n_vehicles else "formation"
     out = tmp / f"{runtime}_{composition}_{vehicles}"
     params = {"dynamics": {"latency_log": str(out / "latency_{ns}.txt")}} if latency else None
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
-    code = run_launch("x", followers=vehicles - 1, starts=starts, duration=duration, runtime=runtime, out=str(out),
-                      real_time_factor=1.0, quiet=True, composition=composition, node_params=params,
-                      discovery_timeout=timeout)
+    code = run_launch(LaunchOptions("x", followers=vehicles - 1, starts=starts, duration=duration, runtime=runtime,
+                                    out=str(out), real_time_factor=1.0, quiet=True, composition=composition,
+                                    node_params=params, discovery_timeout=timeout))
     m = json.loads((out / "metrics.json").read_text()) if code == 0 else {}
     lat = (np.concatenate([np.loadtxt(f, ndmin=1) for f in out.glob("latency_*.txt")])
            if latency and code == 0 else None)
@@ -141,7 +141,7 @@ def largest(tmp, sizes, layout, duration, runtime, first=None) -> tuple[int, dic
 
 
 def set_targets(tmp: Path, duration: float, runtime: str) -> dict:
-    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
+    from tsquad_bringup.graph.fleet import DEFAULT_COMPOSITION
     timed = run(tmp, 4, "none", duration, runtime, latency=True)
     # CPU from flights without the latency log: to time each command the plant takes it on arrival
     # (an extra wake-up per step); flying, it reads it at its next step (dynamics_node). The median
@@ -254,7 +254,7 @@ def node_ready(runtime: str, repeats: int = 5) -> dict:
 
 
 def set_startup(tmp: Path, runtime: str) -> dict:
-    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
+    from tsquad_bringup.graph.fleet import DEFAULT_COMPOSITION
     from tsquad_msgs_py import runtime as rt
     rt.init(["bench"], runtime=runtime)
     try:

@@ -2,7 +2,7 @@
 
 Sections (one function each, so other sections merge into the same object):
 
-* ``shaper``: the userspace NFQUEUE shaper (``tsquad_bringup.shaper``) between two network
+* ``shaper``: the userspace NFQUEUE shaper (``tsquad_bringup.net.shaper``) between two network
   namespaces of its own (a ground and a vehicle host, per-run names, removed at the end). UDP
   probes stamped with the wall clock (one kernel, one clock) go ground -> vehicle through a
   shaper asked for ``--delay`` ms:
@@ -87,10 +87,10 @@ print(n, time.monotonic() - t0, flush=True)
 
 def _probe(plan, shaper_plan_path: Path, tmp: Path, rate: float, seconds: float) -> tuple[np.ndarray, dict, float]:
     """Start the shaper in the vehicle host, a receiver there, send probes from the ground."""
-    from tsquad_bringup import netns
+    from tsquad_bringup.net import netns
     veh, ground = plan.host("quad0"), plan.ground
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    shaper = subprocess.Popen(netns.exec_argv(veh.ns, [sys.executable, "-m", "tsquad_bringup.shaper",
+    shaper = subprocess.Popen(netns.exec_argv(veh.ns, [sys.executable, "-m", "tsquad_bringup.net.shaper",
                                                        str(shaper_plan_path)]),
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     assert shaper.stdout.readline().strip() == b"ready", shaper.stderr.read().decode()
@@ -113,9 +113,9 @@ def _probe(plan, shaper_plan_path: Path, tmp: Path, rate: float, seconds: float)
 
 def shaper_section(delay_ms: float = 150.0, rate: float = 1000.0, seconds: float = 10.0) -> dict:
     """``{"p99_delay_error_ms", "packets_per_s", ...}`` of the shaper, or ``{"skipped": why}``."""
-    from tsquad_bringup import netns
-    from tsquad_bringup.hosts import netns_problem
-    from tsquad_bringup.shaper import ShaperPlan
+    from tsquad_bringup.net import netns
+    from tsquad_bringup.net.hosts import netns_problem
+    from tsquad_bringup.net.shaper import ShaperPlan
     why = netns_problem(shaping=True)
     if why:
         return {"skipped": why}

@@ -1,7 +1,7 @@
 # Node graph (tsquad launch / ros2 run): rates, frames and input checks shared by every
 # node of the fleet. ROS 2 params-file format; "/**" applies to every node, each node
 # reads only the parameters it declares. Per-node settings: config/nodes/*.yaml.
-# The offline reference simulation of the graph (tsquad_bringup.graph_metrics) reads
+# The offline reference simulation of the graph (tsquad_bringup.graph.metrics) reads
 # the same files, so its rates are the graph's.
 /**:
   ros__parameters:

@@ -1,5 +1,5 @@
 # Respawn policy of the fleet's nodes (launch_ros names: respawn, respawn_delay [s]), read by
-# the fleet description (tsquad_bringup.fleet) for `tsquad launch` and launch/formation.launch.py.
+# the fleet description (tsquad_bringup.graph.fleet) for `tsquad launch` and launch/formation.launch.py.
 # ROS 2 params-file format so sections match nodes as rcl does (/quad2/controller overrides
 # /**/controller); these are launch settings, never passed to the nodes. docs/faults.md.
 # respawn_delay: `tsquad launch` on the lock-step clock counts it in sim seconds and holds the

@@ -10,7 +10,8 @@ from helpers import spin_until
 
 
 def _start(tmp_path):
-    from tsquad_bringup.launcher import Child, NodeSpec, child_env
+    from tsquad_bringup.graph.fleet import NodeSpec
+    from tsquad_bringup.graph.processes import Child, child_env
     from tsquad_msgs_py.params_file import config_dir
     cfg = config_dir()
     fleet, nodes = cfg / "fleet.yaml", cfg / "nodes"
@@ -78,7 +79,7 @@ def rig(tmp_path_factory):
         yield r
         assert all(c.poll() is None for c in children), [(c.spec.fqn, c.poll(), c.tail()) for c in children]
     finally:
-        from tsquad_bringup.launcher import stop_all
+        from tsquad_bringup.graph.processes import stop_all
         stop_all(children, grace_int=10.0)
         rt.shutdown()
     assert all(c.poll() == 0 for c in children), [(c.spec.fqn, c.poll()) for c in children]
@@ -185,7 +186,7 @@ def test_malformed_parameter_exits_2_naming_it(tmp_path, module, args, needle):
     import subprocess
     import sys
 
-    from tsquad_bringup.launcher import child_env
+    from tsquad_bringup.graph.processes import child_env
     r = subprocess.run([sys.executable, "-m", module, "--ros-args", *args], env=child_env("standalone"),
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr

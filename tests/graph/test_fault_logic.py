@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from tsquad_bringup import faults as F
-from tsquad_bringup.lockstep import LockstepSet
+from tsquad_bringup.faults import spec as F
+from tsquad_bringup.graph.lockstep import LockstepSet
 
 pytestmark = pytest.mark.standalone_only   # no runtime under test, or the standalone one pinned
 
@@ -67,7 +67,7 @@ def test_schedule_expands_stop_and_partition_and_local_hosts_refuse_partition():
 
 # --- lock-step ----------------------------------------------------------------------------------------
 def test_lockstep_drops_a_silent_topic_and_readmits_it_when_it_answers_again():
-    from tsquad_bringup.lockstep import READMIT_STEPS
+    from tsquad_bringup.graph.lockstep import READMIT_STEPS
     ls = LockstepSet(["/a", "/b"])
     ls.answer("/a", 10)
     ls.answer("/b", 10)
@@ -112,7 +112,7 @@ def test_a_reference_is_waited_for_at_its_own_period_whatever_its_phase():
     """A 20-unit topic on a 10-unit step: its first tick (one period after 0) is waited for, not the
     step before it; then at every step the answer of its latest tick, on even or (a node restarted
     mid-flight) odd steps; one that stops is dropped and re-admitted after READMIT_STEPS steps."""
-    from tsquad_bringup.lockstep import READMIT_STEPS
+    from tsquad_bringup.graph.lockstep import READMIT_STEPS
     ls = LockstepSet(["/cmd"], {"/ref": 20}, step=10)
     assert ls.topics == ["/cmd", "/ref"]
     assert ls.waiting_for(0) == ["/cmd"] and ls.waiting_for(10) == ["/cmd"]     # no tick of /ref before 20
@@ -262,7 +262,7 @@ def test_keep_clear_pushes_away_from_a_silent_vehicles_last_position():
 
 # --- the figures -------------------------------------------------------------------------------------------
 def test_fault_figures_respace_recovery_and_separation():
-    from tsquad_bringup import fault_metrics as fm
+    from tsquad_bringup.faults import metrics as fm
     R = 1.5
     t = np.arange(0, 10.0, 0.01)
     T = t.size
@@ -317,8 +317,8 @@ class _FakeChild:
 def _supervised(tmp_path, faults=()):
     from types import SimpleNamespace
 
-    from tsquad_bringup.fleet import fleet_nodes
-    from tsquad_bringup.supervisor import Supervisor
+    from tsquad_bringup.faults.supervisor import Supervisor
+    from tsquad_bringup.graph.fleet import fleet_nodes
     from tsquad_formation.scenario import load_scenario
     from tsquad_msgs_py.params_file import config_dir
     sc = load_scenario("x")
@@ -373,7 +373,7 @@ def test_a_respawned_plant_or_controller_is_up_only_once_its_compiled_code_is_re
     after a respawn on a slow VM, and the clock dropped the vehicle after 1 s without an answer)."""
     from types import SimpleNamespace
 
-    from tsquad_bringup.supervisor import _up
+    from tsquad_bringup.faults.supervisor import _up
     from tsquad_msgs_py.nodekit import MATCHED_MARK, READY_MARK
 
     def child(name, *lines):

@@ -68,13 +68,13 @@ pytestmark = [pytest.mark.long_flight, pytest.mark.timeout(420)]
 
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory):
-    from tsquad_bringup.launcher import run_launch
+    from tsquad_bringup.launcher import LaunchOptions, run_launch
     tmp = tmp_path_factory.mktemp("faults")
     out, rec = tmp / "out", tmp / "run.mcap"
     # the runtime under test (conftest: $TSQUAD_RUNTIME): this process's messages are bound to it
-    code = run_launch("x", ops="original", duration=DURATION, runtime=os.environ["TSQUAD_RUNTIME"],
-                      record=str(rec), out=str(out), real_time_factor=RTF, quiet=True, faults=FAULTS,
-                      node_params={"formation": {"k_spacing": K_SPACING}})
+    code = run_launch(LaunchOptions("x", ops="original", duration=DURATION, runtime=os.environ["TSQUAD_RUNTIME"],
+                                    record=str(rec), out=str(out), real_time_factor=RTF, quiet=True, faults=FAULTS,
+                                    node_params={"formation": {"k_spacing": K_SPACING}}))
     logs = {p.name: p.read_text(errors="replace") for p in (out / "logs").glob("*.log")}
     assert code == 0, {k: v[-1500:] for k, v in logs.items()}
     m = json.loads((out / "metrics.json").read_text())

@@ -18,8 +18,8 @@ def _config_with(tmp_path, extra: str):
 
 
 def test_a_node_specific_section_reaches_the_offline_graph_simulation(tmp_path):
-    from tsquad_bringup.fleet import fleet_nodes
-    from tsquad_bringup.graph_metrics import vehicle_controllers
+    from tsquad_bringup.graph.fleet import fleet_nodes
+    from tsquad_bringup.graph.metrics import vehicle_controllers
     from tsquad_formation.scenario import load_scenario
     cfg = _config_with(tmp_path, "/quad1/controller:\n  ros__parameters:\n    controller:\n"
                                  "      R_diag: [4.0, 8.0, 8.0, 4000.0]\n")
@@ -36,7 +36,7 @@ def test_a_node_specific_section_reaches_the_offline_graph_simulation(tmp_path):
 
 
 def test_every_node_gets_its_params_files_and_overrides():
-    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.graph.fleet import fleet_nodes
     from tsquad_formation.scenario import load_scenario
     from tsquad_msgs_py.params_file import config_dir
     sc = load_scenario("x")
@@ -61,7 +61,7 @@ def test_a_resized_fleet_from_formation_starts_is_the_same_scenario_in_every_nod
     # (declare_scenario) builds the same one, geometry and starts
     from types import SimpleNamespace
 
-    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.graph.fleet import fleet_nodes
     from tsquad_formation.scenario import declare_scenario, load_scenario, with_overrides
     from tsquad_msgs_py.params_file import config_dir
     sc = with_overrides(load_scenario("x"), 7, starts="formation")
@@ -92,7 +92,7 @@ def test_a_resized_fleet_from_formation_starts_is_the_same_scenario_in_every_nod
 
 
 def test_default_layout_is_one_process_per_vehicle_and_large_layouts_get_advice():
-    from tsquad_bringup.fleet import DEFAULT_COMPOSITION, layout_advice, process_count
+    from tsquad_bringup.graph.fleet import DEFAULT_COMPOSITION, layout_advice, process_count
     assert DEFAULT_COMPOSITION == "vehicle"
     assert process_count(41, "none", 2) == 125 and process_count(41, "vehicle", 2) == 43
     assert process_count(41, "split", 2) == 4 and process_count(41, "fleet", 2) == 3
@@ -105,19 +105,19 @@ def test_default_layout_is_one_process_per_vehicle_and_large_layouts_get_advice(
 def test_per_node_parameters_reach_nodes_in_composed_processes(tmp_path):
     """--controller pid (and the benchmark's latency log) are per-node-name parameters: in a composed
     layout they go in a params file with one section per hosted node, which the offline twin reads too."""
-    from tsquad_bringup.fleet import fleet_nodes
-    from tsquad_bringup.launcher import _composed_node_params
+    from tsquad_bringup.graph.fleet import fleet_nodes
+    from tsquad_bringup.graph.prepare import composed_node_params
     from tsquad_formation.scenario import load_scenario
     from tsquad_msgs_py.params_file import config_dir, node_parameters
     sc = load_scenario("x")
     specs = fleet_nodes(sc, sc.path, "original", config_dir(), composition="vehicle")
-    _composed_node_params(specs, {"controller": {"control_law": "pid"}, "dynamics": {"latency_log": "l_{ns}.txt"}},
+    composed_node_params(specs, {"controller": {"control_law": "pid"}, "dynamics": {"latency_log": "l_{ns}.txt"}},
                           tmp_path)
     host = next(s for s in specs if ("controller", "/quad2") in s.hosts)
     assert node_parameters(host.params_files, "/quad2/controller")["control_law"] == "pid"
     assert node_parameters(host.params_files, "/quad2/dynamics")["latency_log"] == "l_quad2.txt"
     assert "control_law" not in node_parameters(host.params_files, "/quad2/formation")
-    from tsquad_bringup.graph_metrics import vehicle_controllers
+    from tsquad_bringup.graph.metrics import vehicle_controllers
     assert all(type(c).__name__ == "PIDController" for c in vehicle_controllers(sc, "original", specs))
 
 
@@ -126,7 +126,7 @@ def test_respawn_policy_per_node_with_a_per_vehicle_override(tmp_path):
     Node(respawn=..., respawn_delay=...) use); a section for one vehicle overrides the wildcard."""
     import pytest
 
-    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.graph.fleet import fleet_nodes
     from tsquad_formation.scenario import load_scenario
     from tsquad_msgs_py.params_file import ConfigError
     cfg = _config_with(tmp_path, "")

@@ -1,7 +1,6 @@
-"""The launcher designs a fleet's LQR gains once before the nodes start (tsquad_bringup.gain_cache):
+"""The launcher designs a fleet's LQR gains once before the nodes start (tsquad_bringup.graph.gain_cache):
 every distinct controller configuration lands in the gain cache under the key its node will look up,
 so no controller designs (imports python-control) at start-up."""
-import os
 import shutil
 
 import numpy as np
@@ -26,15 +25,15 @@ def _key(ctrl) -> str:
 
 
 def _fleet(cfg):
-    from tsquad_bringup.fleet import fleet_nodes
+    from tsquad_bringup.graph.fleet import fleet_nodes
     from tsquad_formation.scenario import load_scenario, with_overrides
     sc = with_overrides(load_scenario("x"), 5)
     return sc, fleet_nodes(sc, sc.path, "original", cfg, "nonlinear", "vehicle")
 
 
 def test_each_configuration_is_designed_once_under_the_key_its_node_looks_up(tmp_path, monkeypatch):
-    from tsquad_bringup.gain_cache import warm_gain_cache
-    from tsquad_bringup.graph_metrics import vehicle_controllers
+    from tsquad_bringup.graph.gain_cache import warm_gain_cache
+    from tsquad_bringup.graph.metrics import vehicle_controllers
     from tsquad_controller import lqr
     monkeypatch.setenv("TSQUAD_CACHE_DIR", str(tmp_path / "cache"))
     designs = []
@@ -51,7 +50,7 @@ def test_each_configuration_is_designed_once_under_the_key_its_node_looks_up(tmp
 
 
 def test_off_writes_nothing_and_a_bad_configuration_is_left_to_its_node(tmp_path, monkeypatch):
-    from tsquad_bringup.gain_cache import warm_gain_cache
+    from tsquad_bringup.graph.gain_cache import warm_gain_cache
     monkeypatch.setenv("TSQUAD_CACHE_DIR", "off")
     sc, specs = _fleet(_config(tmp_path))
     assert warm_gain_cache(sc, "original", specs) == []
@@ -66,16 +65,14 @@ def test_off_writes_nothing_and_a_bad_configuration_is_left_to_its_node(tmp_path
 
 
 def test_tsquad_launch_warms_the_cache_before_any_node_starts(tmp_path, monkeypatch):
-    from tsquad_bringup import launcher
+    from tsquad_bringup.graph import stages
+    from tsquad_bringup.graph.prepare import prepare
+    from tsquad_bringup.launcher import LaunchOptions
     from tsquad_controller.closed_loop import make_closed_loop
-    from tsquad_msgs_py import select as rt_select
     monkeypatch.setenv("TSQUAD_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setenv(rt_select.ENV_VAR, "standalone")          # _prepare sets both: restored after
-    monkeypatch.setenv("CYCLONEDDS_URI", os.environ.get("CYCLONEDDS_URI", ""))
-    monkeypatch.setattr(launcher, "_spawn", lambda *a: pytest.fail("_prepare spawned a node"))
-    flight = launcher._prepare("x", "original", 2, 1.0, "standalone", None, str(tmp_path / "out"), "nonlinear",
-                               "vehicle", None, True)
-    assert not isinstance(flight, int)
+    monkeypatch.setattr(stages, "spawn", lambda *a: pytest.fail("prepare spawned a node"))
+    prepare(LaunchOptions("x", followers=2, duration=1.0, runtime="standalone", out=str(tmp_path / "out"),
+                          composition="vehicle", quiet=True))
     files = sorted((tmp_path / "cache" / "lqr").glob("*.npz"))
     # config/ defaults for every vehicle: the one design make_closed_loop("original") makes
     assert [p.stem for p in files] == [_key(make_closed_loop("original", plant="nonlinear").controller)]

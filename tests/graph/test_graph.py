@@ -41,9 +41,10 @@ def _launch(tmp, runtime):
     out = tmp / f"out_{runtime}"
     rec = tmp / f"run_{runtime}.mcap"
     if _bound_runtime() in (None, runtime) and os.environ.get("TSQUAD_RUNTIME") in (None, "auto", runtime):
-        from tsquad_bringup.launcher import run_launch
-        code = run_launch("x", ops="original", followers=3, duration=DURATION, runtime=runtime, record=str(rec),
-                          out=str(out), real_time_factor=1.0, quiet=True, composition="none")
+        from tsquad_bringup.launcher import LaunchOptions, run_launch
+        code = run_launch(LaunchOptions("x", ops="original", followers=3, duration=DURATION, runtime=runtime,
+                                        record=str(rec), out=str(out), real_time_factor=1.0, quiet=True,
+                                        composition="none"))
         return code, out, rec
     # the messages of a process are bound to one runtime (tsquad_msgs_py.msg is imported once):
     # the launch on the other runtime is its own process
@@ -166,11 +167,12 @@ def test_default_layout_starts_each_vehicle_where_the_scenario_puts_it(tmp_path)
     starts at its scenario position and each formation node is its follower (node arguments given
     in-process; rclpy ignored them without a leading --ros-args, and every vehicle started at the
     origin). The thesis x case then flies as one process per node does: ring distance 1.5 m."""
-    from tsquad_bringup.fleet import DEFAULT_COMPOSITION
-    from tsquad_bringup.launcher import run_launch
+    from tsquad_bringup.graph.fleet import DEFAULT_COMPOSITION
+    from tsquad_bringup.launcher import LaunchOptions, run_launch
     out = tmp_path / "out"
-    code = run_launch("x", ops="original", followers=3, duration=5.0, runtime=os.environ["TSQUAD_RUNTIME"],
-                      out=str(out), real_time_factor=1.0, quiet=True)
+    code = run_launch(LaunchOptions("x", ops="original", followers=3, duration=5.0,
+                                    runtime=os.environ["TSQUAD_RUNTIME"], out=str(out), real_time_factor=1.0,
+                                    quiet=True))
     assert code == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["composition"] == DEFAULT_COMPOSITION == "vehicle" and m["processes"] == 6

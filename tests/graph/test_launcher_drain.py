@@ -1,4 +1,4 @@
-"""The launcher's wait for a flight's final samples (``launcher._drain``): it waits as long as samples
+"""The launcher's wait for a flight's final samples (``graph.stages.drain``): it waits as long as samples
 keep arriving, so a launcher behind a loaded graph records the whole flight (CI's ROS 2 stage,
 2026-12-24: a fixed 10 s wait cut the last 0.5-16 s of sim time), and it stops once nothing new has
 come for ``timeout`` s, naming what is missing. Time is a fake clock that each spin advances by
@@ -32,7 +32,7 @@ class FakeMonitor:
 
 
 def _drain(monitor, timeout=1.0, cap=30.0):
-    from tsquad_bringup import launcher
+    from tsquad_bringup.graph import stages
     now = [0.0]
 
     def spin_once(timeout_sec=None):
@@ -42,7 +42,7 @@ def _drain(monitor, timeout=1.0, cap=30.0):
     f = types.SimpleNamespace(monitor=monitor, duration=DURATION, specs=[plant], recording_missing=None,
                               children=[types.SimpleNamespace(spec=plant, poll=lambda: None)],
                               executor=types.SimpleNamespace(spin_once=spin_once))
-    launcher._drain(f, timeout=timeout, cap=cap, clock=lambda: now[0])
+    stages.drain(f, timeout=timeout, cap=cap, clock=lambda: now[0])
     return f, now[0]
 
 

@@ -27,7 +27,7 @@ def _reference(M, t_ns, x):
 
 def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
     rt_args()
-    from tsquad_bringup.graph_monitor import GraphMonitor
+    from tsquad_bringup.graph.monitor import GraphMonitor
     from tsquad_dynamics.state_record import StateRecord
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py.codec import stamped_values
@@ -71,7 +71,7 @@ def test_records_give_the_flight_the_odometry_gives(rt_args, tmp_path):
 
 def test_a_missing_record_is_named(rt_args, tmp_path):
     rt_args()
-    from tsquad_bringup.graph_monitor import GraphMonitor
+    from tsquad_bringup.graph.monitor import GraphMonitor
     from tsquad_dynamics.state_record import StateRecord
     rec = StateRecord(tmp_path / "quad0_state.bin")
     rec.write(0, np.zeros(12), pose=True)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from tsquad_bringup import hosts, netns
+from tsquad_bringup.net import hosts, netns
 
 WHY = hosts.netns_problem(shaping=True)
 pytestmark = [pytest.mark.standalone_only,

@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from tsquad_bringup import hosts
+from tsquad_bringup.net import hosts
 
 WHY = hosts.netns_problem(shaping=True)
 pytestmark = [pytest.mark.standalone_only,

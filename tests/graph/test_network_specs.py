@@ -10,9 +10,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from tsquad_bringup import hosts, net_metrics, netns
-from tsquad_bringup.links import LinkSpec, Partition, SpecError, parse_links, parse_partitions, path_spec
-from tsquad_bringup.shaper import ShaperCore, ShaperPlan, queue_rules
+from tsquad_bringup.net import hosts, netns
+from tsquad_bringup.net import metrics as net_metrics
+from tsquad_bringup.net.links import LinkSpec, Partition, SpecError, parse_links, parse_partitions, path_spec
+from tsquad_bringup.net.shaper import ShaperCore, ShaperPlan, queue_rules
 from tsquad_dynamics.state_record import ROW, StateRecord, read_state_record
 
 RUNTIME = os.environ["TSQUAD_RUNTIME"]   # conftest: the runtime under test, which this process's messages use
@@ -75,14 +76,16 @@ def test_the_options_are_checked_together():
 
 
 def test_without_root_netns_says_so_in_one_line_and_exits_2(tmp_path, monkeypatch, capsys):
-    from tsquad_bringup.launcher import run_launch
+    import dataclasses
+
+    from tsquad_bringup.launcher import LaunchOptions, run_launch
     monkeypatch.setattr(hosts.os, "geteuid", lambda: 1000)
-    assert run_launch("x", followers=2, duration=5, runtime=RUNTIME, out=str(tmp_path), hosts="netns") == 2
+    netns_x = LaunchOptions("x", followers=2, duration=5, runtime=RUNTIME, out=str(tmp_path), hosts="netns")
+    assert run_launch(netns_x) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "needs root" in err[0]
     # a bad spec is refused before anything starts, with exit 2 and the option named
-    assert run_launch("x", followers=2, duration=5, runtime=RUNTIME, out=str(tmp_path), hosts="netns",
-                      links=["delay=1parsec"]) == 2
+    assert run_launch(dataclasses.replace(netns_x, links=["delay=1parsec"])) == 2
     assert "'delay'" in capsys.readouterr().err
 
 
@@ -266,7 +269,7 @@ def test_start_time_asks_again_when_a_reply_is_lost(monkeypatch):
     flake of 2026-12-15). The t0 it returns is that of the request answered."""
     from types import SimpleNamespace
 
-    from tsquad_bringup import wallclock
+    from tsquad_bringup.net import wallclock
 
     class Fut:
         def __init__(self, answer):

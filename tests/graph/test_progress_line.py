@@ -13,8 +13,8 @@ def _odom(M, k, t_s, x):
 
 def test_status_reads_the_newest_odometry_and_is_built_only_when_shown(rt_args):
     rt_args()
-    from tsquad_bringup.graph_monitor import GraphMonitor
-    from tsquad_bringup.launcher import Progress
+    from tsquad_bringup.graph.monitor import GraphMonitor
+    from tsquad_bringup.graph.progress import Progress
     from tsquad_msgs_py import msg as M
     from tsquad_msgs_py.codec import stamped_values
     values = stamped_values("nav_msgs/msg/Odometry")     # what the monitor reads from an odometry

@@ -18,7 +18,7 @@ from tsquad_msgs_py.fieldtype import FieldType, parse
 from tsquad_msgs_py.idl import message_class
 
 #: Every type a tsquad node subscribes to (grep create_subscription in src/): the vehicle
-#: nodes take the first five; graph_monitor also takes MarkerArray.
+#: nodes take the first five; graph.monitor also takes MarkerArray.
 SUBSCRIBED = [
     "nav_msgs/msg/Odometry",
     "geometry_msgs/msg/PoseStamped",

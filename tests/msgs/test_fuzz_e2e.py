@@ -65,7 +65,8 @@ def guid_text(writer):
 
 
 def start_node(tmp_path, name, ns, module, files, params=None, runtime="standalone"):
-    from tsquad_bringup.launcher import Child, NodeSpec, child_env
+    from tsquad_bringup.graph.fleet import NodeSpec
+    from tsquad_bringup.graph.processes import Child, child_env
     from tsquad_msgs_py.params_file import config_dir
     cfg = config_dir()
     spec = NodeSpec(name, ns, module, [cfg / f for f in files], params=params or {}, sim_time=False)

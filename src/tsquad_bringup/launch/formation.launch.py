@@ -1,7 +1,7 @@
 """ros2 launch tsquad_bringup formation.launch.py scenario:=x ops:=uniform followers:=3
 
 The formation as a ROS 2 launch: the same node list as ``tsquad launch`` (both come from
-``tsquad_bringup.fleet.fleet_nodes``), one ``launch_ros`` Node per entry with its params files,
+``tsquad_bringup.graph.fleet.fleet_nodes``), one ``launch_ros`` Node per entry with its params files,
 namespace and parameters. Arguments:
 
 * ``scenario`` (x, xy, xyz, sine or a scenario file), ``ops`` (original, uniform),
@@ -28,8 +28,8 @@ ARGS = (
 
 
 def _nodes(context):
-    from tsquad_bringup.fleet import clock_readers, clock_spec, fleet_nodes
-    from tsquad_bringup.gain_cache import warm_gain_cache
+    from tsquad_bringup.graph.fleet import clock_readers, clock_spec, fleet_nodes
+    from tsquad_bringup.graph.gain_cache import warm_gain_cache
     from tsquad_formation.scenario import load_scenario, with_overrides
     from tsquad_msgs_py.params_file import config_dir
 

@@ -24,7 +24,7 @@ import sys
 import time
 from functools import partial
 
-from tsquad_bringup.lockstep import LockstepSet
+from tsquad_bringup.graph.lockstep import LockstepSet
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.clock_stamps import source_stamp

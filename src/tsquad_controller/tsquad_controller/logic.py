@@ -1,6 +1,6 @@
 """What ``controller_node`` decides, without ROS: reference selection, stale-input handling, hover hold.
 
-The offline simulation of the graph (``tsquad_bringup.graph_metrics.simulate_graph``) runs this
+The offline simulation of the graph (``tsquad_bringup.graph.metrics.simulate_graph``) runs this
 same class, so the graph and its offline twin choose references and fall back identically.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The plant of one vehicle in the node graph: a command held over an interval (ZOH), RK4.
 
 ``HeldInputPlant`` is what ``dynamics_node`` integrates between ticks and what the offline
-simulation of the graph (``tsquad_bringup.graph_metrics.simulate_graph``) integrates too, so
+simulation of the graph (``tsquad_bringup.graph.metrics.simulate_graph``) integrates too, so
 graph and offline advance the same equations the same way. No ROS import.
 """
 from __future__ import annotations

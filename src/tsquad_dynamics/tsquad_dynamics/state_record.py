@@ -7,7 +7,7 @@ host recorded itself, and a killed node loses at most the last flush period.
 
 The same rows hold the references a ``formation_node`` or ``leader_node`` published
 (``reference_record``: stamp, 0, the 12-state reference), from which ``tsquad launch`` measures an
-unrecorded lock-step flight (``tsquad_bringup.graph_monitor``).
+unrecorded lock-step flight (``tsquad_bringup.graph.monitor``).
 """
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 ``follower_reference`` is the offset law of the offline fleet simulator applied to one
 follower (in float arithmetic, ``offset_one``: bitwise the batched law's row);
 ``tsquad_controller.logic.StampedHistory`` keeps each input's last stamped values so the node
-(and the offline simulation of the graph, ``tsquad_bringup.graph_metrics``) uses inputs stamped
+(and the offline simulation of the graph, ``tsquad_bringup.graph.metrics``) uses inputs stamped
 strictly before each tick.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Who is in the formation, as one follower sees it, and what it does when members or the leader vanish.
 
 No ROS: ``formation_node`` feeds it the stamped inputs and publishes what it returns, and the
-offline simulation of the graph (``tsquad_bringup.graph_metrics``) runs the same class. Times are
+offline simulation of the graph (``tsquad_bringup.graph.metrics``) runs the same class. Times are
 the node clock's (sim time on the lock-step clock), in ns.
 
 **Members.** A neighbour is a member while its position was heard within ``neighbour_timeout_s``

@@ -3,7 +3,7 @@
 Rows of ``tsquad_dynamics.state_record`` (stamp ns, 0, the 12-state reference), one per
 publication. ``tsquad launch`` sets it for an unrecorded lock-step flight and reads the records
 after the flight instead of taking every vehicle's 50 Hz reference over DDS
-(``tsquad_bringup.graph_monitor``; docs/graph.md). No ROS import: the node declares the parameter.
+(``tsquad_bringup.graph.monitor``; docs/graph.md). No ROS import: the node declares the parameter.
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ uses these, so bad input is treated the same way everywhere:
   with a rate-limited warning naming the topic and the reason;
 * :func:`announce_matched` — one log line (:data:`MATCHED_MARK`) once a node's essential
   endpoints each have a matched peer: what ``tsquad launch`` waits for before it lets the clock
-  go on past a respawn (``tsquad_bringup.supervisor``);
+  go on past a respawn (``tsquad_bringup.faults.supervisor``);
 * :func:`announce_ready` — one log line (:data:`READY_MARK`) once a node's compiled code has
   loaded (or is known not to load): a respawned plant or controller answers its first lock-step
   step only then, so the launcher holds the clock for that too; in a node executable's process it
@@ -324,7 +324,7 @@ def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: fl
     A lock-step plant's first step and a controller's first command wait for their compiled code
     (``WARM_WAIT_S``). On a slow machine numba's load takes seconds after a respawn, longer than the
     clock waits for an answer (``lockstep_timeout_s``), so the launcher's hold for a respawned node
-    waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.supervisor``). The priority
+    waits for this line as well as for ``MATCHED_MARK`` (``tsquad_bringup.faults.supervisor``). The priority
     comes after the load, so a node's start-up (imports, numba's cache) never runs ahead of the
     other nodes still starting."""
     then = (lambda: take_thread_priority(node, thread_priority)) if thread_priority > 0 else None

@@ -64,16 +64,15 @@ def register(subparsers) -> None:
 
 def _run(args) -> int:
     if args.clean:
-        from tsquad_bringup.hosts import clean_command
+        from tsquad_bringup.net.hosts import clean_command
         return clean_command()
-    from tsquad_bringup.launcher import run_launch
-    return run_launch(args.scenario, ops=args.ops, followers=args.followers, starts=args.starts,
-                      duration=args.duration,
-                      runtime=args.runtime, record=args.record, out=args.out,
-                      real_time_factor=args.real_time_factor, plant=args.plant,
-                      composition=args.composition, hosts=args.hosts, clock=args.clock, links=args.link,
-                      partitions=args.partition, faults=args.fault, faults_files=args.faults,
-                      node_params=_node_params(args) or None)
+    from tsquad_bringup.launcher import LaunchOptions, run_launch
+    return run_launch(LaunchOptions(
+        args.scenario, ops=args.ops, followers=args.followers, starts=args.starts, duration=args.duration,
+        runtime=args.runtime, record=args.record, out=args.out, real_time_factor=args.real_time_factor,
+        plant=args.plant, composition=args.composition, hosts=args.hosts, clock=args.clock, links=args.link,
+        partitions=args.partition, faults=args.fault, faults_files=args.faults,
+        node_params=_node_params(args) or None))
 
 
 def _node_params(args) -> dict:

@@ -39,7 +39,7 @@ class GraphMonitor(rt.Node):
     def __init__(self, n_vehicles: int, recorder=None, node_name: str = "launcher", records: list | None = None,
                  reference_records: list | None = None):
         super().__init__(node_name)
-        from tsquad_bringup.graph_metrics import load_rates
+        from .metrics import load_rates
         self.rate_hz = load_rates().odom_hz
         self.step_ns = int(round(1e9 / self.rate_hz))
         self.n = n_vehicles

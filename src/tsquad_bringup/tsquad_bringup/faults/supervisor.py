@@ -31,7 +31,7 @@ import sys
 import time
 from dataclasses import replace
 
-from .faults import Fault, FaultSchedule, LocalHosts
+from .spec import Fault, FaultSchedule, LocalHosts
 
 #: wall seconds the clock is held at most for a starting node
 HOLD_TIMEOUT_S = 120.0
@@ -228,6 +228,20 @@ class Supervisor:
             if self._alive(item[1].fqn) is None:
                 self._spawn(item[1], item[2], t_sim)
         return None
+
+    # --- what the launcher reports (graph.hooks.Supervision) -------------------------------------
+    def metrics(self, graph, offline) -> dict:
+        """The fault entries of metrics.json: measured (``report.fault_metrics_for``) when the flight
+        had faults, restarts or crashes; empty ones otherwise."""
+        if self.f.faults or self.restarts or self.crashes:
+            from .report import fault_metrics_for
+            return fault_metrics_for(self.f, graph, offline)
+        return {"faults": [], "restarts": {}, "crashes": 0}
+
+    def table(self, metrics: dict) -> str:
+        """The faults as ``tsquad launch`` prints them (``report.fault_table``); "" without faults."""
+        from .report import fault_table
+        return fault_table(metrics) if self.f.faults else ""
 
     def report(self) -> dict:
         return {"restarts": dict(sorted(self.restarts.items())), "crashes": len(self.crashes),

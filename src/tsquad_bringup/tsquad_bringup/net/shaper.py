@@ -17,7 +17,7 @@ reads ``start <t0 wall ns>`` (the flight's time origin, for the partitions) and 
 SIGINT/SIGTERM or stdin EOF releases what it holds, removes its rule and prints one JSON line of
 statistics (packets, drops, the delay it added versus the delay asked).
 
-Run: ``python -m tsquad_bringup.shaper PLAN.json`` inside the namespace (the launcher does it).
+Run: ``python -m tsquad_bringup.net.shaper PLAN.json`` inside the namespace (the launcher does it).
 """
 from __future__ import annotations
 
@@ -263,7 +263,7 @@ def _raise_priority() -> None:
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if len(argv) != 1:
-        print("usage: python -m tsquad_bringup.shaper PLAN.json", file=sys.stderr)
+        print("usage: python -m tsquad_bringup.net.shaper PLAN.json", file=sys.stderr)
         return 2
     if os.environ.get("TSQUAD_PDEATHSIG", "") == "1":
         from tsquad_msgs_py.nodekit import set_parent_death_signal

@@ -7,7 +7,7 @@ set), every controller of the fleet imports python-control and designs the same 
 16-vehicle default-layout graph took 114 s to come up on 2 cores instead of 11 s, and a larger fleet
 misses the launcher's discovery timeout. The launcher, and the ROS 2 launch file, call
 :func:`warm_gain_cache` first: it builds each vehicle's controller from the parameters its node will be
-given (``graph_metrics.vehicle_controllers``, the offline twin's reader, equal configurations
+given (``graph.metrics.vehicle_controllers``, the offline twin's reader, equal configurations
 once), which designs and stores what is missing; the nodes then load it.
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ def warm_gain_cache(sc, ops: str, specs) -> list[Path]:
     skipped and left to its node, which refuses it naming the parameter, as without this warm-up."""
     from tsquad_controller.lqr import cache_dir
 
-    from .graph_metrics import vehicle_controllers
+    from .metrics import vehicle_controllers
 
     d = cache_dir()
     if d is None:

@@ -5,7 +5,7 @@
 package, executable, name, namespace (``/quadK``), params files (``config/*.yaml``, in the order
 ``--params-file`` applies them) and per-node parameters. ``tsquad launch`` (``launcher``) starts
 them as processes, ``launch/formation.launch.py`` turns the same list into ``launch_ros``
-``Node`` actions, and the offline simulation of the graph (``graph_metrics.simulate_graph``)
+``Node`` actions, and the offline simulation of the graph (``graph.metrics.simulate_graph``)
 reads each node's parameters from it — so the three cannot drift apart.
 """
 from __future__ import annotations
@@ -69,7 +69,7 @@ class NodeSpec:
     def given(self, name: str, ns: str) -> dict:
         """What the hosted node ``(name, ns)`` of this process is given: ``parameters()`` for a
         process of one node; for a composed one, its params files for that node's name (the
-        per-node overrides are written into one of them, ``launcher._composed_node_params``)."""
+        per-node overrides are written into one of them, ``graph.prepare.composed_node_params``)."""
         if not self.hosts:
             return self.parameters()
         return node_parameters(self.params_files, (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name)
@@ -221,7 +221,7 @@ def clock_spec(sc, cfg: Path, duration: float, n_clock_readers: int, rtf: float 
 def lockstep_references(sc, rates) -> list:
     """[(topic, period s)] of the references the lock-step clock waits for: the leader's and each
     formation node's, when their period is a whole multiple of the step (else none: a period off the
-    step grid would stall the steps its ticks skip). ``rates``: ``graph_metrics.GraphRates``."""
+    step grid would stall the steps its ticks skip). ``rates``: ``graph.metrics.GraphRates``."""
     out = []
     for k in range(sc.n_vehicles):
         hz = rates.leader_hz if k == 0 else rates.formation_hz

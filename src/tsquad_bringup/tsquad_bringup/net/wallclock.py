@@ -7,12 +7,16 @@ the flight's time origin t0 (wall-clock ns, ``START_LEAD_S`` ahead) and sets it 
 network when the leader is on another host); until then the leader publishes its t = 0
 reference, so the fleet hovers at its start. The shapers learn t0 too (partition times are
 relative to it). The launcher then watches the nodes for ``duration`` s of wall time after t0
-and stops them; the flight is measured from the hosts' own records (``net_metrics``).
+and stops them; the flight is measured from the hosts' own records (``net.metrics``).
 """
 from __future__ import annotations
 
 import sys
 import time
+
+from ..graph.flight import EXIT_NODE_FAILED, EXIT_OK
+from ..graph.processes import cpu_seconds
+from ..graph.progress import Progress
 
 #: how far ahead of "now" the start time is set (a set_parameters round trip over the link)
 START_LEAD_S = 1.0
@@ -85,7 +89,6 @@ def wait_formed(f, timeout: float = 60.0) -> str | None:
 
 def fly(f) -> int:
     """Set t0, fly ``f.duration`` s of wall time; EXIT_NODE_FAILED if a node or helper dies."""
-    from .launcher import EXIT_NODE_FAILED, EXIT_OK, Progress, cpu_seconds
     why = wait_formed(f)
     if why:
         print(f"tsquad launch: {why}", file=sys.stderr)

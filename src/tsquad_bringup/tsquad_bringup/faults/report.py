@@ -2,19 +2,19 @@
 
 ``prepare_faults`` (before anything starts): parse ``--fault``/``--faults``, check them against the
 fleet and the hosts (exit code 2 naming the bad spec). ``fault_metrics_for`` (after the flight):
-``faults``, ``restarts``, ``crashes`` for metrics.json (``fault_metrics``), plus ``faults.csv``,
+``faults``, ``restarts``, ``crashes`` for metrics.json (``faults.metrics``), plus ``faults.csv``,
 ``fault_errors.csv`` and ``faults.png`` (formation error over time, faults marked) in the output
 directory; ``fault_table`` is what ``tsquad launch`` prints.
 """
 from __future__ import annotations
 
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from .faults import FaultSpecError, LocalHosts, check_hosts, collect_faults, validate
+from ..graph.flight import LaunchError
+from .spec import FaultSpecError, LocalHosts, check_hosts, collect_faults, validate
 
 TABLE_COLUMNS = (("kind", "kind"), ("target", "target"), ("at_s", "at [s]"), ("detected_s", "detected [s]"),
                  ("back_s", "back [s]"), ("radial_recovered_s", "on the circle [s]"),
@@ -34,8 +34,8 @@ def partitions_of(specs, files) -> list[str]:
     return [f"quad{f.vehicle}@{f.at_s:g}s+{f.duration_s:g}s" for f in faults if f.kind == "partition"]
 
 
-def prepare_faults(flight, specs, files, hosts) -> int:
-    """Set ``flight.faults``/``flight.hosts``; 2 (and the error on stderr) for a bad fault, else 0.
+def prepare_faults(flight, specs, files, hosts) -> None:
+    """Set ``flight.faults``/``flight.hosts``; LaunchError (bad input) naming a bad fault.
 
     ``partition`` faults are checked against the hosts here, then flown by the hosts themselves
     (``partitions_of``); the other kinds need the lock-step clock, whose steps they land on."""
@@ -55,10 +55,8 @@ def prepare_faults(flight, specs, files, hosts) -> int:
         hosts = hosts or LocalHosts()
         check_hosts(faults, hosts)
     except FaultSpecError as exc:
-        print(f"tsquad launch: {exc}", file=sys.stderr)
-        return 2
+        raise LaunchError(str(exc)) from None
     flight.faults, flight.hosts = faults, hosts
-    return 0
 
 
 def _events(flight) -> list[dict]:
@@ -76,9 +74,9 @@ def _events(flight) -> list[dict]:
 
 
 def fault_metrics_for(flight, graph, offline=None) -> dict:
-    """metrics.json entries of the faults (``fault_metrics`` definitions) and their files."""
-    from . import fault_metrics as fm
-    from .graph_metrics import load_rates, membership_config
+    """metrics.json entries of the faults (``faults.metrics`` definitions) and their files."""
+    from ..graph.metrics import load_rates, membership_config
+    from . import metrics as fm
     mon, sup = flight.monitor, flight.supervisor
     t = graph.t
     present = np.stack([fm.presence(t, np.array(sorted(o), dtype=float) / 1e9) for o in mon.odom], axis=1)
@@ -102,7 +100,7 @@ def fault_metrics_for(flight, graph, offline=None) -> dict:
         # the offline twin flies no faults: it agrees with the graph up to the first one
         from dataclasses import replace as _r
 
-        from .graph_metrics import agreement
+        from ..graph.metrics import agreement
         cut = t < faults_at[0][1]
         if cut.any():
             a = agreement(_r(graph, t=t[cut], pos=graph.pos[cut]), offline)
@@ -151,7 +149,7 @@ def plot_faults(path: Path, series: dict, faults_at: list, name: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .fault_metrics import RECOVERY_BAND_M
+    from .metrics import RECOVERY_BAND_M
     t = series["t_s"]
     floor = 1e-4
     fig, ax = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})

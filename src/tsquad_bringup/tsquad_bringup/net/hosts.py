@@ -7,7 +7,7 @@ hook object for everything host- and clock-related (docs/network.md):
 * ``--clock wall``: every node on its own wall clock (``use_sim_time`` false, no clock node);
   each ``dynamics_node`` writes its true state to ``<out>/hosts/<host>/quadK_state.bin``; the
   leader holds t = 0 until the launcher sets its ``start_time_s`` once the graph is up
-  (``wallclock.fly``), and the flight is measured from those records (``net_metrics``).
+  (``wallclock.fly``), and the flight is measured from those records (``net.metrics``).
 * ``--hosts netns`` (implies ``--clock wall``): each vehicle's nodes in its own network
   namespace, the shared nodes and the launcher's own monitor in the ground namespace
   (``netns``); with ``--link``/``--partition`` a shaper (``shaper``) in every host namespace.
@@ -31,10 +31,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..graph.flight import LaunchError
 from .links import GROUND, SpecError, parse_links, parse_partitions
 
 HOSTS = ("local", "netns")
-#: SCHED_RR priority of the wall-clock control loop (and of the shapers: tsquad_bringup.shaper)
+#: SCHED_RR priority of the wall-clock control loop (and of the shapers: ``net.shaper``)
 RT_PRIORITY = 10
 #: the hosts are separate machines on one subnet (ROS 2 Jazzy's discovery range; the DDS configuration
 #: of each host names its interface)
@@ -87,21 +88,19 @@ def resolve(hosts: str, clock: str | None, links: list | None, partitions: list 
 
 
 def attach(flight, hosts: str = "local", clock: str | None = None, links: list | None = None,
-           partitions: list | None = None) -> int:
-    """Give ``flight`` its NetSession; 2 (bad input, one line said) or 0."""
+           partitions: list | None = None) -> None:
+    """Give ``flight`` its NetSession (its ``graph.hooks.Hosts``); LaunchError (bad input) naming
+    the option at fault or what this machine lacks."""
     try:
         cfg = resolve(hosts, clock, links, partitions, flight.sc.n_vehicles, flight.duration, flight.composition)
     except SpecError as exc:
-        print(f"tsquad launch: {exc}", file=sys.stderr)
-        return 2
+        raise LaunchError(str(exc)) from None
     if cfg.hosts == "netns":
         problem = netns_problem(cfg.shaping)
         if problem:
-            print(f"tsquad launch: {problem}", file=sys.stderr)
-            return 2
+            raise LaunchError(problem)
     flight.net = NetSession(cfg, flight)
     flight.net.configure()
-    return 0
 
 
 def netns_problem(shaping: bool) -> str | None:
@@ -215,7 +214,7 @@ class NetSession:
             log = open(self.f.log_dir / f"shaper_{h.name}.log", "wb")
             env = dict(os.environ, TSQUAD_PDEATHSIG="1", PYTHONUNBUFFERED="1")
             self.shapers[h.name] = subprocess.Popen(
-                netns.exec_argv(h.ns, [sys.executable, "-m", "tsquad_bringup.shaper", str(path)]),
+                netns.exec_argv(h.ns, [sys.executable, "-m", "tsquad_bringup.net.shaper", str(path)]),
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=env, start_new_session=True)
             log.close()
         deadline = time.monotonic() + 30.0
@@ -329,14 +328,14 @@ class NetSession:
         return out
 
     def result(self, monitor):
-        from . import net_metrics
+        from . import metrics as net_metrics
         refs = [list(r) for r in getattr(monitor, "refs", [])]        # truth_result sorts them by stamp
         return net_metrics.truth_result(self.f.sc, self.f.ops, self.records(), refs, self.t0_ns, self.f.duration,
                                         monitor.step_ns, self.f.wall_fly)
 
     def metrics(self, result) -> dict:
         """``network`` and ``partitions`` of metrics.json (wall clock; netns adds the hosts and links)."""
-        from . import net_metrics
+        from . import metrics as net_metrics
         if not self.wall:
             return {}
         import numpy as np
