@@ -44,6 +44,22 @@ def tree(tmp_path):
      "private name _LOG_EPS"),
     ("tsquad_formation/tsquad_formation/fleet_sim.py",
      "from tsquad_controller import kernel as K\nX = K._LOG_EPS", "private name _LOG_EPS of tsquad_controller.kernel"),
+    # rule 5: the sub-packages of bringup, at module level and in a function
+    ("tsquad_bringup/tsquad_bringup/graph/fleet.py", "from tsquad_bringup.net.hosts import attach",
+     "tsquad_bringup.graph must not import tsquad_bringup.net"),
+    ("tsquad_bringup/tsquad_bringup/graph/stages.py", "def _late():\n    from ..faults import supervisor\n",
+     "tsquad_bringup.graph must not import tsquad_bringup.faults"),
+    ("tsquad_bringup/tsquad_bringup/faults/spec.py", "from ..net import links",
+     "tsquad_bringup.faults must not import tsquad_bringup.net"),
+    ("tsquad_bringup/tsquad_bringup/net/links.py", "from tsquad_bringup import launcher",
+     "tsquad_bringup.net must not import tsquad_bringup's own modules"),
+    ("tsquad_bringup/tsquad_bringup/launcher.py", "from .cli import main",
+     "tsquad_bringup's own modules must not import tsquad_bringup.cli"),
+    # rule 6: a cycle, also one a function-level import makes
+    ("tsquad_formation/tsquad_formation/fleet_comm.py", "def _late():\n    from .fleet_sim import simulate\n",
+     "import cycle between 2 modules: tsquad_formation.fleet_comm -> tsquad_formation.fleet_sim"),
+    ("tsquad_dynamics/tsquad_dynamics/params.py", "from . import model",
+     "import cycle between 2 modules"),
 ])
 def test_a_deliberate_violation_is_reported(tree, path, line, expect):
     f = tree / "src" / path
@@ -54,6 +70,30 @@ def test_a_deliberate_violation_is_reported(tree, path, line, expect):
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "check_layers.py"), str(tree)],
                        capture_output=True, text=True)
     assert r.returncode == 1 and expect in r.stdout
+
+
+def test_a_sub_package_without_a_layer_is_reported(tree):
+    (tree / "src/tsquad_bringup/tsquad_bringup/extra").mkdir()
+    (tree / "src/tsquad_bringup/tsquad_bringup/extra/__init__.py").write_text("")
+    assert any("sub-package tsquad_bringup.extra has no layer" in p for p in check_layers.check(tree))
+
+
+def test_the_module_graph_follows_relative_late_and_package_imports(tree):
+    """The edges rule 6 sees: a relative import to the module it names, ``from P import n`` to
+    ``P.n`` when that is a module, else to ``P``; function-level imports count, ``TYPE_CHECKING`` ones not."""
+    f = tree / "src/tsquad_bringup/tsquad_bringup/net/links.py"
+    f.write_text(f.read_text() + "\nfrom typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+                 "    from ..faults import report\n\n\ndef _late():\n    from ..graph import fleet, hooks\n"
+                 "    from tsquad_msgs_py import LOOPBACK_CONFIG\n")
+    edges = check_layers.import_graph(tree)["tsquad_bringup.net.links"]
+    assert {"tsquad_bringup.graph.fleet", "tsquad_bringup.graph.hooks", "tsquad_msgs_py"} <= set(edges)
+    assert "tsquad_bringup.faults.report" not in edges
+
+
+def test_a_known_cycle_that_is_gone_must_leave_the_list():
+    known = check_layers.KNOWN_CYCLES + (frozenset({"tsquad_dynamics.model", "tsquad_dynamics.params"}),)
+    problems = check_layers.check(ROOT, known_cycles=known)
+    assert problems == [p for p in problems if "no longer occurs" in p] and len(problems) == 1, problems
 
 
 NODE_MODULES = ["tsquad_dynamics.dynamics_node", "tsquad_controller.controller_node",
