@@ -143,13 +143,15 @@ def decode_us(n: int = 20000, repeats: int = 5) -> dict:
     return out
 
 
-def stages_us(n: int = 20000) -> dict:
-    """Per-stage cost of one odometry message in a controller_node (module doc), µs."""
+def _controller_under_test():
+    """A controller_node (namespace /bench) in this process with its compiled law loaded, an
+    odometry sample (message, bytes, state) and a publisher and executor on its participant."""
+    import types
+
     import numpy as np
 
     from tsquad_msgs_py import convert
     from tsquad_msgs_py import runtime as rt
-    from tsquad_msgs_py.nodekit import finite_or_none
     from tsquad_msgs_py.params_file import config_dir
     c = config_dir()
     files = [a for f in ("quadrotor.yaml", "controller.yaml", "fleet.yaml", "nodes/controller.yaml")
@@ -165,33 +167,49 @@ def stages_us(n: int = 20000) -> dict:
     x = np.zeros(12)
     x[[6, 8, 10]] = (1.0, 2.0, 3.0)
     msg = convert.state_to_odometry(x, time.time_ns(), "map", "bench/base_link")
-    data = msg.serialize()
-    state = convert.odometry_to_state(msg)
     node.logic.refs.put(0, np.zeros(12))
-    u = np.array([9.0, 0.1, 0.1, 0.1])
-    pub = node.create_publisher(Odometry, "odom", 10)
-    sub = next(s_ for s_ in node.subscriptions if s_.topic_name == "/bench/odom")
     ex = rt.SingleThreadedExecutor()
     ex.add_node(node)
+    return types.SimpleNamespace(node=node, msg=msg, data=msg.serialize(), state=convert.odometry_to_state(msg),
+                                 pub=node.create_publisher(Odometry, "odom", 10), ex=ex,
+                                 sub=next(s_ for s_ in node.subscriptions if s_.topic_name == "/bench/odom"))
+
+
+def _best_us(fn, k: int) -> float:
+    """µs of process CPU time per call of ``fn``, best of 3 runs of ``k`` calls."""
+    out = float("inf")
+    for _ in range(3):
+        t0 = time.process_time()
+        for _ in range(k):
+            fn()
+        out = min(out, time.process_time() - t0)
+    return round(out / k * 1e6, 2)
+
+
+def stages_us(n: int = 20000) -> dict:
+    """Per-stage cost of one odometry message in a controller_node (module doc), µs."""
+    import numpy as np
+
+    from tsquad_msgs_py import convert
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.codec import stamped_reader
+    from tsquad_msgs_py.msg import Odometry
+    from tsquad_msgs_py.nodekit import finite_or_none
+    b = _controller_under_test()
+    node, msg, data, state, pub, ex = b.node, b.msg, b.data, b.state, b.pub, b.ex
+    u = np.array([9.0, 0.1, 0.1, 0.1])
 
     def best(fn, k=n):
-        out = float("inf")
-        for _ in range(3):
-            t0 = time.process_time()
-            for _ in range(k):
-                fn()
-            out = min(out, time.process_time() - t0)
-        return round(out / k * 1e6, 2)
+        return _best_us(fn, k)
 
     def write_take():
         pub._writer.write(msg)
-        sub.take()
+        b.sub.take()
 
     def write_spin():
         pub._writer.write(msg)
         ex.spin_once(0)
     ctrl = node.logic.ctrl
-    from tsquad_msgs_py.codec import stamped_reader
     read = stamped_reader("nav_msgs/msg/Odometry")
     got = read(data)
     res = {"decode": best(lambda: Odometry.deserialize(data)),

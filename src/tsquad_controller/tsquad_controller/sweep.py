@@ -475,45 +475,62 @@ def comparison_markdown(summary: dict) -> str:
 
 
 def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) -> list[str]:
-    """Heat maps (success rate, median settling time over mass error × W20) and distributions."""
+    """Heat maps (success rate, median settling time over mass error × W20) and distributions;
+    the names of the files written to ``out``."""
     import matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+    names = [_heatmap(out, rows, cfg, combos, what, key, fn)
+             for what, key, fn in (("success rate", "success", np.mean),
+                                   ("median settling time [s]", "settling_time_s", np.median))]
+    return names + [_distributions(out, rows, combos)]
+
+
+def _heat_grid(rows: list[dict], key: str, fn, me: list, ww: list) -> np.ndarray:
+    """``fn`` of ``key`` over the cases of each (W20, mass error) cell, (len(ww), len(me)); NaN
+    where a cell has no case or a non-finite value (does not settle)."""
+    Z = np.full((len(ww), len(me)), np.nan)
+    for i, w in enumerate(ww):
+        for j, m in enumerate(me):
+            v = [float(r[key]) for r in rows if r["w20_m_s"] == w and r["mass_error"] == m]
+            if v:
+                z = fn(v)
+                Z[i, j] = z if math.isfinite(z) else np.nan
+    return Z
+
+
+def _heatmap(out: Path, rows: list[dict], cfg: SweepConfig, combos, what: str, key: str, fn) -> str:
+    """``heatmap_<key>.png``: one panel per (controller, ops) of ``_heat_grid`` over the step grid."""
+    import matplotlib.pyplot as plt
     me = sorted(set(cfg.mass_errors))
     ww = sorted(set(cfg.w20_m_s))
-    names = []
-    for what, key, fn in (("success rate", "success", np.mean), ("median settling time [s]", "settling_time_s",
-                                                                   np.median)):
-        fig, axes = plt.subplots(1, len(combos), figsize=(4.2 * len(combos), 3.8), squeeze=False)
-        for ax, (kind, ops) in zip(axes[0], combos):
-            grid = _sel(rows, study="grid_step", controller=kind, ops=ops or "")
-            Z = np.full((len(ww), len(me)), np.nan)
-            for i, w in enumerate(ww):
-                for j, m in enumerate(me):
-                    v = [float(r[key]) for r in grid if r["w20_m_s"] == w and r["mass_error"] == m]
-                    if v:
-                        z = fn(v)
-                        Z[i, j] = z if math.isfinite(z) else np.nan
-            im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis",
-                           vmin=0 if key == "success" else None, vmax=1 if key == "success" else None,
-                           extent=(-0.5, len(me) - 0.5, -0.5, len(ww) - 0.5))
-            ax.set_xticks(range(len(me)), [f"{100 * m:+.0f}" for m in me], fontsize=7)
-            ax.set_yticks(range(len(ww)), [f"{w:.1f}" for w in ww], fontsize=7)
-            for i in range(len(ww)):
-                for j in range(len(me)):
-                    ax.text(j, i, "∞" if np.isnan(Z[i, j]) else f"{Z[i, j]:.2g}", ha="center", va="center",
-                            fontsize=6, color="w")
-            ax.set_xlabel("mass error [%]")
-            ax.set_ylabel("W20 [m/s] (15.4 = moderate)")
-            ax.set_title(_label(kind, ops), fontsize=9)
-            fig.colorbar(im, ax=ax, shrink=0.8)
-        fig.suptitle(f"Step, {what} (∞: does not settle)", fontsize=10)
-        fig.tight_layout()
-        name = f"heatmap_{key}.png"
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        names.append(name)
+    fig, axes = plt.subplots(1, len(combos), figsize=(4.2 * len(combos), 3.8), squeeze=False)
+    for ax, (kind, ops) in zip(axes[0], combos):
+        Z = _heat_grid(_sel(rows, study="grid_step", controller=kind, ops=ops or ""), key, fn, me, ww)
+        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis",
+                       vmin=0 if key == "success" else None, vmax=1 if key == "success" else None,
+                       extent=(-0.5, len(me) - 0.5, -0.5, len(ww) - 0.5))
+        ax.set_xticks(range(len(me)), [f"{100 * m:+.0f}" for m in me], fontsize=7)
+        ax.set_yticks(range(len(ww)), [f"{w:.1f}" for w in ww], fontsize=7)
+        for i in range(len(ww)):
+            for j in range(len(me)):
+                ax.text(j, i, "∞" if np.isnan(Z[i, j]) else f"{Z[i, j]:.2g}", ha="center", va="center",
+                        fontsize=6, color="w")
+        ax.set_xlabel("mass error [%]")
+        ax.set_ylabel("W20 [m/s] (15.4 = moderate)")
+        ax.set_title(_label(kind, ops), fontsize=9)
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    fig.suptitle(f"Step, {what} (∞: does not settle)", fontsize=10)
+    fig.tight_layout()
+    name = f"heatmap_{key}.png"
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def _distributions(out: Path, rows: list[dict], combos) -> str:
+    """``distributions.png``: box plots of the step and sine figures per (controller, ops)."""
+    import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for ax, (key, title, study) in zip(axes, (("max_error_after_m", "step: max ‖e‖ after 5 s [m]", "grid_step"),
                                               ("settle_10cm_s", "step: 10 cm settle [s]", "grid_step"),
@@ -535,8 +552,7 @@ def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) ->
     fig.tight_layout()
     fig.savefig(out / "distributions.png", dpi=110)
     plt.close(fig)
-    names.append("distributions.png")
-    return names
+    return "distributions.png"
 
 
 def controller_choices() -> tuple:

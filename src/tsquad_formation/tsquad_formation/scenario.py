@@ -94,47 +94,64 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     yaw = f.float("leader.yaw_rad", 0.0)
     hover = f.float("leader.hover_s", nonnegative=True)
     kind = f.str("leader.trajectory", choices=("waypoints", "sine"))
+    traj = _trajectory(f, kind, start, hover)
+    tail = f.float("tail_s", 0.0, nonnegative=True)
+    starts = _follower_starts(f, n, start, radius, d, seed)
+    f.finish()
+    duration = traj.duration + tail
+    _check_duration(f, kind, traj, hover, tail, rec)
+    return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
+                    k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
+                    formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
+                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing)
+
+
+def _trajectory(f, kind: str, start: np.ndarray, hover: float) -> WaypointTrajectory | SineTrajectory:
+    """The leader's reference from the ``leader.*`` fields of ``f``: waypoints (m) or a sine
+    (amplitude m, ω rad/s, phase rad; its offset makes r(hover) = ``start`` (3,) m: no jump)."""
     if kind == "waypoints":
         wps = f.array("leader.waypoints_m", (None, 3)) if not _flat3(f, "leader.waypoints_m") else \
             f.array("leader.waypoints_m", (None,)).reshape(-1, 3)
         if wps.shape[0] < 1:
             raise f.error("leader.waypoints_m", "needs at least one waypoint")
-        traj = WaypointTrajectory(start, wps, hover, f.float("leader.transition_s", positive=True),
+        return WaypointTrajectory(start, wps, hover, f.float("leader.transition_s", positive=True),
                                   f.float("leader.dwell_s", nonnegative=True))
-    else:
-        amp = f.array("leader.sine.amplitude_m", (3,), nonnegative=True)
-        omega = f.array("leader.sine.omega_rad_s", (3,), nonnegative=True)
-        phase = f.array("leader.sine.phase_rad", (3,))
-        # the offset c is chosen so that r(hover) = leader.start_m (no initial jump)
-        offset = start - amp * np.sin(phase)
-        traj = SineTrajectory(amp, omega, phase, offset, hover, f.float("leader.sine.duration_s", positive=True))
-    tail = f.float("tail_s", 0.0, nonnegative=True)
-    if f.has("followers_start_m"):
-        starts = f.array("followers_start_m", (None,))
-        if starts.size != 3 * n:
-            raise f.error("followers_start_m", f"expected {n} positions (3 numbers each) for followers = {n}, "
-                          f"got {starts.size} numbers")
-        starts = starts.reshape(n, 3)
-    else:
-        starts = random_follower_starts(n, start, radius, d, seed)
-    f.finish()
+    amp = f.array("leader.sine.amplitude_m", (3,), nonnegative=True)
+    omega = f.array("leader.sine.omega_rad_s", (3,), nonnegative=True)
+    phase = f.array("leader.sine.phase_rad", (3,))
+    offset = start - amp * np.sin(phase)
+    return SineTrajectory(amp, omega, phase, offset, hover, f.float("leader.sine.duration_s", positive=True))
+
+
+def _follower_starts(f, n: int, leader_start: np.ndarray, radius: float, d: float, seed: int) -> np.ndarray:
+    """The followers' starts (n, 3) m: ``followers_start_m`` (3 n numbers), else random ones
+    around the leader (``random_follower_starts``)."""
+    if not f.has("followers_start_m"):
+        return random_follower_starts(n, leader_start, radius, d, seed)
+    starts = f.array("followers_start_m", (None,))
+    if starts.size != 3 * n:
+        raise f.error("followers_start_m", f"expected {n} positions (3 numbers each) for followers = {n}, "
+                      f"got {starts.size} numbers")
+    return starts.reshape(n, 3)
+
+
+def _check_duration(f, kind: str, traj, hover: float, tail: float, rec: float) -> None:
+    """ConfigError naming the field to lengthen if the flight (trajectory + tail, s) ends before the
+    metrics window starts (``WINDOW_START_S``) plus one recording period (``rec`` Hz)."""
     duration = traj.duration + tail
     need = WINDOW_START_S + 1.0 / rec
-    if not duration >= need:
-        if kind == "waypoints":
-            field_, how = "leader.dwell_s", (f"leader.hover_s {hover:g} + {len(traj.waypoints)} waypoint(s) x "
-                                             f"(leader.transition_s {traj.transition_s:g} + leader.dwell_s "
-                                             f"{traj.dwell_s:g}) + tail_s {tail:g}")
-        else:
-            field_, how = "leader.sine.duration_s", (f"leader.hover_s {hover:g} + leader.sine.duration_s "
-                                                     f"{traj.duration - hover:g} + tail_s {tail:g}")
-        raise f.error(field_, f"the flight lasts {duration:g} s ({how}) but the metrics window starts at "
-                      f"t = {WINDOW_START_S:g} s: it must last at least {need:g} s (window start + one "
-                      f"record period); lengthen the trajectory or tail_s")
-    return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
-                    k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
-                    formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
-                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing)
+    if duration >= need:
+        return
+    if kind == "waypoints":
+        field_, how = "leader.dwell_s", (f"leader.hover_s {hover:g} + {len(traj.waypoints)} waypoint(s) x "
+                                         f"(leader.transition_s {traj.transition_s:g} + leader.dwell_s "
+                                         f"{traj.dwell_s:g}) + tail_s {tail:g}")
+    else:
+        field_, how = "leader.sine.duration_s", (f"leader.hover_s {hover:g} + leader.sine.duration_s "
+                                                 f"{traj.duration - hover:g} + tail_s {tail:g}")
+    raise f.error(field_, f"the flight lasts {duration:g} s ({how}) but the metrics window starts at "
+                  f"t = {WINDOW_START_S:g} s: it must last at least {need:g} s (window start + one "
+                  f"record period); lengthen the trajectory or tail_s")
 
 
 def _flat3(f, name: str) -> bool:

@@ -163,15 +163,7 @@ def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, spa
     """The figures of one fault (module doc). ``fault``: ``faults.Fault``; ``pos`` held where absent."""
     w = (t >= at_s - 1e-9) & (t < end_s - 1e-9) if end_s < t[-1] else (t >= at_s - 1e-9)
     out = {"kind": fault.kind, "target": fault.target, "spec": fault.spec, "at_s": round(at_s, 3)}
-    det = detected_after(events, reaction_events(fault.kind, fault.vehicle, fault.node), at_s, end_s)
-    if det is None and fault.node == "formation" and ref_stamps_s is not None:
-        rs = np.asarray(ref_stamps_s, dtype=float)
-        if fault.kind in ("kill", "stop"):          # its controller holds hover once the reference is this old
-            before = rs[rs <= at_s + 1e-9]
-            det = round(float(before.max()) + reference_timeout_s - at_s, 3) if before.size else None
-        else:                                       # back: its first reference after the restart
-            after = rs[rs >= at_s]
-            det = round(float(after.min()) - at_s, 3) if after.size else None
+    det = _detected(fault, at_s, end_s, events, ref_stamps_s, reference_timeout_s)
     out["detected_s"] = det
     # every reaction in the window, the recovery too (for a kill/stop: the events a restart would show)
     seen = reaction_events(fault.kind, fault.vehicle, fault.node)
@@ -195,32 +187,59 @@ def fault_figures(fault, at_s: float, end_s: float, t, pos, present, radial, spa
     out["restarted_s"] = round(min(rs) - at_s, 3) if rs else None
     if out["restarted_s"] is not None and out["recovered_s"] is not None:
         out["recovered_after_restart_s"] = round(out["recovered_s"] - out["restarted_s"], 3)
-    # back: when the restarted part was working again (start-up takes wall time, seconds on a busy machine)
-    back = None
-    if fault.node == "formation" and ref_stamps_s is not None:
-        start = at_s + (out["restarted_s"] or 0.0) if fault.kind != "restart" else at_s
-        rs = np.asarray(ref_stamps_s, dtype=float)
-        later = rs[(rs > start) & (rs <= end_s)] if (fault.kind == "restart" or out["restarted_s"] is not None) else []
-        back = round(float(np.min(later)) - at_s, 3) if len(later) else None
-    else:
-        key = {"controller": "failsafe_recovered", "leader": "leader_back"}.get(fault.node, "member_back")
-        back = out["reactions"].get(key)
+    back = _back(fault, at_s, end_s, out["restarted_s"], out["reactions"], ref_stamps_s)
     out["back_s"] = back
     if back is not None and out["recovered_s"] is not None:
         out["recovered_after_back_s"] = round(max(0.0, out["recovered_s"] - back), 3)
     if k == 0 and fault.kind in ("kill", "stop", "partition") and det is not None:
-        # the followers hold the formation around the leader's last known state: how far they drift
-        td = at_s + det
-        hold = w & (t >= td)
-        j = min(int(np.searchsorted(t, td)), len(t) - 1)
-        if hold.any():
-            fol = [i for i in range(1, pos.shape[1]) if present[hold, i].all()]
-            drift = [float(np.linalg.norm(pos[hold, i] - pos[j, i], axis=1).max()) for i in fol]
-            p0 = pos[j, 0]
-            rad = [float(np.abs(np.linalg.norm(pos[hold, i] - p0, axis=1) - radius).max()) for i in fol]
-            out["hold_drift_m"] = round(max(drift), 4) if drift else None
-            if rad:
-                out["hold_radial_error_m"] = round(max(rad), 4)
+        out.update(_leader_hold(t, pos, present, w, at_s + det, radius))
+    return out
+
+
+def _detected(fault, at_s: float, end_s: float, events, ref_stamps_s, reference_timeout_s: float):
+    """``detected_s``: seconds to the fleet's first reaction (``reaction_events``); for a formation
+    node without one, from its reference stamps (s): a killed or stopped one's controller holds once
+    the last reference is ``reference_timeout_s`` old, a restarted one is seen at its first new one."""
+    det = detected_after(events, reaction_events(fault.kind, fault.vehicle, fault.node), at_s, end_s)
+    if det is None and fault.node == "formation" and ref_stamps_s is not None:
+        rs = np.asarray(ref_stamps_s, dtype=float)
+        if fault.kind in ("kill", "stop"):          # its controller holds hover once the reference is this old
+            before = rs[rs <= at_s + 1e-9]
+            det = round(float(before.max()) + reference_timeout_s - at_s, 3) if before.size else None
+        else:                                       # back: its first reference after the restart
+            after = rs[rs >= at_s]
+            det = round(float(after.min()) - at_s, 3) if after.size else None
+    return det
+
+
+def _back(fault, at_s: float, end_s: float, restarted_s, reactions_s: dict, ref_stamps_s):
+    """``back_s``: seconds to when the restarted part worked again (start-up takes wall time, seconds
+    on a busy machine): a formation node's first reference after its (re)start, else the reaction
+    that says so (``reactions_s``: {event kind: s})."""
+    if fault.node == "formation" and ref_stamps_s is not None:
+        start = at_s + (restarted_s or 0.0) if fault.kind != "restart" else at_s
+        rs = np.asarray(ref_stamps_s, dtype=float)
+        later = rs[(rs > start) & (rs <= end_s)] if (fault.kind == "restart" or restarted_s is not None) else []
+        return round(float(np.min(later)) - at_s, 3) if len(later) else None
+    key = {"controller": "failsafe_recovered", "leader": "leader_back"}.get(fault.node, "member_back")
+    return reactions_s.get(key)
+
+
+def _leader_hold(t, pos, present, w, td: float, radius: float) -> dict:
+    """The leader is gone from ``td`` (s): the followers hold the formation around its last known
+    state; how far they drift (``hold_drift_m``) and off the circle of ``radius`` m they get
+    (``hold_radial_error_m``) in the window ``w``. pos (S, N, 3) m, present (S, N)."""
+    hold = w & (t >= td)
+    j = min(int(np.searchsorted(t, td)), len(t) - 1)
+    if not hold.any():
+        return {}
+    fol = [i for i in range(1, pos.shape[1]) if present[hold, i].all()]
+    drift = [float(np.linalg.norm(pos[hold, i] - pos[j, i], axis=1).max()) for i in fol]
+    p0 = pos[j, 0]
+    rad = [float(np.abs(np.linalg.norm(pos[hold, i] - p0, axis=1) - radius).max()) for i in fol]
+    out = {"hold_drift_m": round(max(drift), 4) if drift else None}
+    if rad:
+        out["hold_radial_error_m"] = round(max(rad), 4)
     return out
 
 

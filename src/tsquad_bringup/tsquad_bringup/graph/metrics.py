@@ -194,29 +194,42 @@ def simulate_graph(sc: Scenario, ops: str = "original", duration: float | None =
             lref_hist.append((t, r0))
             del lref_hist[:-4]
         if _fires(t, rates.formation_hz) and prev is not None and pose is not None:
-            lr = None
-            for s, r in reversed(lref_hist):
-                if s < t and t - s <= f_timeout:
-                    lr = r
-                    break
-            for i in range(1, N):
-                nbs = {j: (pose_t, pose[j]) for j in range(1, N) if j != i}
-                ref, _ = decide[i].reference(t, pose[i], prev[0], lr, nbs)
-                if ref is not None:
-                    logic[i].refs.put(t, ref)
+            lr = next((r for s, r in reversed(lref_hist) if s < t and t - s <= f_timeout), None)
+            _formation_tick(t, decide, logic, pose, pose_t, prev[0], lr)
         if (k + 1) % pose_every == 0:     # dynamics_node publishes pose on this tick (stamp t)
             pose, pose_t = x.copy(), t
         rec_pos[k], rec_vel[k], rec_yaw[k] = x[:, POS], x[:, VEL], x[:, PSI]
-        new = np.empty_like(x)
-        for v in range(N):
-            u, _ = logic[v].command(x[v], t)
-            ref, _ = logic[v].reference_for(x[v], t)
-            rec_ref[k, v] = ref[POS]
-            plants[v].set_command(u)
-            new[v] = plants[v].advance(x[v], dt, sub)
-        prev, x = x, new
+        prev, x = x, _control_tick(t, x, logic, plants, dt, sub, rec_ref[k])
     wall = time.perf_counter() - t0
     return SimResult(sc, str(ops), np.arange(K + 1) * step / 1e9, rec_pos, rec_vel, rec_yaw, rec_ref, wall)
+
+
+def _formation_tick(t: int, decide: dict, logic: list, pose: np.ndarray, pose_t: int, leader: np.ndarray,
+                    leader_ref) -> None:
+    """Every follower's formation node at tick ``t`` (ns): from the followers' latest poses (N, 12),
+    stamped ``pose_t``, the leader's odometry ``leader`` (12,) and its latest reference (None: timed
+    out), its reference goes to its controller (``FollowerDecision``; none while it holds)."""
+    n_vehicles = len(logic)
+    for i in range(1, n_vehicles):
+        nbs = {j: (pose_t, pose[j]) for j in range(1, n_vehicles) if j != i}
+        ref, _ = decide[i].reference(t, pose[i], leader, leader_ref, nbs)
+        if ref is not None:
+            logic[i].refs.put(t, ref)
+
+
+def _control_tick(t: int, x: np.ndarray, logic: list, plants: list, dt: float, sub: int,
+                  rec_ref: np.ndarray) -> np.ndarray:
+    """Every vehicle's controller at tick ``t`` (ns) on the states x (N, 12), then its plant over the
+    tick (``sub`` steps of ``dt`` s with the command held); the references go to rec_ref (N, 3).
+    Returns the states at the next tick (N, 12)."""
+    new = np.empty_like(x)
+    for v in range(len(logic)):
+        u, _ = logic[v].command(x[v], t)
+        ref, _ = logic[v].reference_for(x[v], t)
+        rec_ref[v] = ref[POS]
+        plants[v].set_command(u)
+        new[v] = plants[v].advance(x[v], dt, sub)
+    return new
 
 
 def agreement(graph: SimResult, offline: SimResult) -> dict:
