@@ -10,6 +10,8 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .hooks import Hosts, Supervision
+
 EXIT_OK, EXIT_NODE_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 
@@ -116,10 +118,10 @@ class Flight:
     faults: list = field(default_factory=list)
     #: the partition hook the faults are checked against (``faults.spec.LocalHosts`` or the session)
     hosts: object = None
-    #: the fault supervisor (``graph.hooks.Supervision``: faults, respawns, crashes)
-    supervisor: object = None
-    #: hosts and clock (``graph.hooks.Hosts``; ``net.hosts.NetSession``: --hosts, --clock, --link, --partition)
-    net: object = None
+    #: the fault supervisor (faults, respawns, crashes; ``faults.supervisor.Supervisor``)
+    supervisor: Supervision | None = None
+    #: hosts and clock (``net.hosts.NetSession``: --hosts, --clock, --link, --partition)
+    net: Hosts | None = None
     #: the records the flight is measured from, per parameter (``prepare.RECORDS``; None: from the topics)
     records: dict | None = None
 
