@@ -84,32 +84,35 @@ def test_node_processes_get_one_blas_thread_unless_the_user_chose(monkeypatch):
 def test_prepare_returns_a_flight_and_leaves_the_environment_alone(tmp_path, monkeypatch):
     """``prepare`` gives the nodes their environment as a mapping and says what the launcher's own
     process needs (``own_env``, set for the run only); ``os.environ`` is untouched, even with a
-    runtime other than the caller's and no DDS configuration set."""
+    runtime choice other than the launch's and no DDS configuration set."""
     import os
 
     from tsquad_bringup.graph.flight import Flight
     from tsquad_bringup.graph.prepare import prepare
     from tsquad_bringup.launcher import LaunchOptions
     from tsquad_msgs_py import LOOPBACK_CONFIG
+    runtime = os.environ["TSQUAD_RUNTIME"]            # the runtime under test (tests/graph/conftest.py)
     monkeypatch.setenv("TSQUAD_RUNTIME", "auto")
     monkeypatch.delenv("CYCLONEDDS_URI")
     before = dict(os.environ)
-    f = prepare(LaunchOptions("x", followers=2, duration=1.0, runtime="standalone", out=str(tmp_path), quiet=True))
+    f = prepare(LaunchOptions("x", followers=2, duration=1.0, runtime=runtime, out=str(tmp_path), quiet=True))
     assert dict(os.environ) == before
-    assert isinstance(f, Flight) and f.runtime == "standalone" and f.sc.n == 2 and f.duration == 1.0
+    assert isinstance(f, Flight) and f.runtime == runtime and f.sc.n == 2 and f.duration == 1.0
     loopback = "file://" + LOOPBACK_CONFIG
-    assert f.env["TSQUAD_RUNTIME"] == "standalone" and f.env["CYCLONEDDS_URI"] == loopback
-    assert f.own_env == {"TSQUAD_RUNTIME": "standalone", "CYCLONEDDS_URI": loopback}
+    assert f.env["TSQUAD_RUNTIME"] == runtime and f.env["CYCLONEDDS_URI"] == loopback
+    assert f.own_env == {"TSQUAD_RUNTIME": runtime, "CYCLONEDDS_URI": loopback}
 
 
 def test_prepare_raises_naming_the_bad_input(tmp_path):
+    import os
+
     import pytest
 
     from tsquad_bringup.graph.flight import EXIT_BAD_INPUT, LaunchError
     from tsquad_bringup.graph.prepare import prepare
     from tsquad_bringup.launcher import LaunchOptions
     with pytest.raises(LaunchError, match="no_such_scenario") as exc:
-        prepare(LaunchOptions("no_such_scenario", runtime="standalone", out=str(tmp_path)))
+        prepare(LaunchOptions("no_such_scenario", runtime=os.environ["TSQUAD_RUNTIME"], out=str(tmp_path)))
     assert exc.value.code == EXIT_BAD_INPUT == 2
 
 
