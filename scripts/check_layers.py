@@ -119,13 +119,7 @@ SUBPACKAGES = {
 }
 
 #: import cycles being cut elsewhere, each the exact set of modules of one cycle
-KNOWN_CYCLES = (
-    # issue 31: being cut in the standalone runtime work
-    frozenset({"tsquad_msgs_py.standalone.node", "tsquad_msgs_py.standalone.service",
-               "tsquad_msgs_py.standalone.rosout"}),
-    # issue 31: being cut in the standalone runtime work
-    frozenset({"tsquad_msgs_py.standalone", "tsquad_msgs_py.standalone.executor"}),
-)
+KNOWN_CYCLES = ()
 
 
 def _modules(root: Path) -> dict[str, tuple[Path, bool]]:

@@ -1,8 +1,10 @@
 """No function or method body over ``MAX_LINES`` lines in src/, bench/, scripts/ and .ci/ (developers'
 guide: small, named steps), outside the compiled kernels listed in ``KERNELS``.
 
-A body's lines run from its first statement (the docstring included) to its last line; the
-signature and decorators do not count. Nested functions count on their own and inside their parent.
+A body's lines run from its first statement after the docstring to its last line: the signature,
+decorators and docstring do not count (a numpydoc docstring with Parameters and Returns is often
+longer than the code it documents, and documentation should not be what forces a split).
+Nested functions count on their own and inside their parent.
 """
 from __future__ import annotations
 
@@ -38,8 +40,6 @@ BEING_SPLIT = {
     "src/tsquad_formation/tsquad_formation/formation_node.py::FormationNode.__init__",
     # issue 31: being split by the node-parameters work
     "src/tsquad_bringup/tsquad_bringup/clock_node.py::ClockNode.run",
-    # issue 31: being cut in the standalone runtime work
-    "src/tsquad_msgs_py/tsquad_msgs_py/standalone/node.py::Node.__init__",
 }
 
 
@@ -56,7 +56,11 @@ def functions(tree: ast.AST, prefix: str = ""):
 
 
 def body_lines(fn: ast.FunctionDef) -> int:
-    return fn.end_lineno - fn.body[0].lineno + 1
+    body = fn.body
+    if len(body) > 1 and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+            and isinstance(body[0].value.value, str):
+        body = body[1:]
+    return fn.end_lineno - body[0].lineno + 1
 
 
 def lengths(root: Path) -> dict[str, tuple[int, ast.FunctionDef]]:
@@ -97,8 +101,10 @@ def test_the_exempt_list_is_short_and_true(measured):
     assert len(KERNELS) + len(BEING_SPLIT) <= 10
 
 
-def test_the_measure_counts_the_body_with_its_docstring_and_nested_functions():
-    tree = ast.parse("class C:\n    def m(self,\n          a):\n        '''doc'''\n"
+def test_the_measure_counts_the_body_without_its_docstring_and_nested_functions():
+    tree = ast.parse("class C:\n    def m(self,\n          a):\n        '''doc\n\n        more'''\n"
                      "        def inner():\n            return 1\n        return inner\n")
     got = {name: body_lines(fn) for name, fn in functions(tree)}
-    assert got == {"C.m": 4, "C.m.inner": 1}
+    assert got == {"C.m": 3, "C.m.inner": 1}
+    only_doc = ast.parse("def f():\n    '''doc'''\n")      # a body that is only its docstring: 1 line
+    assert body_lines(only_doc.body[0]) == 1

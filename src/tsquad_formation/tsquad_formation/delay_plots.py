@@ -8,7 +8,7 @@ import numpy as np
 
 from .delay_targets import RADIAL_LIMIT_M
 
-__all__ = ["plot_delay_margin"]
+__all__ = ["plot_delay_margin", "as_array"]
 
 
 _COLOURS = {"x": "tab:blue", "xy": "tab:orange", "xyz": "tab:green", "sine": "tab:purple"}

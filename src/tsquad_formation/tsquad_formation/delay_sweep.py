@@ -22,7 +22,7 @@ from .delay_targets import RADIAL_LIMIT_M, SEPARATION_FACTOR, separation_limit
 __all__ = [
     "SWEEP_CASES", "DEFAULT_DELAYS_MS", "RADIAL_LIMIT_M", "SEPARATION_FACTOR", "SWEEP_TIMEOUT_S", "separation_limit",
     "offline_comm_metrics", "sweep_rows", "margins", "at_delay", "write_csv", "run_delay_sweep", "graph_point",
-    "delay_margin_summary", "as_array"
+    "delay_margin_summary",
 ]
 
 

@@ -3,6 +3,8 @@
 Shared by the sweep (``delay_sweep``) and its figure (``delay_plots``)."""
 from __future__ import annotations
 
+__all__ = ["RADIAL_LIMIT_M", "SEPARATION_FACTOR", "separation_limit"]
+
 RADIAL_LIMIT_M = 0.05          # radial RMS target, m
 SEPARATION_FACTOR = 0.5        # min separation target, × min(R, d)
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["raise_diverged"]
+
 
 def raise_diverged(sc, t_s: float, x: np.ndarray, vehicle: int | None = None, ref: np.ndarray | None = None,
                    off: np.ndarray | None = None) -> None:
