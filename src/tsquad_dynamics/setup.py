@@ -12,6 +12,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
     ],
     install_requires=["setuptools"],
+    # the mujoco plant (mujoco_plant.py) is a pip-only feature: imported only when plant:=mujoco
+    extras_require={"mujoco": ["mujoco>=3.2,<4"]},
     zip_safe=True,
     maintainer="tsquad developers",
     maintainer_email="tsquad@example.com",

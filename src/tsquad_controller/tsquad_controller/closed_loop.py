@@ -17,7 +17,7 @@ import numpy as np
 from tsquad_dynamics.compiled import choose_backend
 from tsquad_dynamics.integrate import rk4_step
 from tsquad_dynamics.model import f as nonlinear_f
-from tsquad_dynamics.model import saturate
+from tsquad_dynamics.model import ground_contact, rotor_speeds_sq, saturate
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.plant import PLANTS  # noqa: F401 (re-exported)
 
@@ -31,16 +31,20 @@ class ClosedLoop:
     Parameters
     ----------
     controller : the PDC–LQR controller (its ``ts`` model is the ``"ts"`` plant).
-    plant : ``"nonlinear"`` (eq. 3.2 with saturation) or ``"ts"`` (eq. 3.13 with d_i,
-        the same saturation applied to its input).
+    plant : ``"nonlinear"`` (eq. 3.2 with saturation), ``"ts"`` (eq. 3.13 with d_i, the same
+        saturation applied to its input) or ``"mujoco"`` (the rigid body on MuJoCo,
+        ``tsquad_dynamics.mujoco_plant.MujocoFleet``: the saturated rotor speeds held over the step).
     plant_params : parameters of the simulated vehicle, if they differ from those
         the controller was designed for (parameter uncertainty).
     backend : ``"auto"`` (numba when available and the plant is nonlinear), ``"numba"``
         or ``"numpy"``.
+    ground : the ground constraint of the nonlinear and T-S plants (``model.ground_contact``); the
+        MuJoCo plant always has its ground. ``vehicle``: the MuJoCo plant's ``Vehicle`` (landing gear).
     """
 
     def __init__(self, controller: PDCController, plant: str = "nonlinear",
-                 plant_params: QuadParams | None = None, backend: str = "auto"):
+                 plant_params: QuadParams | None = None, backend: str = "auto", ground: bool = False,
+                 vehicle=None):
         if plant not in PLANTS:
             raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
         self.controller = controller
@@ -53,12 +57,17 @@ class ClosedLoop:
                                  "(use backend='numpy' or tsquad_controller.sweep_kernel)")
             backend = "numpy"
         self.backend = backend = choose_backend(backend, plant)
+        self.ground = bool(ground)
+        self.vehicle = vehicle
+        #: the MuJoCo fleet (built at the first step, for that many vehicles) and the state it returned last
+        self.fleet = None
+        self._last = None
         #: the compiled kernel's constants (``kernel.pack``), None on the numpy path
         self.consts = None
         if backend == "numba":
             c = controller
             self.consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
-                                        c.cfg.heading_frame)
+                                        c.cfg.heading_frame, self.ground)
 
     def plant_f(self, x: np.ndarray, u: np.ndarray, disturbance: np.ndarray | None = None) -> np.ndarray:
         """ẋ of the simulated plant for commanded input ``u`` (N, 4)."""
@@ -71,12 +80,20 @@ class ClosedLoop:
         return xdot
 
     def step(self, x: np.ndarray, x_ref: np.ndarray, dt: float,
-             disturbance: np.ndarray | None = None, out: np.ndarray | None = None) -> np.ndarray:
+             disturbance: np.ndarray | None = None, out: np.ndarray | None = None,
+             idle: np.ndarray | None = None) -> np.ndarray:
         """Advance states ``x`` (N, 12) by ``dt`` s towards references ``x_ref`` (N, 12).
 
-        ``disturbance``: optional (N, 3) world-frame force, N, held over the step.
+        ``disturbance``: optional (N, 3) world-frame force, N, held over the step. ``idle``: optional (N,)
+        bool, vehicles whose motors idle (no thrust: landed), numpy and MuJoCo paths.
         Returns the new (N, 12) state (written into ``out`` if given).
         """
+        if self.plant == "mujoco":
+            new = self._step_mujoco(np.asarray(x, dtype=float), x_ref, dt, disturbance, idle)
+            if out is not None:
+                out[...] = new
+                return out
+            return new
         if self.backend == "numba":
             x = np.asarray(x, dtype=float)
             if x.ndim == 1:     # one vehicle as (12,): same contract as the numpy path
@@ -91,31 +108,79 @@ class ClosedLoop:
             kernel.step(x, x_ref, dt, disturbance, self.consts, out)
             return out
         u = self.controller.control(x, x_ref)
+        if idle is not None:
+            u[np.asarray(idle, dtype=bool)] = 0.0
         new = rk4_step(lambda s: self.plant_f(s, u, disturbance), np.asarray(x, dtype=float), dt)
+        if self.ground:
+            ground_contact(new)
         if out is not None:
             out[...] = new
             return out
         return new
 
 
+    def _control(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+        """u (N, 4) of the controller: the compiled one-vehicle law for one PDC vehicle, else ``control``."""
+        if x.ndim == 2 and x.shape[0] == 1 and isinstance(self.controller, PDCController):
+            return self.controller.control_one(x[0], np.reshape(x_ref, (1, 12))[0])[None, :]
+        return self.controller.control(x, np.broadcast_to(x_ref, x.shape))
+
+    def _step_mujoco(self, x, x_ref, dt, disturbance, idle) -> np.ndarray:
+        """One step on MuJoCo: eq. 4.5, the rotor speeds of ``saturate`` (clipped) held over ``dt``."""
+        from tsquad_dynamics.mujoco_plant import MujocoFleet, vehicle_of
+
+        one = x.ndim == 1
+        xb = x[None, :] if one else x
+        if self.fleet is None or self.fleet.n != xb.shape[0]:
+            self.fleet = MujocoFleet(vehicle_of(self.p, self.vehicle), xb.shape[0], dt)
+            self._last = None
+        if abs(self.fleet.model.opt.timestep - dt) > 1e-15:
+            self.fleet.model.opt.timestep = float(dt)
+        if self._last is None or not np.array_equal(xb, self._last):
+            self.fleet.set_state(xb)
+        u = self._control(xb, x_ref)
+        if idle is not None:
+            u[np.asarray(idle, dtype=bool)] = 0.0
+        u_applied, omega_r = saturate(u, self.p)
+        w2 = np.clip(rotor_speeds_sq(u_applied, self.p), 0.0, self.p.omega_max ** 2)
+        self.fleet.set_rotors(w2, omega_r)
+        self.fleet.step(1, disturbance)
+        self._last = self.fleet.state()
+        return self._last[0] if one else self._last.copy()
+
+
 def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str = "quadrotor",
                      controller: str = "controller", backend: str = "auto",
-                     plant_params: QuadParams | None = None, kind: str = "pdc") -> ClosedLoop:
+                     plant_params: QuadParams | None = None, kind: str = "pdc", vehicle: str | None = None,
+                     ground: bool = False) -> ClosedLoop:
     """Build the closed loop from config files (names in ``config/`` or paths).
 
     ``ops``: ``original`` | ``uniform`` | path to an operating-point file.
     ``kind``: the controller, ``pdc`` (eq. 4.5), ``lqr_hover`` or ``pid``
     (``tsquad_controller.baselines``; ``ops`` is then unused).
+    ``vehicle``: a vehicle name or file (``tsquad_dynamics.vehicles``; None: ``quad``, the thesis
+    vehicle); its parameters are flown and designed for, with R scaled to it (``vehicle_gains``).
+    ``ground``: the ground constraint of the nonlinear and T-S plants.
     """
     from tsquad_dynamics.operating_points import load_operating_points
     from tsquad_dynamics.params import load_quad_params
 
     from .pdc import load_controller_config
 
-    p = load_quad_params(quad)
+    cfg = load_controller_config(controller)
+    veh = None
+    if vehicle is None:
+        p = load_quad_params(quad)
+    else:
+        from tsquad_dynamics.vehicles import load_vehicle
+
+        from .vehicle_gains import scaled_config
+        veh = load_vehicle(vehicle)
+        p = veh.p
+        cfg = scaled_config(cfg, p)
     if kind != "pdc":
         from .baselines import make_controller
-        ctrl = make_controller(kind, p, load_operating_points(ops), load_controller_config(controller))
-        return ClosedLoop(ctrl, plant=plant, plant_params=plant_params, backend=backend)
-    ctrl = PDCController(p, load_operating_points(ops), load_controller_config(controller))
-    return ClosedLoop(ctrl, plant=plant, plant_params=plant_params, backend=backend)
+        ctrl = make_controller(kind, p, load_operating_points(ops), cfg)
+    else:
+        ctrl = PDCController(p, load_operating_points(ops), cfg)
+    return ClosedLoop(ctrl, plant=plant, plant_params=plant_params, backend=backend, ground=ground, vehicle=veh)

@@ -18,13 +18,13 @@ from tsquad_dynamics.params import QuadParams
 if AVAILABLE:  # numba is optional: without it ClosedLoop uses the numpy reference path
     import numba
 
-    from tsquad_dynamics.compiled import deriv, sincos_near
+    from tsquad_dynamics.compiled import deriv, ground_row, sincos_near
 
 
 def pack(plant: QuadParams, design: QuadParams, K: np.ndarray, centres: np.ndarray,
-         sigmas: np.ndarray, min_cos: float, heading_frame: bool = False) -> tuple:
-    """Constants of the kernel as contiguous float64 arrays."""
-    pp = pack_params(plant)
+         sigmas: np.ndarray, min_cos: float, heading_frame: bool = False, ground: bool = False) -> tuple:
+    """Constants of the kernel as contiguous float64 arrays (``ground``: the plant's ground constraint)."""
+    pp = pack_params(plant, ground)
     centres = np.asarray(centres, dtype=float)
     # [m g, min cos, heading-frame flag, then cos ψ_i, sin ψ_i of every model's centre]
     ctrl = np.concatenate(([design.m * design.g, min_cos, 1.0 if heading_frame else 0.0],
@@ -167,7 +167,8 @@ if AVAILABLE:
     @_jit
     def step_fleet(x, x_ref, dt, dist, has_dist, pp, ctrl, Kst, centres, hiv, out):
         """PDC–LQR (``pdc_one``, eq. 4.5) + saturation (eq. 3.3 inverted, ωᵢ² clipped to [0, ω_max²])
-        + one RK4 step of eq. 3.2 with the input held, for every vehicle: x (N, 12) -> out (N, 12).
+        + one RK4 step of eq. 3.2 with the input held, for every vehicle: x (N, 12) -> out (N, 12); with the
+        ground flag ``pp[16]``, the ground constraint (``model.ground_contact``) after the step.
 
         ``dist`` (N, 3) world force [N] when ``has_dist``; (pp, ctrl, Kst, centres, hiv) = ``pack(...)``.
         The RK4 stages are written out around ``compiled.deriv``: calling ``compiled.rk4_held`` per
@@ -213,3 +214,5 @@ if AVAILABLE:
             deriv(s, sf, cf, st, ct, sp, cp, u1, u2, u3, u4, om, fx, fy, fz, pp, k4)
             for j in range(12):
                 out[v, j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+            if pp[16] != 0.0:
+                ground_row(out[v])

@@ -8,7 +8,8 @@ both against ``model.derivatives`` + ``integrate.rk4_step``. ``AVAILABLE`` is Fa
 numpy functions).
 
 Parameters travel as ``pack_params(p)``: the ``QuadParams`` fields in order
-(m, l, Ix, Iy, Iz, b, d, Kfax, Kfay, Kfaz, Kftx, Kfty, Kftz, Jr, omega_max, g).
+(m, l, Ix, Iy, Iz, b, d, Kfax, Kfay, Kfaz, Kftx, Kfty, Kftz, Jr, omega_max, g), then the ground flag
+(1.0: ``model.ground_contact`` after every step, 0.0: no ground).
 """
 from __future__ import annotations
 
@@ -46,14 +47,14 @@ def choose_backend(requested: str = "auto", plant: str = "nonlinear") -> str:
     return requested
 
 
-def pack_params(p: QuadParams) -> np.ndarray:
-    """(16,) float64 of ``p``'s fields in declaration order."""
-    return np.array(p.as_tuple(), dtype=float)
+def pack_params(p: QuadParams, ground: bool = False) -> np.ndarray:
+    """(17,) float64: ``p``'s fields in declaration order, then 1.0 if the plant has the ground (else 0.0)."""
+    return np.array(p.as_tuple() + (1.0 if ground else 0.0,), dtype=float)
 
 
 
 #: the compiled functions of ``compiled_jit``, imported on first use (PEP 562 ``__getattr__``)
-_JIT_NAMES = ("deriv", "held_rk4", "rk4_held", "sincos_near")
+_JIT_NAMES = ("deriv", "ground_row", "held_rk4", "rk4_held", "sincos_near")
 
 
 def __getattr__(name):

@@ -86,11 +86,24 @@ def rk4_held(xv, sf0, cf0, st0, ct0, sp0, cp0, u1, u2, u3, u4, om, fx, fy, fz, d
         out[j] = xv[j] + (dt / 6.0) * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
 
+@_jit_inline
+def ground_row(out):
+    """``model.ground_contact`` of one state (12,) in place: below z = 0, back to 0 with every rate zeroed."""
+    if out[10] < 0.0:
+        out[10] = 0.0
+        out[1] = 0.0
+        out[3] = 0.0
+        out[5] = 0.0
+        out[7] = 0.0
+        out[9] = 0.0
+        out[11] = 0.0
+
+
 @_jit
 def held_rk4(x, ua, om, force, dt, n, pp, out):
     """``n`` RK4 steps of ``dt`` from ``x`` (12,) into ``out`` (12,), with the applied input
     ``ua`` (4,), residual speed ``om`` and world-frame force ``force`` (3,) N held (ZOH;
-    ``NO_FORCE`` in still air)."""
+    ``NO_FORCE`` in still air); with the ground flag ``pp[16]`` the ground constraint after each step."""
     k1 = np.empty(12)
     k2 = np.empty(12)
     k3 = np.empty(12)
@@ -102,3 +115,5 @@ def held_rk4(x, ua, om, force, dt, n, pp, out):
         rk4_held(out, math.sin(out[0]), math.cos(out[0]), math.sin(out[2]), math.cos(out[2]),
                  math.sin(out[4]), math.cos(out[4]), ua[0], ua[1], ua[2], ua[3], om,
                  force[0], force[1], force[2], dt, pp, k1, k2, k3, k4, s, out)
+        if pp[16] != 0.0:
+            ground_row(out)

@@ -20,6 +20,8 @@ STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", 
 POS = [X, Y, Z]
 VEL = [DX, DY, DZ]
 ANG = [PHI, THETA, PSI]
+#: every rate and velocity of the state: what the ground constraint zeroes on contact
+RATES = [DPHI, DTHETA, DPSI, DX, DY, DZ]
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -139,6 +141,22 @@ def f(x: np.ndarray, u: np.ndarray, p: QuadParams, disturbance: np.ndarray | Non
 def f_smooth(x: np.ndarray, u: np.ndarray, p: QuadParams) -> np.ndarray:
     """Eq. 3.2 without saturation (Ω_r = Ω_r(u)): the function that is linearised (eq. 3.7)."""
     return derivatives(x, np.asarray(u, dtype=float), residual_speed(u, p), p)
+
+
+def ground_contact(x: np.ndarray) -> np.ndarray:
+    """The ground of the nonlinear and T-S plants, applied after each integration step, in place.
+
+    A vehicle whose step ends below z = 0 (the centre of mass of a vehicle standing on its gear, where
+    the MuJoCo model's ground is too, ``mjcf``) is put back at z = 0 with every rate and velocity zeroed
+    (``RATES``): it does not sink, slide or spin on the ground; its attitude stays. Above z = 0 nothing
+    changes. ``x`` (N, 12) or (12,); returns the boolean mask of the vehicles in contact.
+    """
+    below = x[..., Z] < 0.0
+    if np.any(below):
+        x[..., Z] = np.where(below, 0.0, x[..., Z])
+        for i in RATES:
+            x[..., i] = np.where(below, 0.0, x[..., i])
+    return below
 
 
 def hover_input(x: np.ndarray, p: QuadParams, min_cos: float = 0.2) -> np.ndarray:

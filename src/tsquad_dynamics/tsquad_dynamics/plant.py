@@ -12,7 +12,10 @@ from . import compiled, model
 from .integrate import rk4_step
 from .params import QuadParams
 
-PLANTS = ("nonlinear", "ts")
+#: every plant, chosen by name (``make_plant``): eq. 3.2, the T-S model, and the rigid body on MuJoCo
+PLANTS = ("nonlinear", "ts", "mujoco")
+#: the plants that are the project's own equations (``HeldInputPlant``); ``tsquad compare`` flies these
+MODEL_PLANTS = ("nonlinear", "ts")
 
 
 class HeldInputPlant:
@@ -25,14 +28,17 @@ class HeldInputPlant:
         eq. 3.13 with its affine terms, of the operating-point set ``ops``).
     ops : operating-point set of the ``ts`` plant (``original``, ``uniform`` or a path).
     backend : ``auto`` | ``numba`` | ``numpy`` (``compiled.choose_backend``).
+    ground : the ground constraint after every step (``model.ground_contact``: no sinking below z = 0,
+        rates zeroed on contact); off by default (the air-start flights never reach z = 0).
 
     ``set_command(u)`` applies the actuator saturation once (``model.saturate``; u (4,),
     N and N·m/l); ``advance(x, dt, n)`` takes ``n`` RK4 steps of ``dt`` s from x (12,).
     """
 
-    def __init__(self, p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto"):
-        if plant not in PLANTS:
-            raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+    def __init__(self, p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto",
+                 ground: bool = False):
+        if plant not in MODEL_PLANTS:
+            raise ValueError(f"plant must be one of {MODEL_PLANTS}, got {plant!r} (make_plant builds the others)")
         self.p = p
         self.plant = plant
         self.ts = None
@@ -41,7 +47,8 @@ class HeldInputPlant:
             from .operating_points import load_operating_points
             self.ts = ts_model(load_operating_points(ops), p)
         self.backend = compiled.choose_backend(backend, plant)
-        self.pp = compiled.pack_params(p)
+        self.ground = bool(ground)
+        self.pp = compiled.pack_params(p, self.ground)
         self.u_applied = np.zeros(4)
         self.omega_r = 0.0
         self.set_command(model.hover_input(np.zeros(12), p))
@@ -122,5 +129,24 @@ class HeldInputPlant:
             fun = lambda s: model.derivatives(s, self.u_applied, self.omega_r, self.p, force)  # noqa: E731
         for _ in range(int(n)):
             x = rk4_step(fun, x, dt)
+            if self.ground:
+                model.ground_contact(x)
         return x
 
+
+
+def make_plant(p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto",
+               vehicle=None, dt: float = 1e-3, ground: bool = False):
+    """The plant named ``plant`` for one vehicle of parameters ``p``, with ``HeldInputPlant``'s contract.
+
+    ``nonlinear`` / ``ts``: ``HeldInputPlant(p, plant, ops, backend, ground)``; ``mujoco`` (always on its
+    ground, MuJoCo's contact):
+    ``mujoco_plant.MujocoPlant(p, vehicle, dt)`` (``vehicle``: a ``vehicles.Vehicle`` for the landing gear,
+    None for the default gear; ``dt`` the physics step, changed by ``advance`` if it is given another).
+    """
+    if plant == "mujoco":
+        from .mujoco_plant import MujocoPlant
+        return MujocoPlant(p, vehicle, dt)
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+    return HeldInputPlant(p, plant, ops, backend, ground)

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from tsquad_controller.results import markdown_table, write_json
-from tsquad_dynamics.plant import PLANTS
+from tsquad_dynamics.plant import MODEL_PLANTS
 
 OPS = ("original", "uniform")
 SINGLE_COLUMNS = ("experiment", "ops", "plant", "settling_time_s", "overshoot_pct", "max_tilt_deg",
@@ -29,7 +29,7 @@ def run_compare(out: Path, formation: bool = True) -> dict:
     for ops in OPS:
         m = validate_experiment(ops, out / f"validate_{ops}")
         validation.append({"ops": ops, "nrmse_max": m["nrmse_max"], **m["nrmse"]})
-        for plant in PLANTS:
+        for plant in MODEL_PLANTS:
             for name, fn in (("step", step_experiment), ("sine", sine_experiment)):
                 print(f"compare: {name} {ops} {plant}", file=sys.stderr)
                 single.append(fn(ops, plant, out / f"{name}_{ops}_{plant}"))
