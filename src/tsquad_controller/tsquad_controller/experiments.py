@@ -97,23 +97,36 @@ def step_metrics(t: np.ndarray, x: np.ndarray, ref: StepReference, start: np.nda
     }
 
 
+def _vehicle(vehicle: str | None):
+    """The ``Vehicle`` of a name or file (None: the thesis vehicle's defaults, nothing loaded)."""
+    if vehicle is None:
+        return None
+    from tsquad_dynamics.vehicles import load_vehicle
+    return load_vehicle(vehicle)
+
+
 def step_experiment(ops: str, plant: str, out: str | os.PathLike,
                     target: tuple[float, float, float] | None = None, yaw_deg: float | None = None,
-                    config: str = "experiments", controller: str = "pdc") -> dict:
+                    config: str = "experiments", controller: str = "pdc", vehicle: str | None = None) -> dict:
     """Step response from rest at the origin (section 4.4.1 a / 4.4.2 a): Fig. 4.3/4.4, 4.8/4.9.
 
     ``controller``: ``pdc`` (eq. 4.5, the thesis), ``lqr_hover`` or ``pid``
     (``tsquad_controller.baselines``, issue 11); the metrics then carry ``controller``.
+    ``vehicle``: a vehicle name or file (``tsquad_dynamics.vehicles``): flown and designed for, the
+    default target scaled by its ``vehicle.step_scale``; the metrics then carry ``vehicle``.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_experiment_config(config).step
     ref = run.reference
+    veh = _vehicle(vehicle)
+    if veh is not None and veh.step_scale != 1.0:
+        ref = replace(ref, position=tuple(veh.step_scale * float(v) for v in ref.position))
     if target is not None:
         ref = replace(ref, position=tuple(float(v) for v in target))
     if yaw_deg is not None:
         ref = replace(ref, yaw=math.radians(yaw_deg))
-    loop = make_closed_loop(ops, plant, kind=controller)
+    loop = make_closed_loop(ops, plant, kind=controller, vehicle=vehicle)
     x0 = np.zeros(12)
     traj = simulate(loop, ref, x0, run.duration_s, run.dt_s)
     t, x, r = traj.t, traj.x[:, 0], traj.x_ref[:, 0]
@@ -123,6 +136,8 @@ def step_experiment(ops: str, plant: str, out: str | os.PathLike,
                **step_metrics(t, x, ref, x0, loop.controller.closed_loop_max_real_eig)}
     if controller != "pdc":
         metrics["controller"] = controller
+    if veh is not None:
+        metrics["vehicle"] = veh.name
     step_plots(out, t, x, r, f"{plant} plant, {_what(controller, name)}")
     _write_trajectory_csv(out / "trajectory.csv", t, x, r)
     write_json(out / "metrics.json", metrics)
@@ -142,22 +157,27 @@ def _what(controller: str, ops_name: str) -> str:
 
 
 def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = "experiments",
-                    controller: str = "pdc") -> dict:
+                    controller: str = "pdc", vehicle: str | None = None) -> dict:
     """Sinusoidal tracking (section 4.4.1 b / 4.4.2 b): Fig. 4.5/4.6, 4.10/4.11.
 
     ``tracking_rms_m``: RMS of the position error norm after the transient;
-    ``ripple``: ``metrics.ripple`` of the position error over the same window.
+    ``ripple``: ``metrics.ripple`` of the position error over the same window. ``vehicle`` as for
+    ``step_experiment`` (amplitudes and offsets scaled by its ``vehicle.step_scale``).
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_experiment_config(config).sine
-    loop = make_closed_loop(ops, plant, kind=controller)
-    traj = simulate(loop, run.reference, np.zeros(12), run.duration_s, run.dt_s)
+    ref = run.reference
+    veh = _vehicle(vehicle)
+    if veh is not None and veh.step_scale != 1.0:
+        k = veh.step_scale
+        ref = replace(ref, amplitude=tuple(k * a for a in ref.amplitude), offset=tuple(k * c for c in ref.offset))
+    loop = make_closed_loop(ops, plant, kind=controller, vehicle=vehicle)
+    traj = simulate(loop, ref, np.zeros(12), run.duration_s, run.dt_s)
     t, x, r = traj.t, traj.x[:, 0], traj.x_ref[:, 0]
     keep = t >= run.transient_s
     err = x[keep][:, POS] - r[keep][:, POS]
     name = loop.controller.ops.name
-    ref = run.reference
     metrics = {"experiment": "sine", "ops": name, "plant": plant,
                "amplitude_m": list(ref.amplitude), "omega_rad_s": list(ref.omega),
                "phase_rad": list(ref.phase), "offset_m": list(ref.offset),
@@ -169,6 +189,8 @@ def sine_experiment(ops: str, plant: str, out: str | os.PathLike, config: str = 
                "closed_loop_max_real_eig": loop.controller.closed_loop_max_real_eig}
     if controller != "pdc":
         metrics["controller"] = controller
+    if veh is not None:
+        metrics["vehicle"] = veh.name
     step_plots(out, t, x, r, f"{plant} plant, {_what(controller, name)}", kind="Sine")
     _write_trajectory_csv(out / "trajectory.csv", t, x, r)
     write_json(out / "metrics.json", metrics)

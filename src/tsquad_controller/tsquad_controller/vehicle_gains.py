@@ -2,10 +2,11 @@
 
 The project's weights are Bryson-style, 1/(largest acceptable value)² (docs/readings.md §4), chosen for
 the thesis vehicle (Table 3.4). Q weighs metres, radians and their rates, which mean the same on any
-vehicle: it is kept. R weighs the inputs in N (u1, u2, u3) and in the units of u4 = d Σ±ω_i², whose
-sizes scale with the vehicle: each entry is multiplied by (s_thesis / s_vehicle)², s the input's scale at
-hover — m g for u1, u2, u3 and m g d / b for u4 (eq. 3.3 at ω_i = ω_eq) — so an input a given fraction of
-its hover value costs the same on every vehicle. The operating points (Tables 3.1, 3.5: attitudes and
+vehicle: it is kept. R weighs the inputs, whose sizes scale with the vehicle's weight: every entry is
+multiplied by (m_thesis / m)², so an input a given fraction of the hover thrust m g costs the same on
+every vehicle. u4 (= d Σ±ω_i²) is scaled like the thrusts: scaling it by its own hover size m g d / b
+instead made the Iris's yaw input 19x cheaper than the thrusts' and its 60° yaw step diverged on eq. 3.2
+(measured: settling never; with the thrust ratio 4.35 s). The operating points (Tables 3.1, 3.5: attitudes and
 rates) are kept; the T-S models and gains are derived from the vehicle's own parameters
 (``PDCController``). The thesis vehicle gets the weights unchanged.
 """
@@ -21,9 +22,8 @@ from .pdc import ControllerConfig
 
 
 def input_scales(p: QuadParams) -> np.ndarray:
-    """(4,) hover scales of (u1, u2, u3, u4): m g, m g, m g (N) and m g d / b."""
-    w = p.m * p.g
-    return np.array([w, w, w, w * p.d / p.b])
+    """(4,) scales of (u1, u2, u3, u4): the hover thrust m g (N) for each."""
+    return np.full(4, p.m * p.g)
 
 
 def scaled_config(cfg: ControllerConfig, p: QuadParams, design: QuadParams = QuadParams()) -> ControllerConfig:

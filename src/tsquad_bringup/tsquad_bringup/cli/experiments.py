@@ -24,7 +24,10 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
     p.add_argument("--ops", default="original", help=OPS_HELP + " (default: original)")
     if plant:
         p.add_argument("--plant", choices=PLANTS, default="nonlinear",
-                       help="simulated plant: nonlinear (eq. 3.2) or ts (T-S model) (default: nonlinear)")
+                       help="simulated plant: nonlinear (eq. 3.2), ts (T-S model) or mujoco (the rigid body on "
+                       "MuJoCo, docs/physics.md) (default: nonlinear)")
+        p.add_argument("--vehicle", default=None, metavar="NAME|PATH",
+                       help="thesis (default) | crazyflie | iris (config/vehicles) or a vehicle params file")
     p.add_argument("--out", required=True, help="output folder for plots, trajectory.csv and metrics.json")
 
 
@@ -67,10 +70,11 @@ def register(sub) -> None:
                    help="target yaw in degrees (default 60)")
     _controller(p)
     p.set_defaults(func=_run(lambda a: _ex().step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg,
-                                                          controller=a.controller)))
+                                                          controller=a.controller, vehicle=a.vehicle)))
 
     p = sub.add_parser("sine", help="sinusoidal tracking (thesis section 4.4.1 b)",
                        description="Track r(t) = A sin(wt + phi) on x, y, z (config/experiments.yaml).")
     _common(p)
     _controller(p)
-    p.set_defaults(func=_run(lambda a: _ex().sine_experiment(a.ops, a.plant, a.out, controller=a.controller)))
+    p.set_defaults(func=_run(lambda a: _ex().sine_experiment(a.ops, a.plant, a.out, controller=a.controller,
+                                                          vehicle=a.vehicle)))
