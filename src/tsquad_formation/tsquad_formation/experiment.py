@@ -47,7 +47,8 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
                   plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None,
-                  k_spacing: float | None = None, starts: str = "auto") -> dict:
+                  k_spacing: float | None = None, starts: str = "auto", plant: str = "nonlinear",
+                  vehicle: str | None = None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -63,8 +64,19 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     delayed, lossy network, ``fleet_sim.simulate``); metrics.json then has ``comm``: the settings,
     the modelled neighbour-pose ages {p50, p99} ms and the delivered fraction. ``k_spacing``: the
     spacing spring's gain (beyond the thesis; None: the scenario's, 0 in the thesis files).
+    ``plant``: ``nonlinear`` (the default), ``ts`` or ``mujoco`` (the numpy law, stepped on that plant);
+    ``vehicle``: a vehicle name or file (``tsquad_dynamics.vehicles``; its ``vehicle.formation_radius_m``
+    is the radius unless ``radius`` is given). ``starts="ground"``: from the ground to the ground
+    (``scenario.ground_flight``); the formation metrics are then taken from take-off + 5 s to the start of
+    the descent, and metrics.json has the take-off and landing figures (``ground_loop.ground_metrics``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    veh = None
+    if vehicle is not None:
+        from tsquad_dynamics.vehicles import load_vehicle
+        veh = load_vehicle(vehicle)
+        if radius is None:
+            radius = veh.formation_radius
     sc = with_overrides(sc, followers=followers, radius=radius, starts=starts)
     if k_spacing is not None:
         from .logic import reshaped
@@ -72,14 +84,18 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cl = None
-    if controller != "pdc":              # a baseline (docs/robustness.md): flown on the numpy path
-        from tsquad_controller.closed_loop import make_closed_loop
-        cl = make_closed_loop(ops, kind=controller)
+    if controller != "pdc" or plant != "nonlinear" or vehicle is not None:   # a baseline (docs/robustness.md),
+        from tsquad_controller.closed_loop import make_closed_loop  # another plant or vehicle
+        cl = make_closed_loop(ops, plant=plant, kind=controller, vehicle=vehicle)
     result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path,
-               **formation_metrics(result)}
+               **_metrics(sc, result)}
     if controller != "pdc":
         metrics["controller"] = controller
+    if plant != "nonlinear":
+        metrics["plant"] = plant
+    if veh is not None:
+        metrics["vehicle"] = veh.name
     if wind is not None and wind.enabled:
         metrics["wind"] = {"w20_m_s": wind.w20_m_s, "mean_m_s": list(wind.mean_m_s), "altitude_m": wind.altitude_m,
                            "airspeed_m_s": wind.airspeed, "correlation": wind.correlation, "seed": wind.seed,
@@ -99,6 +115,24 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     # the writer every experiment uses: inf and NaN become null (settle_time_s: null = never settled)
     write_json(out / "metrics.json", metrics)
     return metrics
+
+
+def _metrics(sc: Scenario, result: SimResult) -> dict:
+    """``formation_metrics`` of the flight; of a ground-to-ground one, over [take-off + 5 s, descent start]
+    plus its take-off and landing figures (the real-time factor of the whole flight)."""
+    if not sc.from_ground:
+        return formation_metrics(result)
+    from dataclasses import replace
+
+    from .formation_metrics import WINDOW_START_S
+    from .ground_loop import ground_metrics
+    keep = result.t < sc.trajectory.landing_start_s
+    flight = replace(result, t=result.t[keep], pos=result.pos[keep], vel=result.vel[keep], yaw=result.yaw[keep],
+                     ref_pos=result.ref_pos[keep])
+    out = formation_metrics(flight, window_start=sc.trajectory.takeoff_s + WINDOW_START_S)
+    out["real_time_factor"] = result.real_time_factor
+    out.update(ground_metrics(sc, result, result.ground))
+    return out
 
 
 def compare_formation(out_dir: str | os.PathLike, cases=THESIS_CASES, ops_sets=OPS_SETS,

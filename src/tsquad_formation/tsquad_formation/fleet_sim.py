@@ -42,6 +42,7 @@ class SimResult:
     wall_s: float          # wall time of the simulation loop, s
     neighbour_rebuilds: int = 0
     comm: dict | None = None   # the network model's settings and what crossed it (fleet_comm.run)
+    ground: dict | None = None  # a ground-to-ground flight's touch-downs (ground_loop.run_ground)
 
     @property
     def real_time_factor(self) -> float:
@@ -82,6 +83,13 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    if sc.from_ground:          # the take-off and landing loop (ground_loop): the numpy law on a grounded plant
+        if comm is not None or wind is not None and wind.enabled:
+            raise ValueError("starts: ground flies in still air without the network model (comm, wind) for now")
+        backend = "numpy"
+        if cl.plant != "mujoco" and not cl.ground or cl.backend != "numpy":
+            cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend="numpy", ground=True,
+                            vehicle=cl.vehicle)
     if backend == "auto":
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
@@ -101,8 +109,9 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         nw = 1 if wind.correlation == "shared" else sc.n_vehicles
         w, wdt = wind_velocity(wind, sc.duration, rng, batch=nw)
         wind_v = (np.ascontiguousarray(w), max(1, int(round(wdt / DT))), np.ascontiguousarray(K_w, dtype=float))
-    if cl.backend != backend:
-        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
+    if cl.backend != backend and cl.plant != "mujoco":
+        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend, ground=cl.ground,
+                        vehicle=cl.vehicle)
     n_steps = int(round(sc.duration / DT))
     spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
     rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
@@ -128,9 +137,13 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             bar = None
     t0 = time.perf_counter()
     rebuilds = 0
-    comm_stats = None
+    comm_stats = ground = None
     try:
-        if comm is not None:
+        if sc.from_ground:
+            from .ground_loop import run_ground
+            ground = run_ground(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, (rec_pos, rec_vel, rec_yaw, rec_ref),
+                                bar)
+        elif comm is not None:
             from . import fleet_comm
 
             if backend != "numba":
@@ -150,7 +163,7 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         if bar is not None:
             bar.close()
     t = np.arange(n_rec) * rec_every * DT
-    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds, comm_stats)
+    return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds, comm_stats, ground)
 
 
 def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,

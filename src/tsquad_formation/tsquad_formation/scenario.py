@@ -20,7 +20,7 @@ from tsquad_msgs_py.params_file import ConfigError, load_fields
 from .formation_metrics import WINDOW_START_S
 from .offsets import FEEDFORWARD_MODES
 from .potentials import formation_spacing
-from .trajectories import SineTrajectory, WaypointTrajectory
+from .trajectories import GroundToGround, SineTrajectory, WaypointTrajectory
 
 #: the four thesis cases (§5.4.1 a–d), shipped as config/scenarios/<name>.yaml
 THESIS_CASES = ("x", "xy", "xyz", "sine")
@@ -55,10 +55,19 @@ class Scenario:
     #: spacing spring (beyond the thesis, docs/formation.md "Spacing spring"): the two nearest sensed
     #: followers farther than d attract with this gain; 0 = the law as printed
     k_spacing: float = 0.0
+    #: ``starts`` of the file (``auto`` unless it says ``ground``) and the ground flight's settings:
+    #: climb_rate_m_s, height_m (None: the leader's start altitude), descent_rate_m_s, touchdown_m_s, tail_s
+    starts: str = "auto"
+    ground_settings: dict = field(default_factory=dict)
 
     @property
     def n_vehicles(self) -> int:
         return self.n + 1
+
+    @property
+    def from_ground(self) -> bool:
+        """True for a flight from the ground to the ground (``starts: ground``)."""
+        return isinstance(self.trajectory, GroundToGround)
 
 
 def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
@@ -109,6 +118,12 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
         offset = start - amp * np.sin(phase)
         traj = SineTrajectory(amp, omega, phase, offset, hover, f.float("leader.sine.duration_s", positive=True))
     tail = f.float("tail_s", 0.0, nonnegative=True)
+    file_starts = f.str("starts", "auto", choices=STARTS)
+    ground = {"climb_rate_m_s": f.float("takeoff.climb_rate_m_s", 0.5, positive=True),
+              "height_m": f.float("takeoff.height_m", positive=True) if f.has("takeoff.height_m") else None,
+              "descent_rate_m_s": f.float("landing.descent_rate_m_s", 0.5, positive=True),
+              "touchdown_m_s": f.float("landing.touchdown_speed_m_s", 0.1, nonnegative=True, hi=0.3),
+              "tail_s": f.float("landing.tail_s", 3.0, nonnegative=True)}
     if f.has("followers_start_m"):
         starts = f.array("followers_start_m", (None,))
         if starts.size != 3 * n:
@@ -134,7 +149,8 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
                     k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
-                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing)
+                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing,
+                    starts=file_starts, ground_settings=ground)
 
 
 def _flat3(f, name: str) -> bool:
@@ -193,12 +209,14 @@ def random_follower_starts(n: int, centre: np.ndarray, radius: float, d: float, 
     return out
 
 
-STARTS = ("auto", "random", "formation")
+STARTS = ("auto", "random", "formation", "ground")
 """Where ``with_overrides`` starts the followers: ``auto`` the file's starts at the file's follower
 count and ``random`` otherwise; ``random`` (``random_follower_starts``); ``formation``
-(``formation_follower_starts``)."""
+(``formation_follower_starts``); ``ground`` (``ground_flight``: every vehicle on the ground below the
+file's starts, take-off, the scenario, landing)."""
 STARTS_HELP = ("followers' starts: auto (the file's; seeded random ones when the follower count is changed), "
-               "random, or formation (a few cm from the formation's slots)")
+               "random, formation (a few cm from the formation's slots), or ground (every vehicle on the ground "
+               "below its start: take off, fly the scenario, land)")
 """``STARTS`` described, for the ``starts`` node parameter and the ``--starts`` options."""
 
 
@@ -248,6 +266,9 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
         raise ConfigError(sc.path, "radius_m", f"must be > 0, got {R}")
     if starts not in STARTS:
         raise ConfigError(sc.path, "starts", f"must be one of {', '.join(STARTS)}, got {starts!r}")
+    if starts == "ground" or (starts == "auto" and sc.starts == "ground"):
+        air = with_overrides(replace(sc, starts="auto"), followers, radius, "auto")
+        return ground_flight(air, followers is not None or radius is not None)
     kind = starts if starts != "auto" else ("file" if n == sc.n else "random")
     if kind == "file" and R == sc.radius:
         return sc
@@ -266,6 +287,32 @@ def with_overrides(sc: Scenario, followers: int | None = None, radius: float | N
     planar = sc.planar or kind != "file"
     return replace(sc, n=n, radius=R, spacing=d, sensing_range=D, follower_starts=follower_starts, planar=planar,
                    notes=notes)
+
+
+def ground_flight(sc: Scenario, overridden: bool = False) -> Scenario:
+    """``sc`` flown from the ground to the ground (``trajectories.GroundToGround``, ``sc.ground_settings``).
+
+    Every vehicle starts at rest on the ground (z = 0) below its start position; the formation is
+    horizontal (``planar``: the followers climb and land at the leader's altitude). The flight lasts
+    the take-off, the scenario and the landing with its tail.
+    """
+    g = sc.ground_settings or {"climb_rate_m_s": 0.5, "height_m": None, "descent_rate_m_s": 0.5,
+                               "touchdown_m_s": 0.1, "tail_s": 3.0}
+    height = g["height_m"] if g["height_m"] is not None else float(sc.leader_start[2])
+    if not height > 0:
+        raise ConfigError(sc.path, "takeoff.height_m", f"must be > 0 (the leader's start altitude is {height:g} m)")
+    traj = GroundToGround(sc.trajectory, height, g["climb_rate_m_s"], g["descent_rate_m_s"], g["touchdown_m_s"],
+                          g["tail_s"])
+    leader = np.array(sc.leader_start, dtype=float)
+    leader[2] = 0.0
+    fol = np.array(sc.follower_starts, dtype=float)
+    fol[:, 2] = 0.0
+    notes = dict(sc.notes, starts="ground")
+    if overridden:
+        notes.update(followers_override=sc.notes.get("followers_override"),
+                     radius_override=sc.notes.get("radius_override"))
+    return replace(sc, leader_start=leader, follower_starts=fol, trajectory=traj, duration=traj.duration,
+                   planar=True, notes=notes, starts="ground")
 
 
 def leader_reference(scenario: Scenario, t) -> np.ndarray:

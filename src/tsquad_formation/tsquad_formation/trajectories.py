@@ -105,3 +105,81 @@ class SineTrajectory:
         vel = np.where(moving, a * w * np.cos(arg), 0.0)
         acc = np.where(moving, -a * w * w * np.sin(arg), 0.0)
         return pos, vel, acc
+
+
+def quintic_to(z0: float, z1: float, v1: float, T: float, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic from (z0, 0, 0) at t = 0 to (z1, v1, 0) at t = T (position, velocity, acceleration), held
+    beyond T at constant velocity v1 (the quintic Hermite basis; with v1 = 0 it is ``min_jerk``)."""
+    t = np.asarray(t, dtype=float)
+    s = np.clip(t / T, 0.0, 1.0)
+    s2, s3 = s * s, s * s * s
+    h0 = 1.0 - s3 * (10.0 - 15.0 * s + 6.0 * s2)
+    h4 = s3 * (-4.0 + 7.0 * s - 3.0 * s2)
+    d0 = s2 * (-30.0 + 60.0 * s - 30.0 * s2)
+    d4 = s2 * (-12.0 + 28.0 * s - 15.0 * s2)
+    e0 = s * (-60.0 + 180.0 * s - 120.0 * s2)
+    e4 = s * (-24.0 + 84.0 * s - 60.0 * s2)
+    pos = z0 * h0 + T * v1 * h4 + z1 * (1.0 - h0)
+    vel = (z0 * d0 + T * v1 * d4 - z1 * d0) / T
+    acc = (z0 * e0 + T * v1 * e4 - z1 * e0) / T ** 2
+    after = t > T
+    pos = np.where(after, z1 + v1 * (t - T), pos)
+    return pos, np.where(after, v1, vel), np.where(after, 0.0, acc)
+
+
+@dataclass(frozen=True)
+class GroundToGround:
+    """A flight from the ground to the ground around a scenario's trajectory ``inner`` (``starts: ground``).
+
+    Take-off: from z = 0 under ``inner``'s start to its altitude h on a minimum-jerk climb of
+    ``takeoff_s`` = 1.875 h / climb rate (its peak vertical speed is the climb rate); then ``inner``
+    (which starts with its hover, where the formation forms up), time-shifted by ``takeoff_s``; then
+    the landing: from ``inner``'s end a quintic descent of ``landing_s`` = 1.875 h_end / descent rate to
+    z = 0 reached at the touch-down speed ``touchdown_m_s`` (downwards, so the vehicles meet the ground
+    at that speed, not asymptotically), continued below z = 0 at that speed; ``tail_s`` after it.
+    """
+
+    inner: object
+    takeoff_height: float
+    climb_rate: float
+    descent_rate: float
+    touchdown_m_s: float
+    tail_s: float
+
+    @property
+    def takeoff_s(self) -> float:
+        return 1.875 * self.takeoff_height / self.climb_rate
+
+    @property
+    def landing_start_s(self) -> float:
+        """Time the descent starts (end of the inner trajectory), s."""
+        return self.takeoff_s + self.inner.duration
+
+    @property
+    def landing_s(self) -> float:
+        z_end = float(self.inner.evaluate(self.inner.duration)[0][2])
+        return 1.875 * max(z_end, 1e-3) / self.descent_rate
+
+    @property
+    def duration(self) -> float:
+        return self.landing_start_s + self.landing_s + self.tail_s
+
+    def snapshot_times(self) -> np.ndarray:
+        return self.takeoff_s + self.inner.snapshot_times()
+
+    def snapshot_labels(self) -> list[str]:
+        return self.inner.snapshot_labels()
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = np.asarray(t, dtype=float)
+        pos, vel, acc = (np.array(a, dtype=float) for a in self.inner.evaluate(t - self.takeoff_s))
+        up = t < self.takeoff_s
+        z, dz, ddz = quintic_to(0.0, self.takeoff_height, 0.0, self.takeoff_s, t)
+        end = pos[..., 2]
+        zl, dzl, ddzl = quintic_to(self.inner.evaluate(self.inner.duration)[0][2], 0.0, -self.touchdown_m_s,
+                                   self.landing_s, t - self.landing_start_s)
+        down = t >= self.landing_start_s
+        pos[..., 2] = np.where(up, z, np.where(down, zl, end))
+        vel[..., 2] = np.where(up, dz, np.where(down, dzl, vel[..., 2]))
+        acc[..., 2] = np.where(up, ddz, np.where(down, ddzl, acc[..., 2]))
+        return pos, vel, acc

@@ -23,12 +23,14 @@ def _formation(args: argparse.Namespace) -> int:
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           starts=args.starts,
                           progress=not args.no_progress, plots=not args.no_plots, wind=wind,
-                          controller=args.controller, comm=comm, k_spacing=args.spacing_spring)
+                          controller=args.controller, comm=comm, k_spacing=args.spacing_spring, plant=args.plant,
+                          vehicle=args.vehicle)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
     keys = ("radial_error_rms_m", "spacing_error_rms_m", "min_separation_m", "leader_tracking_rms_m",
             "settle_time_s", "ripple", "real_time_factor")
+    keys += tuple(k for k in ("landed", "touchdown_speed_max_m_s", "bounce_max_m") if k in m)
     # as in metrics.json: inf/NaN -> null (settle_time_s null = never settled)
     print(json.dumps({k: None if isinstance(m[k], float) and not math.isfinite(m[k]) else m[k] for k in keys}))
     if m.get("metrics_window_note"):
@@ -52,6 +54,7 @@ def _comm(args):
 def register(subparsers) -> None:
     """Add the ``formation`` subcommand."""
     from tsquad_controller.names import CONTROLLERS
+    from tsquad_dynamics.plant import PLANTS
     from tsquad_formation.scenario import STARTS, STARTS_HELP
     p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
                               description="Fly a leader and n followers in formation on the nonlinear plant; "
@@ -61,6 +64,10 @@ def register(subparsers) -> None:
     p.add_argument("--followers", type=int, default=None, help="number of followers (random seeded starts)")
     p.add_argument("--starts", choices=STARTS, default="auto", help=STARTS_HELP)
     p.add_argument("--radius", type=float, default=None, help="formation radius R, m")
+    p.add_argument("--plant", choices=PLANTS, default="nonlinear",
+                   help="every vehicle's plant: nonlinear (eq. 3.2, default), ts or mujoco (docs/physics.md)")
+    p.add_argument("--vehicle", default=None, metavar="NAME|PATH",
+                   help="thesis (default) | crazyflie | iris (config/vehicles) or a vehicle params file")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--wind", default=None, metavar="PRESET|FILE",
                    help="fly in wind: light | moderate | severe (MIL-F-8785C W20, config/disturbances.yaml "

@@ -1,0 +1,87 @@
+"""The fleet loop of a flight from the ground to the ground (``starts: ground``), and its figures.
+
+The loop of ``fleet_sim._run_numpy`` (the offset law at the formation rate, eq. 5.3 every step, the
+closed loop at 1 kHz) on a plant with a ground (``ClosedLoop(ground=True)`` for eq. 3.2 and the T-S
+model, MuJoCo's contact), plus the touch-down: once the descent has begun, a vehicle whose centre of
+mass is within ``TOUCH_Z_M`` of the ground has touched down, and from then on its motors idle (no
+thrust). Recorded per vehicle: the touch-down time and vertical speed, and the highest it rises after
+(the bounce).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from tsquad_dynamics.model import DZ, POS, PSI, VEL, Z
+
+from .neighbours import neighbour_pairs
+from .offsets import follower_offsets, follower_references
+
+#: a descending vehicle this close to the ground (m, centre of mass above its standing height) has landed
+TOUCH_Z_M = 5e-3
+
+
+def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) -> dict:
+    """Fly ``x`` (N, 12) in place for ``n_steps`` steps of ``dt``; fill ``recs`` = (pos, vel, yaw, ref).
+
+    Returns {"touchdown_t_s": (N,), "touchdown_speed_m_s": (N,), "bounce_m": (N,)} (NaN: never landed).
+    """
+    rec_pos, rec_vel, rec_yaw, rec_ref = recs
+    idx = POS + ([PSI] if m == 4 else [])
+    N = sc.n_vehicles
+    off = np.zeros((sc.n, m))
+    ref = np.zeros((N, 12))
+    k_land = int(np.ceil(sc.trajectory.landing_start_s / dt))
+    landed = np.zeros(N, dtype=bool)
+    t_td = np.full(N, np.nan)
+    v_td = np.full(N, np.nan)
+    bounce = np.full(N, np.nan)
+    for k in range(n_steps):
+        if k % spu == 0:
+            P = x[:, idx]
+            pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
+            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
+                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
+        ref[0] = lref[k]
+        ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
+        if k % rec_every == 0:
+            s = k // rec_every
+            rec_pos[s], rec_vel[s], rec_yaw[s], rec_ref[s] = x[:, POS], x[:, VEL], x[:, PSI], ref[:, POS]
+        if k >= k_land:
+            new = ~landed & (x[:, Z] <= TOUCH_Z_M)
+            t_td[new], v_td[new], bounce[new] = k * dt, -x[new, DZ], x[new, Z]
+            landed |= new
+            bounce[landed] = np.maximum(bounce[landed], x[landed, Z])
+        if not (np.isfinite(x).all() and np.isfinite(ref).all()):
+            from .fleet_sim import _diverged
+            _diverged(sc, k, x, ref=ref)
+        x[...] = cl.step(x, ref, dt, idle=landed if landed.any() else None)
+        if bar is not None and (k + 1) % 1000 == 0:
+            bar.update(1.0)
+    return {"touchdown_t_s": t_td, "touchdown_speed_m_s": v_td, "bounce_m": bounce}
+
+
+def ground_metrics(sc, result, ground: dict) -> dict:
+    """Take-off and landing figures of a ground-to-ground flight (``metrics.json``).
+
+    ``takeoff_s``: the climb's length; ``climb_time_s``: when every vehicle first reached 95 % of the
+    take-off height; ``touchdown_speed_max_m_s``: the fastest vertical touch-down speed; ``bounce_max_m``:
+    the highest a vehicle rose after its touch-down (z of its centre of mass above standing);
+    ``landed``: every vehicle touched down (and idles); ``touchdown_t_s``: each vehicle's time.
+    """
+    traj = sc.trajectory
+    z = result.pos[:, :, 2]
+    high = z >= 0.95 * traj.takeoff_height
+    reached = [float(result.t[np.argmax(high[:, v])]) if high[:, v].any() else float("nan") for v in range(z.shape[1])]
+    td = ground["touchdown_t_s"]
+    return {
+        "starts": "ground",
+        "takeoff_s": traj.takeoff_s, "takeoff_height_m": traj.takeoff_height, "climb_rate_m_s": traj.climb_rate,
+        "climb_time_s": max(reached), "landing_start_s": traj.landing_start_s, "landing_s": traj.landing_s,
+        "descent_rate_m_s": traj.descent_rate, "touchdown_reference_m_s": traj.touchdown_m_s,
+        "landed": bool(np.all(np.isfinite(td))),
+        "touchdown_t_s": [float(v) for v in td],
+        "touchdown_speed_max_m_s": float(np.nanmax(ground["touchdown_speed_m_s"])) if np.isfinite(td).any()
+        else float("nan"),
+        "bounce_max_m": float(np.nanmax(ground["bounce_m"])) if np.isfinite(td).any() else float("nan"),
+        "final_altitude_max_m": float(np.abs(z[-1]).max()),
+    }
