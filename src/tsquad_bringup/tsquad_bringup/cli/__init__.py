@@ -16,6 +16,7 @@ SUBCOMMAND_MODULES = (
     "tsquad_bringup.cli.experiments",  # validate, step, sine
     "tsquad_bringup.cli.compare",       # compare (before formation: it owns the name)
     "tsquad_bringup.cli.formation",     # formation
+    "tsquad_bringup.cli.physics",       # physics (eq. 3.2 against MuJoCo, docs/physics.md)
     "tsquad_bringup.cli.sweep",         # sweep (robustness studies)
     "tsquad_bringup.cli.launch",        # launch (the node graph)
     "tsquad_bringup.cli.topic",           # topic list/echo/hz

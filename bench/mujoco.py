@@ -1,0 +1,78 @@
+"""MuJoCo plant benchmark (issue 32 item 7): vehicle-steps/s and the thesis formation's real-time factor.
+
+- N = 1, 10, 100, 1000 hovering vehicles (the thesis vehicle, rotor speeds held, the passive forces of
+  ``mujoco_plant.passive_forces`` every step, 1 ms RK4): in one MuJoCo model holding N bodies
+  (``MujocoFleet(v, N)``) and in N models of one body each; vehicle-steps/s of each, best of K;
+- the thesis x case on MuJoCo (``run_formation(..., plant="mujoco")``, no plots or CSV) as a real-time
+  factor (its simulation loop's wall time), and the same flight on the nonlinear plant's compiled loop.
+Prints one line per run, then one JSON object on the last line.
+Usage: python bench/mujoco.py [--repeat K] [--steps S]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+
+import numpy as np
+
+from tsquad_dynamics.mujoco_plant import MujocoFleet
+from tsquad_dynamics.vehicles import load_vehicle
+
+
+def hover_fleets(v, n: int, joint: bool) -> list[MujocoFleet]:
+    fleets = [MujocoFleet(v, n)] if joint else [MujocoFleet(v, 1) for _ in range(n)]
+    for fl in fleets:
+        x = np.zeros((fl.n, 12))
+        x[:, 6] = 4.0 * v.p.l * np.arange(fl.n)
+        x[:, 10] = 2.0
+        fl.set_state(x)
+        fl.set_rotors(np.full((fl.n, 4), v.p.omega_hover ** 2), np.zeros(fl.n))
+    return fleets
+
+
+def vehicle_steps_per_s(v, n: int, joint: bool, steps: int, repeat: int) -> float:
+    fleets = hover_fleets(v, n, joint)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            for fl in fleets:
+                fl.step(1)
+        best = min(best, time.perf_counter() - t0)
+    return n * steps / best
+
+
+def formation_rtf(plant: str, repeat: int) -> float:
+    from tsquad_formation.experiment import run_formation
+    best = 0.0
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(repeat):
+            m = run_formation("x", "original", out, progress=False, plots=False, csv=False, plant=plant)
+            best = max(best, m["real_time_factor"])
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=200, help="physics steps per measurement (N = 1000: a tenth)")
+    args = ap.parse_args()
+    v = load_vehicle()
+    rates = {"one_model": {}, "model_per_vehicle": {}}
+    for n in (1, 10, 100, 1000):
+        steps = max(5, args.steps // (10 if n >= 1000 else 1))
+        for key, joint in (("one_model", True), ("model_per_vehicle", False)):
+            r = vehicle_steps_per_s(v, n, joint, steps, args.repeat if n < 1000 else 1)
+            rates[key][str(n)] = round(r)
+            print(f"N = {n}, {key}: {r:,.0f} vehicle-steps/s", flush=True)
+    best = {n: max(rates["one_model"][n], rates["model_per_vehicle"][n]) for n in rates["one_model"]}
+    rtf = {p: round(formation_rtf(p, args.repeat), 2) for p in ("mujoco", "nonlinear")}
+    print(f"thesis x formation: real-time factor {rtf['mujoco']} on MuJoCo, {rtf['nonlinear']} on eq. 3.2", flush=True)
+    print(json.dumps({"vehicle_steps_per_s": rates, "best_vehicle_steps_per_s": best,
+                      "formation_x_real_time_factor": rtf}))
+
+
+if __name__ == "__main__":
+    main()
