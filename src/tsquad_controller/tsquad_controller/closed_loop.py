@@ -50,6 +50,7 @@ class ClosedLoop:
         self.controller = controller
         self.plant = plant
         self.p = plant_params or controller.p
+        requested_numpy = backend == "numpy"
         if not isinstance(controller, PDCController):
             # a baseline without a compiled ClosedLoop path (the PID): numpy, stated plainly
             if backend == "numba":
@@ -59,6 +60,8 @@ class ClosedLoop:
         self.backend = backend = choose_backend(backend, plant)
         self.ground = bool(ground)
         self.vehicle = vehicle
+        #: the MuJoCo plant's control path: ``numba`` (``mujoco_kernel``, when installed) or ``numpy``
+        self.backend_mujoco = "numpy" if requested_numpy else "auto"
         #: the MuJoCo fleet (built at the first step, for that many vehicles) and the state it returned last
         self.fleet = None
         self._last = None
@@ -125,28 +128,67 @@ class ClosedLoop:
             return self.controller.control_one(x[0], np.reshape(x_ref, (1, 12))[0])[None, :]
         return self.controller.control(x, np.broadcast_to(x_ref, x.shape))
 
-    def _step_mujoco(self, x, x_ref, dt, disturbance, idle) -> np.ndarray:
-        """One step on MuJoCo: eq. 4.5, the rotor speeds of ``saturate`` (clipped) held over ``dt``."""
+    def mujoco_fleet(self, n: int, dt: float):
+        """The MuJoCo fleet (``MujocoFleet``) of ``n`` vehicles at the physics step ``dt`` s, built the first
+        time (and again for another ``n``)."""
         from tsquad_dynamics.mujoco_plant import MujocoFleet, vehicle_of
 
-        one = x.ndim == 1
-        xb = x[None, :] if one else x
-        if self.fleet is None or self.fleet.n != xb.shape[0]:
-            self.fleet = MujocoFleet(vehicle_of(self.p, self.vehicle), xb.shape[0], dt)
+        if self.fleet is None or self.fleet.n != n:
+            self.fleet = MujocoFleet(vehicle_of(self.p, self.vehicle), n, dt)
             self._last = None
         if abs(self.fleet.model.opt.timestep - dt) > 1e-15:
             self.fleet.model.opt.timestep = float(dt)
+        return self.fleet
+
+    def mujoco_constants(self):
+        """``kernel.pack`` of the compiled MuJoCo control step (``mujoco_kernel``), or None where the
+        numpy path flies (no numba, a baseline controller, or ``backend="numpy"`` asked)."""
+        if getattr(self, "_mj_consts", None) is None:
+            from . import mujoco_kernel
+            c = self.controller
+            ok = mujoco_kernel.AVAILABLE and isinstance(c, PDCController) and self.backend_mujoco != "numpy"
+            self._mj_consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
+                                          c.cfg.heading_frame) if ok else False
+        return self._mj_consts or None
+
+    def _step_mujoco(self, x, x_ref, dt, disturbance, idle) -> np.ndarray:
+        """One step on MuJoCo: eq. 4.5, the rotor speeds of ``saturate`` (clipped) held over ``dt``."""
+        one = x.ndim == 1
+        xb = x[None, :] if one else x
+        fleet = self.mujoco_fleet(xb.shape[0], dt)
         if self._last is None or not np.array_equal(xb, self._last):
-            self.fleet.set_state(xb)
+            fleet.set_state(xb)
+        if self.mujoco_constants() is not None:
+            self._last = self._step_mujoco_compiled(x_ref, disturbance, idle)
+            return self._last[0] if one else self._last.copy()
         u = self._control(xb, x_ref)
         if idle is not None:
             u[np.asarray(idle, dtype=bool)] = 0.0
         u_applied, omega_r = saturate(u, self.p)
         w2 = np.clip(rotor_speeds_sq(u_applied, self.p), 0.0, self.p.omega_max ** 2)
-        self.fleet.set_rotors(w2, omega_r)
-        self.fleet.step(1, disturbance)
-        self._last = self.fleet.state()
+        fleet.set_rotors(w2, omega_r)
+        fleet.step(1, disturbance)
+        self._last = fleet.state()
         return self._last[0] if one else self._last.copy()
+
+    def _step_mujoco_compiled(self, x_ref, disturbance, idle) -> np.ndarray:
+        from . import mujoco_kernel
+        fl = self.fleet
+        n = fl.n
+        if getattr(self, "_mj_work", None) is None or self._mj_work[0].shape[0] != n:
+            self._mj_work = (np.empty((n, 12)), np.zeros(n, dtype=np.bool_))
+        xnow, idl = self._mj_work
+        ref = x_ref if (isinstance(x_ref, np.ndarray) and x_ref.shape == (n, 12) and x_ref.dtype == float
+                        and x_ref.flags.c_contiguous) else np.ascontiguousarray(np.broadcast_to(x_ref, (n, 12)),
+                                                                                 dtype=float)
+        if idle is not None:
+            idl = np.ascontiguousarray(idle, dtype=np.bool_)
+        force = kernel.ZERO_FORCE if disturbance is None else np.ascontiguousarray(
+            np.broadcast_to(disturbance, (n, 3)), dtype=float)
+        mujoco_kernel.control_step(fl.qpos, fl.qvel, fl.yaw, xnow, ref, idl, *self.mujoco_constants(), fl.kft,
+                                   fl.kfa, fl.jr, force, disturbance is not None, fl.ctrl, fl.omega_r, fl.qfrc)
+        fl.mj_step()
+        return fl.state()
 
 
 def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str = "quadrotor",

@@ -32,6 +32,7 @@ from .params import QuadParams
 from .vehicles import Vehicle
 
 INTEGRATORS = ("RK4", "Euler", "implicitfast")
+_NO_FORCE = np.zeros((1, 3))
 
 
 def rejected_mjcf_path(text: str) -> Path:
@@ -41,7 +42,7 @@ def rejected_mjcf_path(text: str) -> Path:
     return folder / (hashlib.sha256(text.encode()).hexdigest()[:16] + ".xml")
 
 
-def build_model(v: Vehicle, n: int = 1, dt: float = 1e-3, integrator: str = "RK4"):
+def build_model(v: Vehicle, n: int = 1, dt: float = 1e-3, integrator: str = "Euler"):
     """(MjModel, MjData) of ``n`` vehicles ``v`` at physics step ``dt`` s.
 
     Raises ``ConfigError`` when MuJoCo is not installed or refuses the generated MJCF (the message
@@ -49,7 +50,7 @@ def build_model(v: Vehicle, n: int = 1, dt: float = 1e-3, integrator: str = "RK4
     """
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
-    text = mjcf_text(v, n, dt).replace('integrator="RK4"', f'integrator="{integrator}"')
+    text = mjcf_text(v, n, dt, integrator=integrator)
     try:
         import mujoco
     except ImportError as exc:
@@ -92,10 +93,10 @@ class MujocoFleet:
     Parameters
     ----------
     v : the vehicle (every body is a copy); n : number of vehicles; dt : physics step, s;
-    integrator : MuJoCo's (``RK4``, the project's, by default).
+    integrator : MuJoCo's: ``Euler`` (its default, semi-implicit), ``RK4`` or ``implicitfast``.
     """
 
-    def __init__(self, v: Vehicle, n: int = 1, dt: float = 1e-3, integrator: str = "RK4"):
+    def __init__(self, v: Vehicle, n: int = 1, dt: float = 1e-3, integrator: str = "Euler"):
         import mujoco
         self._mj = mujoco
         self.v, self.n, self.dt = v, int(n), float(dt)
@@ -105,36 +106,44 @@ class MujocoFleet:
         self.kfa = np.array([p.Kfax, p.Kfay, p.Kfaz])
         self.jr = float(p.Jr)
         self.omega_r = np.zeros(self.n)
-        self._qpos = self.data.qpos.reshape(self.n, 7)
-        self._qvel = self.data.qvel.reshape(self.n, 6)
-        self._qfrc = self.data.qfrc_applied.reshape(self.n, 6)
-        self._ctrl = self.data.ctrl.reshape(self.n, 4)
-        self._yaw = np.zeros(self.n)
-        self.x = np.zeros((self.n, 12))
-        self.set_state(self.x)
+        #: MuJoCo's arrays per vehicle (views): qpos (N, 7), qvel (N, 6), qfrc_applied (N, 6), ctrl (N, 4)
+        self.qpos = self.data.qpos.reshape(self.n, 7)
+        self.qvel = self.data.qvel.reshape(self.n, 6)
+        self.qfrc = self.data.qfrc_applied.reshape(self.n, 6)
+        self.ctrl = self.data.ctrl.reshape(self.n, 4)
+        #: the last ψ (N,) each state was unwrapped to
+        self.yaw = np.zeros(self.n)
+        self._jit = None
+        from . import compiled
+        if compiled.AVAILABLE:
+            from . import mujoco_jit
+            self._jit = mujoco_jit
+        self.set_state(np.zeros((self.n, 12)))
 
     def set_state(self, x: np.ndarray) -> None:
-        """Place every vehicle at the states ``x`` (N, 12) (at rest on its rotors' last commands)."""
+        """Place every vehicle at the states ``x`` (N, 12); the rotor commands stay as they were."""
         x = np.reshape(np.asarray(x, dtype=float), (self.n, 12))
         qpos, qvel = qpos_qvel_from_state(x)
-        self._qpos[...] = qpos
-        self._qvel[...] = qvel
+        self.qpos[...] = qpos
+        self.qvel[...] = qvel
         self.data.time = 0.0
-        self._yaw = x[:, model.PSI].copy()
+        self.yaw[...] = x[:, model.PSI]
         self._mj.mj_forward(self.model, self.data)
-        self.x = x.copy()
 
     def state(self) -> np.ndarray:
         """The states (N, 12) now (a fresh array; ψ continuous from the last one)."""
-        x = state_from_qpos(self._qpos, self._qvel, self._yaw)
-        self._yaw = x[:, model.PSI].copy()
-        self.x = x
-        return x.copy()
+        if self._jit is not None:
+            x = np.empty((self.n, 12))
+            self._jit.fleet_state(self.qpos, self.qvel, self.yaw, x)
+            return x
+        x = state_from_qpos(self.qpos, self.qvel, self.yaw)
+        self.yaw[...] = x[:, model.PSI]
+        return x
 
     def set_rotors(self, w2: np.ndarray, omega_r: np.ndarray) -> None:
         """Squared rotor speeds (N, 4) rad²/s² (already within [0, ω_max²]) and Ω_r (N,) rad/s, held."""
-        self._ctrl[...] = np.reshape(w2, (self.n, 4))
-        self.omega_r = np.reshape(np.asarray(omega_r, dtype=float), self.n)
+        self.ctrl[...] = np.reshape(w2, (self.n, 4))
+        self.omega_r[...] = np.reshape(np.asarray(omega_r, dtype=float), self.n)
 
     def set_inputs(self, u_applied: np.ndarray, omega_r: np.ndarray) -> None:
         """The applied inputs u (N, 4) (eq. 3.3, already saturated) and Ω_r (N,), held."""
@@ -142,10 +151,19 @@ class MujocoFleet:
 
     def step(self, steps: int = 1, force: np.ndarray | None = None) -> None:
         """``steps`` physics steps with the inputs held; ``force`` (N, 3) world force, N, held too."""
-        f = None if force is None else np.reshape(np.asarray(force, dtype=float), (self.n, 3))
+        f = None if force is None else np.ascontiguousarray(np.reshape(force, (self.n, 3)), dtype=float)
         for _ in range(int(steps)):
-            passive_forces(self._qvel, self.omega_r, self.kft, self.kfa, self.jr, f, self._qfrc)
+            if self._jit is not None:
+                self._jit.fleet_passive(self.qvel, self.omega_r, self.kft, self.kfa, self.jr,
+                                        _NO_FORCE if f is None else f, f is not None, self.qfrc)
+            else:
+                passive_forces(self.qvel, self.omega_r, self.kft, self.kfa, self.jr, f, self.qfrc)
             self._mj.mj_step(self.model, self.data)
+
+    def mj_step(self) -> None:
+        """One ``mj_step`` with the controls and generalised forces as they are (a caller that wrote
+        both itself, ``tsquad_controller.mujoco_kernel.control_step``)."""
+        self._mj.mj_step(self.model, self.data)
 
     def contact_count(self) -> int:
         """Contacts MuJoCo found at the last step (feet on the ground)."""
@@ -172,7 +190,7 @@ class MujocoPlant:
     backend = "mujoco"
     plant = "mujoco"
 
-    def __init__(self, p: QuadParams, vehicle: Vehicle | None = None, dt: float = 1e-3, integrator: str = "RK4"):
+    def __init__(self, p: QuadParams, vehicle: Vehicle | None = None, dt: float = 1e-3, integrator: str = "Euler"):
         self.p = p
         self.fleet = MujocoFleet(vehicle_of(p, vehicle), 1, dt, integrator)
         self.u_applied = np.zeros(4)

@@ -11,7 +11,9 @@ differ the difference is traced to its term by switching terms off on both sides
 - ``neither``: both off: what is left is the rigid body's kinematics, which eq. 3.2 writes in Euler
   rates as if they were body rates;
 - ``body rates``: the ``full`` runs with eq. 3.2's (φ̇, θ̇, ψ̇) compared with MuJoCo's body rates
-  (p, q, r) instead of its Euler rates (what eq. 3.2 integrates is closer to those).
+  (p, q, r) instead of its Euler rates (what eq. 3.2 integrates is closer to those);
+- ``full, RK4``: as ``full`` with MuJoCo integrating by RK4 (eq. 3.2's integrator) instead of its
+  default semi-implicit Euler: the integrator's share.
 No ROS import; MuJoCo through ``mujoco_plant``.
 """
 from __future__ import annotations
@@ -48,12 +50,12 @@ def rotor_speeds(case: str, v: Vehicle, cfg: ValidateConfig) -> tuple[np.ndarray
     return t, omega
 
 
-def fly_both(v: Vehicle, x0: np.ndarray, t: np.ndarray, omega: np.ndarray, dt: float):
+def fly_both(v: Vehicle, x0: np.ndarray, t: np.ndarray, omega: np.ndarray, dt: float, integrator: str = "Euler"):
     """(eq. 3.2 states (T, 12), MuJoCo states (T, 12), MuJoCo body rates (T, 3)) under the rotor speeds."""
     p = v.p
     u = inputs_from_speeds_sq(omega ** 2, p)
     om_r = omega[:, 0] - omega[:, 1] + omega[:, 2] - omega[:, 3]
-    fleet = MujocoFleet(v, 1, dt)
+    fleet = MujocoFleet(v, 1, dt, integrator)
     fleet.set_state(x0[None, :])
     xn, xm, rates = np.empty((t.size, 12)), np.empty((t.size, 12)), np.empty((t.size, 3))
     xn[0] = xm[0] = x0
@@ -91,5 +93,7 @@ def cross_check(v: Vehicle, cfg: ValidateConfig) -> dict:
                 body = xm.copy()
                 body[:, [DPHI, DTHETA, DPSI]] = rates
                 rows["body rates"] = dict(zip(STATE_NAMES, (float(e) for e in nrmse(body, xn))))
+                _, xr, _ = fly_both(v, x0, t, omega, cfg.dt_s, "RK4")
+                rows["full, RK4"] = dict(zip(STATE_NAMES, (float(e) for e in nrmse(xr, xn))))
         out[case] = rows
     return out

@@ -143,6 +143,10 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             from .ground_loop import run_ground
             ground = run_ground(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, (rec_pos, rec_vel, rec_yaw, rec_ref),
                                 bar)
+        elif cl.plant == "mujoco" and comm is None and wind_v is None and sc.k_spacing == 0 \
+                and cl.mujoco_constants() is not None:
+            from .mujoco_loop import run_mujoco
+            run_mujoco(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, (rec_pos, rec_vel, rec_yaw, rec_ref), bar)
         elif comm is not None:
             from . import fleet_comm
 
