@@ -4,7 +4,8 @@
   ``mujoco_plant.passive_forces`` every step, 1 ms RK4): in one MuJoCo model holding N bodies
   (``MujocoFleet(v, N)``) and in N models of one body each; vehicle-steps/s of each, best of K;
 - the thesis x case on MuJoCo (``run_formation(..., plant="mujoco")``, no plots or CSV) as a real-time
-  factor (its simulation loop's wall time), and the same flight on the nonlinear plant's compiled loop.
+  factor (its simulation loop's wall time, and flight time over the CPU time of the whole call), and the
+  same flight on the nonlinear plant's compiled loop.
 Prints one line per run, then one JSON object on the last line.
 Usage: python bench/mujoco.py [--repeat K] [--steps S]
 """
@@ -12,13 +13,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import tempfile
 import time
 
-import numpy as np
+# this file is named mujoco.py: its folder must not shadow the mujoco package
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
-from tsquad_dynamics.mujoco_plant import MujocoFleet
-from tsquad_dynamics.vehicles import load_vehicle
+import numpy as np  # noqa: E402
+
+from tsquad_dynamics.mujoco_plant import MujocoFleet  # noqa: E402
+from tsquad_dynamics.vehicles import load_vehicle  # noqa: E402
 
 
 def hover_fleets(v, n: int, joint: bool) -> list[MujocoFleet]:
@@ -29,6 +35,7 @@ def hover_fleets(v, n: int, joint: bool) -> list[MujocoFleet]:
         x[:, 10] = 2.0
         fl.set_state(x)
         fl.set_rotors(np.full((fl.n, 4), v.p.omega_hover ** 2), np.zeros(fl.n))
+        fl.step(1)                     # warm-up: loads the compiled passive forces
     return fleets
 
 
@@ -44,14 +51,18 @@ def vehicle_steps_per_s(v, n: int, joint: bool, steps: int, repeat: int) -> floa
     return n * steps / best
 
 
-def formation_rtf(plant: str, repeat: int) -> float:
+def formation_rtf(plant: str, repeat: int) -> tuple[float, float]:
+    """(best wall-clock real-time factor of the x case's loop, best CPU-time one: flight s / CPU s of the
+    whole ``run_formation`` call), best of ``repeat``: on a loaded machine the second is the fair one."""
     from tsquad_formation.experiment import run_formation
-    best = 0.0
+    best, best_cpu = 0.0, 0.0
     with tempfile.TemporaryDirectory() as out:
         for _ in range(repeat):
+            c0 = time.process_time()
             m = run_formation("x", "original", out, progress=False, plots=False, csv=False, plant=plant)
+            best_cpu = max(best_cpu, m["duration_s"] / (time.process_time() - c0))
             best = max(best, m["real_time_factor"])
-    return best
+    return best, best_cpu
 
 
 def main() -> None:
@@ -68,10 +79,13 @@ def main() -> None:
             rates[key][str(n)] = round(r)
             print(f"N = {n}, {key}: {r:,.0f} vehicle-steps/s", flush=True)
     best = {n: max(rates["one_model"][n], rates["model_per_vehicle"][n]) for n in rates["one_model"]}
-    rtf = {p: round(formation_rtf(p, args.repeat), 2) for p in ("mujoco", "nonlinear")}
-    print(f"thesis x formation: real-time factor {rtf['mujoco']} on MuJoCo, {rtf['nonlinear']} on eq. 3.2", flush=True)
+    rtf, cpu = {}, {}
+    for p in ("mujoco", "nonlinear"):
+        wall, c = formation_rtf(p, args.repeat)
+        rtf[p], cpu[p] = round(wall, 2), round(c, 2)
+        print(f"thesis x formation on {p}: real-time factor {wall:.2f} (wall), {c:.2f} (CPU time)", flush=True)
     print(json.dumps({"vehicle_steps_per_s": rates, "best_vehicle_steps_per_s": best,
-                      "formation_x_real_time_factor": rtf}))
+                      "formation_x_real_time_factor": rtf, "formation_x_cpu_real_time_factor": cpu}))
 
 
 if __name__ == "__main__":

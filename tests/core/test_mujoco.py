@@ -156,3 +156,62 @@ def test_ground_constraint_of_the_nonlinear_plant(backend):
     free.set_command(model.hover_input(np.zeros(12), p) * 1.1)
     plant.set_command(model.hover_input(np.zeros(12), p) * 1.1)
     assert np.array_equal(plant.advance(high, 1e-3, 100), free.advance(high, 1e-3, 100))
+
+
+def test_compiled_mujoco_paths_equal_the_numpy_ones(thesis):
+    from tsquad_controller.closed_loop import make_closed_loop
+    from tsquad_controller.references import StepReference
+    from tsquad_controller.simulate import simulate
+    from tsquad_dynamics import compiled
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    from tsquad_dynamics import mujoco_jit
+    from tsquad_dynamics.mujoco_plant import passive_forces
+    rng = np.random.default_rng(5)
+    qvel, om, force = rng.normal(size=(6, 6)), rng.normal(size=6) * 50, rng.normal(size=(6, 3))
+    a, b = np.empty((6, 6)), np.empty((6, 6))
+    kft, kfa = np.array([1e-3, 2e-3, 3e-3]), np.array([4e-3, 5e-3, 6e-3])
+    passive_forces(qvel, om, kft, kfa, 2e-5, force, a)
+    mujoco_jit.fleet_passive(qvel, om, kft, kfa, 2e-5, force, True, b)
+    assert np.allclose(a, b, rtol=1e-13, atol=1e-15)
+    x = rng.normal(size=(6, 12)) * [0.5, 2, 0.5, 2, 3, 2, 3, 2, 3, 2, 3, 2]
+    qpos, qv = qpos_qvel_from_state(x)
+    got, yaw = np.empty((6, 12)), x[:, model.PSI] + 0.2
+    mujoco_jit.fleet_state(qpos, qv, yaw, got)
+    assert np.allclose(got, x, atol=1e-12) and np.array_equal(yaw, got[:, model.PSI])
+    runs = [simulate(make_closed_loop("original", "mujoco", backend=be), StepReference(), np.zeros(12), 1.0, 1e-3).x
+            for be in ("numpy", "auto")]
+    assert np.allclose(runs[0], runs[1], rtol=1e-9, atol=1e-9)
+
+
+def test_ground_start_scenario_and_its_reference():
+    from tsquad_formation.scenario import leader_reference, load_scenario, with_overrides
+    sc = with_overrides(load_scenario("x"), starts="ground")
+    traj = sc.trajectory
+    assert sc.from_ground and sc.planar
+    assert np.all(sc.follower_starts[:, 2] == 0.0) and sc.leader_start[2] == 0.0
+    h = load_scenario("x").leader_start[2]
+    assert traj.takeoff_height == h and traj.takeoff_s == pytest.approx(1.875 * h / 0.5)
+    t = np.arange(0.0, sc.duration, 1e-3)
+    r = leader_reference(sc, t)
+    assert r[0, model.Z] == 0.0 and r[0, model.DZ] == 0.0
+    assert np.max(r[t < traj.takeoff_s, model.DZ]) == pytest.approx(0.5, rel=1e-3)     # the climb rate
+    assert np.all(np.abs(np.diff(r[:, model.Z])) < 1e-3 * 0.51)                        # continuous: no jump
+    land = t >= traj.landing_start_s + traj.landing_s
+    assert np.allclose(r[land, model.DZ], -0.1)        # meets z = 0 at the touch-down speed, then goes on
+    k = np.argmin(np.abs(t - (traj.landing_start_s + traj.landing_s)))
+    assert abs(r[k, model.Z]) < 1e-3
+    assert np.allclose(r[(t > traj.takeoff_s) & (t < traj.landing_start_s), model.Z], h)
+
+
+@pytest.mark.long_sim
+@pytest.mark.parametrize("plant", ["nonlinear", "mujoco"])
+def test_x_case_ground_to_ground(tmp_path, plant):
+    from tsquad_formation.experiment import run_formation
+    m = run_formation("x", "original", tmp_path, progress=False, plots=False, starts="ground", plant=plant)
+    assert m["landed"] is True and m["starts"] == "ground"
+    assert m["touchdown_speed_max_m_s"] < 0.3
+    assert m["bounce_max_m"] < 0.05 and m["final_altitude_max_m"] < 0.01
+    assert m["radial_error_rms_m"] < 0.05 and m["spacing_error_rms_m"] < 0.05
+    assert m["min_separation_m"] >= m["separation_floor_m"]
+    assert m["climb_time_s"] < m["takeoff_s"] + 5.0

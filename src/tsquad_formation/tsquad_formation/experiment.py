@@ -75,8 +75,7 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     if vehicle is not None:
         from tsquad_dynamics.vehicles import load_vehicle
         veh = load_vehicle(vehicle)
-        if radius is None:
-            radius = veh.formation_radius
+        radius = veh.formation_radius if radius is None else radius
     sc = with_overrides(sc, followers=followers, radius=radius, starts=starts)
     if k_spacing is not None:
         from .logic import reshaped
@@ -90,12 +89,10 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path,
                **_metrics(sc, result)}
-    if controller != "pdc":
-        metrics["controller"] = controller
-    if plant != "nonlinear":
-        metrics["plant"] = plant
-    if veh is not None:
-        metrics["vehicle"] = veh.name
+    for key, value, default in (("controller", controller, "pdc"), ("plant", plant, "nonlinear"),
+                                ("vehicle", veh and veh.name, None)):
+        if value != default:
+            metrics[key] = value
     if wind is not None and wind.enabled:
         metrics["wind"] = {"w20_m_s": wind.w20_m_s, "mean_m_s": list(wind.mean_m_s), "altitude_m": wind.altitude_m,
                            "airspeed_m_s": wind.airspeed, "correlation": wind.correlation, "seed": wind.seed,

@@ -83,13 +83,8 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
-    if sc.from_ground:          # the take-off and landing loop (ground_loop): the numpy law on a grounded plant
-        if comm is not None or wind is not None and wind.enabled:
-            raise ValueError("starts: ground flies in still air without the network model (comm, wind) for now")
-        backend = "numpy"
-        if cl.plant != "mujoco" and not cl.ground or cl.backend != "numpy":
-            cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend="numpy", ground=True,
-                            vehicle=cl.vehicle)
+    if sc.from_ground:
+        cl, backend = _grounded(cl, comm, wind), "numpy"
     if backend == "auto":
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
@@ -168,6 +163,18 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
             bar.close()
     t = np.arange(n_rec) * rec_every * DT
     return SimResult(sc, str(ops), t, rec_pos, rec_vel, rec_yaw, rec_ref, wall, rebuilds, comm_stats, ground)
+
+
+def _grounded(cl, comm, wind):
+    """The closed loop of a take-off and landing flight (``ground_loop``): the numpy law on a plant with
+    the ground (MuJoCo's contact, or ``ClosedLoop(ground=True)``); still air, no network model."""
+    from tsquad_controller.closed_loop import ClosedLoop
+    if comm is not None or wind is not None and wind.enabled:
+        raise ValueError("starts: ground flies in still air without the network model (comm, wind) for now")
+    if cl.plant == "mujoco" or (cl.ground and cl.backend == "numpy"):
+        return cl
+    return ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend="numpy", ground=True,
+                      vehicle=cl.vehicle)
 
 
 def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,

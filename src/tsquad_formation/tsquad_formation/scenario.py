@@ -119,11 +119,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
         traj = SineTrajectory(amp, omega, phase, offset, hover, f.float("leader.sine.duration_s", positive=True))
     tail = f.float("tail_s", 0.0, nonnegative=True)
     file_starts = f.str("starts", "auto", choices=STARTS)
-    ground = {"climb_rate_m_s": f.float("takeoff.climb_rate_m_s", 0.5, positive=True),
-              "height_m": f.float("takeoff.height_m", positive=True) if f.has("takeoff.height_m") else None,
-              "descent_rate_m_s": f.float("landing.descent_rate_m_s", 0.5, positive=True),
-              "touchdown_m_s": f.float("landing.touchdown_speed_m_s", 0.1, nonnegative=True, hi=0.3),
-              "tail_s": f.float("landing.tail_s", 3.0, nonnegative=True)}
+    ground = _ground_settings(f)
     if f.has("followers_start_m"):
         starts = f.array("followers_start_m", (None,))
         if starts.size != 3 * n:
@@ -151,6 +147,17 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
                     follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing,
                     starts=file_starts, ground_settings=ground)
+
+
+def _ground_settings(f) -> dict:
+    """The take-off and landing keys of a scenario file (all optional): ``takeoff.climb_rate_m_s`` (0.5),
+    ``takeoff.height_m`` (the leader's start altitude), ``landing.descent_rate_m_s`` (0.5),
+    ``landing.touchdown_speed_m_s`` (0.1, at most 0.3) and ``landing.tail_s`` (3 s on the ground after)."""
+    return {"climb_rate_m_s": f.float("takeoff.climb_rate_m_s", 0.5, positive=True),
+            "height_m": f.float("takeoff.height_m", positive=True) if f.has("takeoff.height_m") else None,
+            "descent_rate_m_s": f.float("landing.descent_rate_m_s", 0.5, positive=True),
+            "touchdown_m_s": f.float("landing.touchdown_speed_m_s", 0.1, nonnegative=True, hi=0.3),
+            "tail_s": f.float("landing.tail_s", 3.0, nonnegative=True)}
 
 
 def _flat3(f, name: str) -> bool:

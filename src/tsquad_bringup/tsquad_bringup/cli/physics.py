@@ -84,16 +84,18 @@ def vehicle_rows(out: Path) -> list[dict]:
     return rows
 
 
-def formation_rows(out: Path, cases) -> list[dict]:
+def formation_rows(out: Path, cases, vehicles=(None,), ops_sets=("original", "uniform"), starts="auto") -> list[dict]:
     from tsquad_formation.experiment import run_formation
     rows = []
     for case in cases:
-        for ops in ("original", "uniform"):
-            for plant in ("nonlinear", "mujoco"):
-                print(f"physics: formation {case} {ops} {plant}", file=sys.stderr)
-                m = run_formation(case, ops, out / f"formation_{case}_{ops}_{plant}", progress=False, plots=False,
-                                  csv=False, plant=plant)
-                rows.append({"plant": plant, **m})
+        for vehicle in vehicles:
+            for ops in ops_sets:
+                for plant in ("nonlinear", "mujoco"):
+                    tag = "_".join(str(w) for w in (case, vehicle or "thesis", ops, plant, starts))
+                    print(f"physics: formation {tag}", file=sys.stderr)
+                    m = run_formation(case, ops, out / f"formation_{tag}", progress=False, plots=False, csv=False,
+                                      plant=plant, vehicle=vehicle, starts=starts)
+                    rows.append({"plant": plant, "vehicle": vehicle or "thesis", **m})
     return rows
 
 
@@ -108,6 +110,9 @@ def run_physics(out: Path, doc: Path, formation_cases=("x", "xy", "xyz", "sine")
     single = closed_loop_rows(out)
     vehicles = vehicle_rows(out)
     formation = formation_rows(out, formation_cases) if formation_cases else []
+    from tsquad_dynamics.vehicles import vehicle_names
+    fleets = formation_rows(out, ("x",), vehicle_names(), ("original",)) if formation_cases else []
+    ground = formation_rows(out, ("x",), (None,), ("original",), "ground") if formation_cases else []
     md = [INTRO, open_loop_section(check),
           "\n## Closed loop: chapters 3–4 (PDC–LQR, the thesis vehicle)\n\n",
           _table(single, ["experiment", "ops", "plant", "settling_time_s", "overshoot_pct", "max_tilt_deg",
@@ -121,10 +126,20 @@ def run_physics(out: Path, doc: Path, formation_cases=("x", "xy", "xyz", "sine")
                _table(formation, ["scenario", "ops", "plant", "radial_error_rms_m", "spacing_error_rms_m",
                                   "min_separation_m", "separation_floor_m", "settle_time_s", "real_time_factor"],
                       "{:.4g}"),
-               "\nTargets: radial and spacing RMS < 5 cm; min separation ≥ 0.5·min(R, d) (`separation_floor_m`).\n"]
+               "\nTargets: radial and spacing RMS < 5 cm; min separation ≥ 0.5·min(R, d) (`separation_floor_m`). "
+               "The real-time factor is wall-clock, on a shared machine (`bench/mujoco.py` measures it).\n",
+               "\n## Vehicles: the x formation (original set; R from the vehicle file)\n\n",
+               _table(fleets, ["vehicle", "plant", "radius_m", "radial_error_rms_m", "spacing_error_rms_m",
+                               "min_separation_m", "separation_floor_m"], "{:.4g}"),
+               "\n## From the ground to the ground: the x case with `--starts ground`\n\n",
+               _table(ground, ["plant", "takeoff_s", "climb_time_s", "radial_error_rms_m", "spacing_error_rms_m",
+                               "min_separation_m", "landed", "touchdown_speed_max_m_s", "bounce_max_m"], "{:.4g}"),
+               "\nTargets: touch-down vertical speed < 0.3 m/s, no bounce over 5 cm, motors idle after touch-down "
+               "(`landed`: every vehicle touched down and idles).\n"]
     doc.parent.mkdir(parents=True, exist_ok=True)
     doc.write_text("".join(md))
-    result = {"open_loop": check, "single_vehicle": single, "vehicles": vehicles, "formation": formation}
+    result = {"open_loop": check, "single_vehicle": single, "vehicles": vehicles, "formation": formation,
+              "vehicle_formation": fleets, "ground": ground}
     write_json(out / "physics.json", result)
     return result
 
