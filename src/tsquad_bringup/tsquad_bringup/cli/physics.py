@@ -21,7 +21,26 @@ four landing-gear feet and a ground plane at the gear height (so a vehicle stand
 z = 0 on every plant). What a rigid body lacks is applied per step as generalised forces
 (`tsquad_dynamics.mujoco_plant.passive_forces`): the translational drag −Kft ⊙ v (world frame), the
 rotational drag −Kfa ⊙ ω|ω| on the body rates and the rotors' gyroscopic torque Jr Ω_r (−q, p, 0).
-MuJoCo integrates with RK4 at the same 1 ms step, the input held over each step.
+MuJoCo integrates with its default semi-implicit Euler at the same 1 ms step, the input held over each
+step (RK4, eq. 3.2's integrator, is `MujocoFleet(..., integrator="RK4")`: 3.8x the CPU per step for the
+4-vehicle fleet; the open-loop tables below give its share, row *full, RK4*).
+
+**The ground.** MuJoCo's contact holds the landing gear on the plane. The nonlinear and T-S plants get a
+ground constraint when a flight asks for it (`ClosedLoop(ground=True)`, `HeldInputPlant(ground=True)`,
+`--starts ground`): a step that ends below z = 0 is put back at z = 0 with every rate and velocity
+zeroed (`model.ground_contact`); off, and a no-op above z = 0, in every air-start flight.
+`--starts ground` (scenario key `starts: ground`) starts every vehicle on the ground below its start,
+climbs on a minimum-jerk profile (`takeoff.climb_rate_m_s`, 0.5; `takeoff.height_m`, the scenario's
+altitude), flies the scenario (its hover is the form-up), descends on a quintic that meets z = 0 at
+`landing.touchdown_speed_m_s` (0.1) and idles each vehicle's motors once it is within 5 mm of the ground.
+
+**Vehicles** (`--vehicle NAME|PATH`, `config/vehicles/`): *thesis* (Table 3.4, `config/quadrotor.yaml`,
+the default), *crazyflie* (Förster 2015, the numbers Crazyswarm2's simulator uses) and *iris* (a 1.5 kg
+X frame, PX4's SITL model), each file citing its numbers. The T-S models and LQR gains are derived from
+the vehicle's own parameters on the same operating points; Q is kept (metres and radians mean the same
+on any vehicle) and R is multiplied by (m_thesis / m)², so an input a given fraction of the hover
+thrust costs the same (`tsquad_controller.vehicle_gains`). A vehicle file may scale the default step
+(`vehicle.step_scale`) and set its formation radius (`vehicle.formation_radius_m`).
 
 Regenerate this page with `./run.sh physics --doc docs/physics.md --out out/physics`.
 
