@@ -4,8 +4,9 @@ The loop of ``fleet_sim._run_numpy`` (the offset law at the formation rate, eq. 
 closed loop at 1 kHz) on a plant with a ground (``ClosedLoop(ground=True)`` for eq. 3.2 and the T-S
 model, MuJoCo's contact), plus the touch-down: once the descent has begun, a vehicle whose centre of
 mass is within ``TOUCH_Z_M`` of the ground has touched down, and from then on its motors idle (no
-thrust). Recorded per vehicle: the touch-down time and vertical speed, and the highest it rises after
-(the bounce).
+thrust). Recorded per vehicle: the touch-down time and vertical speed, and the highest its centre of
+mass rises above its standing height at any step after the touch-down one (the bounce; 0 if it never
+rises).
 """
 from __future__ import annotations
 
@@ -48,9 +49,10 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
             rec_pos[s], rec_vel[s], rec_yaw[s], rec_ref[s] = x[:, POS], x[:, VEL], x[:, PSI], ref[:, POS]
         if k >= k_land:
             new = ~landed & (x[:, Z] <= TOUCH_Z_M)
-            t_td[new], v_td[new], bounce[new] = k * dt, -x[new, DZ], x[new, Z]
+            after = landed.copy()                 # touched down at an earlier step
+            t_td[new], v_td[new], bounce[new] = k * dt, -x[new, DZ], 0.0
             landed |= new
-            bounce[landed] = np.maximum(bounce[landed], x[landed, Z])
+            bounce[after] = np.maximum(bounce[after], x[after, Z])
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
             from .fleet_sim import _diverged
             _diverged(sc, k, x, ref=ref)

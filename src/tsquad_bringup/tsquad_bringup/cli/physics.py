@@ -61,12 +61,19 @@ both sides; *neither* switches both off, leaving only the kinematics; *body rate
 """
 
 
+def _cell(v, fmt: str) -> str:
+    if isinstance(v, bool) or v is None:
+        return "" if v is None else str(v)
+    if isinstance(v, float):
+        return fmt.format(v)
+    if isinstance(v, (list, tuple)):
+        return "(" + ", ".join(f"{float(e):g}" for e in v) + ")"
+    return str(v)
+
+
 def _table(rows: list[dict], cols: list[str], fmt: str = "{:.2e}") -> str:
     head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
-    body = []
-    for r in rows:
-        cells = [fmt.format(r[c]) if isinstance(r.get(c), float) else str(r.get(c, "")) for c in cols]
-        body.append("| " + " | ".join(cells) + " |")
+    body = ["| " + " | ".join(_cell(r.get(c), fmt) for c in cols) + " |" for r in rows]
     return head + "\n".join(body) + "\n"
 
 
@@ -143,13 +150,14 @@ def run_physics(out: Path, doc: Path, formation_cases=("x", "xy", "xyz", "sine")
     if formation:
         md += ["\n## Closed loop: chapter 5 formation (x, xy, xyz, sine)\n\n",
                _table(formation, ["scenario", "ops", "plant", "radial_error_rms_m", "spacing_error_rms_m",
-                                  "min_separation_m", "separation_floor_m", "settle_time_s", "real_time_factor"],
-                      "{:.4g}"),
+                                  "min_separation_m", "separation_floor_m", "leader_tracking_rms_m", "settle_time_s"],
+                      "{:.5g}"),
                "\nTargets: radial and spacing RMS < 5 cm; min separation ≥ 0.5·min(R, d) (`separation_floor_m`). "
-               "The real-time factor is wall-clock, on a shared machine (`bench/mujoco.py` measures it).\n",
+               "The formation flights tilt little, where the two models agree to a few parts in 10⁵; the "
+               "real-time factors are `bench/mujoco.py`'s.\n",
                "\n## Vehicles: the x formation (original set; R from the vehicle file)\n\n",
                _table(fleets, ["vehicle", "plant", "radius_m", "radial_error_rms_m", "spacing_error_rms_m",
-                               "min_separation_m", "separation_floor_m"], "{:.4g}"),
+                               "min_separation_m", "separation_floor_m"], "{:.5g}"),
                "\n## From the ground to the ground: the x case with `--starts ground`\n\n",
                _table(ground, ["plant", "takeoff_s", "climb_time_s", "radial_error_rms_m", "spacing_error_rms_m",
                                "min_separation_m", "landed", "touchdown_speed_max_m_s", "bounce_max_m"], "{:.4g}"),
