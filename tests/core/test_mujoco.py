@@ -215,3 +215,20 @@ def test_x_case_ground_to_ground(tmp_path, plant):
     assert m["radial_error_rms_m"] < 0.05 and m["spacing_error_rms_m"] < 0.05
     assert m["min_separation_m"] >= m["separation_floor_m"]
     assert m["climb_time_s"] < m["takeoff_s"] + 5.0
+
+
+def test_open_loop_near_hover_the_same_physics(thesis):
+    """§3.5's PRBS from hover, 1 s: every state within NRMSE 1e-2 (a sign, unit or frame error is ~1), with
+    the rates compared as body rates; ψ is the one over, by the Euler kinematics eq. 3.2 leaves out
+    (docs/physics.md): its body rate agrees to 1e-6."""
+    from tsquad_controller.experiment_config import load_experiment_config
+    from tsquad_dynamics.physics_check import fly_both, rotor_speeds, start_state
+    from tsquad_dynamics.validate import nrmse
+    cfg = load_experiment_config().validate
+    t, omega = rotor_speeds("hover", thesis, cfg)
+    xn, xm, rates = fly_both(thesis, start_state("hover"), t, omega, cfg.dt_s)
+    body = xm.copy()
+    body[:, [model.DPHI, model.DTHETA, model.DPSI]] = rates
+    e = dict(zip(model.STATE_NAMES, nrmse(body, xn)))
+    assert all(v < 1e-2 for k, v in e.items() if k != "psi"), e
+    assert e["dpsi"] < 1e-6 and e["psi"] < 0.1

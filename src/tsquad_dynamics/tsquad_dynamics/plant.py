@@ -33,7 +33,16 @@ class HeldInputPlant:
 
     ``set_command(u)`` applies the actuator saturation once (``model.saturate``; u (4,),
     N and N·m/l); ``advance(x, dt, n)`` takes ``n`` RK4 steps of ``dt`` s from x (12,).
+
+    ``HeldInputPlant(p, "mujoco")`` returns ``make_plant(p, "mujoco")`` — a ``mujoco_plant.MujocoPlant``
+    with the default landing gear, the same contract — so whatever builds a plant by name (``dynamics_node``,
+    the graph's offline twin) flies MuJoCo too; new code calls ``make_plant``.
     """
+
+    def __new__(cls, p: QuadParams, plant: str = "nonlinear", *args, **kwargs):
+        if plant == "mujoco":
+            return make_plant(p, "mujoco")
+        return super().__new__(cls)
 
     def __init__(self, p: QuadParams, plant: str = "nonlinear", ops: str = "original", backend: str = "auto",
                  ground: bool = False):

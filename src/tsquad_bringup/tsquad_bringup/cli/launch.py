@@ -24,7 +24,7 @@ def register(subparsers) -> None:
     p.add_argument("--record", default=None, metavar="FILE.mcap", help="record every topic to MCAP (ROS 2 CDR)")
     p.add_argument("--real-time-factor", type=float, default=None,
                    help="sim seconds per wall second (0: as fast as possible; default config/nodes/clock.yaml)")
-    p.add_argument("--plant", choices=("nonlinear", "ts"), default="nonlinear", help="plant of dynamics_node")
+    p.add_argument("--plant", choices=("nonlinear", "ts", "mujoco"), default="nonlinear", help="plant of dynamics_node")
     p.add_argument("--composition", default=None, metavar="{none,vehicle,fleet,split[:K]}",
                    help="processes: one per node (none), one per vehicle (the fastest layout that keeps "
                    "vehicles isolated), the whole fleet in one, or the vehicles spread over K processes "
@@ -66,6 +66,11 @@ def _run(args) -> int:
     if args.clean:
         from tsquad_bringup.hosts import clean_command
         return clean_command()
+    if args.starts == "ground":
+        import sys
+        print("tsquad launch: --starts ground flies offline only for now (tsquad formation --starts ground): the "
+              "node graph has no ground constraint nor motor idle yet", file=sys.stderr)
+        return 2
     from tsquad_bringup.launcher import run_launch
     return run_launch(args.scenario, ops=args.ops, followers=args.followers, starts=args.starts,
                       duration=args.duration,
