@@ -4,9 +4,9 @@ The loop of ``fleet_sim._run_numpy`` (the offset law at the formation rate, eq. 
 closed loop at 1 kHz) on a plant with a ground (``ClosedLoop(ground=True)`` for eq. 3.2 and the T-S
 model, MuJoCo's contact), plus the touch-down: once the descent has begun, a vehicle whose centre of
 mass is within ``TOUCH_Z_M`` of the ground has touched down, and from then on its motors idle (no
-thrust). Recorded per vehicle: the touch-down time and vertical speed, and the highest its centre of
-mass rises above its standing height at any step after the touch-down one (the bounce; 0 if it never
-rises).
+thrust). Recorded per vehicle: the touch-down time; the touch-down speed, the fastest it moves down in
+the ``IMPACT_S`` after (so the last millimetre of fall on idle motors, and the contact itself, count);
+the bounce, the most its centre of mass rises above the lowest it had been since the touch-down.
 """
 from __future__ import annotations
 
@@ -18,7 +18,9 @@ from .neighbours import neighbour_pairs
 from .offsets import follower_offsets, follower_references
 
 #: a descending vehicle this close to the ground (m, centre of mass above its standing height) has landed
-TOUCH_Z_M = 5e-3
+TOUCH_Z_M = 1e-3
+#: the touch-down speed is the fastest descent within this long after the touch-down, s
+IMPACT_S = 0.5
 
 
 def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) -> dict:
@@ -36,6 +38,7 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
     t_td = np.full(N, np.nan)
     v_td = np.full(N, np.nan)
     bounce = np.full(N, np.nan)
+    z_low = np.full(N, np.inf)
     for k in range(n_steps):
         if k % spu == 0:
             P = x[:, idx]
@@ -49,10 +52,12 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
             rec_pos[s], rec_vel[s], rec_yaw[s], rec_ref[s] = x[:, POS], x[:, VEL], x[:, PSI], ref[:, POS]
         if k >= k_land:
             new = ~landed & (x[:, Z] <= TOUCH_Z_M)
-            after = landed.copy()                 # touched down at an earlier step
             t_td[new], v_td[new], bounce[new] = k * dt, -x[new, DZ], 0.0
             landed |= new
-            bounce[after] = np.maximum(bounce[after], x[after, Z])
+            impact = landed & (k * dt - t_td <= IMPACT_S)
+            v_td[impact] = np.maximum(v_td[impact], -x[impact, DZ])
+            z_low[landed] = np.minimum(z_low[landed], x[landed, Z])
+            bounce[landed] = np.maximum(bounce[landed], x[landed, Z] - z_low[landed])
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
             from .fleet_sim import _diverged
             _diverged(sc, k, x, ref=ref)
@@ -67,7 +72,7 @@ def ground_metrics(sc, result, ground: dict) -> dict:
 
     ``takeoff_s``: the climb's length; ``climb_time_s``: when every vehicle first reached 95 % of the
     take-off height; ``touchdown_speed_max_m_s``: the fastest vertical touch-down speed; ``bounce_max_m``:
-    the highest a vehicle rose after its touch-down (z of its centre of mass above standing);
+    the most a vehicle rose after its touch-down (above the lowest it had been since);
     ``landed``: every vehicle touched down (and idles); ``touchdown_t_s``: each vehicle's time.
     """
     traj = sc.trajectory
