@@ -236,25 +236,39 @@ def _diverged(sc: Scenario, k: int, x: np.ndarray, vehicle: int | None = None, r
                              f"{what} (scenario {sc.name!r})")
 
 
+def law_step(sc: Scenario, x: np.ndarray, k: int, spu: int, m: int, off: np.ndarray, ref: np.ndarray,
+             lref_k: np.ndarray) -> np.ndarray:
+    """The numpy formation law at step ``k``: the offsets every ``spu`` steps (``follower_offsets``, on
+    (x, y, z) or with ψ when ``m`` = 4), then ``ref`` (N, 12) in place: row 0 the leader's ``lref_k``,
+    rows 1.. eq. 5.3. Returns the offsets (n, m) in force."""
+    if k % spu == 0:
+        P = x[:, POS + ([PSI] if m == 4 else [])]
+        pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
+        off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
+                               sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
+    ref[0] = lref_k
+    ref[1:] = follower_references(x[0], off, sc.feedforward, lref_k)
+    return off
+
+
+def record_step(recs, s: int, x: np.ndarray, ref: np.ndarray) -> None:
+    """Recording slot ``s`` of ``recs`` = (pos, vel, yaw, ref): the fleet's positions, velocities, yaws and
+    position references."""
+    rec_pos, rec_vel, rec_yaw, rec_ref = recs
+    rec_pos[s] = x[:, POS]
+    rec_vel[s] = x[:, VEL]
+    rec_yaw[s] = x[:, PSI]
+    rec_ref[s] = ref[:, POS]
+
+
 def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
                wind_v=None) -> None:
-    idx = POS + ([PSI] if m == 4 else [])
     off = np.zeros((sc.n, m))
     ref = np.zeros((sc.n_vehicles, 12))
     for k in range(n_steps):
-        if k % spu == 0:
-            P = x[:, idx]
-            pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
-            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
-        ref[0] = lref[k]
-        ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
+        off = law_step(sc, x, k, spu, m, off, ref, lref[k])
         if k % rec_every == 0:
-            s = k // rec_every
-            rec_pos[s] = x[:, POS]
-            rec_vel[s] = x[:, VEL]
-            rec_yaw[s] = x[:, PSI]
-            rec_ref[s] = ref[:, POS]
+            record_step((rec_pos, rec_vel, rec_yaw, rec_ref), k // rec_every, x, ref)
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
             _diverged(sc, k, x, ref=ref)
         dist = None

@@ -12,10 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsquad_dynamics.model import DZ, POS, PSI, VEL, Z
-
-from .neighbours import neighbour_pairs
-from .offsets import follower_offsets, follower_references
+from tsquad_dynamics.model import DZ, Z
 
 #: a descending vehicle this close to the ground (m, centre of mass above its standing height) has landed
 TOUCH_Z_M = 1e-3
@@ -28,8 +25,7 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
 
     Returns {"touchdown_t_s": (N,), "touchdown_speed_m_s": (N,), "bounce_m": (N,)} (NaN: never landed).
     """
-    rec_pos, rec_vel, rec_yaw, rec_ref = recs
-    idx = POS + ([PSI] if m == 4 else [])
+    from .fleet_sim import _diverged, law_step, record_step
     N = sc.n_vehicles
     off = np.zeros((sc.n, m))
     ref = np.zeros((N, 12))
@@ -40,16 +36,9 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
     bounce = np.full(N, np.nan)
     z_low = np.full(N, np.inf)
     for k in range(n_steps):
-        if k % spu == 0:
-            P = x[:, idx]
-            pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
-            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
-        ref[0] = lref[k]
-        ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
+        off = law_step(sc, x, k, spu, m, off, ref, lref[k])
         if k % rec_every == 0:
-            s = k // rec_every
-            rec_pos[s], rec_vel[s], rec_yaw[s], rec_ref[s] = x[:, POS], x[:, VEL], x[:, PSI], ref[:, POS]
+            record_step(recs, k // rec_every, x, ref)
         if k >= k_land:
             new = ~landed & (x[:, Z] <= TOUCH_Z_M)
             t_td[new], v_td[new], bounce[new] = k * dt, -x[new, DZ], 0.0
@@ -59,7 +48,6 @@ def run_ground(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
             z_low[landed] = np.minimum(z_low[landed], x[landed, Z])
             bounce[landed] = np.maximum(bounce[landed], x[landed, Z] - z_low[landed])
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
-            from .fleet_sim import _diverged
             _diverged(sc, k, x, ref=ref)
         x[...] = cl.step(x, ref, dt, idle=landed if landed.any() else None)
         if bar is not None and (k + 1) % 1000 == 0:
