@@ -14,9 +14,9 @@ import numpy as np
 from .params import QuadParams
 
 __all__ = [
-    "PHI", "DPHI", "THETA", "DTHETA", "PSI", "DPSI", "X", "DX", "Y", "DY", "Z", "DZ", "STATE_NAMES", "STATE_UNITS",
-    "POS", "VEL", "ANG", "wrap_angle", "rotor_speeds_sq", "inputs_from_speeds_sq", "saturate", "saturate_one",
-    "residual_speed", "derivatives", "f", "f_smooth", "hover_input"
+    "PHI", "DPHI", "THETA", "DTHETA", "PSI", "DPSI", "X", "DX", "Y", "DY", "Z", "DZ", "STATE_NAMES",
+    "STATE_UNITS", "POS", "VEL", "ANG", "wrap_angle", "rotor_speeds_sq", "inputs_from_speeds_sq", "saturate",
+    "saturate_one", "residual_speed", "derivatives", "f", "f_smooth", "hover_input", "RATES", "ground_contact"
 ]
 
 
@@ -27,6 +27,8 @@ STATE_UNITS = ("rad", "rad/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", 
 POS = [X, Y, Z]
 VEL = [DX, DY, DZ]
 ANG = [PHI, THETA, PSI]
+#: every rate and velocity of the state: what the ground constraint zeroes on contact
+RATES = [DPHI, DTHETA, DPSI, DX, DY, DZ]
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -263,6 +265,32 @@ def f_smooth(x: np.ndarray, u: np.ndarray, p: QuadParams) -> np.ndarray:
         Time derivative of the state: rad/s, rad/s², m/s, m/s².
     """
     return derivatives(x, np.asarray(u, dtype=float), residual_speed(u, p), p)
+
+
+def ground_contact(x: np.ndarray) -> np.ndarray:
+    """The ground of the nonlinear and T-S plants, applied after each integration step, in place.
+
+    A vehicle whose step ends below z = 0 (the centre of mass of a vehicle standing on its gear, where
+    the MuJoCo model's ground is too, ``mjcf``) is put back at z = 0 with every rate and velocity zeroed
+    (``RATES``): it does not sink, slide or spin on the ground; its attitude stays. Above z = 0 nothing
+    changes.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N, 12) or (12,)
+        State(s) in eq. 3.5's order (angles rad, positions m, rates rad/s and m/s), changed in place.
+
+    Returns
+    -------
+    ndarray of bool, shape (N,) or ()
+        Which vehicles were in contact (below z = 0) and were put back on the ground.
+    """
+    below = x[..., Z] < 0.0
+    if np.any(below):
+        x[..., Z] = np.where(below, 0.0, x[..., Z])
+        for i in RATES:
+            x[..., i] = np.where(below, 0.0, x[..., i])
+    return below
 
 
 def hover_input(x: np.ndarray, p: QuadParams, min_cos: float = 0.2) -> np.ndarray:

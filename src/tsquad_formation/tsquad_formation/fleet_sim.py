@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsquad_dynamics.model import POS, PSI, VEL
+from tsquad_dynamics.model import POS, PSI
 
 from . import fleet_kernel
 from .divergence import raise_diverged
+from .fleet_steps import law_step, record_step
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
-from .offsets import follower_offsets, follower_references
 from .scenario import Scenario, leader_reference
 
 __all__ = ["DT", "SimResult", "initial_state", "simulate"]
@@ -46,6 +46,7 @@ class SimResult:
     wall_s: float          # wall time of the simulation loop, s
     neighbour_rebuilds: int = 0
     comm: dict | None = None   # the network model's settings and what crossed it (fleet_comm.run)
+    ground: dict | None = None  # a ground-to-ground flight's touch-downs (ground_loop.run_ground)
 
     @property
     def real_time_factor(self) -> float:
@@ -86,10 +87,13 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    if sc.from_ground:
+        cl, backend = _grounded(cl, comm, wind), "numpy"
     backend = _backend(backend, cl, sc, comm)
     cl, wind_v = _with_wind(cl, wind, sc, backend)
-    if cl.backend != backend:
-        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend)
+    if cl.backend != backend and cl.plant != "mujoco":
+        cl = ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend=backend, ground=cl.ground,
+                        vehicle=cl.vehicle)
     n_steps = int(round(sc.duration / DT))
     rec_every = max(1, int(round(1.0 / (sc.record_rate_hz * DT))))
     n_rec = (n_steps + rec_every - 1) // rec_every
@@ -101,7 +105,7 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     bar = _progress_bar(sc, ops) if progress else None
     t0 = time.perf_counter()
     try:
-        rebuilds, comm_stats = _fly(cl, sc, backend, comm, x, lref, n_steps, rec_every, recs, bar, wind_v)
+        rebuilds, comm_stats, ground = _fly(cl, sc, backend, comm, x, lref, n_steps, rec_every, recs, bar, wind_v)
         wall = time.perf_counter() - t0
         if not np.all(np.isfinite(x)):
             raise_diverged(sc, n_steps * DT, x)
@@ -109,7 +113,19 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         if bar is not None:
             bar.close()
     t = np.arange(n_rec) * rec_every * DT
-    return SimResult(sc, str(ops), t, *recs, wall, rebuilds, comm_stats)
+    return SimResult(sc, str(ops), t, *recs, wall, rebuilds, comm_stats, ground)
+
+
+def _grounded(cl, comm, wind):
+    """The closed loop of a take-off and landing flight (``ground_loop``): the numpy law on a plant with
+    the ground (MuJoCo's contact, or ``ClosedLoop(ground=True)``); still air, no network model."""
+    from tsquad_controller.closed_loop import ClosedLoop
+    if comm is not None or wind is not None and wind.enabled:
+        raise ValueError("starts: ground flies in still air without the network model (comm, wind) for now")
+    if cl.plant == "mujoco" or (cl.ground and cl.backend == "numpy"):
+        return cl
+    return ClosedLoop(cl.controller, plant=cl.plant, plant_params=cl.p, backend="numpy", ground=True,
+                      vehicle=cl.vehicle)
 
 
 def _backend(backend: str, cl, sc: Scenario, comm) -> str:
@@ -164,9 +180,18 @@ def _progress_bar(sc: Scenario, ops: str):
 
 def _fly(cl, sc: Scenario, backend: str, comm, x, lref, n_steps: int, rec_every: int, recs, bar, wind_v):
     """Run the loop of ``backend`` (the network model's with ``comm``), advancing x (N, 12) in place
-    and filling ``recs`` (positions, velocities, yaws, references); (neighbour rebuilds, comm stats)."""
+    and filling ``recs`` (positions, velocities, yaws, references); (neighbour rebuilds, comm stats,
+    ground figures)."""
     spu = max(1, int(round(1.0 / (sc.formation_rate_hz * DT))))
     m = 4 if sc.use_yaw else 3
+    if sc.from_ground:
+        from .ground_loop import run_ground
+        return 0, None, run_ground(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, recs, bar)
+    if cl.plant == "mujoco" and comm is None and wind_v is None and sc.k_spacing == 0 \
+            and cl.mujoco_constants() is not None:
+        from .mujoco_loop import run_mujoco
+        run_mujoco(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, recs, bar)
+        return 0, None, None
     if comm is not None:
         from . import fleet_comm
 
@@ -174,11 +199,11 @@ def _fly(cl, sc: Scenario, backend: str, comm, x, lref, n_steps: int, rec_every:
             raise ValueError("the network model (comm) runs on the compiled loop only (backend numba)")
         _, _, lacc = sc.trajectory.evaluate(np.arange(n_steps + 1) * DT)
         return 0, fleet_comm.run(cl, sc, comm, x, lref, np.ascontiguousarray(lacc, dtype=float), n_steps, DT,
-                                 rec_every, m, recs, bar, wind_v)
+                                 rec_every, m, recs, bar, wind_v), None
     if backend == "numba":
-        return _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, *recs, bar, wind_v), None
+        return _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, *recs, bar, wind_v), None, None
     _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, *recs, bar, wind_v)
-    return 0, None
+    return 0, None, None
 
 
 def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
@@ -226,23 +251,12 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
 
 def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, rec_yaw, rec_ref, bar,
                wind_v=None) -> None:
-    idx = POS + ([PSI] if m == 4 else [])
     off = np.zeros((sc.n, m))
     ref = np.zeros((sc.n_vehicles, 12))
     for k in range(n_steps):
-        if k % spu == 0:
-            P = x[:, idx]
-            pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
-            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
-        ref[0] = lref[k]
-        ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
+        off = law_step(sc, x, k, spu, m, off, ref, lref[k])
         if k % rec_every == 0:
-            s = k // rec_every
-            rec_pos[s] = x[:, POS]
-            rec_vel[s] = x[:, VEL]
-            rec_yaw[s] = x[:, PSI]
-            rec_ref[s] = ref[:, POS]
+            record_step((rec_pos, rec_vel, rec_yaw, rec_ref), k // rec_every, x, ref)
         if not (np.isfinite(x).all() and np.isfinite(ref).all()):
             raise_diverged(sc, k * DT, x, ref=ref)
         dist = None

@@ -1,0 +1,109 @@
+"""The MuJoCo model (MJCF) of N vehicles, generated from a vehicle's params file (``vehicles.Vehicle``).
+
+No third-party model file: every number comes from the vehicle file. Each vehicle is one free rigid
+body ``quad<k>`` with
+
+- its mass m and diagonal inertia (Ix, Iy, Iz) at the centre of mass (``<inertial>``, nothing from
+  the geoms: ``inertiafromgeom="false"``);
+- four rotors as thrust sites ``quad<k>_rotor<i>`` in eq. 3.3's "+" layout (rotor 1 at +x, 2 at −y,
+  3 at −x, 4 at +y, each the arm l from the centre), each driven by one actuator whose control is the
+  squared rotor speed ω_i² (rad²/s²), limited to [0, ω_max²] (``ctrlrange``: the rotor-speed limit),
+  with gear (0, 0, b, 0, 0, ±l·d): thrust b ω_i² along the body z axis and the yaw moment ±l·d ω_i²
+  (rotors 1 and 3 +, 2 and 4 −). l·d, not d, because the project reads ψ̈ = (l/Iz) u4 with
+  u4 = d Σ±ω_i² (docs/readings.md §2); so a vehicle whose yaw moment per thrust is κ (m) has
+  d = κ b / l in its file;
+- the landing gear: four spheres of radius ``foot_radius`` under the arms at half the arm length,
+  their lowest points ``gear_height`` below the centre of mass;
+- what MuJoCo's rigid body does not have, as custom numerics for the plant to apply
+  (``mujoco_plant``): the translational drag Kft (N·s/m, world frame), the rotational drag Kfa
+  (N·m·s², on the body rates) and the rotor inertia Jr (kg·m², the gyroscopic term).
+
+The ground is a plane at z = −gear_height, so the centre of mass of a vehicle standing on it is at
+z = 0 in the project's state (what the nonlinear and T-S plants' ground constraint uses): every plant
+agrees on where the ground is. Vehicles do not collide with each other (contype/conaffinity). Gravity
+is −g ẑ; the integrator is MuJoCo's default, semi-implicit Euler, at the physics step ``dt`` (``RK4``,
+the project's own integrator, costs 3.5x the CPU per step and changes the open-loop cross-check by
+< 1e-3, docs/physics.md). No ROS import, no MuJoCo import.
+"""
+from __future__ import annotations
+
+from .vehicles import Vehicle
+
+__all__ = [
+    "ROTORS", "vehicle_body", "actuators", "mjcf_text"
+]
+
+#: rotor positions in units of the arm (eq. 3.3's numbering, "+" layout) and the sign of each yaw moment
+ROTORS = ((1.0, 0.0, 1.0), (0.0, -1.0, -1.0), (-1.0, 0.0, 1.0), (0.0, 1.0, -1.0))
+#: contact bits: the feet touch the ground, never each other
+_FOOT_TYPE, _GROUND_AFFINITY = 2, 2
+
+
+def _num(v: float) -> str:
+    return repr(float(v))
+
+
+def vehicle_body(v: Vehicle, k: int, pos=(0.0, 0.0, 0.0)) -> str:
+    """The ``<body>`` of vehicle ``k`` (its rotor sites, feet and inertia) at ``pos`` (m)."""
+    p = v.p
+    foot_z = -(v.gear_height - v.foot_radius)
+    lines = [f'    <body name="quad{k}" pos="{" ".join(_num(c) for c in pos)}">',
+             f'      <freejoint name="quad{k}_free"/>',
+             f'      <inertial pos="0 0 0" mass="{_num(p.m)}" diaginertia="{_num(p.Ix)} {_num(p.Iy)} {_num(p.Iz)}"/>',
+             f'      <geom name="quad{k}_frame" type="box" size="{_num(p.l)} {_num(0.1 * p.l)} {_num(0.05 * p.l)}" '
+             'contype="0" conaffinity="0" group="1" rgba="0.2 0.2 0.2 1"/>']
+    for i, (ax, ay, _) in enumerate(ROTORS, start=1):
+        lines.append(f'      <site name="quad{k}_rotor{i}" pos="{_num(ax * p.l)} {_num(ay * p.l)} 0" '
+                     f'size="{_num(0.2 * p.l)} {_num(0.01 * p.l)}" type="cylinder"/>')
+        lines.append(f'      <geom name="quad{k}_foot{i}" type="sphere" size="{_num(v.foot_radius)}" '
+                     f'pos="{_num(0.5 * ax * p.l)} {_num(0.5 * ay * p.l)} {_num(foot_z)}" '
+                     f'contype="{_FOOT_TYPE}" conaffinity="0"/>')
+    lines.append("    </body>")
+    return "\n".join(lines)
+
+
+def actuators(v: Vehicle, k: int) -> str:
+    """The four rotor actuators of vehicle ``k``: control ω_i² in [0, ω_max²], gear (0, 0, b, 0, 0, ±l d)."""
+    p = v.p
+    top = p.omega_max ** 2
+    out = []
+    for i, (_, _, sign) in enumerate(ROTORS, start=1):
+        out.append(f'    <motor name="quad{k}_rotor{i}" site="quad{k}_rotor{i}" ctrllimited="true" '
+                   f'ctrlrange="0 {_num(top)}" gear="0 0 {_num(p.b)} 0 0 {_num(sign * p.l * p.d)}"/>')
+    return "\n".join(out)
+
+
+def mjcf_text(v: Vehicle, n: int = 1, dt: float = 1e-3, spacing: float | None = None,
+              integrator: str = "Euler") -> str:
+    """MJCF of ``n`` copies of vehicle ``v`` (bodies ``quad0`` … ``quad{n-1}``), physics step ``dt`` s,
+    MuJoCo's ``integrator`` (``Euler``, ``RK4`` or ``implicitfast``).
+
+    Initial body positions are on a row ``spacing`` m apart (default 4 l) at z = 0; the plant sets the
+    real start state. ``n`` >= 1.
+    """
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    p = v.p
+    gap = 4.0 * p.l if spacing is None else float(spacing)
+    bodies = "\n".join(vehicle_body(v, k, (k * gap, 0.0, 0.0)) for k in range(n))
+    acts = "\n".join(actuators(v, k) for k in range(n))
+    return f"""<mujoco model="tsquad_{v.name}_x{n}">
+  <!-- generated by tsquad_dynamics.mjcf from {v.path}; do not edit -->
+  <compiler angle="radian" inertiafromgeom="false"/>
+  <option timestep="{_num(dt)}" integrator="{integrator}" gravity="0 0 {_num(-p.g)}"/>
+  <custom>
+    <numeric name="tsquad_Kft" data="{_num(p.Kftx)} {_num(p.Kfty)} {_num(p.Kftz)}"/>
+    <numeric name="tsquad_Kfa" data="{_num(p.Kfax)} {_num(p.Kfay)} {_num(p.Kfaz)}"/>
+    <numeric name="tsquad_Jr" data="{_num(p.Jr)}"/>
+    <numeric name="tsquad_gear_height" data="{_num(v.gear_height)}"/>
+  </custom>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" pos="0 0 {_num(-v.gear_height)}" contype="0"
+          conaffinity="{_GROUND_AFFINITY}" rgba="0.8 0.8 0.8 1"/>
+{bodies}
+  </worldbody>
+  <actuator>
+{acts}
+  </actuator>
+</mujoco>
+"""
