@@ -365,8 +365,9 @@ def test_controller_node_flies_the_baseline_laws(rt_args, law):
     assert isinstance(ctl.logic.ctrl, PIDController if law == "pid" else PDCController)
     if law == "pid":
         assert ctl.logic.ctrl.dt == pytest.approx(0.01)                 # integrates at the 100 Hz odometry rate
-        r = ctl.on_set_parameters([rt.Parameter("controller.R_diag", value=[2.0, 4.0, 4.0, 2000.0])])
+        r = ctl.set_parameters([rt.Parameter("controller.R_diag", value=[2.0, 4.0, 4.0, 2000.0])])[0]
         assert not r.successful and "pid" in r.reason
+        assert list(ctl.get_parameter("controller.R_diag").value) == [1.0, 2.0, 2.0, 1000.0]    # not set
     else:
         assert ctl.logic.ctrl.ops.size == 1                             # one model, at hover
     probe = rt.Node("probe")

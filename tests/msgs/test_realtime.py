@@ -116,26 +116,27 @@ def test_a_composed_process_takes_the_priority_once_and_says_so_once():
     assert ("under SCHED_FIFO" in got["a"][0]) == (got["policy"] == "fifo")
 
 
-class _ParamNode(_Node):
-    def __init__(self, value):
-        super().__init__()
-        self.value = value
-
-    def declare_parameter(self, name, default, description):
-        class P:
-            pass
-        p = P()
-        p.value = self.value
-        return p
-
-    def get_fully_qualified_name(self):
-        return "/quad1/controller"
-
-
-@pytest.mark.parametrize("value", [100, -1, 50.0, "50"])
+@pytest.mark.parametrize("value", ["100", "-1", "50.0", "fifty"])
 def test_thread_priority_outside_0_to_99_stops_the_node_naming_the_parameter(value):
-    from tsquad_msgs_py.nodekit import declare_thread_priority
+    """-p thread_priority:=V outside its integer range 0..99 (or not an integer): refused at declaration,
+    a ConfigError naming the parameter (and, for a value out of range, the node and where it came from)."""
+    from tsquad_msgs_py import runtime as rt
+    from tsquad_msgs_py.param_spec import THREAD_PRIORITY
+    from tsquad_msgs_py.param_table import declare_table
     from tsquad_msgs_py.params_file import ConfigError
-    with pytest.raises(ConfigError, match=r"thread_priority.*/quad1/controller.*must be 0 \(off\) or 1-99"):
-        declare_thread_priority(_ParamNode(value))
-    assert declare_thread_priority(_ParamNode(0)) == 0 and declare_thread_priority(_ParamNode(99)) == 99
+    rt.init(["prog", "--ros-args", "-p", f"thread_priority:={value}"])
+    try:
+        with pytest.raises(ConfigError, match="thread_priority") as ei:
+            declare_table(rt.Node("controller", namespace="/quad1"), [THREAD_PRIORITY])
+        if value in ("100", "-1"):
+            assert "command line -p" in str(ei.value) and "/quad1/controller" in str(ei.value)
+            assert "Min: 0, Max: 99" in str(ei.value)                     # rclpy's wording of the range
+    finally:
+        rt.shutdown()
+    for ok in (0, 99):
+        rt.init(["prog", "--ros-args", "-p", f"thread_priority:={ok}"])
+        try:
+            node = rt.Node("controller", namespace="/quad1")
+            assert declare_table(node, [THREAD_PRIORITY]) == {"thread_priority": ok}
+        finally:
+            rt.shutdown()

@@ -24,21 +24,15 @@ import sys
 import time
 from functools import partial
 
+from tsquad_bringup.clock_params import CLOCK_PARAMS
 from tsquad_bringup.lockstep import LockstepSet
 from tsquad_msgs_py import msg as M
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.clock_stamps import source_stamp
 from tsquad_msgs_py.codec import header_stamp_ns
 from tsquad_msgs_py.events import event
-from tsquad_msgs_py.nodekit import (
-    WARM_WAIT_S,
-    create_read_subscription,
-    declare,
-    declare_thread_priority,
-    require,
-    stamp_ns,
-    take_thread_priority,
-)
+from tsquad_msgs_py.nodekit import create_read_subscription, require, stamp_ns, take_thread_priority
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 
 CLOCK_QOS = rt.QoSProfile(depth=10)
 
@@ -46,44 +40,43 @@ CLOCK_QOS = rt.QoSProfile(depth=10)
 class ClockNode(rt.Node):
     def __init__(self, node_name: str = "clock", **kw):
         super().__init__(node_name, **kw)
-        rate = declare(self, "rate_hz", 100.0, "sim-time step rate, Hz (step = 1/rate_hz)")
-        self.rtf = declare(self, "real_time_factor", 1.0, "sim seconds per wall second (0: unpaced)")
-        self.duration = declare(self, "duration_s", 0.0, "stop after this much sim time, s (0: never)")
-        self.lockstep = declare(self, "lockstep", True, "wait for every lock-step topic before the next step")
-        topics = declare(self, "lockstep_topics", [""], "topics (WrenchStamped) that answer each step")
-        refs = declare(self, "lockstep_reference_topics", [""], "topics (MultiDOFJointTrajectory: the "
-                       "formation and leader references) that answer at their own period")
-        ref_periods = declare(self, "lockstep_reference_periods_s", [0.0], "their periods, s (whole "
-                              "multiples of the step), one per topic")
-        self.timeout = declare(self, "lockstep_timeout_s", 1.0, "wall time to wait for a late answer, s; "
-                               "a topic still silent then is dropped from lock-step until it answers again")
-        self.first_timeout = declare(self, "first_step_timeout_s", WARM_WAIT_S + 10.0, "wall time the first "
-                                     "step waits for its answers, s: each plant and controller loads its compiled "
-                                     f"code first (at most {WARM_WAIT_S:g} s each, on a cold numba cache)")
-        self.expect_subs = declare(self, "expect_clock_subscribers", 0, "wait for this many /clock readers")
-        self.discovery_timeout = declare(self, "discovery_timeout_s", 30.0, "give up waiting for them, s")
-        pauses = declare(self, "pause_at_s", [-1.0], "sim times (s) at which to hold the clock until a Clock "
-                         "message >= that time on /clock_resume (the launcher injecting a fault); < 0: none")
-        self.pause_timeout = declare(self, "pause_timeout_s", 180.0, "wall time to hold a pause at most, s")
-        self.thread_priority = declare_thread_priority(self)
-        require(rate > 0, "rate_hz", "must be > 0", self)
-        require(self.rtf >= 0, "real_time_factor", "must be >= 0", self)
-        self.step_ns = int(round(1e9 / rate))
-        self.topics = [t for t in topics if t]
-        refs = [t for t in refs if t]
+        self._init_topics_and_services(*self._init_parameters())
+        self.k = 0
+        self.late_steps = 0
+        self.finished = False
+        self.exit_code = 0
+        self.wall_start = None
+
+    def _init_parameters(self) -> tuple:
+        """``CLOCK_PARAMS``, the lock-step set they describe; the (command, reference) topics."""
+        v = declare_table(self, CLOCK_PARAMS)
+        watch_parameters(self)
+        self.rtf, self.duration, self.lockstep = v["real_time_factor"], v["duration_s"], v["lockstep"]
+        self.timeout, self.first_timeout = v["lockstep_timeout_s"], v["first_step_timeout_s"]
+        self.expect_subs, self.discovery_timeout = v["expect_clock_subscribers"], v["discovery_timeout_s"]
+        self.pause_timeout, self.thread_priority = v["pause_timeout_s"], v["thread_priority"]
+        self.step_ns = int(round(1e9 / v["rate_hz"]))
+        topics = [t for t in v["lockstep_topics"] if t]
+        refs = [t for t in v["lockstep_reference_topics"] if t]
+        ref_periods = list(v["lockstep_reference_periods_s"])
         periods = [int(round(p * 1e9)) for p in ref_periods if p > 0]
         require(len(periods) == len(refs), "lockstep_reference_periods_s", "needs one period > 0 per topic of "
-                f"lockstep_reference_topics ({len(refs)}), got {list(ref_periods)}", self)
+                f"lockstep_reference_topics ({len(refs)}), got {ref_periods}", self)
         require(all(p % self.step_ns == 0 for p in periods), "lockstep_reference_periods_s",
-                f"each must be a whole multiple of the step ({self.step_ns / 1e9:g} s), got {list(ref_periods)}", self)
-        periodic = dict(zip(refs, periods))
-        self.set = LockstepSet(self.topics, periodic, self.step_ns)
+                f"each must be a whole multiple of the step ({self.step_ns / 1e9:g} s), got {ref_periods}", self)
+        self.set = LockstepSet(topics, dict(zip(refs, periods)), self.step_ns)
         self.answered = self.set.answered
+        self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in v["pause_at_s"] if p >= 0}
+        self.resumed = -1
+        return topics, refs
+
+    def _init_topics_and_services(self, topics: list, refs: list) -> None:
+        """The answers' stamps (cmd_wrench, references), /clock and /clock_resume (with pauses)."""
         self.subs = []
         # only the stamps matter here: read from the serialized header, the rest not decoded
-        for kind, topics in ((M.WrenchStamped, self.topics), (M.MultiDOFJointTrajectory, refs)):
+        for kind, names in ((M.WrenchStamped, topics), (M.MultiDOFJointTrajectory, refs)):
             read = partial(header_stamp_ns, type_name=kind.__name__)
-            for t in topics:
+            for t in names:
                 self.subs.append(create_read_subscription(
                     self, kind, t, lambda stamp, k=t: self.set.answer(k, stamp), rt.QoSProfile(depth=10),
                     read, lambda m: stamp_ns(m.header)))
@@ -94,15 +87,8 @@ class ClockNode(rt.Node):
         # stamps after this one
         self._publish_at = getattr(self.pub, "publish_at", None)
         self._stamp_anchor = time.time_ns()
-        self.pause_k = {int(round(p * 1e9 / self.step_ns)) for p in pauses if p >= 0}
-        self.resumed = -1
         if self.pause_k:
             self.create_subscription(M.Clock, "/clock_resume", self._resume, rt.QoSProfile(depth=10))
-        self.k = 0
-        self.late_steps = 0
-        self.finished = False
-        self.exit_code = 0
-        self.wall_start = None
 
     def _resume(self, msg) -> None:
         self.resumed = max(self.resumed, msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
@@ -138,11 +124,34 @@ class ClockNode(rt.Node):
         return t
 
     def run(self, executor) -> None:
+        """The flight: wait for the graph, then each step published, its pause held, its answers
+        awaited (lock-step) and its wall time paced, until ``duration_s``."""
         if not self.wait_for_graph():
             self.get_logger().error("the graph did not come up (missing /clock readers or command publishers)")
             self.exit_code = 1
             self.finished = True
             return
+        self._start()
+        end_k = int(round(self.duration * 1e9 / self.step_ns)) if self.duration > 0 else None
+        after_hold = None           # the topics dropped before the last hold
+        while rt.ok():
+            t = self.publish_step()
+            if end_k is not None and self.k >= end_k:
+                break
+            self._readmit(t, after_hold)
+            after_hold = self._hold(t, executor)
+            if self.lockstep and self.topics:
+                self._await_answers(t, executor)
+            self.k += 1
+            self._pace(executor)
+        wall = time.monotonic() - self.wall_start
+        self.get_logger().info(f"done: {self.k * self.step_ns / 1e9:.2f} s sim in {wall:.2f} s wall "
+                               f"(rtf {self.k * self.step_ns / 1e9 / max(wall, 1e-9):.2f}), "
+                               f"{self.late_steps} late steps")
+        self.finished = True
+
+    def _start(self) -> None:
+        """The start of sim time: said, the priority taken, the wall pacing from now."""
         self.get_logger().info(f"graph ready: starting sim time (step {self.step_ns / 1e6:g} ms, "
                                f"rtf {self.rtf:g}, lockstep {'on' if self.lockstep else 'off'})")
         # the clock is a link of the lock-step chain (step -> plants -> controllers -> clock): it takes
@@ -155,75 +164,75 @@ class ClockNode(rt.Node):
                 self.get_logger().info(f"thread_priority {self.thread_priority}: not taken (a free-running clock "
                                        "never sleeps); normal priority")
         self.wall_start = time.monotonic()
-        end_k = int(round(self.duration * 1e9 / self.step_ns)) if self.duration > 0 else None
-        after_hold = None           # the topics dropped before the last hold
-        while rt.ok():
-            t = self.publish_step()
-            if end_k is not None and self.k >= end_k:
-                break
-            if self.lockstep and self.topics:
-                # after a hold, the vehicles dropped before it are waited for from this step on
-                # (lockstep module doc); otherwise a dropped one is back after READMIT_STEPS answers
-                back = self.set.readmit_all(after_hold) if after_hold else self.set.readmit(t - self.step_ns)
-                for topic in back:
-                    self.get_logger().info(event(t, "lockstep_readmit", topic,
-                                                 "waited for again after the hold" if after_hold
-                                                 else "answers again: back in lock-step"))
-            after_hold = None
-            if self.k in self.pause_k:
-                dropped = self.set.dropped if self.lockstep and self.topics else []
-                self._pause(t, executor)
-                after_hold = dropped
-            if self.lockstep and self.topics:
-                # The first step waits longer and is re-sent every 0.1 s: a /clock reader can have
-                # matched this writer on our side before its own side has matched us, and would
-                # miss a single t = 0 (nodes ignore a repeated step, so re-sending is harmless).
-                # It waits for the compiled code the plants and controllers load before answering
-                # (a cold numba cache compiles for seconds; a 5 s limit once dropped every vehicle
-                # and the flight raced unsynchronised).
-                first = self.k == 0
-                wait = max(self.timeout, self.first_timeout) if first else self.timeout
-                limit = time.monotonic() + wait
-                resend = time.monotonic() + 0.1
-                say_at = time.monotonic() + 5.0
-                while rt.ok() and self.set.waiting_for(t):
-                    if first and time.monotonic() >= resend:
-                        self.publish_step()
-                        resend = time.monotonic() + 0.1
-                    if first and time.monotonic() >= say_at:
-                        say_at = float("inf")
-                        self.get_logger().info(f"step t = 0: still waiting for {self.set.waiting_for(t)} "
-                                               "(loading compiled code?)")
-                    left = limit - time.monotonic()
-                    if left <= 0:
-                        self.late_steps += 1
-                        late = self.set.drop_late(t)
-                        if self.late_steps in (1, 10, 100, 1000):
-                            self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
-                                                      f"{wait:g} s; advancing ({self.late_steps} late)")
-                        for topic in late:
-                            self.get_logger().warning(event(t, "lockstep_drop", topic, f"silent for {self.timeout:g} s "
-                                                            "(wall): dropped from lock-step, the fleet flies on"))
-                        break
-                    executor.spin_once(timeout_sec=min(left, 0.05))
-                if first:       # pace from the answered first step, as after a pause (no rush to catch up)
-                    self.wall_start = time.monotonic()
-            self.k += 1
-            if self.rtf > 0:
-                due = self.wall_start + self.k * self.step_ns / 1e9 / self.rtf
-                while rt.ok():
-                    left = due - time.monotonic()
-                    if left <= 0:
-                        break
-                    executor.spin_once(timeout_sec=left)
-            else:
-                executor.spin_once(timeout_sec=0)
-        wall = time.monotonic() - self.wall_start
-        self.get_logger().info(f"done: {self.k * self.step_ns / 1e9:.2f} s sim in {wall:.2f} s wall "
-                               f"(rtf {self.k * self.step_ns / 1e9 / max(wall, 1e-9):.2f}), "
-                               f"{self.late_steps} late steps")
-        self.finished = True
 
+    def _readmit(self, t: int, after_hold) -> None:
+        """After a hold, the vehicles dropped before it are waited for from this step on (lockstep
+        module doc); otherwise a dropped one is back after READMIT_STEPS answers."""
+        if not (self.lockstep and self.topics):
+            return
+        back = self.set.readmit_all(after_hold) if after_hold else self.set.readmit(t - self.step_ns)
+        for topic in back:
+            self.get_logger().info(event(t, "lockstep_readmit", topic, "waited for again after the hold"
+                                         if after_hold else "answers again: back in lock-step"))
+
+    def _hold(self, t: int, executor):
+        """Step ``t`` held if a pause is planned there (``_pause``); the topics dropped before, or None."""
+        if self.k not in self.pause_k:
+            return None
+        dropped = self.set.dropped if self.lockstep and self.topics else []
+        self._pause(t, executor)
+        return dropped
+
+    def _await_answers(self, t: int, executor) -> None:
+        """Spin until every lock-step topic has answered step ``t``, or ``lockstep_timeout_s`` (the
+        late ones dropped). The first step waits longer and is re-sent every 0.1 s: a /clock reader
+        can have matched this writer on our side before its own side has matched us, and would miss
+        a single t = 0 (nodes ignore a repeated step, so re-sending is harmless). It waits for the
+        compiled code the plants and controllers load before answering (a cold numba cache compiles
+        for seconds; a 5 s limit once dropped every vehicle and the flight raced unsynchronised)."""
+        first = self.k == 0
+        wait = max(self.timeout, self.first_timeout) if first else self.timeout
+        limit = time.monotonic() + wait
+        resend = time.monotonic() + 0.1
+        say_at = time.monotonic() + 5.0
+        while rt.ok() and self.set.waiting_for(t):
+            if first and time.monotonic() >= resend:
+                self.publish_step()
+                resend = time.monotonic() + 0.1
+            if first and time.monotonic() >= say_at:
+                say_at = float("inf")
+                self.get_logger().info(f"step t = 0: still waiting for {self.set.waiting_for(t)} "
+                                       "(loading compiled code?)")
+            left = limit - time.monotonic()
+            if left <= 0:
+                self._late(t, wait)
+                break
+            executor.spin_once(timeout_sec=min(left, 0.05))
+        if first:       # pace from the answered first step, as after a pause (no rush to catch up)
+            self.wall_start = time.monotonic()
+
+    def _late(self, t: int, wait: float) -> None:
+        """Step ``t`` unanswered after ``wait`` s: counted, the silent topics dropped from lock-step."""
+        self.late_steps += 1
+        late = self.set.drop_late(t)
+        if self.late_steps in (1, 10, 100, 1000):
+            self.get_logger().warning(f"step t = {t / 1e9:.2f} s: no answer on {late} after "
+                                      f"{wait:g} s; advancing ({self.late_steps} late)")
+        for topic in late:
+            self.get_logger().warning(event(t, "lockstep_drop", topic, f"silent for {self.timeout:g} s "
+                                            "(wall): dropped from lock-step, the fleet flies on"))
+
+    def _pace(self, executor) -> None:
+        """Spin until step ``k`` is due at ``real_time_factor`` (unpaced: one spin without waiting)."""
+        if self.rtf > 0:
+            due = self.wall_start + self.k * self.step_ns / 1e9 / self.rtf
+            while rt.ok():
+                left = due - time.monotonic()
+                if left <= 0:
+                    break
+                executor.spin_once(timeout_sec=left)
+        else:
+            executor.spin_once(timeout_sec=0)
 
 
 def main(args=None) -> int:

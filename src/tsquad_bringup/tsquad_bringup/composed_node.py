@@ -15,17 +15,25 @@ import sys
 
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.nodekit import spin_composed
+from tsquad_msgs_py.param_spec import ParamSpec
+from tsquad_msgs_py.param_table import declare_table
+
+#: the container's own parameters (read with a throw-away node named ``composition``), after the scenario's
+COMPOSITION_PARAMS = (
+    ParamSpec("vehicles", [-1], "vehicle numbers this process hosts (dynamics, controller and leader or formation "
+              "node each); [-1]: every vehicle of the scenario", range=(-1, 100000), read_only=True),
+    ParamSpec("with_markers", False, "host the markers node too", read_only=True),
+)
 
 
 def _settings():
     """Read the container's own parameters with a throw-away node."""
-    n = rt.Node("composition")
-    vehicles = n.declare_parameter("vehicles", [-1]).value
-    markers = n.declare_parameter("with_markers", False).value
     from tsquad_formation.scenario import declare_scenario
+    n = rt.Node("composition")
+    v = declare_table(n, COMPOSITION_PARAMS)
     sc = declare_scenario(n)
     n.destroy_node()
-    return sc, vehicles, markers
+    return sc, v["vehicles"], v["with_markers"]
 
 
 def factories():

@@ -39,71 +39,56 @@ from tsquad_msgs_py.nodekit import (
     announce_ready,
     body_frame,
     create_read_subscription,
-    declare,
-    declare_thread_priority,
     finite_or_none,
-    require,
     run_node,
     subsample_clock,
 )
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 from tsquad_msgs_py.params_file import ConfigError, Fields
 from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 
-from .baselines import CONTROLLERS, make_controller
+from .baselines import make_controller
+from .controller_params import CONTROLLER_NODE_PARAMS
 from .logic import ControllerLogic, GainRedesign
-from .pdc import ControllerConfig, PDCController, controller_config_from_fields
+from .pdc import CONTROLLER_PARAMS, ControllerConfig, PDCController, controller_config_from_fields
 
 ODOM_DEPTH, REF_DEPTH, CMD_DEPTH = 5, 5, 50
 
 
-def build_controller(node):
-    """Declare ``quad.*``, ``controller.*``, ``ops`` and ``controller`` (defaults: ``QuadParams()``,
-    ``ControllerConfig()``, pdc) and build the controller the offline simulator builds from the same
-    params files (``baselines.make_controller``: PDC–LQR, the hover LQR or the cascaded PID)."""
-    p = declare_quad_params(node)
-    d = ControllerConfig()
-    values = {
-        "controller.Q_diag": declare(node, "controller.Q_diag", [float(v) for v in d.Q],
-                                     "LQR Q diagonal (state order)"),
-        "controller.R_diag": declare(node, "controller.R_diag", [float(v) for v in d.R], "LQR R diagonal (u1..u4)"),
-        "controller.min_cos_tilt": declare(node, "controller.min_cos_tilt", d.min_cos,
-                                           "lower bound of cos(phi)cos(theta) in the thrust feed-forward"),
-        "controller.rate_hz": declare(node, "controller.rate_hz", d.rate_hz,
-                                      "control rate of the offline simulator (the node runs at the odom rate)"),
-        "controller.heading_frame": declare(node, "controller.heading_frame", d.heading_frame,
-                                            "rotate horizontal errors into each local model's yaw (beyond eq. 4.5)"),
-    }
-    cfg = controller_config_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))
-    ops = declare(node, "ops", "original", "operating-point set: original, uniform or a path (config/ops)")
-    kind = declare(node, "control_law", "pdc", "control law: pdc (eq. 4.5), lqr_hover (one LQR designed at hover) "
-                   "or pid (cascaded position-attitude-rate PID); docs/robustness.md")
-    rate = declare(node, "control_rate_hz", 100.0, "rate this node controls at (the odometry rate): the PID's "
-                   "integration period")
-    require(kind in CONTROLLERS, "control_law", f"must be one of {CONTROLLERS}, got {kind!r}", node)
-    require(rate > 0, "control_rate_hz", "must be > 0", node)
-    return make_controller(kind, p, load_operating_points(ops),
-                           replace(cfg, rate_hz=float(rate)) if kind == "pid" else cfg)
+#: the ``controller.*`` parameters that change in flight (the LQR weights: a redesign follows the set)
+WEIGHTS = tuple(s.name for s in CONTROLLER_PARAMS if s.dynamic)
 
 
 class ControllerNode(rt.Node):
     def __init__(self, node_name: str = "controller", **kw):
         super().__init__(node_name, **kw)
-        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
-        ctrl = build_controller(self)
-        self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom and reference")
-        self.body_frame = body_frame(self, declare(self, "body_frame", "", "frame_id of cmd_wrench "
-                                                   "(default <ns>/base_link)"))
-        max_age = declare(self, "max_stamp_age_s", 0.5, "inputs older than this are dropped, s (<=0: no check)")
-        odom_timeout = declare(self, "odom_timeout_s", 0.1, "no odometry for this long: open-loop hover thrust, s")
-        ref_timeout = declare(self, "reference_timeout_s", 0.3, "no reference for this long: hold hover, s")
-        wd_rate = declare(self, "watchdog_rate_hz", 20.0, "rate of the odometry watchdog, Hz")
-        prio = declare_thread_priority(self)
-        require(odom_timeout > 0, "odom_timeout_s", "must be > 0", self)
-        require(ref_timeout > 0, "reference_timeout_s", "must be > 0", self)
-        require(wd_rate > 0, "watchdog_rate_hz", "must be > 0", self)
-        self.logic = ControllerLogic(ctrl, int(ref_timeout * 1e9))
+        v = self._init_parameters()
+        self._init_topics_and_services()
+        self._init_timers(v)
+
+    def _init_parameters(self) -> dict:
+        """``quad.*``, ``controller.*`` and ``CONTROLLER_NODE_PARAMS``; the controller the offline simulator
+        builds from the same params files (``baselines.make_controller``: PDC–LQR, the hover LQR or the
+        cascaded PID) and its logic. The node's values."""
+        p = declare_quad_params(self)
+        weights = declare_table(self, CONTROLLER_PARAMS)
+        v = declare_table(self, CONTROLLER_NODE_PARAMS, {"body_frame": body_frame(self, "")})
+        watch_parameters(self, validate=self._weights_refused, apply=self._retune)
+        cfg = controller_config_from_fields(Fields(weights, f"parameters of {self.get_fully_qualified_name()}"))
+        kind = v["control_law"]
+        ctrl = make_controller(kind, p, load_operating_points(v["ops"]),
+                               replace(cfg, rate_hz=float(v["control_rate_hz"])) if kind == "pid" else cfg)
+        self.world_frame, self.body_frame = v["world_frame"], body_frame(self, v["body_frame"])
+        self.logic = ControllerLogic(ctrl, int(v["reference_timeout_s"] * 1e9))
+        self.redesign = GainRedesign()
         self.p = ctrl.p
-        self.odom_timeout_ns = int(odom_timeout * 1e9)
+        self.odom_timeout_ns = int(v["odom_timeout_s"] * 1e9)
+        return v
+
+    def _init_topics_and_services(self) -> None:
+        """cmd_wrench, odom (the control step) and reference (read at the next odometry)."""
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry, WrenchStamped
+        max_age = self.get_parameter("max_stamp_age_s").value
         self.warner = Warner(self.get_logger())
         self.odom_gate = InputGate(self.warner, self.world_frame, max_age)
         self.ref_gate = InputGate(self.warner, self.world_frame, max_age)
@@ -126,21 +111,24 @@ class ControllerNode(rt.Node):
                                                            rt.QoSProfile(depth=REF_DEPTH), trajectory_reader(),
                                                            trajectory_values))
         announce_matched(self, [self.cmd_pub, odom_sub, ref_sub])
+        self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
+
+    def _init_timers(self, v: dict) -> None:
+        """The odometry watchdog (it also swaps in retuned gains), the /clock subsampling it allows,
+        and the compiled law, loaded in a thread after start-up."""
+        wd_rate, max_age = v["watchdog_rate_hz"], v["max_stamp_age_s"]
         self.create_timer(1.0 / wd_rate, self.watchdog)
         # the control step runs on odometry and reads the time only for its input check and the
         # watchdog: a clock that ticks at the watchdog's rate does for both. The odometry is then up
         # to one watchdog period (and a lost step) ahead of the node's clock, and the time since the
         # last odometry reads up to that long at a watchdog tick: not when a limit is that tight
         lag = 1.5 / wd_rate
-        if odom_timeout >= lag and (max_age <= 0 or max_age >= lag):
+        if v["odom_timeout_s"] >= lag and (max_age <= 0 or max_age >= lag):
             subsample_clock(self)
-        self._odom_topic, self._ref_topic = self.resolve_topic_name("odom"), self.resolve_topic_name("reference")
-        self.redesign = GainRedesign()
-        self.add_on_set_parameters_callback(self.on_set_parameters)
-        kind = self.get_parameter("control_law").value
+        ctrl, prio = self.logic.ctrl, v["thread_priority"]
         if isinstance(ctrl, PDCController):
-            self.get_logger().info(f"{'PDC-LQR' if kind == 'pdc' else 'LQR at hover'} with {ctrl.ops.size} local "
-                                   f"models ({ctrl.ops.name}), max Re eig(A-BK) = "
+            self.get_logger().info(f"{'PDC-LQR' if v['control_law'] == 'pdc' else 'LQR at hover'} with "
+                                   f"{ctrl.ops.size} local models ({ctrl.ops.name}), max Re eig(A-BK) = "
                                    f"{ctrl.closed_loop_max_real_eig:.3f} 1/s")
         else:
             self.get_logger().info(f"cascaded PID (baseline, docs/robustness.md) at {1.0 / ctrl.dt:g} Hz")
@@ -154,39 +142,35 @@ class ControllerNode(rt.Node):
         else:
             announce_ready(self, lambda: True, "the control law (nothing to load)", thread_priority=prio)
 
-    # --- live retuning -----------------------------------------------------------------------
-    RETUNABLE = ("controller.Q_diag", "controller.R_diag")
+    # --- live retuning: Q and R (the table's in-flight parameters) ------------------------------
+    def _weights(self, params) -> ControllerConfig:
+        """The ``ControllerConfig`` of the node's ``controller.*`` with ``params`` set; ConfigError."""
+        values = {s.name: self.get_parameter(s.name).value for s in CONTROLLER_PARAMS}
+        values.update({p.name: list(p.value) for p in params if p.name in WEIGHTS})
+        return controller_config_from_fields(Fields(values, f"parameters of {self.get_fully_qualified_name()}"))
 
-    def on_set_parameters(self, params):
-        """New Q/R while flying: refused at once with a reason when they cannot give a stabilising
-        gain (or are malformed), else designed in the background and swapped in whole (``watchdog``
-        polls); the node flies on the old gains until then. Anything else cannot change in flight."""
-        fixed = [p.name for p in params if p.name not in self.RETUNABLE and p.name != "use_sim_time"]
-        if fixed:
-            return rt.SetParametersResult(successful=False, reason=f"{', '.join(fixed)} cannot change in flight "
-                                          f"(retunable: {', '.join(self.RETUNABLE)})")
-        new = {p.name: p.value for p in params if p.name in self.RETUNABLE}
-        if not new:
-            return rt.SetParametersResult(successful=True)
+    def _weights_refused(self, params) -> str | None:
+        """The on-set check of new Q/R: why they are refused (malformed, no stabilising gain, not a
+        PDC law, a design under way), or None. Nothing is designed here."""
+        if not any(p.name in WEIGHTS for p in params):
+            return None
         if not isinstance(self.logic.ctrl, PDCController):
-            return rt.SetParametersResult(successful=False, reason="Q and R weigh the LQR designs; this node flies "
-                                          f"'{self.logic.ctrl.name}'")
+            return f"Q and R weigh the LQR designs; this node flies '{self.logic.ctrl.name}'"
         if self.redesign.busy:
-            return rt.SetParametersResult(successful=False, reason="a gain design is in progress; try again")
-        old = self.logic.ctrl.cfg
-        values = {"controller.Q_diag": list(old.Q), "controller.R_diag": list(old.R),
-                  "controller.min_cos_tilt": old.min_cos, "controller.rate_hz": old.rate_hz,
-                  "controller.heading_frame": old.heading_frame, **new}
+            return "a gain design is in progress; try again"
         try:
-            cfg = controller_config_from_fields(Fields(values, f"parameters of {self.get_fully_qualified_name()}"))
+            cfg = self._weights(params)
         except ConfigError as exc:
-            return rt.SetParametersResult(successful=False, reason=str(exc))
-        why = self.redesign.reason(self.logic.ctrl, cfg)
-        if why is not None:
-            return rt.SetParametersResult(successful=False, reason=why)
-        self.redesign.start(self.logic.ctrl, cfg)
-        self.get_logger().info(f"new weights for {', '.join(new)}: designing the local LQR gains")
-        return rt.SetParametersResult(successful=True)
+            return str(exc)
+        return self.redesign.reason(self.logic.ctrl, cfg)
+
+    def _retune(self, params) -> None:
+        """After an accepted set of Q/R: design the local LQR gains in the background; ``watchdog``
+        swaps them in whole, and the node flies on the old gains until then."""
+        new = [p.name for p in params if p.name in WEIGHTS]
+        if new:
+            self.redesign.start(self.logic.ctrl, self._weights(params))
+            self.get_logger().info(f"new weights for {', '.join(new)}: designing the local LQR gains")
 
     def _swap_gains(self) -> None:
         done = self.redesign.poll()

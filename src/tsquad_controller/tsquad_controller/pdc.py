@@ -16,15 +16,33 @@ from tsquad_dynamics.model import DX, DY, PSI, X, Y, hover_input, wrap_angle  # 
 from tsquad_dynamics.operating_points import OperatingPoints
 from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel, decision_variables, memberships
+from tsquad_msgs_py.param_spec import ParamSpec, read_field
+from tsquad_msgs_py.params import ParameterType
 from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 
 from .lqr import closed_loop_max_real_eig, lqr_gains
 
-#: The project's LQR weights (the thesis gives none; docs/readings.md "Q and R"), in state
-#: order (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż) and input order (u1..u4). config/controller.yaml
-#: carries the same values; these are the defaults of a node started without that file.
-DEFAULT_Q_DIAG = (10.0, 0.5, 10.0, 0.5, 50.0, 1.0, 6.0, 5.0, 6.0, 5.0, 6.0, 5.0)
-DEFAULT_R_DIAG = (1.0, 2.0, 2.0, 1000.0)
+#: ``controller.*`` (config/controller.yaml), listed once: the offline reader
+#: (``controller_config_from_fields``) and controller_node's declaration both read them. Q and R may
+#: change in flight (controller_node designs the new gains after the set). Their defaults are the
+#: project's LQR weights (the thesis gives none; docs/readings.md "Q and R"), the values
+#: config/controller.yaml carries.
+CONTROLLER_PARAMS = (
+    ParamSpec("controller.Q_diag", [10.0, 0.5, 10.0, 0.5, 50.0, 1.0, 6.0, 5.0, 6.0, 5.0, 6.0, 5.0],
+              "LQR state weights Q, the diagonal in state order (φ, φ̇, θ, θ̇, ψ, ψ̇, x, ẋ, y, ẏ, z, ż); "
+              "zero on x, y, z or ψ gives no stabilising gain", range=(0.0, 1e9), length=12, dynamic=True),
+    ParamSpec("controller.R_diag", [1.0, 2.0, 2.0, 1000.0], "LQR input weights R, the diagonal (u1, u2, u3 in N, "
+              "u4 in N m)", range=(1e-9, 1e9), length=4, dynamic=True),
+    ParamSpec("controller.min_cos_tilt", 0.2, "lower bound of cos φ cos θ in the thrust feed-forward",
+              range=(1e-3, 1.0)),
+    ParamSpec("controller.rate_hz", 1000.0, "control rate of the offline simulator (controller_node controls at "
+              "the odometry rate)", unit="Hz", range=(1.0, 1e5)),
+    ParamSpec("controller.heading_frame", False, "rotate the horizontal errors into each local model's yaw "
+              "(beyond eq. 4.5: stable at any heading); false: eq. 4.5 as printed"),
+)
+_DEFAULT = {s.name: s.default for s in CONTROLLER_PARAMS}
+DEFAULT_Q_DIAG = tuple(_DEFAULT["controller.Q_diag"])
+DEFAULT_R_DIAG = tuple(_DEFAULT["controller.R_diag"])
 
 
 @dataclass(frozen=True)
@@ -41,21 +59,18 @@ class ControllerConfig:
 
     Q: np.ndarray = field(default_factory=lambda: np.asarray(DEFAULT_Q_DIAG))
     R: np.ndarray = field(default_factory=lambda: np.asarray(DEFAULT_R_DIAG))
-    min_cos: float = 0.2
-    rate_hz: float = 1000.0
-    heading_frame: bool = False
+    min_cos: float = _DEFAULT["controller.min_cos_tilt"]
+    rate_hz: float = _DEFAULT["controller.rate_hz"]
+    heading_frame: bool = _DEFAULT["controller.heading_frame"]
     source: str = "<controller config>"
 
 
 def controller_config_from_fields(f: Fields) -> ControllerConfig:
-    return ControllerConfig(
-        Q=f.array("controller.Q_diag", (12,), nonnegative=True),
-        R=f.array("controller.R_diag", (4,), positive=True),
-        min_cos=f.float("controller.min_cos_tilt", 0.2, lo=1e-3, hi=1.0),
-        rate_hz=f.float("controller.rate_hz", 1000.0, positive=True),
-        heading_frame=f.bool("controller.heading_frame", False),
-        source=f.path,
-    )
+    """``ControllerConfig`` from ``CONTROLLER_PARAMS`` in ``f`` (Q and R required); ConfigError names
+    the file and the field."""
+    q, r, min_cos, rate, heading = (read_field(f, s, required=s.type == ParameterType.DOUBLE_ARRAY)
+                                    for s in CONTROLLER_PARAMS)
+    return ControllerConfig(Q=q, R=r, min_cos=min_cos, rate_hz=rate, heading_frame=heading, source=f.path)
 
 
 def load_controller_config(path: str | os.PathLike = "controller") -> ControllerConfig:

@@ -32,15 +32,15 @@ Topics (relative, so ``-r __ns:=/quadK`` places them):
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 
 import numpy as np
 
+from tsquad_dynamics.dynamics_params import DYNAMICS_PARAMS
 from tsquad_dynamics.failsafe import CommandFailsafe, FailsafeConfig
 from tsquad_dynamics.params import declare_quad_params
-from tsquad_dynamics.plant import PLANTS, HeldInputPlant
+from tsquad_dynamics.plant import HeldInputPlant
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
 from tsquad_msgs_py.codec import clock_msg_ns, clock_ns, stamped_reader, stamped_values
@@ -55,12 +55,11 @@ from tsquad_msgs_py.nodekit import (
     announce_ready,
     body_frame,
     create_read_subscription,
-    declare,
-    declare_thread_priority,
     finite_or_none,
     require,
     run_node,
 )
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 
 #: /clock ticks skipped by at most this many are caught up tick by tick (each published); beyond, tick()
 #: treats the gap as a stall and skips ahead (one tick's physics)
@@ -74,76 +73,70 @@ STATE_DEPTH, CMD_DEPTH, TF_DEPTH = 50, 1, 100
 class DynamicsNode(rt.Node):
     def __init__(self, node_name: str = "dynamics", **kw):
         super().__init__(node_name, **kw)
-        from tsquad_msgs_py.msg import Clock, Odometry, PoseStamped, WrenchStamped
+        v = self._init_parameters()
+        self._init_plant(v)
+        essential = self._init_topics_and_services()
+        self._init_timers(essential, v)
+
+    def _init_parameters(self) -> dict:
+        """``quad.*`` and ``DYNAMICS_PARAMS``, the rates checked against each other; the values."""
         self.p = declare_quad_params(self)
-        plant = declare(self, "plant", "nonlinear", "plant model: nonlinear (eq. 3.2) or ts (eq. 3.13)")
-        ops = declare(self, "ops", "original", "operating-point set of the ts plant")
-        self.physics_rate = declare(self, "physics_rate_hz", 500.0, "RK4 integration rate, Hz")
-        self.odom_rate = declare(self, "odom_rate_hz", 100.0, "odom/pose publication (tick) rate, Hz")
-        pose_rate = declare(self, "pose_rate_hz", 50.0, "pose publication rate, Hz (a whole divisor of "
-                            "odom_rate_hz; published on the tick before each multiple of its period)")
-        init_pos = declare(self, "initial_position", [0.0, 0.0, 0.0], "initial position (x, y, z), m, world frame")
-        init_yaw = declare(self, "initial_yaw", 0.0, "initial yaw, rad")
-        self.world_frame = declare(self, "world_frame", "map", "frame_id of odom/pose (world-fixed ENU)")
-        self.body_frame = body_frame(self, declare(self, "body_frame", "", "child_frame_id of odom and frame_id "
-                                                   "of cmd_wrench (default <ns>/base_link)"))
-        max_age = declare(self, "max_stamp_age_s", 0.5, "commands older than this are dropped, s (<=0: no check)")
-        self.wait_for_command = declare(self, "wait_for_command", True, "freeze the vehicle until the first command")
-        self.latency_log = declare(self, "latency_log", "", "if set, write odom->command latencies (ms) here at exit")
-        prio = declare_thread_priority(self)
-        dist = declare(self, "disturbances", "", "wind and parameter errors of the flown vehicle: '' (none), "
-                       "light | moderate | severe (config/disturbances.yaml with that wind) or a params file")
-        record = declare(self, "state_record", "", "if set, append the true state of every tick to this file "
-                         "(tsquad_dynamics.state_record: the host's ground truth of wall-clock runs)")
-        self.publish_tf = declare(self, "publish_tf", True, "broadcast world_frame -> body_frame on /tf at the "
-                                  "pose rate (tf2_msgs/TFMessage), for RViz")
-        self.failsafe = self._declare_failsafe()
-        require(self.physics_rate > 0 and math.isfinite(self.physics_rate), "physics_rate_hz", "must be > 0", self)
-        require(self.odom_rate > 0 and math.isfinite(self.odom_rate), "odom_rate_hz", "must be > 0", self)
+        v = declare_table(self, DYNAMICS_PARAMS, {"body_frame": body_frame(self, "")})
+        watch_parameters(self)
+        self.physics_rate, self.odom_rate = v["physics_rate_hz"], v["odom_rate_hz"]
         ratio = self.physics_rate / self.odom_rate
         require(abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1, "physics_rate_hz",
                 f"must be a whole multiple of odom_rate_hz ({self.odom_rate}), got {self.physics_rate}", self)
-        pr = self.odom_rate / pose_rate if pose_rate > 0 and math.isfinite(pose_rate) else 0.0
+        pr = self.odom_rate / v["pose_rate_hz"]
         require(pr >= 1 and abs(pr - round(pr)) < 1e-9, "pose_rate_hz",
-                f"must divide odom_rate_hz ({self.odom_rate}) a whole number of times, got {pose_rate}", self)
-        self.pose_every = int(round(pr))
-        self._ticks = 0
-        require(len(init_pos) == 3 and all(math.isfinite(v) for v in init_pos), "initial_position",
-                "needs 3 finite numbers", self)
-        require(math.isfinite(init_yaw), "initial_yaw", "must be finite", self)
-        require(plant in PLANTS, "plant", f"must be one of {PLANTS}, got {plant!r}", self)
-        self.substeps = int(round(ratio))
+                f"must divide odom_rate_hz ({self.odom_rate}) a whole number of times, got {v['pose_rate_hz']}", self)
+        self.pose_every, self.substeps = int(round(pr)), int(round(ratio))
         self.dt_phys = 1.0 / self.physics_rate
         self.tick_ns = int(round(1e9 / self.odom_rate))
+        self.world_frame, self.body_frame = v["world_frame"], body_frame(self, v["body_frame"])
+        self.wait_for_command, self.latency_log = v["wait_for_command"], v["latency_log"]
+        self.publish_tf = v["publish_tf"]
+        self.failsafe = CommandFailsafe(self.p, FailsafeConfig(
+            command_timeout_s=v["command_timeout_s"], hold_s=v["failsafe_hold_s"],
+            descent_m_s=v["failsafe_descent_m_s"], ground_z_m=v["ground_z_m"]))
+        return v
+
+    def _init_plant(self, v: dict) -> None:
+        """The held-input plant (with the disturbances' flown parameters, actuators and sensor), its
+        initial state and the state record."""
+        dist = v["disturbances"]
         self.wind = self._disturbances(dist)
         flown = self.wind.flown_params(self.p) if self.wind else self.p
-        self.plant = HeldInputPlant(flown, plant, ops)
+        self.plant = HeldInputPlant(flown, v["plant"], v["ops"])
         self.actuators = self.sensor = None
         self._t_start = None
         self.u_cmd = None
         if self.wind:
             from tsquad_dynamics.disturbances import Actuators, OdometrySensor
-            d = self.wind.d
+            w, d = self.wind, self.wind.d
             act = Actuators(self.p, flown, d.motor_lag_s, d.delay_s, self.dt_phys)
             self.actuators = act if act.active else None
-            self.sensor = OdometrySensor(d, self.wind.vehicle) if d.odometry.active else None
-        if self.wind:
-            w = self.wind
+            self.sensor = OdometrySensor(d, w.vehicle) if d.odometry.active else None
             self.get_logger().info(f"disturbances '{dist}': wind {'on' if w.on else 'off'}"
                                    + (f" (W20 {w.d.wind.w20_m_s:.2f} m/s, K_w {w.K_w.tolist()} N s/m)" if w.on else "")
                                    + f", parameter errors {w.d.errors}")
         self._warm_waited = False
         self.x = np.zeros(12)
-        self.x[[6, 8, 10]] = init_pos
-        self.x[4] = init_yaw
+        self.x[[6, 8, 10]] = v["initial_position"]
+        self.x[4] = v["initial_yaw"]
         self.commanded = False
         self.last_t = None
+        self._ticks = 0
         self.record = None
-        if record:
+        if v["state_record"]:
             from tsquad_dynamics.state_record import StateRecord
-            self.record = StateRecord(record)
+            self.record = StateRecord(v["state_record"])
+
+    def _init_topics_and_services(self) -> list:
+        """odom, pose, /tf and cmd_wrench (and /clock on sim time); the endpoints essential to a flight."""
+        from tsquad_msgs_py.msg import Clock, Odometry, PoseStamped, WrenchStamped
         self.warner = Warner(self.get_logger())
-        self.gate = InputGate(self.warner, self.body_frame, max_age)
+        self.gate = InputGate(self.warner, self.body_frame, self.get_parameter("max_stamp_age_s").value)
         self._pose = PoseStamped()
         self._pub_wall: dict[int, int] = {}
         self.latencies_ms: list[float] = []
@@ -174,32 +167,23 @@ class DynamicsNode(rt.Node):
             essential.append(create_read_subscription(self, Clock, "/clock", self.on_clock,
                                                       rt.qos_profile_clock.replace(depth=10),
                                                       clock_ns, clock_msg_ns))
-        else:
+        return essential
+
+    def _init_timers(self, essential: list, v: dict) -> None:
+        """The wall-clock tick (off sim time), the matched and ready announcements; the plant's compiled
+        code loads in the background."""
+        if not self.sim_time:
             self.create_timer(1.0 / self.odom_rate, lambda: self.tick(self.get_clock().now().nanoseconds))
         announce_matched(self, essential)
         self.get_logger().info(
-            f"{plant} plant, physics {self.physics_rate:g} Hz ({self.substeps} RK4 steps per tick, "
+            f"{v['plant']} plant, physics {self.physics_rate:g} Hz ({self.substeps} RK4 steps per tick, "
             f"{self.plant.backend}), odom {self.odom_rate:g} Hz on {'/clock' if self.sim_time else 'wall clock'}, "
-            f"start at {list(init_pos)}")
+            f"start at {list(v['initial_position'])}")
         # the compiled plant (numba's import and cache: ~0.5 s of CPU) loads on a thread once the node is
         # up; the frozen vehicle needs no physics meanwhile, a lock-step plant's first step waits for it
         # (on_clock), and a wall-clock first command before it is loaded flies the numpy path (same RK4)
         self.plant.warm_in_background()
-        announce_ready(self, lambda: self.plant.wait_warm(0), "the plant", thread_priority=prio)
-
-    def _declare_failsafe(self) -> CommandFailsafe:
-        d = FailsafeConfig()
-        cfg = FailsafeConfig(
-            command_timeout_s=declare(self, "command_timeout_s", d.command_timeout_s, "no command for this long "
-                                      "(after a first one): failsafe — hold position level, then descend, s"),
-            hold_s=declare(self, "failsafe_hold_s", d.hold_s, "failsafe: hold position this long before descending, s"),
-            descent_m_s=declare(self, "failsafe_descent_m_s", d.descent_m_s, "failsafe: descent rate, m/s"),
-            ground_z_m=declare(self, "ground_z_m", d.ground_z_m, "failsafe: the ground altitude it lands at, m"))
-        bad = cfg.check()
-        if bad is not None:
-            name = {"hold_s": "failsafe_hold_s", "descent_m_s": "failsafe_descent_m_s"}.get(bad[0], bad[0])
-            require(False, name, bad[1], self)
-        return CommandFailsafe(self.p, cfg)
+        announce_ready(self, lambda: self.plant.wait_warm(0), "the plant", thread_priority=v["thread_priority"])
 
     def _failsafe_step(self, stamp: int, x=None) -> None:
         """After publishing tick ``stamp`` (or between the physics steps of a late tick, with that

@@ -5,6 +5,8 @@ import math
 import os
 from dataclasses import dataclass, fields, replace
 
+from tsquad_msgs_py.param_spec import ParamSpec
+from tsquad_msgs_py.param_table import declare_table
 from tsquad_msgs_py.params_file import Fields, load_fields
 
 
@@ -43,15 +45,35 @@ class QuadParams:
         return tuple(getattr(self, f.name) for f in fields(self))
 
 
+#: the quadrotor's parameters, listed once: config key, ``QuadParams`` field, unit, what it is, range
+#: (a closed range, as ROS 2 parameter ranges are: a physical quadrotor lies well inside it)
+_ROWS = (
+    ("quad.mass_kg", "m", "kg", "mass m (Table 3.4)", (1e-3, 1e3)),
+    ("quad.arm_length_m", "l", "m", "arm length l, centre to rotor (Table 3.4)", (1e-3, 10.0)),
+    ("quad.Ix_kgm2", "Ix", "kg m²", "moment of inertia I_x about the body x axis (Table 3.4)", (1e-9, 1e3)),
+    ("quad.Iy_kgm2", "Iy", "kg m²", "moment of inertia I_y about the body y axis (Table 3.4)", (1e-9, 1e3)),
+    ("quad.Iz_kgm2", "Iz", "kg m²", "moment of inertia I_z about the body z axis (Table 3.4)", (1e-9, 1e3)),
+    ("quad.thrust_factor_b", "b", "N s²/rad²", "thrust factor b: a rotor's thrust b ω² (Table 3.4)", (1e-12, 1.0)),
+    ("quad.drag_factor_d", "d", "N m s²/rad²", "drag factor d: a rotor's drag torque d ω² (Table 3.4)",
+     (1e-12, 1.0)),
+    ("quad.Kfax", "Kfax", "N m s²/rad²", "rotational drag coefficient about x (eq. 3.2)", (0.0, 1.0)),
+    ("quad.Kfay", "Kfay", "N m s²/rad²", "rotational drag coefficient about y (eq. 3.2)", (0.0, 1.0)),
+    ("quad.Kfaz", "Kfaz", "N m s²/rad²", "rotational drag coefficient about z (eq. 3.2)", (0.0, 1.0)),
+    ("quad.Kftx", "Kftx", "N s/m", "translational drag coefficient along x (eq. 3.2)", (0.0, 10.0)),
+    ("quad.Kfty", "Kfty", "N s/m", "translational drag coefficient along y (eq. 3.2)", (0.0, 10.0)),
+    ("quad.Kftz", "Kftz", "N s/m", "translational drag coefficient along z (eq. 3.2)", (0.0, 10.0)),
+    ("quad.Jr_kgm2", "Jr", "kg m²", "rotor inertia J_r (gyroscopic terms of eq. 3.2)", (0.0, 1.0)),
+    ("quad.omega_max_rad_s", "omega_max", "rad/s", "rotor speed limit (saturation); above the hover speed",
+     (1.0, 1e5)),
+    ("quad.g_m_s2", "g", "m/s²", "gravitational acceleration g", (0.1, 100.0)),
+)
 #: config key -> dataclass field
-PARAM_KEYS = {
-    "quad.mass_kg": "m", "quad.arm_length_m": "l", "quad.Ix_kgm2": "Ix", "quad.Iy_kgm2": "Iy",
-    "quad.Iz_kgm2": "Iz", "quad.thrust_factor_b": "b", "quad.drag_factor_d": "d",
-    "quad.Kfax": "Kfax", "quad.Kfay": "Kfay", "quad.Kfaz": "Kfaz", "quad.Kftx": "Kftx",
-    "quad.Kfty": "Kfty", "quad.Kftz": "Kftz", "quad.Jr_kgm2": "Jr",
-    "quad.omega_max_rad_s": "omega_max", "quad.g_m_s2": "g",
-}
+PARAM_KEYS = {key: attr for key, attr, *_ in _ROWS}
 _MAY_BE_ZERO = {"Kfax", "Kfay", "Kfaz", "Kftx", "Kfty", "Kftz", "Jr"}
+#: the ``quad.*`` parameters of dynamics_node and controller_node (defaults: ``QuadParams()``)
+QUAD_PARAMS = tuple(ParamSpec(key, float(getattr(QuadParams(), attr)), text, unit=unit, range=rng)
+                    for key, attr, unit, text, rng in _ROWS)
+_SPEC = {s.name: s for s in QUAD_PARAMS}
 
 
 def params_from_fields(f: Fields) -> QuadParams:
@@ -62,6 +84,9 @@ def params_from_fields(f: Fields) -> QuadParams:
             values[name] = f.float(key, nonnegative=True)
         else:
             values[name] = f.float(key, positive=True)
+        why = _SPEC[key].problem(values[name])
+        if why is not None:
+            raise f.error(key, why)
     p = QuadParams(**values)
     if p.omega_max <= p.omega_hover:
         raise f.error("quad.omega_max_rad_s",
@@ -82,13 +107,10 @@ def load_quad_params(path: str | os.PathLike = "quadrotor") -> QuadParams:
 
 
 def declare_quad_params(node) -> QuadParams:
-    """Declare the ``quad.*`` parameters on a node (defaults: ``QuadParams()``) and validate them.
+    """Declare ``QUAD_PARAMS`` on a node (``param_table.declare_table``) and validate them as a file.
 
     ``node`` is anything with rclpy's ``declare_parameter(name, value, descriptor)``; values
     normally come from ``--params-file config/quadrotor.yaml``. A bad one raises ConfigError
     naming the parameter and the node."""
-    defaults = QuadParams()
-    values = {key: node.declare_parameter(key, float(getattr(defaults, attr)),
-                                          f"quadrotor parameter {attr} (SI)").value
-              for key, attr in PARAM_KEYS.items()}
+    values = declare_table(node, QUAD_PARAMS)
     return params_from_fields(Fields(values, f"parameters of {node.get_fully_qualified_name()}"))

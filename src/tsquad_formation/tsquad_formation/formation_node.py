@@ -60,20 +60,21 @@ from tsquad_msgs_py.nodekit import (
     Warner,
     announce_matched,
     create_read_subscription,
-    declare,
     finite_or_none,
     require,
     run_node,
     stamp_ns,
     subsample_clock,
 )
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 from tsquad_msgs_py.params_file import ConfigError
 from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 
 from . import delay, reference_record
+from .formation_params import FORMATION_PARAMS, FORMATION_SCENARIO_PARAMS
 from .logic import SHAPE_PARAMETERS, follower_number, reshaped
 from .membership import FollowerDecision, MembershipConfig
-from .neighbour_set import DEFAULT_MARGIN_M, NeighbourSet, positions_from_transforms, repulsion_reach
+from .neighbour_set import NeighbourSet, positions_from_transforms, repulsion_reach
 from .scenario import declare_scenario
 
 INPUT_DEPTH = 5          # QoS depth of every input subscription
@@ -91,42 +92,44 @@ def pose_values_to_state(v) -> np.ndarray:
 class FormationNode(rt.Node):
     def __init__(self, node_name: str = "formation", **kw):
         super().__init__(node_name, **kw)
-        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
-        self.sc = declare_scenario(self)
-        rel = declare(self, "input_reliability", "reliable", "QoS reliability of the inputs: reliable, or best_effort "
-                      "(across a lossy link a retransmitted state is stale and holds back the newer ones)")
-        require(rel in ("reliable", "best_effort"), "input_reliability",
-                f"must be reliable or best_effort, got {rel!r}", self)
-        qos = rt.QoSProfile(depth=INPUT_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT if rel == "best_effort"
-                            else rt.ReliabilityPolicy.RELIABLE)
-        self.index = declare(self, "index", 1, "this follower's number i (1..n); its namespace is /quad<i>")
-        rate = declare(self, "rate_hz", 50.0, "offset-law and reference rate, Hz")
-        leader_ns = declare(self, "leader_namespace", "/quad0", "namespace of the leader")
-        prefix = declare(self, "namespace_prefix", "/quad", "follower k lives in <prefix><k>")
-        nbs = declare(self, "neighbours", [""], "namespaces of the followers this one listens to "
-                      "(['']: every other follower of the scenario)")
-        pos_topic = declare(self, "position_topic", "pose", "followers' position input: pose (PoseStamped, "
-                            "dynamics' pose_rate_hz) or odom (Odometry, 100 Hz)")
-        self.world_frame = declare(self, "world_frame", "map", "expected frame_id of odom/reference")
-        max_age = declare(self, "max_stamp_age_s", 0.5, "inputs older than this are dropped, s (<=0: no check)")
-        self.timeout_ns = int(declare(self, "odom_timeout_s", 0.2, "inputs older than this are not used, s") * 1e9)
-        self.age_log = declare(self, "age_log", "", "if set, write (neighbour, stamp ns, receive time ns) of every "
-                               "neighbour pose received here at exit (tsquad launch --hosts netns: pose ages)")
-        self._ages: list = []
-        self.ref_record = reference_record.open_reference_record(
-            declare(self, "reference_record", "", reference_record.HELP))
-        require(1 <= self.index <= self.sc.n, "index", f"must be in 1..{self.sc.n} (the scenario's followers), "
-                f"got {self.index}", self)
-        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
-        require(pos_topic in ("pose", "odom"), "position_topic", f"must be pose or odom, got {pos_topic!r}", self)
-        self.compensation = declare(self, "delay_compensation", "none", "none: the law on the newest inputs as "
-                                    "they are; predict: each moved from its stamp to now (docs/delay.md)")
-        require(self.compensation in delay.COMPENSATIONS, "delay_compensation",
-                f"must be one of {delay.COMPENSATIONS}, got {self.compensation!r}", self)
-        if nbs == [""] or not nbs:
-            nbs = [f"{prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
+        v = self._init_parameters()
+        self._init_inputs(v)
+        self._init_topics_and_services(v)
+        self._init_timers(v)
+        self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "
+                               f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours "
+                               f"({len(self.nb if self._nb_subs is None else self._nb_subs)} in reach now), "
+                               f"{v['rate_hz']:g} Hz, feed-forward '{self.sc.feedforward}'")
+
+    def _init_parameters(self) -> dict:
+        """The scenario (``radius_m`` changes in flight) and ``FORMATION_PARAMS``, the shape gains with
+        the scenario's as defaults; the values."""
+        self.sc = self.base_sc = declare_scenario(self, FORMATION_SCENARIO_PARAMS)
+        sc = self.sc
+        v = declare_table(self, FORMATION_PARAMS, {
+            "neighbours": lambda got: [f"{got['namespace_prefix']}{k}" for k in range(1, sc.n + 1)
+                                       if k != got["index"]] or [""],
+            "k_att": float(sc.k_att), "k_rep": float(sc.k_rep), "k_spacing": float(sc.k_spacing)})
+        watch_parameters(self, validate=self._shape_refused, apply=self._reshape)
+        self.index, self.prefix = v["index"], v["namespace_prefix"]
+        require(self.index <= sc.n, "index", f"must be in 1..{sc.n} (the scenario's followers), got {self.index}",
+                self)
+        for name in ("k_att", "k_rep", "k_spacing"):
+            self.sc = reshaped(self.sc, self.base_sc, name, v[name])
+        self.world_frame, self.compensation = v["world_frame"], v["delay_compensation"]
+        self.timeout_ns = int(v["odom_timeout_s"] * 1e9)
+        self.age_log, self._ages = v["age_log"], []
+        self._age_log_written = self._ages_logged = False
+        self.ref_record = reference_record.open_reference_record(v["reference_record"])
+        return v
+
+    def _init_inputs(self, v: dict) -> None:
+        """The input histories, the gate, the neighbours and the membership decision."""
+        nbs = v["neighbours"]
+        if list(nbs) == [""] or not nbs:
+            nbs = [f"{self.prefix}{k}" for k in range(1, self.sc.n + 1) if k != self.index]
         self.warner = Warner(self.get_logger())
-        self.gate = InputGate(self.warner, self.world_frame, max_age)
+        self.gate = InputGate(self.warner, self.world_frame, v["max_stamp_age_s"])
         self._read_pose = stamped_reader("geometry_msgs/msg/PoseStamped")
         self._pose_values = stamped_values("geometry_msgs/msg/PoseStamped")
         self.leader = StampedHistory(INPUT_HISTORY)
@@ -135,6 +138,27 @@ class FormationNode(rt.Node):
         self.own = StampedHistory(INPUT_HISTORY)
         own = self.get_namespace().rstrip("/")
         self.nb = {ns: StampedHistory(INPUT_HISTORY) for ns in nbs if ns.rstrip("/") != own}
+        nums = [follower_number(ns, self.prefix) for ns in self.nb]
+        self.nb_indices = None if any(k is None for k in nums) else nums
+        self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
+        # members, keep-clear and the lost leader (membership.FollowerDecision)
+        cfg = MembershipConfig(**{k: v[k] for k in ("neighbour_timeout_s", "on_dropout", "keep_clear_m",
+                                                    "keep_clear_s", "leader_timeout_s")})
+        keys = self.nb_indices if self.nb_indices is not None else list(range(len(self.nb)))
+        self.nb_keys = dict(zip(self.nb, keys))
+        self.decision = FollowerDecision(self.sc, self.index, keys, cfg, self.timeout_ns,
+                                         indexed=self.nb_indices is not None)
+        self._nb_subs = None            # the neighbours' pose subscriptions (position_topic pose)
+        self.nbset = None               # the neighbour selection (neighbour_selection, from /fleet/poses)
+
+    def _init_topics_and_services(self, v: dict) -> None:
+        """The leader's odometry and reference, this follower's and the neighbours' positions, the
+        reference published, /parameter_events (the fleet's shape)."""
+        from tsquad_msgs_py import msg as M
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory, Odometry
+        qos = rt.QoSProfile(depth=INPUT_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT
+                            if v["input_reliability"] == "best_effort" else rt.ReliabilityPolicy.RELIABLE)
+        leader_ns = v["leader_namespace"]
         # read at the tick only (lock-step); event-driven on a wall clock, where each arrival's age is logged
         self.inputs = TickInputs(enabled=bool(self.get_parameter("use_sim_time").value))
         sub = self.inputs.add
@@ -143,88 +167,50 @@ class FormationNode(rt.Node):
                                                   odom_read, odom_values))]
         sub(create_read_subscription(self, MultiDOFJointTrajectory, f"{leader_ns}/reference", self._lref, qos,
                                      trajectory_reader(), trajectory_values))
-        nums = [follower_number(ns, prefix) for ns in self.nb]
-        self.nb_indices = None if any(k is None for k in nums) else nums
-        self.ages = {}          # neighbour topic -> delay.AgeStats (receive time − stamp, as received)
-        if pos_topic == "pose":
+        if v["position_topic"] == "pose":
             essential.append(sub(self._pose_subscription("pose", self.own, "pose", qos)))
-            self._select_neighbours(qos)
+            self._select_neighbours(qos, v)
         else:
             essential.append(sub(self.create_subscription(Odometry, "odom", lambda m: self._odom(m, self.own), qos)))
             for ns, box in self.nb.items():
                 sub(self.create_subscription(Odometry, f"{ns}/odom", lambda m, b=box: self._odom(m, b), qos))
         self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=INPUT_DEPTH))
         announce_matched(self, essential + [self.pub])     # its neighbours come and go: not waited for
-        self._membership()              # before _live_shape's set-parameters callback refuses new names
-        self._live_shape(prefix)
-        self.decision.sc = self.sc
-        self.create_timer(1.0 / rate, self.tick)
-        subsample_clock(self)           # inputs are read at the tick: /clock wakes it at its ticks only
-        self.waiting = None
-        self.published = 0
-        self.get_logger().info(f"follower {self.index}/{self.sc.n} of '{self.sc.name}': R = {self.sc.radius:g} m, "
-                               f"d = {self.sc.spacing:.3f} m, {len(self.nb)} neighbours "
-                               f"({len(getattr(self, '_nb_subs', self.nb))} in reach now), {rate:g} Hz, "
-                               f"feed-forward '{self.sc.feedforward}'")
-
-    def _membership(self) -> None:
-        """Members, keep-clear and the lost leader (``membership.FollowerDecision``)."""
-        d = MembershipConfig()
-        cfg = MembershipConfig(
-            neighbour_timeout_s=declare(self, "neighbour_timeout_s", d.neighbour_timeout_s, "a follower not heard "
-                                        "for this long stops counting as a member of the formation, s"),
-            on_dropout=declare(self, "on_dropout", d.on_dropout, "when a member drops out: respace (d for the "
-                               "members left) or keep (hold the spacing of the full fleet)"),
-            keep_clear_m=declare(self, "keep_clear_m", d.keep_clear_m, "range of the repulsion from a silent "
-                                 "follower's last known position, m (0: off)"),
-            keep_clear_s=declare(self, "keep_clear_s", d.keep_clear_s, "keep clear of a silent follower's last "
-                                 "known position for this long after it was last heard, s"),
-            leader_timeout_s=declare(self, "leader_timeout_s", d.leader_timeout_s, "leader lost: keep the "
-                                     "formation around its last known state this long, then hold position, s"))
-        bad = cfg.check()
-        if bad is not None:
-            require(False, bad[0], bad[1], self)
-        keys = self.nb_indices if self.nb_indices is not None else list(range(len(self.nb)))
-        self.nb_keys = dict(zip(self.nb, keys))
-        self.decision = FollowerDecision(self.sc, self.index, keys, cfg, self.timeout_ns,
-                                         indexed=self.nb_indices is not None)
-
-    # --- live retuning of the shape: radius_m, k_att, k_rep -------------------------------------
-    def _live_shape(self, prefix: str) -> None:
-        """``ros2 param set <any follower>/formation radius_m 2.0`` re-shapes the whole formation:
-        the node applies it (``on_set_parameters``) and every other formation node of the fleet,
-        which hears the change on ``/parameter_events``, sets the same value on itself."""
-        from tsquad_msgs_py import msg as M
-        self.base_sc = self.sc
-        for name, attr in (("k_att", "k_att"), ("k_rep", "k_rep")):
-            v = declare(self, name, float(getattr(self.sc, attr)), f"{'attraction' if name == 'k_att' else 'repulsion'}"
-                        " gain of the potential field (eq. 5.23/5.28); default the scenario's")
-            self.sc = reshaped(self.sc, self.base_sc, name, v)
-        ks = declare(self, "k_spacing", float(self.sc.k_spacing), "spacing spring gain (beyond the thesis, "
-                     "docs/formation.md): the two nearest followers farther than d attract; 0 = the law as printed; "
-                     "default the scenario's")
-        self.sc = reshaped(self.sc, self.base_sc, "k_spacing", ks)
-        self.prefix = prefix
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        # ``ros2 param set <any follower>/formation radius_m 2.0`` re-shapes the whole formation: every
+        # other formation node of the fleet hears the change here and sets the same value on itself
         self.create_subscription(M.ParameterEvent, "/parameter_events", self._on_parameter_event,
                                  rt.QoSProfile(depth=100))
 
-    def on_set_parameters(self, params):
+    def _init_timers(self, v: dict) -> None:
+        self.create_timer(1.0 / v["rate_hz"], self.tick)
+        subsample_clock(self)           # inputs are read at the tick: /clock wakes it at its ticks only
+        self.waiting = None
+        self.published = 0
+
+    # --- live retuning of the shape: radius_m, k_att, k_rep, k_spacing (the table's in-flight ones) ----
+    def _shaped(self, params):
+        """The scenario with the shape parameters among ``params`` set; ConfigError names a bad value."""
         sc = self.sc
         for p in params:
-            if p.name == "use_sim_time":
-                continue
-            try:
+            if p.name in SHAPE_PARAMETERS:
                 sc = reshaped(sc, self.base_sc, p.name, p.value)
-            except ConfigError as exc:
-                return rt.SetParametersResult(successful=False, reason=str(exc))
+        return sc
+
+    def _shape_refused(self, params) -> str | None:
+        """The on-set check: why the new shape is refused, or None."""
+        try:
+            self._shaped(params)
+        except ConfigError as exc:
+            return str(exc)
+        return None
+
+    def _reshape(self, params) -> None:
+        """After an accepted set: the law flies the new shape from the next tick."""
+        sc = self._shaped(params)
         if sc is not self.sc:
-            self.sc = sc
-            if getattr(self, "decision", None) is not None:
-                self.decision.sc = sc
+            self.sc = self.decision.sc = sc
             self.get_logger().info(f"formation re-shaped: R = {sc.radius:g} m, d = {sc.spacing:.3f} m, "
                                    f"k_att = {sc.k_att:g}, k_rep = {sc.k_rep:g}, k_spacing = {sc.k_spacing:g}")
-        return rt.SetParametersResult(successful=True)
 
     def _on_parameter_event(self, ev) -> None:
         node = ev.node.rstrip("/")
@@ -238,20 +224,14 @@ class FormationNode(rt.Node):
                     self.set_parameters([rt.Parameter(p.name, value=float(p.value.double_value))])
 
     # --- which neighbours' poses to listen to (neighbour_set; docs/graph.md "Formation inputs") -----
-    def _select_neighbours(self, qos) -> None:
+    def _select_neighbours(self, qos, v: dict) -> None:
         from tsquad_msgs_py.msg import TFMessage
-        on = declare(self, "neighbour_selection", True, "listen only to the followers that can reach the "
-                     "repulsion range (picked from /fleet/poses), else to every neighbour")
-        margin = declare(self, "neighbour_margin_m", DEFAULT_MARGIN_M, "hysteresis margin m of the neighbour "
-                         "selection: enter within min(d, D) + m, leave beyond min(d, D) + 2m, m")
-        self._summary_timeout_ns = int(declare(self, "fleet_poses_timeout_s", 1.0, "no /fleet/poses for this "
-                                               "long: listen to every neighbour, s") * 1e9)
-        require(margin > 0, "neighbour_margin_m", "must be > 0", self)
+        self._summary_timeout_ns = int(v["fleet_poses_timeout_s"] * 1e9)
         self._qos, self._nb_subs = qos, {}
         self._ns_of = dict(zip(self.nb_indices or [], self.nb))
         starts = self.sc.follower_starts
-        self.nbset = None if not (on and self.nb_indices) else NeighbourSet(
-            self.nb_indices, repulsion_reach(self.sc.spacing, self.sc.sensing_range), margin,
+        self.nbset = None if not (v["neighbour_selection"] and self.nb_indices) else NeighbourSet(
+            self.nb_indices, repulsion_reach(self.sc.spacing, self.sc.sensing_range), v["neighbour_margin_m"],
             starts[self.index - 1], {k: starts[k - 1] for k in self.nb_indices if 1 <= k <= len(starts)})
         for k, ns in zip(self.nb_indices or [None] * len(self.nb), self.nb):
             if self.nbset is None or k in self.nbset.kept:
@@ -362,7 +342,7 @@ class FormationNode(rt.Node):
     def tick(self) -> None:
         self.inputs.drain()             # what arrived since the last tick (nodekit.TickInputs)
         t = self._now()
-        if getattr(self, "nbset", None) is not None:
+        if self.nbset is not None:
             self._check_summary(t)
         own, leader = self._fresh(self.own, t), self._fresh(self.leader, t)
         lref = self._fresh(self.leader_ref, t)
@@ -378,8 +358,7 @@ class FormationNode(rt.Node):
                 if got is not None and t - got[0] <= self.timeout_ns:
                     nbs[self.nb_keys[ns]] = (got[0], delay.predict_pose(b.items, t, horizon))
         # followers out of reach are not subscribed (neighbour_set): not heard, but not gone either
-        subs = getattr(self, "_nb_subs", None)
-        tracked = None if subs is None else {self.nb_keys[ns] for ns in subs}
+        tracked = None if self._nb_subs is None else {self.nb_keys[ns] for ns in self._nb_subs}
         ref, events = self.decision.reference(t, own, leader, lref, nbs, tracked=tracked)
         for kind, subject in events:
             self._event(t, kind, subject)
@@ -418,10 +397,10 @@ class FormationNode(rt.Node):
     def destroy_node(self):
         if self.ref_record is not None:
             self.ref_record.close()
-        if self.age_log and not getattr(self, "_age_log_written", False):     # also when composed
+        if self.age_log and not self._age_log_written:     # also when composed
             self._age_log_written = True
             np.savetxt(self.age_log, np.asarray(self._ages, dtype=np.int64).reshape(-1, 3), fmt="%d")
-        if self.ages and not getattr(self, "_ages_logged", False):
+        if self.ages and not self._ages_logged:
             self._ages_logged = True
             self.get_logger().info(self.age_line())
         return super().destroy_node()

@@ -11,14 +11,15 @@ once the graph is up, so every host's flight and the launcher's measurement shar
 """
 from __future__ import annotations
 
-import math
 import sys
 
 from tsquad_msgs_py import convert
 from tsquad_msgs_py import runtime as rt
-from tsquad_msgs_py.nodekit import announce_matched, declare, require, run_node, subsample_clock
+from tsquad_msgs_py.nodekit import announce_matched, run_node, subsample_clock
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 
 from . import reference_record
+from .leader_params import LEADER_PARAMS
 from .scenario import declare_scenario, leader_reference_accel
 
 REF_DEPTH = 5
@@ -27,38 +28,40 @@ REF_DEPTH = 5
 class LeaderNode(rt.Node):
     def __init__(self, node_name: str = "leader", **kw):
         super().__init__(node_name, **kw)
-        from tsquad_msgs_py.msg import MultiDOFJointTrajectory
-        self.sc = declare_scenario(self)
-        rate = declare(self, "rate_hz", 50.0, "reference publication rate, Hz")
-        self.world_frame = declare(self, "world_frame", "map", "frame_id of the reference")
-        start = declare(self, "start_time_s", -1.0, "wall-clock mode: scenario t = 0 at this ROS time, s "
-                        "(< 0: at the first tick); ignored on sim time (t = clock)")
-        self.wait_for_start = declare(self, "wait_for_start", False, "wall-clock mode: hold t = 0 until "
-                                      "start_time_s is set (in flight)")
-        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
-        self.sim_time = bool(self.get_parameter("use_sim_time").value)
-        self.t0_ns = None if (self.sim_time or start < 0) else int(start * 1e9)
-        if self.sim_time:
-            self.t0_ns = 0
-        self.add_on_set_parameters_callback(self._on_set)
-        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=REF_DEPTH))
-        announce_matched(self, [self.pub])          # what the launcher waits for after a restart
-        self.create_timer(1.0 / rate, self.tick)
-        subsample_clock(self)           # the time is read at the tick only: /clock wakes it at its ticks
-        self.published = 0
-        self.ref_record = reference_record.open_reference_record(
-            declare(self, "reference_record", "", reference_record.HELP))
+        rate = self._init_parameters()
+        self._init_topics_and_services()
+        self._init_timers(rate)
         self.get_logger().info(f"scenario '{self.sc.name}' ({self.sc.path}), {self.sc.duration:.1f} s, "
                                f"reference at {rate:g} Hz")
 
-    def _on_set(self, params):
+    def _init_parameters(self) -> float:
+        """The scenario and ``LEADER_PARAMS``; the rate."""
+        self.sc = declare_scenario(self)
+        v = declare_table(self, LEADER_PARAMS)
+        watch_parameters(self, apply=self._start_time_set)
+        self.world_frame, self.wait_for_start = v["world_frame"], v["wait_for_start"]
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        start = v["start_time_s"]
+        self.t0_ns = 0 if self.sim_time else (None if start < 0 else int(start * 1e9))
+        self.ref_record = reference_record.open_reference_record(v["reference_record"])
+        return v["rate_hz"]
+
+    def _init_topics_and_services(self) -> None:
+        from tsquad_msgs_py.msg import MultiDOFJointTrajectory
+        self.pub = self.create_publisher(MultiDOFJointTrajectory, "reference", rt.QoSProfile(depth=REF_DEPTH))
+        announce_matched(self, [self.pub])          # what the launcher waits for after a restart
+        self.published = 0
+
+    def _init_timers(self, rate: float) -> None:
+        self.create_timer(1.0 / rate, self.tick)
+        subsample_clock(self)           # the time is read at the tick only: /clock wakes it at its ticks
+
+    def _start_time_set(self, params) -> None:
+        """After a set of ``start_time_s`` (wall clock; the table has checked it): scenario t = 0 then."""
         for p in params:
             if p.name == "start_time_s" and not self.sim_time:
-                if not (isinstance(p.value, (int, float)) and math.isfinite(p.value)):
-                    return rt.SetParametersResult(successful=False, reason="start_time_s must be a finite number")
                 self.t0_ns = int(p.value * 1e9) if p.value >= 0 else None
                 self.get_logger().info(f"start time set: t = 0 at {p.value:.6f} s (wall clock)")
-        return rt.SetParametersResult(successful=True)
 
     def tick(self) -> None:
         now = self.get_clock().now().nanoseconds

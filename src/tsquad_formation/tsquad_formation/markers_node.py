@@ -28,15 +28,14 @@ from tsquad_msgs_py.nodekit import (
     TickInputs,
     Warner,
     create_read_subscription,
-    declare,
-    declare_thread_priority,
     finite_or_none,
-    require,
     run_node,
     subsample_clock,
     take_thread_priority,
 )
+from tsquad_msgs_py.param_table import declare_table, watch_parameters
 
+from .markers_params import MARKERS_PARAMS
 from .scenario import declare_scenario
 
 #: poses are taken best effort, depth 2 (a marker may skip a pose); one MarkerArray kept
@@ -50,20 +49,27 @@ def _point(p):
 class MarkersNode(rt.Node):
     def __init__(self, node_name: str = "markers", **kw):
         super().__init__(node_name, **kw)
+        v = self._init_parameters()
+        self._init_topics_and_services(v)
+        self._init_timers(v)
+
+    def _init_parameters(self) -> dict:
+        """The scenario and ``MARKERS_PARAMS``; the values."""
         self.sc = declare_scenario(self)
-        rate = declare(self, "rate_hz", 10.0, "MarkerArray rate, Hz")
-        self.trail = declare(self, "trail_length", 200, "points per trail")
-        self.world_frame = declare(self, "world_frame", "map", "frame of the markers and expected pose frame")
-        max_age = declare(self, "max_stamp_age_s", 0.5, "poses older than this are dropped, s")
-        prefix = declare(self, "namespace_prefix", "/quad", "vehicle k lives in <prefix><k>")
+        v = declare_table(self, MARKERS_PARAMS)
+        watch_parameters(self)
+        self.trail, self.world_frame = v["trail_length"], v["world_frame"]
         # /fleet/poses picks the formation nodes' neighbours: a markers process starved by a saturated
         # SCHED_FIFO fleet fell seconds behind the clock, refused every pose as "in the future", and
         # each formation node fell back to all its neighbours (32 vehicles split: 0.5x real time
         # instead of 1.0x; docs/performance.md, 2026-12-22). Taken at the first tick, once flying.
-        self.thread_priority = declare_thread_priority(self)
-        require(rate > 0 and math.isfinite(rate), "rate_hz", "must be > 0", self)
-        require(self.trail >= 2, "trail_length", "must be >= 2", self)
-        self.gate = InputGate(Warner(self.get_logger()), self.world_frame, max_age)
+        self.thread_priority = v["thread_priority"]
+        return v
+
+    def _init_topics_and_services(self, v: dict) -> None:
+        """Every vehicle's pose, /markers and (at a rate > 0) /fleet/poses."""
+        prefix = v["namespace_prefix"]
+        self.gate = InputGate(Warner(self.get_logger()), self.world_frame, v["max_stamp_age_s"])
         n = self.sc.n_vehicles
         pose_qos = rt.QoSProfile(depth=POSE_DEPTH, reliability=rt.ReliabilityPolicy.BEST_EFFORT)
         self.latest = [None] * n
@@ -77,17 +83,16 @@ class MarkersNode(rt.Node):
             self.inputs.add(create_read_subscription(self, M.PoseStamped, f"{prefix}{k}/pose",
                                                      lambda got, k=k: self._pose(k, got), pose_qos, read, values))
         self.pub = self.create_publisher(M.MarkerArray, "/markers", rt.QoSProfile(depth=MARKER_DEPTH))
-        self.create_timer(1.0 / rate, self.tick)
-        self._tick_n = 0
-        summary = declare(self, "fleet_poses_rate_hz", 10.0, "rate of the fleet summary /fleet/poses (every "
-                          "vehicle's latest pose, tf2_msgs/TFMessage) the formation nodes select neighbours "
-                          "from, Hz (0: not published)")
-        require(summary >= 0 and math.isfinite(summary), "fleet_poses_rate_hz", "must be >= 0", self)
-        if summary > 0:
+        if v["fleet_poses_rate_hz"] > 0:
             self._frames = [f"{prefix.strip('/')}{k}/base_link" for k in range(n)]
             self._summary = M.TFMessage()
             self.summary_pub = self.create_publisher(M.TFMessage, "/fleet/poses", rt.QoSProfile(depth=1))
-            self.create_timer(1.0 / summary, self.publish_summary)
+
+    def _init_timers(self, v: dict) -> None:
+        self.create_timer(1.0 / v["rate_hz"], self.tick)
+        self._tick_n = 0
+        if v["fleet_poses_rate_hz"] > 0:
+            self.create_timer(1.0 / v["fleet_poses_rate_hz"], self.publish_summary)
         subsample_clock(self)           # poses are read at the ticks: /clock wakes it at its ticks only
 
     def _pose(self, k: int, got) -> None:

@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
+from tsquad_msgs_py.param_spec import ParamSpec
+from tsquad_msgs_py.param_table import declare_table
 from tsquad_msgs_py.params_file import ConfigError, load_fields
 
 from .formation_metrics import WINDOW_START_S
@@ -287,15 +289,28 @@ def leader_reference_accel(scenario: Scenario, t) -> tuple[np.ndarray, np.ndarra
     return r, acc
 
 
-def declare_scenario(node) -> Scenario:
-    """Declare ``scenario`` / ``followers`` / ``radius_m`` / ``starts`` on a node and load the scenario.
+#: the parameters that pick a node's scenario (leader, formation and markers nodes, a composed process);
+#: ``followers`` and ``radius_m`` default to the scenario file's values, the ones in force
+SCENARIO_PARAMS = (
+    ParamSpec("scenario", "x", "scenario name in config/scenarios or a path to a scenario file", read_only=True),
+    ParamSpec("followers", 3, "number of followers n (another than the file's: the starts follow `starts`)",
+              range=(1, 10000), read_only=True, derived="the scenario file's"),
+    ParamSpec("radius_m", 1.5, "formation radius R; d = 2R sin(π/n) (eq. 5.6) and the sensing range follow",
+              unit="m", range=(0.01, 1000.0), derived="the scenario file's"),
+    ParamSpec("starts", "auto", STARTS_HELP, choices=STARTS, read_only=True),
+)
 
-    ``node``: anything with rclpy's ``declare_parameter``. A bad file or value raises
-    ConfigError naming the file and field."""
-    def value(name, default, description):
-        return node.declare_parameter(name, default, description).value
-    name = value("scenario", "x", "scenario name in config/scenarios or a path to a scenario file")
-    followers = value("followers", 0, "override the scenario's follower count (0: the file's)")
-    radius = value("radius_m", 0.0, "override the formation radius R, m (0: the file's)")
-    starts = value("starts", "auto", STARTS_HELP)
-    return with_overrides(load_scenario(name), followers or None, radius or None, starts)
+
+def declare_scenario(node, table=SCENARIO_PARAMS) -> Scenario:
+    """Declare ``table`` (``SCENARIO_PARAMS``, a node's flags on them) on a node and load the scenario:
+    the file named by ``scenario``, then ``followers`` / ``radius_m`` declared with the file's values
+    as defaults (what a parameter reads is the value in force), ``with_overrides`` for others.
+
+    ``node``: anything with rclpy's ``declare_parameter``. A bad file or value raises ConfigError
+    naming the file and field."""
+    specs = {s.name: s for s in table}
+    base = load_scenario(declare_table(node, [specs["scenario"]])["scenario"])
+    v = declare_table(node, [specs[k] for k in ("followers", "radius_m", "starts")],
+                      {"followers": base.n, "radius_m": base.radius})
+    return with_overrides(base, v["followers"] if v["followers"] != base.n else None,
+                          v["radius_m"] if v["radius_m"] != base.radius else None, v["starts"])

@@ -220,11 +220,6 @@ def finite_or_none(fn, *args):
     return out if all_finite(out) else None
 
 
-def declare(node, name: str, default, description: str):
-    """declare_parameter and return its value."""
-    return node.declare_parameter(name, default, description).value
-
-
 def require(cond: bool, param: str, problem: str, node=None):
     """Raise ConfigError naming the parameter (and the node) when ``cond`` is false."""
     from .params_file import ConfigError
@@ -337,17 +332,6 @@ def announce_ready(node, ready, what: str, period_s: float = 0.01, give_up_s: fl
 _NODE_PROCESS = False
 #: the SCHED_FIFO priority this process's threads took, or were refused (0: not asked yet)
 _priority_taken = 0
-
-
-def declare_thread_priority(node) -> int:
-    """Declare ``thread_priority`` (int, 0 = the default scheduler) and return it, checked to 0-99."""
-    prio = declare(node, "thread_priority", 0, "SCHED_FIFO priority (1-99) of this node's process (the "
-                   "thread running its callbacks and the DDS threads), taken once its compiled code is "
-                   "loaded; 0: the default scheduler "
-                   "(docs/runtime.md, 'Real-time priority')")
-    require(isinstance(prio, int) and 0 <= prio <= 99, "thread_priority", f"must be 0 (off) or 1-99, got {prio!r}",
-            node)
-    return prio
 
 
 def take_thread_priority(node, priority: int) -> None:

@@ -124,6 +124,14 @@ class _Node(_RclpyNode):
     def __init__(self, node_name, **kwargs):
         super().__init__(node_name, **kwargs)
         self._logger = _Logger(self._logger.name)
+        # what rcl applies to this node's parameters: the process' --ros-args, then its own cli_args
+        local = _rosargs.parse(list(kwargs.get("cli_args") or []))[0].param_sources
+        self._param_sources = (list(_ROS_ARGS.param_sources) if kwargs.get("use_global_arguments", True)
+                               else []) + local
+
+    def parameter_sources(self):
+        """tsquad (as the standalone runtime): the ``--params-file`` / ``-p`` sources of this node."""
+        return list(self._param_sources)
 
     def create_wall_timer(self, timer_period_sec, callback):
         """A timer on the steady clock: it runs while a sim-time clock is held (rclcpp's create_wall_timer)."""

@@ -166,6 +166,15 @@ class Node:
         and refuses it with ``successful=False`` and a ``reason``."""
         return self._impl.add_on_set_parameters_callback(callback)
 
+    def add_post_set_parameters_callback(self, callback):
+        """``callback(list of Parameter)`` once a set has been applied (rclpy's post-set callback):
+        where a node acts on a change its on-set callback accepted."""
+        return self._impl.add_post_set_parameters_callback(callback)
+
+    def parameter_sources(self) -> list:
+        """The ``--params-file`` / ``-p`` sources of this node's arguments, in order (``rosargs``)."""
+        return self._impl.parameter_sources()
+
     def create_service(self, srv_type, srv_name, callback, **kw):
         return self._impl.create_service(srv_type, srv_name, callback, **kw)
 

@@ -372,6 +372,7 @@ class Node:
         for p in parameter_overrides or []:
             self._overrides[p.name] = (p.value, "parameter_overrides")
         self._param_callbacks: list = []
+        self._post_set_callbacks: list = []
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
@@ -625,6 +626,15 @@ class Node:
 
     def add_on_set_parameters_callback(self, callback):
         self._param_callbacks.append(callback)
+
+    def add_post_set_parameters_callback(self, callback):
+        """rclpy's: ``callback(parameters)`` once a set has been applied (not on declaration)."""
+        self._post_set_callbacks.append(callback)
+
+    def parameter_sources(self) -> list:
+        """tsquad: the ``--params-file`` / ``-p`` sources of this node's arguments, in order
+        (``rosargs.RosArgs.param_sources``)."""
+        return list(self._args.param_sources)
 
     def set_parameters(self, parameter_list):
         """rclpy's: a SetParametersResult per parameter (read-only, out of range or refused by an

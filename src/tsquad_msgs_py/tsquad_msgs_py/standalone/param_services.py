@@ -5,9 +5,11 @@
 answer as rclpy's ``ParameterService`` does, so ``ros2 param list/get/set/describe/dump`` work
 on standalone nodes. Setting goes through :func:`set_parameters_atomically`, rclpy's
 ``_set_parameters_atomically_common``: read-only, type, range checks, then the node's
-``add_on_set_parameters_callback`` callbacks once for the whole list, then the values and one
-``rcl_interfaces/msg/ParameterEvent``. A refused set is ``SetParametersResult(successful=False,
-reason=...)`` naming the parameter; nothing a client sends can raise out of the executor.
+``add_on_set_parameters_callback`` callbacks once for the whole list, then the values, one
+``rcl_interfaces/msg/ParameterEvent``, then the ``add_post_set_parameters_callback`` callbacks
+(one that raises is logged as an error: the set is done). A refused set is
+``SetParametersResult(successful=False, reason=...)`` naming the parameter; nothing a client sends
+can raise out of the executor.
 """
 from __future__ import annotations
 
@@ -147,6 +149,12 @@ def set_parameters_atomically(node, parameter_list) -> SetParametersResult:
         node._params.pop(p.name, None)
         node._descriptors.pop(p.name, None)
     publish_event(node, new=new, changed=changed, deleted=deleted)
+    for cb in list(node._post_set_callbacks):   # rclpy's post-set callbacks: the set is done
+        try:
+            cb(every)
+        except Exception as exc:   # noqa: BLE001 - applied already: say so, keep serving
+            names_ = ", ".join(p.name for p in every)
+            node.get_logger().error(f"post-set-parameters callback raised {type(exc).__name__} for {names_}: {exc}")
     return SetParametersResult(True, "")
 
 
