@@ -133,7 +133,7 @@ def _value(v) -> str:
     if isinstance(v, (list, tuple)):
         return "`[" + ", ".join(_value(x).strip("`") if not isinstance(x, str) else repr(x) for x in v) + "]`"
     if isinstance(v, float):
-        return f"{v:g}"
+        return repr(v)
     return str(v)
 
 

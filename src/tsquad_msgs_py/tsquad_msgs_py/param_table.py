@@ -85,12 +85,12 @@ def refusal(specs: dict, params) -> str | None:
         s = specs.get(p.name)
         if s is None:
             continue                # the runtime's own (use_sim_time)
+        why = s.problem(p.value)    # first, as the runtime checks a range before any callback
+        if why is not None:
+            return why
         if not s.dynamic:
             return (f"Parameter {p.name} cannot change in flight: the node reads it at start-up "
                     "(restart the node with the new value)")
-        why = s.problem(p.value)
-        if why is not None:
-            return why
     return None
 
 
