@@ -1,4 +1,5 @@
 # clock_node (tsquad_bringup): owner of /clock for the simulated fleet.
+# Every parameter of the node, its range and whether it may change in flight: docs/parameters.md
 /**/clock:
   ros__parameters:
     rate_hz: 100.0                # sim-time step = control period (10 ms)

@@ -1,5 +1,6 @@
 # controller_node (tsquad_controller). Also give it --params-file config/quadrotor.yaml
 # and config/controller.yaml (Q, R, min_cos_tilt: the offline simulator's gains).
+# Every parameter of the node, its range and whether it may change in flight: docs/parameters.md
 /**/controller:
   ros__parameters:
     ops: original                 # operating-point set (original: Table 3.1, uniform: Table 3.5)

@@ -1,4 +1,5 @@
 # dynamics_node (tsquad_dynamics). Also give it --params-file config/quadrotor.yaml.
+# Every parameter of the node, its range and whether it may change in flight: docs/parameters.md
 /**/dynamics:
   ros__parameters:
     plant: nonlinear              # nonlinear (eq. 3.2 + rotor saturation) or ts (eq. 3.13)

@@ -1,4 +1,5 @@
 # formation_node (tsquad_formation), one per follower; set index:=i per follower.
+# Every parameter of the node, its range and whether it may change in flight: docs/parameters.md
 /**/formation:
   ros__parameters:
     scenario: x

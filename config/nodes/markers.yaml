@@ -1,4 +1,5 @@
 # markers_node (tsquad_formation): fleet-wide visualization_msgs/MarkerArray for RViz.
+# Every parameter of the node, its range and whether it may change in flight: docs/parameters.md
 /**/markers:
   ros__parameters:
     scenario: x

@@ -8,6 +8,8 @@ from helpers import spin_until
 from test_nodes import _cfg, capture
 
 FLEET = ("quadrotor.yaml", "controller.yaml", "fleet.yaml")
+#: what the runtime declares on every node (rclpy 7 also start_type_description_service)
+RUNTIME_OWN = {"use_sim_time", "start_type_description_service"}
 
 
 def _nodes(rt):
@@ -27,7 +29,7 @@ def test_each_node_declares_its_table_with_ranges_choices_and_flags(rt_args):
     from tsquad_bringup.node_params import TABLES
     for name, node in _nodes(rt).items():
         table = TABLES[name]
-        assert set(node.list_parameters([], 0).names) - {"use_sim_time"} == {s.name for s in table}, name
+        assert set(node.list_parameters([], 0).names) - RUNTIME_OWN == {s.name for s in table}, name
         for s in table:
             d = node.describe_parameter(s.name)
             assert (d.read_only, d.additional_constraints) == (s.read_only, s.constraints), s.name

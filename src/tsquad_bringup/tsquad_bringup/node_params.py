@@ -66,8 +66,8 @@ Each node declares these with a full `rcl_interfaces/msg/ParameterDescriptor` on
   callback: the controller's gain redesign, the formation's new shape).
 
 Ranges are closed, as ROS 2 parameter ranges are; an array's range bounds each entry. Every node also
-has `use_sim_time` (bool, the runtime's own). A default "the scenario file's" is the value the scenario
-gives: `ros2 param get` reads the value in force.
+has the runtime's own `use_sim_time` (bool; and on rclpy `start_type_description_service`). A default "the
+scenario file's" is the value the scenario gives: `ros2 param get` reads the value in force.
 """
 
 
