@@ -159,6 +159,20 @@ def test_on_set_callback_vetoes_with_its_reason(rt):
     assert not local[0].successful and n.get_parameter("k_att").value == 2.0
 
 
+def test_post_set_callback_runs_once_a_set_is_applied_and_never_for_a_refused_one(rt):
+    n = make_node(rt)
+    seen = []
+    n.add_on_set_parameters_callback(lambda params: rt.SetParametersResult(
+        successful=all(p.value >= 0 for p in params if p.name == "k_att"), reason="k_att must be >= 0"))
+    n.add_post_set_parameters_callback(
+        lambda params: seen.append([(p.name, p.value, n.get_parameter(p.name).value) for p in params]))
+    r = Remote(rt, "/quad2/tuned", n)
+    assert not r.set(k_att=-1.0)[0].successful and seen == []
+    assert not r.set(radius_m=50.0)[0].successful and seen == []          # out of range: no callback either
+    assert r.set(k_att=2.0)[0].successful
+    assert seen == [[("k_att", 2.0, 2.0)]]                # and the node reads the new value when it runs
+
+
 @needs_standalone
 def test_raising_callback_refuses_instead_of_crashing(rt):
     n = make_node(rt)

@@ -307,6 +307,29 @@ class Timer:
         self._canceled = True
 
 
+def _node_args(args, cli_args):
+    """(the node's ROS arguments: ``args`` extended by its ``cli_args``, the notes to log about them).
+    As rcl parses a node's arguments: ROS arguments only after --ros-args; outside it a bare
+    ``name:=value`` is a (deprecated) remap rule and everything else is not for ROS."""
+    from .. import rosargs
+    notes = []
+    if not cli_args:
+        return args, notes
+    local, outside = rosargs.parse(list(cli_args))
+    ignored = []
+    for a in outside:
+        if ":=" in a and not a.startswith("-"):
+            local.remaps.append(rosargs.split_rule(a, "remap rule"))
+            notes.append(f"Found remap rule '{a}'. This syntax is deprecated. Use '--ros-args "
+                         f"--remap {a}' instead.")
+        else:
+            ignored.append(a)
+    if ignored:
+        notes.append(f"cli_args {ignored} are outside --ros-args: not ROS arguments, ignored "
+                     "(rclpy ignores them too)")
+    return args.extend(local), notes
+
+
 class Node:
     def __init__(self, node_name: str, *, context, namespace: str | None = None, cli_args=None,
                  use_global_arguments: bool = True, parameter_overrides=None,
@@ -315,24 +338,7 @@ class Node:
                  start_parameter_services: bool = True, enable_rosout: bool = True, **_ignored):
         from .. import rosargs
         self._context = context
-        args = context.args if use_global_arguments else rosargs.RosArgs()
-        notes = []
-        if cli_args:
-            # as rcl parses a node's arguments: ROS arguments only after --ros-args; outside it a bare
-            # ``name:=value`` is a (deprecated) remap rule and everything else is not for ROS
-            local, outside = rosargs.parse(list(cli_args))
-            ignored = []
-            for a in outside:
-                if ":=" in a and not a.startswith("-"):
-                    local.remaps.append(rosargs.split_rule(a, "remap rule"))
-                    notes.append(f"Found remap rule '{a}'. This syntax is deprecated. Use '--ros-args "
-                                 f"--remap {a}' instead.")
-                else:
-                    ignored.append(a)
-            if ignored:
-                notes.append(f"cli_args {ignored} are outside --ros-args: not ROS arguments, ignored "
-                             "(rclpy ignores them too)")
-            args = args.extend(local)
+        args, notes = _node_args(context.args if use_global_arguments else rosargs.RosArgs(), cli_args)
         self._args = args
         names.validate_node_name(node_name)
         name = args.node_remap("__node", node_name) or node_name
@@ -364,29 +370,34 @@ class Node:
         self._logger = rosout.attach(self, self._logger, enable_rosout)
         for note in notes:
             self._logger.warning(note)
-        # parameters
-        self._params: dict = {}
-        self._descriptors: dict = {}
-        self._allow_undeclared = allow_undeclared_parameters
-        self._overrides = P.overrides_for(self._fqn, self._name, args.param_sources)
-        for p in parameter_overrides or []:
-            self._overrides[p.name] = (p.value, "parameter_overrides")
-        self._param_callbacks: list = []
-        self._post_set_callbacks: list = []
         # clock and time source
         self._clock = Clock(clock_type=ClockType.ROS_TIME)
         self._clock_sub = None
         self._sim_time = False              # use_sim_time; its /clock reader is made once an executor has the node
         self._clock_subsampled = False      # subsample_clock(): /clock kept at the timers' ticks only
+        self._init_parameters(parameter_overrides, allow_undeclared_parameters, start_parameter_services,
+                              automatically_declare_parameters_from_overrides)
+        context.nodes.append(self)
+        context.graph.register(self)
+
+    def _init_parameters(self, parameter_overrides, allow_undeclared: bool, services: bool, auto_declare: bool):
+        """The overrides (params files, ``-p``, ``parameter_overrides``), the callbacks, the parameter
+        services and ``use_sim_time``, as rclpy's Node.__init__."""
+        self._params: dict = {}
+        self._descriptors: dict = {}
+        self._allow_undeclared = allow_undeclared
+        self._overrides = P.overrides_for(self._fqn, self._name, self._args.param_sources)
+        for p in parameter_overrides or []:
+            self._overrides[p.name] = (p.value, "parameter_overrides")
+        self._param_callbacks: list = []
+        self._post_set_callbacks: list = []
         from .param_services import ParameterServices  # ~/get_parameters ..., /parameter_events
-        self._parameter_services = ParameterServices(self) if start_parameter_services else None
+        self._parameter_services = ParameterServices(self) if services else None
         self.declare_parameter("use_sim_time", False, "follow /clock (rosgraph_msgs/Clock) instead of the wall clock")
-        if automatically_declare_parameters_from_overrides:
+        if auto_declare:
             for k, (v, _) in self._overrides.items():
                 if k not in self._params:
                     self.declare_parameter(k, v)
-        context.nodes.append(self)
-        context.graph.register(self)
 
     # --- names -----------------------------------------------------------------------------
     def get_name(self) -> str:

@@ -149,13 +149,18 @@ def set_parameters_atomically(node, parameter_list) -> SetParametersResult:
         node._params.pop(p.name, None)
         node._descriptors.pop(p.name, None)
     publish_event(node, new=new, changed=changed, deleted=deleted)
-    for cb in list(node._post_set_callbacks):   # rclpy's post-set callbacks: the set is done
+    _post_set(node, every)
+    return SetParametersResult(True, "")
+
+
+def _post_set(node, every) -> None:
+    """rclpy's post-set callbacks, once the set is done; one that raises is logged (the set stands)."""
+    for cb in list(node._post_set_callbacks):
         try:
             cb(every)
         except Exception as exc:   # noqa: BLE001 - applied already: say so, keep serving
             names_ = ", ".join(p.name for p in every)
             node.get_logger().error(f"post-set-parameters callback raised {type(exc).__name__} for {names_}: {exc}")
-    return SetParametersResult(True, "")
 
 
 def set_parameters(node, parameter_list) -> list:
