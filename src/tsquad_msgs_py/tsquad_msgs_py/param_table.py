@@ -46,6 +46,11 @@ def _table(node) -> _Table:
     return state
 
 
+def _fqn(node) -> str:
+    """The node's name for messages (a stand-in node of a test may have none)."""
+    return node.get_fully_qualified_name() if hasattr(node, "get_fully_qualified_name") else "the node"
+
+
 def _origin_error(origin: str, name: str, problem: str, fqn: str) -> ConfigError:
     path = origin[len("params file "):] if origin.startswith("params file ") else origin
     return ConfigError(path, name, f"{problem} (a parameter of {fqn}; docs/parameters.md)")
@@ -57,8 +62,9 @@ def declare_table(node, table, values=None) -> dict:
     ``values``: defaults the node computed, by name (required for a spec with ``derived``); a callable
     is given the values declared so far (``{"neighbours": lambda got: ...got["index"]...}``). Raises
     ConfigError naming the origin (params file, ``-p``) and the parameter for a value the spec
-    refuses; the runtime raises its ParameterError (a ConfigError) for a wrong type."""
-    state, fqn = _table(node), node.get_fully_qualified_name()
+    refuses; the runtime raises its ParameterError (a ConfigError) for a wrong type. ``node`` needs only
+    rclpy's ``declare_parameter`` (and ``parameter_sources`` for the origin of a value)."""
+    state, fqn = _table(node), _fqn(node)
     values = values or {}
     out = {}
     for s in table:
