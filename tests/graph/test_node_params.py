@@ -82,8 +82,10 @@ def test_controller_refuses_unstabilising_weights_and_redesigns_after_an_accepte
     assert not r.successful and "eigenvalue 0" in r.reason and not ctl.redesign.busy
     assert ctl.get_parameter("controller.Q_diag").value[6] == 6.0
     heavier = [4.0 * v for v in ctl.get_parameter("controller.R_diag").value]
+    cap = capture(ctl)
     assert ctl.set_parameters([rt.Parameter("controller.R_diag", value=heavier)])[0].successful
-    assert ctl.redesign.busy                                       # started by the post-set callback
+    assert "new weights for controller.R_diag: designing" in cap.text("info")   # by the post-set callback
+    assert ctl.logic.ctrl is old                                   # flying the old gains meanwhile
     ex = rt.SingleThreadedExecutor()
     ex.add_node(ctl)
     assert spin_until(ex, lambda: ctl.logic.ctrl is not old, timeout=60)      # the watchdog swaps it in whole
