@@ -70,3 +70,18 @@ def test_bare_file_name_resolves_in_config_dir(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)          # far from the repository's config/
     assert load_quad_params("quadrotor.yaml") == load_quad_params("quadrotor")
     assert load_operating_points("uniform.yaml").name == "uniform"
+
+
+def test_a_params_file_as_launch_ros_writes_it_reads_as_rcl_reads_it(tmp_path):
+    # launch_ros gives a launch file's Node parameters as a file written by yaml.dump: lists as tuples
+    import yaml
+
+    from tsquad_msgs_py.params_file import node_parameters
+    f = tmp_path / "launch_params_x"
+    f.write_text(yaml.dump({"/quad1/dynamics": {"ros__parameters": {"initial_position": (0.5, -1.4, 2.0),
+                                                                     "plant": "ts"}}}))
+    assert "!!python/tuple" in f.read_text()
+    assert node_parameters([f], "/quad1/dynamics") == {"initial_position": [0.5, -1.4, 2.0], "plant": "ts"}
+    f.write_text("/**:\n  ros__parameters:\n    x: !!python/object:os.system [echo]\n")   # still a safe loader
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        node_parameters([f], "/quad1/dynamics")

@@ -126,8 +126,16 @@ def _sections(path: str | os.PathLike) -> list[tuple[str, dict[str, Any]]]:
 #: 16-vehicle flight asked ~1,200 times), and YAML parsing was seconds of its start-up and its end
 _SECTIONS: dict = {}
 _SECTIONS_MAX = 64
-#: libyaml's parser where PyYAML was built with it (the PyPI wheels are), else the pure-Python one
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+    """libyaml's safe parser where PyYAML was built with it (the PyPI wheels are), else the pure-Python
+    one; a ``!!python/tuple`` is read as a list, as rcl's parser reads it: launch_ros writes the
+    parameters a launch file gives a Node with ``yaml.dump``, its lists as tuples."""
+
+
+_Loader.add_constructor("tag:yaml.org,2002:python/tuple", lambda loader, node: loader.construct_sequence(node))
+_LOADER = _Loader
 
 
 def _parse_sections(path: Path, text: str) -> list[tuple[str, dict[str, Any]]]:
