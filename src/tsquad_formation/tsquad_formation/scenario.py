@@ -293,7 +293,7 @@ def leader_reference_accel(scenario: Scenario, t) -> tuple[np.ndarray, np.ndarra
 #: ``followers`` and ``radius_m`` default to the scenario file's values, the ones in force
 SCENARIO_PARAMS = (
     ParamSpec("scenario", "x", "scenario name in config/scenarios or a path to a scenario file", read_only=True),
-    ParamSpec("followers", 3, "number of followers n (another than the file's: the starts follow `starts`)",
+    ParamSpec("followers", 3, "number of followers n (a count other than the file's: the starts as `starts` says)",
               range=(1, 10000), read_only=True, derived="the scenario file's"),
     ParamSpec("radius_m", 1.5, "formation radius R; d = 2R sin(π/n) (eq. 5.6) and the sensing range follow",
               unit="m", range=(0.01, 1000.0), derived="the scenario file's"),
