@@ -31,16 +31,7 @@ KERNELS = {
 }
 
 #: long functions other work is splitting now; each leaves the list when its work is merged
-BEING_SPLIT = {
-    # issue 31: being split by the node-parameters work
-    "src/tsquad_dynamics/tsquad_dynamics/dynamics_node.py::DynamicsNode.__init__",
-    # issue 31: being split by the node-parameters work
-    "src/tsquad_controller/tsquad_controller/controller_node.py::ControllerNode.__init__",
-    # issue 31: being split by the node-parameters work
-    "src/tsquad_formation/tsquad_formation/formation_node.py::FormationNode.__init__",
-    # issue 31: being split by the node-parameters work
-    "src/tsquad_bringup/tsquad_bringup/clock_node.py::ClockNode.run",
-}
+BEING_SPLIT: set = set()
 
 
 def functions(tree: ast.AST, prefix: str = ""):
