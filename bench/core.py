@@ -6,12 +6,12 @@ One core (BLAS threads pinned to 1; the compiled kernel is single-threaded).
 Prints a line per case and, last, one JSON object:
 {"vehicle_steps_per_s": {"1": ..., "4": ..., "100": ..., "1000": ..., "10000": ...},
  "numpy_vehicle_steps_per_s": {...}, "ops": ..., "backend": ...}
+The result is appended to bench/results/core.jsonl (bench/results.py).
 Targets (issue "numeric core"): >= 3,000,000 at N = 1000, >= 50,000 at N = 1.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -20,6 +20,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA
     os.environ.setdefault(var, "1")
 
 import numpy as np  # noqa: E402
+from results import emit  # noqa: E402  (bench/ is on sys.path: this file is run as a script)
 
 from tsquad_controller.closed_loop import make_closed_loop  # noqa: E402
 
@@ -63,7 +64,7 @@ def main(argv=None) -> int:
         rn = rate(ref, n, args.seconds / 2, repeats=3)
         result["numpy_vehicle_steps_per_s"][str(n)] = round(rn)
         print(f"N={n:>5}: {fast.backend} {r:12,.0f} vehicle-steps/s   numpy {rn:12,.0f}", file=sys.stderr)
-    print(json.dumps(result))
+    emit("core", result, None if argv is None else ["bench/core.py", *argv])
     return 0
 
 

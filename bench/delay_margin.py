@@ -6,13 +6,15 @@ at the graph's message rates) over the thesis cases x, xy, xyz with the law as p
 ``{"delay_margin_ms": {"none": …, "predict": …}, "radial_rms_cm": {"nominal": …, "delay150_loss10": …,
 "delay150_loss10_none": …}, "wall_s": …}`` (radial RMS: worst of the three cases; 150 ms with predict
 unless labelled none). Not a timing benchmark: the numbers are physics, the wall time is for scale.
+The object is also appended to bench/results/delay_margin.jsonl (bench/results.py).
 Usage: python bench/delay_margin.py [--ops original]
 """
 from __future__ import annotations
 
 import argparse
-import json
 import time
+
+from results import emit  # bench/ is on sys.path: this file is run as a script
 
 from tsquad_formation.delay_sweep import delay_margin_summary
 
@@ -28,7 +30,7 @@ def main() -> None:
         print(f"delay margin, {mode}: {ms} ms", flush=True)
     for k, v in s["radial_rms_cm"].items():
         print(f"radial RMS {k}: {v} cm", flush=True)
-    print(json.dumps({**s, "wall_s": round(wall, 1)}))
+    emit("delay_margin", {**s, "wall_s": round(wall, 1)})
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ own reaction; the rest is interpreter and library teardown).
 
     python bench/flood.py [--seconds 10] [--rate 20000]
 
-Last line of output: one JSON object with those figures.
+Last line of output: one JSON object with those figures, also appended to bench/results/flood.jsonl.
 """
 from __future__ import annotations
 
@@ -31,6 +31,8 @@ from pathlib import Path
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
+from results import emit  # noqa: E402  (bench/ is on sys.path: this file is run as a script)
+
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
@@ -216,7 +218,7 @@ def main():
     print(f"baseline: {result['baseline']}\nflood: {result['flood']}\njunk {result['junk_rate_hz']}/s, node "
           f"reported {result['junk_reported_dropped']} dropped; SIGINT -> destroy_node {react_s} s, -> exit "
           f"{shutdown_s:.3f} s (code {code})")
-    print(json.dumps(result))
+    emit("flood", result)
 
 
 if __name__ == "__main__":

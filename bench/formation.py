@@ -5,15 +5,17 @@
   flying the x case's waypoints; R chosen so the adjacent spacing d stays 2.598 m as in
   the thesis; 10 s of flight), wall time of the simulation loop only (recording included,
   plots and CSV excluded).
-Prints one line per run, then one JSON object on the last line.
+Prints one line per run, then one JSON object on the last line (also appended to
+bench/results/formation.jsonl).
 Usage: python bench/formation.py [--repeat K]   (best of K, default 3)
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
+
+from results import emit  # bench/ is on sys.path: this file is run as a script
 
 from tsquad_controller.closed_loop import make_closed_loop
 from tsquad_formation.fleet_sim import simulate
@@ -42,7 +44,7 @@ def main() -> None:
         best = max(simulate(sc, "original", closed_loop=cl).real_time_factor for _ in range(reps))
         big[str(n)] = round(best, 2)
         print(f"{n} followers (R = {radius:.1f} m): real-time factor {best:.2f}", flush=True)
-    print(json.dumps({"real_time_factor": rtf, "followers_real_time_factor": big}))
+    emit("formation", {"real_time_factor": rtf, "followers_real_time_factor": big})
 
 
 if __name__ == "__main__":

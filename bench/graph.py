@@ -19,15 +19,16 @@ Figure sets (``--set``; one command each, JSON on the last line):
      largest such runs (``formation_at_max``); a resized fleet starts a few cm from its slots (``run``);
 * ``scaling`` (~12 min): messages/s, CPU (all processes, % of one core), CPU per node and
   real-time factor for 4, 8, 16, 32 vehicles in each layout (none, vehicle, fleet, split), as a
-  markdown table (the README's) and JSON;
+  markdown table (docs/performance.md's) and JSON;
 * ``startup`` (~2 min): node ready time (process start -> first log line and every input
   subscription matched) per node kind, best and worst of 5, with the CPU time the process used to
   its first log line (which a busy machine stretches least), and a 41-vehicle (40-follower) fleet
   in the default layout: time from the launch to the clock starting, and whether it flew;
 * ``all``: the three.
 
-Every set also prints ``machine_before`` and ``machine_after`` (``machine()``): this VM's speed moves
-by 2.5x within an hour, more than any change to the code, so a figure is read beside its hour.
+Every set also prints ``machine_before`` and ``machine_after`` (``results.machine()``): this VM's speed
+moves by 2.5x within an hour, more than any change to the code, so a figure is read beside its hour.
+The summary is appended to ``bench/results/graph.jsonl`` (``bench/results.py``).
 
 ``--runtime rclpy`` runs a set on rclpy (ROS 2 sourced); with ``--runtime both`` (the default
 when rclpy imports) ``targets`` also runs on rclpy in a child process and its figures are printed
@@ -46,6 +47,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results import emit, machine  # bench/ is on sys.path: this file is run as a script
 
 from tsquad_bringup.launcher import cpu_seconds
 from tsquad_msgs_py import LOOPBACK_CONFIG
@@ -268,21 +270,6 @@ def set_startup(tmp: Path, runtime: str) -> dict:
                                    "real_time_factor": big["real_time_factor"]}}
 
 
-def machine() -> dict:
-    """How fast this machine is right now, to read the figures beside: the CPU time of a fixed
-    pure-Python loop (40-180 ms on this VM, but 73-79 ms in its fastest hour: it does not follow what
-    a node costs), the CPU time of one wake-up of a 100 Hz ``time.sleep`` loop over 1 s
-    (``bench/wakeup.py``'s ``sleep_wake_us``, which does: 20 us at 15:32 on 12-24 with CPU per node at
-    1.8 %, 60 us at 14:48 with 3.6 %) and the load."""
-    from wakeup import sleep_wake  # bench/ is on sys.path: this file is run as a script
-    c0 = time.process_time()
-    for _ in range(20):
-        sum(range(200_000))
-    loop = time.process_time() - c0
-    return {"python_loop_ms": round(1e3 * loop, 1), "sleep_wake_us": round(sleep_wake(1.0), 1),
-            "load_avg_1min": round(os.getloadavg()[0], 2)}
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", default="targets", choices=("targets", "scaling", "startup", "all"))
@@ -312,7 +299,7 @@ def main() -> int:
     if runtime == "both" and args.set in ("targets", "all"):
         child = subprocess.run([sys.executable, __file__, "--set", "targets", "--runtime", "rclpy",
                                 "--duration", str(args.duration)], capture_output=True, text=True,
-                               env=dict(os.environ, TSQUAD_RUNTIME="rclpy"))
+                               env=dict(os.environ, TSQUAD_RUNTIME="rclpy", TSQUAD_BENCH_RECORD="0"))
         lines = child.stdout.strip().splitlines()
         try:
             summary["rclpy"] = json.loads(lines[-1])
@@ -320,7 +307,7 @@ def main() -> int:
             summary["rclpy"] = {"error": f"exit {child.returncode}: {child.stderr[-500:]}"}
     summary["machine_after"] = machine()
     summary["bench_wall_s"] = round(time.monotonic() - t0, 1)
-    print(json.dumps(summary))
+    emit("graph", summary, machine_figures={k: summary[k] for k in ("machine_before", "machine_after")})
     return 0
 
 

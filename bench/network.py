@@ -20,6 +20,7 @@ Sections (one function each, so other sections merge into the same object):
   same as ``bench/delay_margin.py``; docs/delay.md).
 
 The machine has 2 cores shared with other work: figures vary with load (say so next to them).
+The object is also appended to bench/results/network.jsonl (bench/results.py).
 Usage: python bench/network.py [--sections delay,shaper] [--delay 150] [--rate 1000] [--seconds 10]
 """
 from __future__ import annotations
@@ -34,6 +35,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from results import emit  # bench/ is on sys.path: this file is run as a script
 
 PROBE_PORT = 47999
 
@@ -191,7 +193,7 @@ def main(argv=None) -> int:
             result.update(result.pop(name))
     result["machine"] = f"{os.cpu_count()} cores; load average (1, 5, 15 min) at the end " \
                         f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}"
-    print(json.dumps(result))
+    emit("network", result, None if argv is None else ["bench/network.py", *argv])
     return 0
 
 

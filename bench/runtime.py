@@ -11,7 +11,8 @@
   shared machine disturbs it little) so it is stable enough to compare versions.
 
 Last line of output: ``{"latency_ms": {"p50": ..., "p99": ...}, "max_rate_hz": ..., "decode_us": {...}}``
-(latency of the 1 kHz run; per-rate details on the lines above).
+(latency of the 1 kHz run; per-rate details on the lines above), also appended to
+bench/results/runtime.jsonl (bench/results.py), as is the ``--stages`` object.
 
 ``--stages`` instead measures what one odometry message costs a ``controller_node`` stage by
 stage (issue 13), in process CPU time (best of 3 runs of 20,000; a busy machine disturbs it
@@ -21,7 +22,6 @@ round through a reader of the node's own participant. JSON on the last line (``s
 """
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -29,6 +29,8 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "src", "tsquad_msgs_py"))
+from results import emit  # noqa: E402  (bench/ is on sys.path: this file is run as a script)
+
 from tsquad_msgs_py import LOOPBACK_CONFIG  # noqa: E402
 
 os.environ["CYCLONEDDS_URI"] = "file://" + LOOPBACK_CONFIG      # never off loopback
@@ -236,9 +238,9 @@ def main():
             break
         best = rate
     rt.shutdown()
-    print(json.dumps({"latency_ms": {"p50": round(results[1000.0][0], 4), "p99": round(results[1000.0][1], 4)},
+    emit("runtime", {"latency_ms": {"p50": round(results[1000.0][0], 4), "p99": round(results[1000.0][1], 4)},
                       "latency_100hz_ms": {"p50": round(results[100.0][0], 4), "p99": round(results[100.0][1], 4)},
-                      "max_rate_hz": best, "decode_us": dec}))
+                      "max_rate_hz": best, "decode_us": dec})
 
 
 if __name__ == "__main__":
@@ -248,6 +250,6 @@ if __name__ == "__main__":
         st = stages_us()
         for k, v in st.items():
             print(f"{k:36s} {v:8.2f} us", flush=True)
-        print(json.dumps({"stages_us": st}))
+        emit("runtime", {"stages_us": st})
     else:
         main()

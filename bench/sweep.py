@@ -9,12 +9,12 @@ and bias, 20 ms motor lag and 5 ms delay (``config/disturbances.yaml`` sweep sec
 core (the kernel is single-threaded). Times the kernel only (case generation is reported
 separately), best of ``--repeats``, per wall second and per CPU second of the process (on a
 shared machine the wall figure is what the scheduler left us). Prints a line per repetition and, last, one JSON object:
-{"vehicle_steps_per_s": ..., "cases_per_s": ..., ...}. Target (issue 11): >= 2,000,000 at N >= 1000.
+{"vehicle_steps_per_s": ..., "cases_per_s": ..., ...}, also appended to bench/results/sweep.jsonl.
+Target (issue 11): >= 2,000,000 at N >= 1000.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -23,6 +23,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA
     os.environ.setdefault(var, "1")
 
 import numpy as np  # noqa: E402
+from results import emit  # noqa: E402  (bench/ is on sys.path: this file is run as a script)
 
 from tsquad_controller import sweep  # noqa: E402
 from tsquad_dynamics.wind import W20_PRESETS  # noqa: E402
@@ -62,13 +63,13 @@ def main(argv=None) -> int:
         best_cpu = min(best_cpu, cols["kernel_cpu_s"])
         print(f"repeat {r}: kernel {wall:.3f} s ({args.cases * n_steps / wall:,.0f} vehicle-steps/s), "
               f"case generation {gen:.3f} s; success {np.mean(cols['success']):.2f}", file=sys.stderr)
-    print(json.dumps({"vehicle_steps_per_s": round(args.cases * n_steps / best),
+    emit("sweep", {"vehicle_steps_per_s": round(args.cases * n_steps / best),
                       "vehicle_steps_per_cpu_s": round(args.cases * n_steps / best_cpu),
                       "cases_per_s": round(args.cases / best * args.seconds / 10.0, 1),
                       "cases_per_s_note": "cases of the 10 s default step per second (kernel)",
                       "n_cases": args.cases, "simulated_s_per_case": args.seconds,
                       "controller": args.controller, "ops": args.ops, "case_generation_s": round(gen, 3),
-                      "python": sys.version.split()[0]}))
+                      "python": sys.version.split()[0]}, None if argv is None else ["bench/sweep.py", *argv])
     return 0
 
 

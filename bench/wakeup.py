@@ -28,20 +28,14 @@ import subprocess
 import sys
 import time
 
+from results import emit, sleep_wake  # bench/ is on sys.path: this file is run as a script
+
 from tsquad_msgs_py import LOOPBACK_CONFIG
 
 os.environ.setdefault("CYCLONEDDS_URI", "file://" + LOOPBACK_CONFIG)
 if "ROS_DOMAIN_ID" not in os.environ:       # a domain no concurrent tsquad run holds (lock file)
     from tsquad_msgs_py.domain import claim_into_environment
     claim_into_environment(201, 230)
-
-
-def sleep_wake(seconds: float) -> float:
-    c0, w0, n = time.process_time(), time.monotonic(), 0
-    while time.monotonic() - w0 < seconds:
-        time.sleep(0.01)
-        n += 1
-    return (time.process_time() - c0) / n * 1e6
 
 
 def subscriber(topics: int, seconds: float) -> None:
@@ -238,7 +232,7 @@ def main() -> int:
     res["floor_us"] = {m: [v for k, v in floor if k == m] for m in FLOOR_MODES}
     res.update({"cores": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]})
     rt.shutdown()
-    print(json.dumps(res))
+    emit("wakeup", res)
     return 0
 
 
