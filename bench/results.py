@@ -24,6 +24,7 @@ import subprocess
 import sys
 import time
 from datetime import datetime, timezone
+from importlib import metadata
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -48,11 +49,11 @@ def machine(speed: bool = True) -> dict:
     which does (20 us at 15:32 on 12-24 with CPU per node at 1.8 %, 60 us at 14:48 with 3.6 %)."""
     out: dict = {"cores": os.cpu_count(), "load_avg": [round(x, 2) for x in os.getloadavg()],
                  "python": sys.version.split()[0]}
-    for mod in ("numpy", "cyclonedds", "numba"):
+    for dist in ("numpy", "cyclonedds", "numba"):
         try:
-            out[mod] = __import__(mod).__version__
-        except Exception:           # noqa: BLE001 - absent or broken: say so, never fail the bench
-            out[mod] = None
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
     if speed:
         c0 = time.process_time()
         for _ in range(20):
