@@ -14,7 +14,7 @@ ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 SHARED="$(cd "$ROOT/.." && pwd)/shared/ros2-jazzy"
 if [ ! -f "$SHARED/setup.sh" ]; then
   echo "== ROS 2 stage skipped: no ROS 2 Jazzy build at $SHARED (rclpy tests and ros2 CLI checks need one;"
-  echo "   see README 'On ROS 2 Jazzy') =="
+  echo "   see docs/ros2.md) =="
   exit 0
 fi
 TMP="$(mktemp -d -t tsquad_ros2_XXXXXX)"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ROS 2 tool check (README "ROS 2 tools"): standalone tsquad nodes driven by the real ROS 2 CLI.
+# The ROS 2 tool check (docs/ros2.md, docs/ros2_tools.md): standalone tsquad nodes driven by the real ROS 2 CLI.
 #   usage: .ci/ros2_tool_check.sh ROS2_ENV_SH        (the env.sh that ../shared/ros2-jazzy/setup.sh printed)
 # Starts dynamics_node, controller_node and formation_node of /quad1 on the standalone runtime (the
 # project's .venv), then runs ros2 param list/get/set/dump, ros2 service list -t / call, ros2 topic echo

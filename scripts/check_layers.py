@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Check the package layering of src/ (run by tests/structure; exit 1 and one line per violation).
 
-Rules (README "Where things live"):
+Rules (docs/architecture.md, "Layers"):
 1. Package order: ``tsquad_msgs_py`` (runtime) imports none of the others; ``tsquad_dynamics``
    (chapter 3) only the runtime package; ``tsquad_controller`` (chapter 4) dynamics and runtime;
    ``tsquad_formation`` (chapter 5) controller, dynamics and runtime; ``tsquad_bringup`` anything.
