@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ROS 2 tool check (README "ROS 2 tools"): standalone tsquad nodes driven by the real ROS 2 CLI.
+# The ROS 2 tool check (docs/ros2.md, docs/ros2_tools.md): standalone tsquad nodes driven by the real ROS 2 CLI.
 #   usage: .ci/ros2_tool_check.sh ROS2_ENV_SH        (the env.sh that ../shared/ros2-jazzy/setup.sh printed)
 # Starts dynamics_node, controller_node and formation_node of /quad1 on the standalone runtime (the
 # project's .venv) and, when the ROS venv has tsquad installed, formation_node of /quad2 on rclpy; then runs

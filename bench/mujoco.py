@@ -12,16 +12,18 @@ Usage: python bench/mujoco.py [--repeat K] [--steps S]
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
 import time
 
-# this file is named mujoco.py: its folder must not shadow the mujoco package
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
+# this file is named mujoco.py: its folder must not shadow the mujoco package (it goes last on the path,
+# where `results` is still found)
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE] + [_HERE]
 
 import numpy as np  # noqa: E402
+from results import emit  # noqa: E402
 
 from tsquad_dynamics.mujoco_plant import MujocoFleet  # noqa: E402
 from tsquad_dynamics.vehicles import load_vehicle  # noqa: E402
@@ -84,8 +86,8 @@ def main() -> None:
         wall, c = formation_rtf(p, args.repeat)
         rtf[p], cpu[p] = round(wall, 2), round(c, 2)
         print(f"thesis x formation on {p}: real-time factor {wall:.2f} (wall), {c:.2f} (CPU time)", flush=True)
-    print(json.dumps({"vehicle_steps_per_s": rates, "best_vehicle_steps_per_s": best,
-                      "formation_x_real_time_factor": rtf, "formation_x_cpu_real_time_factor": cpu}))
+    emit("mujoco", {"vehicle_steps_per_s": rates, "best_vehicle_steps_per_s": best,
+                    "formation_x_real_time_factor": rtf, "formation_x_cpu_real_time_factor": cpu})
 
 
 if __name__ == "__main__":
