@@ -16,3 +16,27 @@
       # the blended loop is unstable. true (beyond the thesis): each K_i gets the
       # horizontal position/velocity errors rotated by (psi_i - psi), stable at any heading.
       heading_frame: false
+      # pdc_i: PDC-LQR with integral action (beyond the thesis, docs/integral.md; --controller pdc_i).
+      # LQR on each local model's augmented (A_i, B_i) with the integrals of the x, y, z, psi
+      # errors as four more states; `pdc` above stays the thesis's law. Chosen on the robustness
+      # sweep's cases (docs/integral.md section 3): the thesis step in moderate turbulence inside
+      # 10 cm by 5 s, +-30 % mass x turbulence, still-air settling and tilt.
+      integral:
+        # weights of the 12 states in the augmented design (state order as Q_diag) and of u1..u4
+        state_Q_diag: [1.0, 0.5, 1.0, 0.5, 50.0, 1.0, 60.0, 20.0, 60.0, 20.0, 60.0, 20.0]
+        R_diag: [1.0, 10.0, 10.0, 1000.0]
+        # weights of the integral states (int e_x, int e_y, int e_z in m s; int e_psi in rad s)
+        Q_diag: [10000.0, 10000.0, 10000.0, 10.0]
+        # the feedback sees the position error scaled down to this length (the linear design's
+        # region): a far reference is approached at about (K_x / K_v) * 0.5 m ~ 1.8 m/s
+        error_limit_m: 0.5
+        # anti-windup: no integration while the position error is longer than zone_m or while a
+        # rotor of the command saturates; each integrated error clipped to +-input_limit (m, rad)
+        zone_m: 0.3
+        input_limit: [0.2, 0.2, 0.2, 0.2]
+        # clamp of each integral state (m s, rad s): at hover 0.1 m s is ~26 deg of steady tilt
+        # (2.3 N of horizontal force), 0.15 m s is 15 N of thrust (the rotors' whole surplus, 3 m g)
+        limit: [0.1, 0.1, 0.15, 1.0]
+        # horizontal errors and integrals rotated into each local model's yaw (as heading_frame
+        # above): without it the blend of these gains loses the 60 deg step
+        heading_frame: true

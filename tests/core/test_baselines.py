@@ -91,7 +91,8 @@ def _batch(kind, params, cfg, n_steps, x0, ref, wind=None, noise=None, bias=None
     sweep_kernel.run_batch(x, np.ascontiguousarray(ref), 1 if kind == "pid" else 0, pdc,
                            pid_constants(params, PIDGains(), cfg.min_cos), pack_params(params),
                            pack_params(plant)[None], wind, 10, has_w, noise, 10, bias, has_n,
-                           np.array([lag]), np.array([delay], dtype=np.int64), 1e-3, n_steps, mset, mout)
+                           np.array([lag]), np.array([delay], dtype=np.int64), 1e-3, n_steps, mset, mout,
+                           kernel.NO_INTEGRAL[:2])
     return x[0], mout[0]
 
 
@@ -109,7 +110,7 @@ def test_pid_settles_the_default_step(params, cfg):
                            hov.ops.sigmas, 0.2), pid_constants(params, PIDGains()), pack_params(params),
                            pack_params(params)[None], np.zeros((1, 1, 3)), 10, False, np.zeros((1, 1, 12)), 10,
                            np.zeros((1, 12)), False, np.zeros(1), np.zeros(1, dtype=np.int64), 1e-3, 10000,
-                           mset_tol, mout)
+                           mset_tol, mout, kernel.NO_INTEGRAL[:2])
     settle = derive(mout, xx, 10000, load_sweep_config())["settling_time_s"][0]
     assert 0 < settle < 5.0
 

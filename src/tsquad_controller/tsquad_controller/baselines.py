@@ -20,7 +20,7 @@ from tsquad_dynamics.model import DPHI, DPSI, DTHETA, DX, DY, DZ, PHI, PSI, THET
 from tsquad_dynamics.operating_points import OperatingPoints
 from tsquad_dynamics.params import QuadParams
 
-from .names import CONTROLLERS  # noqa: F401 (the choices of --controller; re-exported)
+from .names import CONTROLLERS, OFFLINE_CONTROLLERS  # noqa: F401 (the choices of --controller; re-exported)
 from .pdc import ControllerConfig, PDCController
 
 
@@ -150,11 +150,15 @@ class PIDController:
 
 
 def make_controller(kind: str, p: QuadParams, ops: OperatingPoints, cfg: ControllerConfig):
-    """``pdc`` (eq. 4.5 on ``ops``), ``lqr_hover`` or ``pid``; ValueError names a bad kind."""
+    """``pdc`` (eq. 4.5 on ``ops``), ``pdc_i`` (with integral action, ``pdc_integral``), ``lqr_hover``
+    or ``pid``; ValueError names a bad kind."""
     if kind == "pdc":
         return PDCController(p, ops, cfg)
+    if kind == "pdc_i":
+        from .pdc_integral import PDCIController
+        return PDCIController(p, ops, cfg)
     if kind == "lqr_hover":
         return lqr_hover_controller(p, cfg)
     if kind == "pid":
         return PIDController(p, cfg)
-    raise ValueError(f"controller must be one of {CONTROLLERS}, got {kind!r}")
+    raise ValueError(f"controller must be one of {OFFLINE_CONTROLLERS}, got {kind!r}")

@@ -55,10 +55,22 @@ class ClosedLoop:
         self.backend = backend = choose_backend(backend, plant)
         #: the compiled kernel's constants (``kernel.pack``), None on the numpy path
         self.consts = None
+        #: the law with integral action (``pdc_integral``): its (ic, Kq) of ``kernel.pack_integral``
+        self.integral = None
         if backend == "numba":
             c = controller
             self.consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
                                         c.cfg.heading_frame)
+            if getattr(c, "K_int", None) is not None:
+                self.integral = kernel.pack_integral(c)
+
+    def fleet_consts(self, n: int) -> tuple:
+        """The compiled fleet loops' constants for n vehicles: ``consts`` + (ic, Kq, integral states
+        (n, 8)) — the controller's own states with integral action (advanced in place, shared with
+        its numpy path), ``kernel.NO_INTEGRAL`` for eq. 4.5."""
+        if self.integral is None:
+            return self.consts + kernel.NO_INTEGRAL
+        return self.consts + self.integral + (self.controller._states(n),)
 
     def plant_f(self, x: np.ndarray, u: np.ndarray, disturbance: np.ndarray | None = None) -> np.ndarray:
         """ẋ of the simulated plant for commanded input ``u`` (N, 4)."""
@@ -88,7 +100,8 @@ class ClosedLoop:
                 return new
             if out is None:
                 out = np.empty_like(x)
-            kernel.step(x, x_ref, dt, disturbance, self.consts, out)
+            integral = None if self.integral is None else self.integral + (self.controller._states(x.shape[0]),)
+            kernel.step(x, x_ref, dt, disturbance, self.consts, out, integral)
             return out
         u = self.controller.control(x, x_ref)
         new = rk4_step(lambda s: self.plant_f(s, u, disturbance), np.asarray(x, dtype=float), dt)
@@ -104,8 +117,8 @@ def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str 
     """Build the closed loop from config files (names in ``config/`` or paths).
 
     ``ops``: ``original`` | ``uniform`` | path to an operating-point file.
-    ``kind``: the controller, ``pdc`` (eq. 4.5), ``lqr_hover`` or ``pid``
-    (``tsquad_controller.baselines``; ``ops`` is then unused).
+    ``kind``: the controller, ``pdc`` (eq. 4.5), ``pdc_i`` (with integral action, ``pdc_integral``),
+    ``lqr_hover`` or ``pid`` (``tsquad_controller.baselines``; ``ops`` is then unused by the baselines).
     """
     from tsquad_dynamics.operating_points import load_operating_points
     from tsquad_dynamics.params import load_quad_params

@@ -20,10 +20,32 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
+class OfflineDefaults:
+    """``defaults.*``: what the offline commands fly when not told (``tsquad step|sine|formation``
+    without ``--controller`` / ``--law``, issue 34). ``tsquad compare`` does not read them: it picks the
+    thesis's controller (``pdc``) and offset law (``thesis``) itself."""
+
+    controller: str = "pdc"
+    formation_law: str = "thesis"
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     validate: ValidateConfig
     step: RunConfig
     sine: RunConfig
+    defaults: OfflineDefaults = OfflineDefaults()
+
+
+def offline_defaults_from_fields(f) -> OfflineDefaults:
+    from .names import OFFLINE_CONTROLLERS
+    return OfflineDefaults(controller=f.str("defaults.controller", "pdc", choices=OFFLINE_CONTROLLERS),
+                           formation_law=f.str("defaults.formation_law", "thesis", choices=("thesis", "anchored")))
+
+
+def load_offline_defaults(path: str | os.PathLike = "experiments") -> OfflineDefaults:
+    """``defaults.*`` of ``config/experiments.yaml`` (missing keys: the thesis's choices)."""
+    return offline_defaults_from_fields(load_fields(path))
 
 
 def load_experiment_config(path: str | os.PathLike = "experiments") -> ExperimentConfig:
@@ -56,7 +78,8 @@ def load_experiment_config(path: str | os.PathLike = "experiments") -> Experimen
     )
     if sine.transient_s >= sine.duration_s:
         raise f.error("sine.transient_s", "must be shorter than sine.duration_s")
+    defaults = offline_defaults_from_fields(f)
     f.finish()
-    return ExperimentConfig(validate=v, step=step, sine=sine)
+    return ExperimentConfig(validate=v, step=step, sine=sine, defaults=defaults)
 
 

@@ -18,6 +18,7 @@ from tsquad_dynamics.params import QuadParams
 from tsquad_dynamics.ts_model import TSModel, decision_variables, memberships
 from tsquad_msgs_py.params_file import ConfigError, Fields, load_fields
 
+from .integral_config import IntegralConfig, integral_config_from_fields
 from .lqr import closed_loop_max_real_eig, lqr_gains
 
 #: The project's LQR weights (the thesis gives none; docs/readings.md "Q and R"), in state
@@ -36,6 +37,7 @@ class ControllerConfig:
     heading_frame : if True, each K_i gets the horizontal position and velocity errors
     rotated by ψ_i − ψ (its model's design yaw minus the vehicle's), an extension beyond
     the thesis that keeps the loop stable at any heading; False is eq. 4.5 as printed.
+    integral : the settings of the law with integral action, ``pdc_i`` (``integral_config``).
     source : the file it was read from (for error messages).
     """
 
@@ -45,6 +47,7 @@ class ControllerConfig:
     rate_hz: float = 1000.0
     heading_frame: bool = False
     source: str = "<controller config>"
+    integral: IntegralConfig = field(default_factory=IntegralConfig)
 
 
 def controller_config_from_fields(f: Fields) -> ControllerConfig:
@@ -55,6 +58,7 @@ def controller_config_from_fields(f: Fields) -> ControllerConfig:
         rate_hz=f.float("controller.rate_hz", 1000.0, positive=True),
         heading_frame=f.bool("controller.heading_frame", False),
         source=f.path,
+        integral=integral_config_from_fields(f),
     )
 
 
@@ -85,12 +89,7 @@ class PDCController:
         self.ops = ops
         self.cfg = cfg
         self.ts: TSModel = ts_model(ops, p)
-        try:
-            self.K = lqr_gains(self.ts.A, self.ts.B, np.diag(cfg.Q), np.diag(cfg.R))
-        except (ValueError, np.linalg.LinAlgError) as exc:   # control raises subclasses of these
-            raise ConfigError(cfg.source, "controller.Q_diag",
-                              f"no stabilising LQR gain for the {ops.name} operating points with "
-                              f"these Q, R ({exc})") from None
+        self.K = self._design_gains()
         #: K_i's columns for (x, ẋ, y, ẏ), used by the heading-frame rotation
         self._K_horizontal = np.ascontiguousarray(self.K[:, :, [X, DX, Y, DY]])
         #: (12, M*4): e @ K_stack gives every local feedback at once
@@ -100,6 +99,15 @@ class PDCController:
         self._fast = None
         self._fast_lock = threading.Lock()
         self._fast_done = threading.Event()     # set once compile_step has finished (either way)
+
+    def _design_gains(self) -> np.ndarray:
+        """K (M, 4, 12): the local LQR gains of eq. 4.11 (``pdc_integral`` designs its own)."""
+        try:
+            return lqr_gains(self.ts.A, self.ts.B, np.diag(self.cfg.Q), np.diag(self.cfg.R))
+        except (ValueError, np.linalg.LinAlgError) as exc:   # control raises subclasses of these
+            raise ConfigError(self.cfg.source, "controller.Q_diag",
+                              f"no stabilising LQR gain for the {self.ops.name} operating points with "
+                              f"these Q, R ({exc})") from None
 
     def compile_step(self) -> bool:
         """Build the compiled one-vehicle step (imports numba and loads the cached kernel: ~0.4 s

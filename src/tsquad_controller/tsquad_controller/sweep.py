@@ -45,7 +45,7 @@ from tsquad_dynamics.wind import W20_PRESETS, WindConfig, n_wind_samples, wind_n
 from tsquad_msgs_py.params_file import ConfigError, load_fields
 
 from . import kernel, sweep_kernel
-from .baselines import CONTROLLERS, PIDGains, lqr_hover_controller, make_controller, pid_constants
+from .baselines import OFFLINE_CONTROLLERS, PIDGains, lqr_hover_controller, make_controller, pid_constants
 from .experiment_config import load_experiment_config
 from .names import STUDIES
 from .pdc import load_controller_config
@@ -53,8 +53,11 @@ from .references import StepReference
 from .results import write_csv, write_json
 
 #: the (controller, operating-point set) combinations of the study; the baselines use no set
-COMBOS = (("pdc", "original"), ("pdc", "uniform"), ("lqr_hover", None), ("pid", None))
+COMBOS = (("pdc", "original"), ("pdc", "uniform"), ("pdc_i", "original"), ("pdc_i", "uniform"), ("lqr_hover", None),
+          ("pid", None))
 DT = 1e-3
+#: ``sweep_kernel.run_batch``'s ``kind`` of each controller (the hover LQR is the PDC on one model)
+_KIND = {"pdc": 0, "lqr_hover": 0, "pid": 1, "pdc_i": 2}
 _STUDY_ID = {"grid_step": 1, "grid_sine": 2, "moderate_step": 3, "mass_stability": 4, "nominal": 5,
              "mass_stability_small": 6}
 #: the small step of the mass-stability study: 1 m on each axis, yaw held at 0
@@ -257,17 +260,18 @@ def run_batch(cases: list[Case], kind: str, ops: str | None, cfg: SweepConfig, d
     opset = load_operating_points(ops or "original")
     ctrl = make_controller(kind, design, opset, ctrl_cfg)
     lin = ctrl if kind != "pid" else lqr_hover_controller(design, ctrl_cfg)   # PID: pdc consts unused
-    pdc = kernel.pack(design, design, lin.K, lin.ops.centres, lin.ops.sigmas, ctrl_cfg.min_cos,
-                      ctrl_cfg.heading_frame)
+    pdc = kernel.pack(design, design, lin.K, lin.ops.centres, lin.ops.sigmas, lin.cfg.min_cos,
+                      lin.cfg.heading_frame)
     pidc = pid_constants(design, PIDGains(), ctrl_cfg.min_cos)
+    pdci = kernel.pack_integral(ctrl) if kind == "pdc_i" else kernel.NO_INTEGRAL[:2]
     mset = metric_settings(cfg, experiment, ref, x[0], extra.get("rms_from_s", 0.0), duration)
     mout = np.zeros((N, len(sweep_kernel.METRICS)))
     t0, c0 = time.perf_counter(), time.process_time()
-    sweep_kernel.run_batch(x, np.ascontiguousarray(ref), 1 if kind == "pid" else 0, pdc, pidc, pack_params(design),
+    sweep_kernel.run_batch(x, np.ascontiguousarray(ref), _KIND[kind], pdc, pidc, pack_params(design),
                            pp, wind, int(round(wind_cfg_dt(wind_cfg) / DT)), has_wind, noise,
                            int(round(ODOMETRY_DT / DT)), bias,
                            has_noise,
-                           lag, delay, DT, n_steps, mset, mout)
+                           lag, delay, DT, n_steps, mset, mout, pdci)
     wall = time.perf_counter() - t0
     cols = derive(mout, x, n_steps, cfg)
     cols["errors"] = errs
@@ -540,4 +544,4 @@ def write_plots(out: Path, rows: list[dict], cfg: SweepConfig, combos=COMBOS) ->
 
 
 def controller_choices() -> tuple:
-    return CONTROLLERS
+    return OFFLINE_CONTROLLERS

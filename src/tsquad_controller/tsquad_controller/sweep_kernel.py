@@ -3,8 +3,9 @@
 Per vehicle v and physics step k (Δt s), with everything per case:
 
 1. odometry  x_m = x + β_v + n_v[k // noise_sub]              (``uncertainty.OdometryNoise``)
-2. control   u = PDC–LQR (eq. 4.5, ``kernel.pdc_one``; one model = ``lqr_hover``) or the cascaded
-   PID (``baselines.PIDController``) on x_m; the PID's integrators are per vehicle
+2. control   u = PDC–LQR (eq. 4.5, ``kernel.pdc_one``; one model = ``lqr_hover``), the PDC with
+   integral action (``kernel.pdci_one``, docs/integral.md) or the cascaded PID
+   (``baselines.PIDController``) on x_m; the integrators are per vehicle
 3. allocation ω²_cmd = eq. 3.3⁻¹(u) with the *design* b, d, clipped to [0, ω_max²]
 4. delay     ω²_del[k] = ω²_cmd[k − D_v] (ring buffer; the first command before that)
 5. motor lag ω²[k] = a_v ω²[k−1] + (1 − a_v) ω²_del[k] (ω²[−1] = ω²_del[0])
@@ -40,6 +41,7 @@ if AVAILABLE:
 
     from .kernel import _wrap
     from .kernel import pdc_one as _pdc
+    from .kernel import pdci_one as _pdci
 
     _jit = numba.njit(cache=True, fastmath=True, nogil=True)
     _inline = numba.njit(cache=True, fastmath=True, nogil=True, inline="always")
@@ -99,12 +101,13 @@ if AVAILABLE:
 
     @_jit
     def run_batch(x, ref, kind, pdc, pidc, pd, pp, wind, wind_sub, has_wind, noise, noise_sub, bias,
-                  has_noise, lag_a, delay, dt, n_steps, mset, mout):
+                  has_noise, lag_a, delay, dt, n_steps, mset, mout, pdci):
         """Fly every vehicle of ``x`` (N, 12) for ``n_steps`` steps of ``dt`` s; x is overwritten
         with the final states and ``mout`` (N, len(METRICS)) with the metrics.
 
         ref (R, 12): reference at step k is ref[min(k, R−1)]. kind 0 = PDC (``pdc`` =
-        ``kernel.pack(...)``), 1 = PID (``pidc`` = ``baselines.pid_constants``). pd (16,) design
+        ``kernel.pack(...)``), 1 = PID (``pidc`` = ``baselines.pid_constants``), 2 = PDC with integral
+        action (``pdc`` of its state gains, ``pdci`` = ``kernel.pack_integral``). pd (16,) design
         parameters (allocation), pp (N, 16) plant parameters. wind (N, Sw, 3) m/s (K_w = pp[v,
         10:13]); noise (N, Sn, 12), bias (N, 12); lag_a (N,), delay (N,) int64 steps; mset
         (len(SETTINGS),) metric settings.
@@ -122,7 +125,9 @@ if AVAILABLE:
         k3 = np.empty(12)
         k4 = np.empty(12)
         xm = np.empty(12)
-        st = np.empty(6)
+        rl = np.empty(12)
+        st = np.empty(8)
+        ic, Kq = pdci
         dmax = 0
         for v in range(N):
             dmax = max(dmax, delay[v])
@@ -141,7 +146,7 @@ if AVAILABLE:
             a = lag_a[v]
             D = delay[v]
             nb = D + 1
-            for j in range(6):
+            for j in range(8):
                 st[j] = 0.0
             lo_band = -1.0
             lo_b2 = -1.0
@@ -206,6 +211,9 @@ if AVAILABLE:
                 # 2. control
                 if kind == 0:
                     u1, u2, u3, u4 = _pdc(xm, rv, mcp, msp, mcf, mct, ctrl, Kst, centres, hiv, e, lw, g)
+                elif kind == 2:
+                    u1, u2, u3, u4 = _pdci(xm, rv, mcp, msp, mcf, mct, ctrl, Kst, centres, hiv, ic, Kq, st, e, lw, g,
+                                           rl)
                 else:
                     u1, u2, u3, u4 = _pid(xm, rv, pidc, st, dt, mcf, mct, msp, mcp)
                 # 3. allocation on the design b, d

@@ -1,5 +1,9 @@
 """Compiled fleet loop with delayed, lossy formation inputs (numba; docs/delay.md).
 
+The anchored law (``law`` gain γ > 0, docs/formation.md "Anchored law") evaluates the same equations at
+each receiver's slot (its offset, started at its own pose minus its view of the leader) and moves the
+slot by γ of the step, as ``fleet_kernel.anchored_kernel`` does.
+
 ``run_comm`` is ``fleet_kernel.run`` with each follower's own view of the fleet: the law of
 docs/readings.md §5 (the equations of ``fleet_kernel.offsets_kernel``, per receiver, in the same
 order of summation, so an ideal link reproduces the undelayed flight bit for bit) reads, instead
@@ -24,6 +28,8 @@ the functions ``formation_node`` uses, here compiled.
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from . import delay, fleet_kernel
 
@@ -194,7 +200,7 @@ if AVAILABLE:
         off (N, 4), ref (N, 12) — follower rows preset to their hover hold —, dist, lead (12,),
         base (12,), own (4,), nbp (N, 4), nb_ok (N,) bool). Returns the step index reached."""
         dt, spu, rec_every = timing
-        m, R, d, katt, krep, tau, max_step, planar, ff_mode = law
+        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain = law
         periods, arr_step, arr_msg, count, ptr, last = links
         predict, timeout_steps, max_h, live = views
         odom_hist, pose_hist = hist
@@ -202,6 +208,8 @@ if AVAILABLE:
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         p_odom, p_pose, p_ref = periods[0], periods[1], periods[2]
         N = x.shape[0]
+        idx = (6, 8, 10, 4)
+        slot = np.empty(4)
         k = k0
         while k < k_end:
             # messages sent at step k: the state they carry
@@ -231,8 +239,15 @@ if AVAILABLE:
                                                       last, pose_hist, nbp[j])
                     for c in range(m):
                         own[c] = pose_hist[so, i, c]
+                    if gain > 0.0:                 # the anchored law: evaluated at the slot (fleet_kernel)
+                        for c in range(m):
+                            slot[c] = off[i, c] if live[i] else own[c] - lead[idx[c]]
+                            own[c] = lead[idx[c]] + slot[c]
                     receiver_offset(i, own, lead, nbp, nb_ok, m, R, d, katt, krep, tau, max_step, planar,
                                     force, off)
+                    if gain > 0.0:
+                        for c in range(m):
+                            off[i, c] = slot[c] + gain * (off[i, c] - (own[c] - lead[idx[c]]))
                     live[i] = True
                 if not offsets_finite(off, m, k, status):
                     return k

@@ -47,7 +47,8 @@ def write_csv(result: SimResult, path: str | os.PathLike) -> None:
 def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str | os.PathLike,
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
                   plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None,
-                  k_spacing: float | None = None, starts: str = "auto") -> dict:
+                  k_spacing: float | None = None, starts: str = "auto", law: str | None = None,
+                  anchor_time_s: float | None = None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -62,17 +63,21 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     the metrics are as without it. ``comm``: a ``delay.CommSettings`` (the formation inputs over a
     delayed, lossy network, ``fleet_sim.simulate``); metrics.json then has ``comm``: the settings,
     the modelled neighbour-pose ages {p50, p99} ms and the delivered fraction. ``k_spacing``: the
-    spacing spring's gain (beyond the thesis; None: the scenario's, 0 in the thesis files).
+    spacing spring's gain (beyond the thesis; None: the scenario's, 0 in the thesis files). ``law``:
+    the offset law, ``thesis`` or ``anchored`` (docs/formation.md; None: the scenario's ``law``, the
+    printed one when the file has none); ``anchor_time_s``: the anchored law's T_a (None: the scenario's).
+    ``pdc_i`` followers need the anchored law (ValueError otherwise, ``fleet_sim.simulate``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     sc = with_overrides(sc, followers=followers, radius=radius, starts=starts)
     if k_spacing is not None:
         from .logic import reshaped
         sc = reshaped(sc, sc, "k_spacing", k_spacing)
+    sc = with_law(sc, law, anchor_time_s)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cl = None
-    if controller != "pdc":              # a baseline (docs/robustness.md): flown on the numpy path
+    if controller != "pdc":   # pdc_i (docs/integral.md) compiled; a baseline (docs/robustness.md) on numpy
         from tsquad_controller.closed_loop import make_closed_loop
         cl = make_closed_loop(ops, kind=controller)
     result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
@@ -90,6 +95,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     metrics["sensing_range_m"] = sc.sensing_range
     metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
     metrics["k_spacing"] = sc.k_spacing
+    if sc.law not in (None, "thesis"):
+        metrics["law"], metrics["anchor_time_s"] = sc.law, sc.anchor_time_s
     if plots:
         from .plots import plot_all
 
@@ -101,17 +108,34 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     return metrics
 
 
+def with_law(sc: Scenario, law: str | None = None, anchor_time_s: float | None = None) -> Scenario:
+    """The scenario with another offset law / anchored time constant (None: keep); ConfigError names a bad one."""
+    from dataclasses import replace
+
+    from tsquad_msgs_py.params_file import ConfigError
+
+    from .offsets import LAWS
+    if law is not None and law not in LAWS:
+        raise ConfigError(sc.path, "law", f"must be one of {', '.join(LAWS)}, got {law!r}")
+    if anchor_time_s is not None and not (anchor_time_s > 0 and np.isfinite(anchor_time_s)):
+        raise ConfigError(sc.path, "anchor_time_s", f"must be > 0, got {anchor_time_s!r}")
+    return replace(sc, law=sc.law if law is None else law,
+                   anchor_time_s=sc.anchor_time_s if anchor_time_s is None else float(anchor_time_s))
+
+
 def compare_formation(out_dir: str | os.PathLike, cases=THESIS_CASES, ops_sets=OPS_SETS,
-                      progress: bool = False, plots: bool = True) -> list[dict]:
+                      progress: bool = False, plots: bool = True, controller: str = "pdc",
+                      law: str | None = "thesis") -> list[dict]:
     """The formation table: one row per (case, ops), each with every metric.
 
     Each run goes to ``out_dir/<case>_<ops>/``. Rows: ``{"case"/"scenario", "ops",
-    <TABLE_METRICS>..., ...}`` as returned by ``run_formation``.
+    <TABLE_METRICS>..., ...}`` as returned by ``run_formation``. ``controller`` / ``law``: what every
+    flight flies (``tsquad compare``: the thesis's, pdc and the printed law).
     """
     rows = []
     for case in cases:
         for ops in ops_sets:
             m = run_formation(case, ops, Path(out_dir) / f"{case}_{ops}", progress=progress,
-                              plots=plots)
+                              plots=plots, controller=controller, law=law)
             rows.append(m)
     return rows

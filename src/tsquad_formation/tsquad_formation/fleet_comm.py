@@ -19,6 +19,7 @@ from tsquad_msgs_py.params_file import ConfigError
 
 from . import comm_kernel
 from .delay import CommSettings, link_delays
+from .offsets import law_gain
 
 #: largest fleet the per-link model is built for: it keeps (n+1)² links × messages in memory
 MAX_FOLLOWERS = 20
@@ -140,12 +141,13 @@ def kernel_args(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_ever
             np.zeros((N, 4)), np.zeros(N, dtype=bool))
     ff_mode = 0 if sc.feedforward == "state" else 1
     law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-           float(sc.max_step), bool(sc.planar), ff_mode)
+           float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc, rate))
     return {"x": x, "lref": lref, "lacc": lacc, "timing": (float(dt), spu, rec_every), "law": law,
             "links": (plan.periods, plan.arr_step, plan.arr_msg, plan.count, ptr, last),
             "views": (comm.compensation == "predict", timeout_steps, float(comm.timeout_s), np.zeros(N, dtype=bool)),
-            "hist": (np.zeros((M_o, 12)), np.zeros((M_p, N, 4))), "work": work, "rec": recs, "consts": cl.consts,
-            "status": np.full(2, -1, dtype=np.int64), "wind": wind_v[0], "wind_sub": wind_v[1], "Kw": wind_v[2],
+            "hist": (np.zeros((M_o, 12)), np.zeros((M_p, N, 4))), "work": work, "rec": recs,
+            "consts": cl.fleet_consts(N), "status": np.full(2, -1, dtype=np.int64), "wind": wind_v[0],
+            "wind_sub": wind_v[1], "Kw": wind_v[2],
             "plan": plan, "spu": spu, "rate_hz": float(rate)}
 
 

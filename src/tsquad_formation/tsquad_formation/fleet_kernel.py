@@ -23,6 +23,7 @@ if AVAILABLE:
     import numba
 
     step_fleet = kernel.step_fleet
+    step_fleet_i = kernel.step_fleet_i
     _jit = numba.njit(cache=True, fastmath=False, nogil=True)
     # the per-step helpers of comm_kernel.run_comm (the same steps as ``run``), inlined at numba IR
     # level: as plain calls they cost the thesis cases ~35 % of their real-time factor. ``run``
@@ -84,6 +85,57 @@ if AVAILABLE:
             for c in range(m):
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
+    @_jit
+    def anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off):
+        """The anchored law (``offsets.anchored_slots``, docs/formation.md eq. A1–A2) for every follower:
+        ``offsets_kernel``'s equations at each slot's position p̂_i = x_0 + off_i against the others'
+        measured positions, then off_i ← off_i + γ clip(τ F_i, s_max). off (N, 4) holds the slots."""
+        N = x.shape[0]
+        idx = (6, 8, 10, 4)
+        for i in range(1, N):
+            r2 = 0.0
+            for c in range(m):
+                r2 += off[i, c] * off[i, c]
+            r = math.sqrt(r2)
+            if r > 1e-9:
+                g = -katt * (r - R) / r
+                for c in range(m):
+                    force[i, c] = g * off[i, c]
+            else:
+                for c in range(m):
+                    force[i, c] = 0.0
+                force[i, 0] = katt * R
+        for q in range(pairs.shape[0]):
+            for side in range(2):
+                i = pairs[q, side] + 1
+                j = pairs[q, 1 - side] + 1
+                r2 = 0.0
+                for c in range(m):
+                    dc = x[0, idx[c]] + off[i, c] - x[j, idx[c]]
+                    r2 += dc * dc
+                if r2 < d * d:
+                    r = math.sqrt(r2)
+                    if r > 1e-9:
+                        g = -krep * (r - d) / r
+                        for c in range(m):
+                            force[i, c] += g * (x[0, idx[c]] + off[i, c] - x[j, idx[c]])
+                    elif i < j:                   # coincident: the lower-numbered one along +x
+                        force[i, 0] += krep * d
+                    else:
+                        force[i, 0] -= krep * d
+        for i in range(1, N):
+            if planar:
+                force[i, 2] = -off[i, 2] / tau
+            s2 = 0.0
+            for c in range(m):
+                s2 += (tau * force[i, c]) ** 2
+            s = math.sqrt(s2)
+            scale = 1.0
+            if s > max_step:
+                scale = max_step / s
+            for c in range(m):
+                off[i, c] += gain * scale * tau * force[i, c]
+
     @_inline
     def offsets_finite(off, m, k, status):
         """False (status = (k, follower)) if a follower's offset computed at step k is not finite."""
@@ -132,6 +184,16 @@ if AVAILABLE:
             rec_ref[s, v, 2] = ref[v, 10]
 
     @_inline
+    def step_law(x, ref, dt, dist, has_dist, consts, buf):
+        """One closed-loop step of the fleet: ``step_fleet`` (eq. 4.5), or ``step_fleet_i`` when
+        ``consts`` (``ClosedLoop.fleet_consts``) carries integral states (docs/integral.md)."""
+        if consts[7].shape[0] > 0:
+            step_fleet_i(x, ref, dt, dist, has_dist, consts[0], consts[1], consts[2], consts[3], consts[4],
+                         consts[5], consts[6], consts[7], buf)
+        else:
+            step_fleet(x, ref, dt, dist, has_dist, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
+
+    @_inline
     def advance(x, ref, k, dt, buf, dist, wind, wind_sub, Kw, consts, status):
         """Step k -> k + 1 of the whole fleet (wind force held over the step, see ``run``); False
         (status = (k + 1, vehicle)) if a vehicle's new state is not finite."""
@@ -144,7 +206,7 @@ if AVAILABLE:
                 dist[v, 0] = Kw[0] * wv[0]
                 dist[v, 1] = Kw[1] * wv[1]
                 dist[v, 2] = Kw[2] * wv[2]
-        step_fleet(x, ref, dt, dist, nw > 0, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
+        step_law(x, ref, dt, dist, nw > 0, consts, buf)
         # divergence: the sum of a row is finite iff the row is (short of overflow at
         # 1e308), so a non-finite state is caught right after the step that made it
         for v in range(N):
@@ -164,11 +226,13 @@ if AVAILABLE:
 
         lref (K+1, 12): leader reference at every step. The other arguments are tuples:
         ``timing`` = (dt s, steps per offset update, record every k steps);
-        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode) of the offset law
-        (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference);
+        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode, gain) of the offset law
+        (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference; gain γ > 0: the anchored law,
+        ``anchored_kernel``, with ``off`` its slots, set to the followers' positions at k = 0; 0: as printed);
         ``verlet`` = (pairs (P, 2), anchor (N, 3), skin m); ``work`` = (buf (N, 12),
         force (N, 4), off (N, 4), ref (N, 12), dist (1, 3)) scratch arrays;
-        ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``kernel.pack``.
+        ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``ClosedLoop.fleet_consts``
+        (``kernel.pack`` and the integral action's constants and states, ``step_law``).
         Wind: each vehicle v is pushed by the world force K_w ⊙ wind[min(v, Nw − 1), k // wind_sub] (N)
         held over step k — ``wind`` (Nw, S, 3) m/s, Nw = 1 (one shared field) or N (one each), or
         Nw = 0 for still air; ``Kw`` (3,) N·s/m, with ``consts`` packed on the plant's Kft = K_w
@@ -179,12 +243,13 @@ if AVAILABLE:
         finite; else untouched.
         """
         dt, spu, rec_every = timing
-        m, R, d, katt, krep, tau, max_step, planar, ff_mode = law
+        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain = law
         pairs, anchor, skin = verlet
         buf, force, off, ref, dist = work
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
         N = x.shape[0]
         nw = wind.shape[0]
+        idx = (6, 8, 10, 4)
         half_skin2 = 0.25 * skin * skin
         k = k0
         while k < k_end:
@@ -196,7 +261,14 @@ if AVAILABLE:
                         dz = x[v, 10] - anchor[v, 2]
                         if dx * dx + dy * dy + dz * dz > half_skin2:
                             return k
-                offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
+                if gain > 0.0:
+                    if k == 0:                            # the slots start where the followers are
+                        for v in range(1, N):
+                            for c in range(m):
+                                off[v, c] = x[v, idx[c]] - x[0, idx[c]]
+                    anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off)
+                else:
+                    offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
                 for v in range(1, N):
                     acc = 0.0
                     for c in range(m):
@@ -247,7 +319,7 @@ if AVAILABLE:
                     dist[v, 0] = Kw[0] * wv[0]
                     dist[v, 1] = Kw[1] * wv[1]
                     dist[v, 2] = Kw[2] * wv[2]
-            step_fleet(x, ref, dt, dist, nw > 0, consts[0], consts[1], consts[2], consts[3], consts[4], buf)
+            step_law(x, ref, dt, dist, nw > 0, consts, buf)
             k += 1
             # divergence: the sum of a row is finite iff the row is (short of overflow at
             # 1e308), so a non-finite state is caught right after the step that made it

@@ -22,7 +22,7 @@ from tsquad_dynamics.model import POS, PSI, VEL
 
 from . import fleet_kernel
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
-from .offsets import follower_offsets, follower_references
+from .offsets import anchored_slots, follower_offsets, follower_references, law_gain
 from .scenario import Scenario, leader_reference
 
 DT = 1e-3   #: physics and control period, s (1 kHz)
@@ -78,10 +78,20 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     printed): each follower's formation inputs cross a delayed, lossy network at the graph's
     message rates (``fleet_comm``, compiled loop only); ``SimResult.comm`` then holds the
     settings and what crossed it (ages, delivered fraction).
+
+    The offset law is the scenario's ``law`` (``thesis`` as printed, ``anchored``: docs/formation.md);
+    a controller with integral action (``pdc_i``) needs ``anchored`` for a fleet with followers
+    (ValueError). Integral states are reset at the start.
     """
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    if getattr(cl.controller, "K_int", None) is not None and sc.n > 0 and sc.law != "anchored":
+        raise ValueError("pdc_i (integral action) followers need law: anchored: the law as printed re-measures "
+                         "each follower's offset from its own position, so its tracking error never vanishes "
+                         "and the integrator winds up (docs/formation.md, 'Anchored law')")
+    if hasattr(cl.controller, "reset"):         # integral states (pdc_i, the PID): a flight starts from zero
+        cl.controller.reset()
     if backend == "auto":
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
@@ -174,6 +184,7 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     rebuilds = 0
     need_pairs = not brute
     status = np.full(2, -1, dtype=np.int64)
+    consts = cl.fleet_consts(N)
     while k < n_steps:
         if need_pairs:
             pairs = neighbour_pairs(x[1:, POS], sc.sensing_range + skin, method="kdtree")
@@ -182,9 +193,9 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             need_pairs = False
         k_end = min(n_steps, k + chunk)
         law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-               float(sc.max_step), bool(sc.planar), ff_mode)
+               float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc))
         k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
-                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
+                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), consts,
                                  status, *wind_v)
         if status[0] >= 0:
             _diverged(sc, int(status[0]), x, int(status[1]), off=off[:, :m])
@@ -217,12 +228,18 @@ def _run_numpy(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     idx = POS + ([PSI] if m == 4 else [])
     off = np.zeros((sc.n, m))
     ref = np.zeros((sc.n_vehicles, 12))
+    gain = law_gain(sc)
     for k in range(n_steps):
         if k % spu == 0:
             P = x[:, idx]
             pairs = neighbour_pairs(P[1:, :3], sc.sensing_range)
-            off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
-                                   sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
+            if gain > 0:                # the anchored law: the slots start where the followers are
+                off = anchored_slots(P[1:] - P[0] if k == 0 else off, P[1:], P[0], pairs, sc.radius, sc.spacing,
+                                     sc.k_att, sc.k_rep, sc.tau, gain, sc.max_step, planar=sc.planar,
+                                     k_spacing=sc.k_spacing)
+            else:
+                off = follower_offsets(P[1:], P[0], pairs, sc.radius, sc.spacing, sc.k_att, sc.k_rep, sc.tau,
+                                       sc.max_step, planar=sc.planar, k_spacing=sc.k_spacing)
         ref[0] = lref[k]
         ref[1:] = follower_references(x[0], off, sc.feedforward, lref[k])
         if k % rec_every == 0:

@@ -190,8 +190,9 @@ class FollowerDecision:
     as members. Returns (r (12,) or None, events [(kind, subject)])."""
 
     def __init__(self, sc, index: int, neighbours, cfg: MembershipConfig, fresh_ns: int, indexed: bool = True):
-        from .logic import follower_reference
-        self._law = follower_reference
+        from .logic import FollowerLaw
+        #: the offset law with its per-follower state (``logic.FollowerLaw``: the anchored law's slot)
+        self._law = FollowerLaw()
         self.sc, self.index, self.cfg, self.fresh_ns = sc, int(index), cfg, int(fresh_ns)
         #: neighbours keyed by their follower numbers (False: by list position; no index tie-break)
         self.indexed = bool(indexed)
@@ -227,9 +228,10 @@ class FollowerDecision:
             extra = keep_clear_force(own[POS], obstacles, self.cfg.keep_clear_m, sc.k_rep, dims)
         idx, nbi = (self.index, nbi) if self.indexed else (None, None)
         if phase == "present":
-            ref = self._law(sc, own, leader, nbs, lref, index=idx, neighbour_indices=nbi, extra_force=extra)
+            ref = self._law.reference(sc, own, leader, nbs, lref, index=idx, neighbour_indices=nbi,
+                                      extra_force=extra, t_ns=t_ns)
         else:                                   # lost: around the leader's last known state, at rest
-            ref = self._law(sc, own, at_rest(self.leader.last_state), nbs, None, index=idx,
-                            neighbour_indices=nbi, extra_force=extra)
+            ref = self._law.reference(sc, own, at_rest(self.leader.last_state), nbs, None, index=idx,
+                                      neighbour_indices=nbi, extra_force=extra, t_ns=t_ns)
         self.last_ref = ref
         return ref, events

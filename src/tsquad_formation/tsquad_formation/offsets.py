@@ -22,6 +22,8 @@ from tsquad_dynamics.model import DPSI, POS, PSI, VEL
 from .potentials import EPS, attractive_force, repulsive_force, spacing_spring_force
 
 FEEDFORWARD_MODES = ("state", "reference")
+#: the offset laws: ``thesis`` (the module doc, as printed) and ``anchored`` (``anchored_slots``)
+LAWS = ("thesis", "anchored")
 
 
 def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
@@ -122,6 +124,49 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
     if planar:
         move[:, 2] = -rel[:, 2]
     return rel + limit_step(move, max_step)
+
+
+def anchor_gain(anchor_time_s: float, rate_hz: float) -> float:
+    """γ = 1 − exp(−Δt_f / T_a) of the anchored law's update (docs/formation.md eq. A2), Δt_f = 1/rate_hz."""
+    return float(-np.expm1(-1.0 / (rate_hz * anchor_time_s)))
+
+
+def law_gain(sc, rate_hz: float | None = None) -> float:
+    """γ of a scenario's anchored law (``anchor_gain`` of its ``anchor_time_s`` at ``rate_hz``, default its
+    formation rate); 0 for the law as printed (``sc.law == "thesis"``)."""
+    if getattr(sc, "law", "thesis") != "anchored":
+        return 0.0
+    return anchor_gain(sc.anchor_time_s, rate_hz or sc.formation_rate_hz)
+
+
+def anchored_slots(slots: np.ndarray, P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
+                   k_att: float, k_rep: float, tau: float, gain: float, max_step: float = np.inf,
+                   planar: bool = False, order=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
+    """The anchored law's update (docs/formation.md "Anchored law", eq. A1–A2): new slots (n, m).
+
+    Each follower i evaluates the law as printed (``follower_offset``) at its slot's position
+    p̂_i = p_0 + s_i instead of its measured position, against the neighbours' measured positions
+    P_j (``pairs`` as in ``follower_offsets``), and moves its slot by the fraction ``gain`` (γ,
+    ``anchor_gain``) of that step: s_i ← s_i + γ clip(τ F(p̂_i), s_max). ``slots``, ``P`` (n, m), ``p_0`` (m,).
+    """
+    slots = np.asarray(slots, dtype=float)
+    P = np.asarray(P, dtype=float)
+    p_0 = np.asarray(p_0, dtype=float)
+    n = P.shape[0]
+    nbrs: list[list[int]] = [[] for _ in range(n)]
+    for i, j in np.asarray(pairs, dtype=np.int64).reshape(-1, 2):
+        nbrs[i].append(int(j))
+        nbrs[j].append(int(i))
+    key = np.arange(n) if order is None else np.asarray(order)
+    out = np.empty_like(slots)
+    for i in range(n):
+        js = sorted(nbrs[i])
+        own = p_0 + slots[i]
+        o = follower_offset(own, p_0, P[js], radius, d, k_att, k_rep, tau, max_step, planar=planar,
+                            index=int(key[i]), neighbour_indices=key[js],
+                            extra_force=None if extra_force is None else extra_force[i], k_spacing=k_spacing)
+        out[i] = slots[i] + gain * (o - (own - p_0))
+    return out
 
 
 def follower_references(leader_state: np.ndarray, offsets: np.ndarray, mode: str = "state",

@@ -18,7 +18,7 @@ from tsquad_dynamics.model import DX, DY, DZ, PSI, X, Y, Z
 from tsquad_msgs_py.params_file import ConfigError, load_fields
 
 from .formation_metrics import WINDOW_START_S
-from .offsets import FEEDFORWARD_MODES
+from .offsets import FEEDFORWARD_MODES, LAWS
 from .potentials import formation_spacing
 from .trajectories import SineTrajectory, WaypointTrajectory
 
@@ -55,6 +55,12 @@ class Scenario:
     #: spacing spring (beyond the thesis, docs/formation.md "Spacing spring"): the two nearest sensed
     #: followers farther than d attract with this gain; 0 = the law as printed
     k_spacing: float = 0.0
+    #: the offset law (docs/formation.md "Anchored law"): ``thesis`` = §5 as printed, ``anchored`` = evaluated
+    #: at the follower's own slot and filtered with the time constant ``anchor_time_s`` (s); None (no
+    #: ``law`` key in the file): the flight's default — the printed law, unless the offline command's
+    #: default (config/experiments.yaml ``defaults.formation_law``) says otherwise
+    law: str | None = None
+    anchor_time_s: float = 1.0
 
     @property
     def n_vehicles(self) -> int:
@@ -83,6 +89,8 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     k_rep = f.float("k_rep", positive=True)
     tau = f.float("tau", positive=True)
     k_spacing = f.float("k_spacing", 0.0, nonnegative=True)
+    law = f.str("law", choices=LAWS) if f.has("law") else None
+    anchor_time_s = f.float("anchor_time_s", 1.0, positive=True)
     max_step = f.float("max_setpoint_step_m", positive=True)
     use_yaw = f.bool("use_yaw_in_potential", False)
     ff = f.str("follower_feedforward", "state", choices=FEEDFORWARD_MODES)
@@ -134,7 +142,8 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     return Scenario(name=name, path=str(path), n=n, radius=radius, spacing=d, sensing_range=D, k_att=k_att,
                     k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
-                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing)
+                    follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing,
+                    law=law, anchor_time_s=anchor_time_s)
 
 
 def _flat3(f, name: str) -> bool:

@@ -3,6 +3,8 @@
 Runs step and sine on both plants with both sets (thesis section 4.4.4) and, when
 the formation core is installed, the four chapter 5 cases with both sets; writes
 ``compare.md`` and ``compare.json`` (plus each run's own folder of plots and metrics).
+It flies the thesis's controller (``pdc``, eq. 4.5) and offset law (``thesis``) whatever the
+offline defaults (``config/experiments.yaml`` ``defaults.*``) say.
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ def run_compare(out: Path, formation: bool = True) -> dict:
         for plant in PLANTS:
             for name, fn in (("step", step_experiment), ("sine", sine_experiment)):
                 print(f"compare: {name} {ops} {plant}", file=sys.stderr)
-                single.append(fn(ops, plant, out / f"{name}_{ops}_{plant}"))
+                single.append(fn(ops, plant, out / f"{name}_{ops}_{plant}", controller="pdc"))   # the thesis's
     result = {"single_vehicle": single, "validation": validation}
     md = ["# tsquad compare\n", "## Single vehicle (step and sine, thesis ch. 4)\n",
           markdown_table(single, SINGLE_COLUMNS), "\n## T-S model validation (NRMSE per state)\n",
@@ -43,7 +45,7 @@ def run_compare(out: Path, formation: bool = True) -> dict:
         except ImportError as exc:
             print(f"compare: formation table skipped ({exc})", file=sys.stderr)
         else:
-            rows = compare_formation(out / "formation")
+            rows = compare_formation(out / "formation", controller="pdc", law="thesis")   # the thesis's
             result["formation"] = rows
             md += ["\n## Formation (thesis ch. 5, nonlinear plant)\n", markdown_table(rows, FORMATION_COLUMNS)]
     (out / "compare.md").write_text("".join(md))

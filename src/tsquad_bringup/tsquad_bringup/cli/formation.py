@@ -20,10 +20,12 @@ def _formation(args: argparse.Namespace) -> int:
             wind = replace(wind, correlation=args.wind_correlation)
     try:
         comm = _comm(args)
+        controller, law = _defaults(args)
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           starts=args.starts,
                           progress=not args.no_progress, plots=not args.no_plots, wind=wind,
-                          controller=args.controller, comm=comm, k_spacing=args.spacing_spring)
+                          controller=controller, comm=comm, k_spacing=args.spacing_spring, law=law,
+                          anchor_time_s=args.anchor_time)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -35,6 +37,21 @@ def _formation(args: argparse.Namespace) -> int:
         print(f"tsquad formation: {m['metrics_window_note']}", file=sys.stderr)
     print(f"wrote {args.out}/metrics.json, trajectories.csv and plots", file=sys.stderr)
     return 0
+
+
+def _defaults(args) -> tuple[str, str | None]:
+    """(controller, law): ``--controller`` / ``--law``, else config/experiments.yaml ``defaults.*`` — the law
+    default only where the scenario file has no ``law`` of its own (None: the file's)."""
+    from tsquad_controller.experiment_config import load_offline_defaults
+    d = load_offline_defaults()
+    if args.law is not None:
+        return args.controller or d.controller, args.law
+    from tsquad_formation.scenario import load_scenario
+    try:
+        own = load_scenario(args.scenario).law
+    except ValueError:
+        own = None                      # run_formation reports the bad file
+    return args.controller or d.controller, (None if own is not None else d.formation_law)
 
 
 def _comm(args):
@@ -51,7 +68,8 @@ def _comm(args):
 
 def register(subparsers) -> None:
     """Add the ``formation`` subcommand."""
-    from tsquad_controller.names import CONTROLLERS
+    from tsquad_controller.names import OFFLINE_CONTROLLERS
+    from tsquad_formation.offsets import LAWS
     from tsquad_formation.scenario import STARTS, STARTS_HELP
     p = subparsers.add_parser("formation", help="leader-follower potential-field formation flight (thesis ch. 5)",
                               description="Fly a leader and n followers in formation on the nonlinear plant; "
@@ -67,8 +85,15 @@ def register(subparsers) -> None:
                    "otherwise) or a disturbances params file (default: still air)")
     p.add_argument("--wind-correlation", choices=("shared", "independent"), default=None,
                    help="one turbulence velocity for all vehicles (shared, default) or one field each")
-    p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
-                   help="control law of every vehicle (baselines: docs/robustness.md)")
+    p.add_argument("--controller", choices=OFFLINE_CONTROLLERS, default=None,
+                   help="control law of every vehicle: pdc (eq. 4.5), pdc_i (with integral action, "
+                   "docs/integral.md), baselines (docs/robustness.md) (default: config/experiments.yaml "
+                   "defaults.controller)")
+    p.add_argument("--law", choices=LAWS, default=None,
+                   help="offset law: thesis (as printed) or anchored (docs/formation.md) (default: the "
+                   "scenario's law, else config/experiments.yaml defaults.formation_law)")
+    p.add_argument("--anchor-time", type=float, default=None, metavar="S",
+                   help="the anchored law's time constant T_a, s (default: the scenario's anchor_time_s, 1.0)")
     p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
                    help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed, the scenario's "
                         "default; runs the numpy loop; docs/formation.md)")

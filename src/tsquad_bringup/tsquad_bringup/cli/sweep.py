@@ -52,7 +52,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``sweep`` subcommand."""
-    from tsquad_controller.names import CONTROLLERS, STUDIES
+    from tsquad_controller.names import OFFLINE_CONTROLLERS, STUDIES
 
     p = subparsers.add_parser("sweep", help="robustness study: uncertainty x disturbance x controller x ops set",
                               description="Fly every case of the study as one vehicle of a compiled batch; write "
@@ -62,8 +62,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--config", default="disturbances",
                    help="params file with the sweep.* section (default: config/disturbances.yaml)")
-    p.add_argument("--controller", nargs="+", choices=CONTROLLERS, default=None,
-                   help="only these controllers (default: all; pdc runs with both operating-point sets)")
+    p.add_argument("--controller", nargs="+", choices=OFFLINE_CONTROLLERS, default=None,
+                   help="only these controllers (default: all; pdc and pdc_i run with both operating-point sets)")
     p.add_argument("--seeds-per-cell", type=int, default=None, help="Monte-Carlo repetitions per grid cell")
     g = p.add_argument_group("--study delay")
     g.add_argument("--cases", default="x,xy,xyz", help="scenarios, comma-separated (default x,xy,xyz)")
