@@ -26,7 +26,7 @@
         state_Q_diag: [1.0, 0.5, 1.0, 0.5, 50.0, 1.0, 60.0, 20.0, 60.0, 20.0, 60.0, 20.0]
         R_diag: [1.0, 10.0, 10.0, 1000.0]
         # weights of the integral states (int e_x, int e_y, int e_z in m s; int e_psi in rad s)
-        Q_diag: [10000.0, 10000.0, 10000.0, 10.0]
+        Q_diag: [10000.0, 10000.0, 20000.0, 10.0]
         # the feedback sees the position error scaled down to this length (the linear design's
         # region): a far reference is approached at about (K_x / K_v) * 0.5 m ~ 1.8 m/s
         error_limit_m: 0.5
@@ -34,9 +34,10 @@
         # rotor of the command saturates; each integrated error clipped to +-input_limit (m, rad)
         zone_m: 0.3
         input_limit: [0.2, 0.2, 0.2, 0.2]
-        # clamp of each integral state (m s, rad s): at hover 0.1 m s is ~26 deg of steady tilt
-        # (2.3 N of horizontal force), 0.15 m s is 15 N of thrust (the rotors' whole surplus, 3 m g)
-        limit: [0.1, 0.1, 0.15, 1.0]
+        # clamp of each integral state (m s, rad s), a bound for faults, not hit in the sweep: at
+        # hover 0.2 m s is twice what a 2.3 N steady horizontal force (26 deg of tilt) needs, 0.15 m s
+        # is 21 N of thrust through K_q,z (beyond the rotors' whole surplus of 3 m g = 14.3 N)
+        limit: [0.2, 0.2, 0.15, 1.0]
         # horizontal errors and integrals rotated into each local model's yaw (as heading_frame
         # above): without it the blend of these gains loses the 60 deg step
         heading_frame: true

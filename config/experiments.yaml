@@ -21,3 +21,11 @@
       duration_s: 30.0
       transient_s: 5.0       # metrics are taken after this
       dt_s: 0.001
+    # What the offline commands fly when not told (issue 34): tsquad step / sine / formation without
+    # --controller, tsquad formation without --law on a scenario file that has no `law` of its own.
+    # pdc_i: PDC-LQR with integral action (docs/integral.md); anchored: the offset law evaluated at
+    # each follower's own slot (docs/formation.md). `tsquad compare` ignores these and flies the
+    # thesis's pdc and its law as printed; `--controller pdc --law thesis` does the same by hand.
+    defaults:
+      controller: pdc_i
+      formation_law: anchored

@@ -17,11 +17,11 @@ INTEGRATED_NAMES = ("x", "y", "z", "psi")
 #: choice, from the robustness sweep's cases, is in docs/integral.md §3)
 DEFAULT_STATE_Q_DIAG = (1.0, 0.5, 1.0, 0.5, 50.0, 1.0, 60.0, 20.0, 60.0, 20.0, 60.0, 20.0)
 DEFAULT_R_DIAG = (1.0, 10.0, 10.0, 1000.0)
-DEFAULT_Q_INT_DIAG = (1.0e4, 1.0e4, 1.0e4, 10.0)
+DEFAULT_Q_INT_DIAG = (1.0e4, 1.0e4, 2.0e4, 10.0)
 DEFAULT_ERROR_LIMIT_M = 0.5
 DEFAULT_ZONE_M = 0.3
 DEFAULT_INPUT_LIMIT = (0.2, 0.2, 0.2, 0.2)
-DEFAULT_STATE_LIMIT = (0.1, 0.1, 0.15, 1.0)
+DEFAULT_STATE_LIMIT = (0.2, 0.2, 0.15, 1.0)
 
 
 @dataclass(frozen=True)
