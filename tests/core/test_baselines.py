@@ -80,7 +80,9 @@ def _batch(kind, params, cfg, n_steps, x0, ref, wind=None, noise=None, bias=None
     plant = plant or params
     ctrl = lqr_hover_controller(params, cfg) if kind == "pid" else make_controller(
         kind, params, load_operating_points("original"), cfg)
-    pdc = kernel.pack(params, params, ctrl.K, ctrl.ops.centres, ctrl.ops.sigmas, cfg.min_cos, cfg.heading_frame)
+    pdc = kernel.pack(params, params, ctrl.K, ctrl.ops.centres, ctrl.ops.sigmas, ctrl.cfg.min_cos,
+                      ctrl.cfg.heading_frame)
+    pdci = kernel.pack_integral(ctrl) if kind == "pdc_i" else kernel.NO_INTEGRAL[:2]
     x = np.array(x0, float)[None].copy()
     mout = np.zeros((1, len(sweep_kernel.METRICS)))
     has_w, has_n = wind is not None, noise is not None
@@ -88,11 +90,10 @@ def _batch(kind, params, cfg, n_steps, x0, ref, wind=None, noise=None, bias=None
     noise = np.zeros((1, 1, 12)) if noise is None else noise[None]
     bias = np.zeros((1, 12)) if bias is None else bias[None]
     mset = np.array([0.3, 0, 0.1, -1, -1, -1, -1, 0], float)
-    sweep_kernel.run_batch(x, np.ascontiguousarray(ref), 1 if kind == "pid" else 0, pdc,
+    sweep_kernel.run_batch(x, np.ascontiguousarray(ref), {"pid": 1, "pdc_i": 2}.get(kind, 0), pdc,
                            pid_constants(params, PIDGains(), cfg.min_cos), pack_params(params),
                            pack_params(plant)[None], wind, 10, has_w, noise, 10, bias, has_n,
-                           np.array([lag]), np.array([delay], dtype=np.int64), 1e-3, n_steps, mset, mout,
-                           kernel.NO_INTEGRAL[:2])
+                           np.array([lag]), np.array([delay], dtype=np.int64), 1e-3, n_steps, mset, mout, pdci)
     return x[0], mout[0]
 
 
@@ -125,7 +126,7 @@ def test_compiled_pid_and_pdc_match_numpy_with_every_disturbance_on(params, cfg)
     noise = rng.normal(size=(101, 12)) * 0.01
     bias = rng.normal(size=12) * 0.005
     ref = StepReference()(0.0)[None]
-    for kind in ("pid", "pdc", "lqr_hover"):
+    for kind in ("pid", "pdc", "lqr_hover", "pdc_i"):
         x, _ = _batch(kind, params, cfg, 800, np.zeros(12), ref, wind, noise, bias, lag=0.95, delay=4, plant=plant)
         ctrl = make_controller(kind, params, load_operating_points("original"), cfg)
         traj = sweep_kernel.simulate_reference(ctrl, params, plant, np.zeros(12), ref, 1e-3, 800, wind, 10, noise,
