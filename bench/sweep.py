@@ -1,6 +1,6 @@
 """Benchmark: robustness-sweep throughput (``tsquad_controller.sweep_kernel.run_batch``).
 
-    python bench/sweep.py [--cases N] [--controller pdc|lqr_hover|pid] [--ops original|uniform] [--seconds S]
+    python bench/sweep.py [--cases N] [--controller pdc|pdc_i|lqr_hover|pid] [--ops original|uniform] [--seconds S]
 
 N cases (default 1000) of the default step, each one vehicle, with everything on: per-case
 parameter errors (±30 % mass, ±10 % inertia, ±5 % thrust factor, ±10 % drag factor),
@@ -31,7 +31,7 @@ from tsquad_dynamics.wind import W20_PRESETS  # noqa: E402
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, default=1000)
-    ap.add_argument("--controller", default="pdc", choices=("pdc", "lqr_hover", "pid"))
+    ap.add_argument("--controller", default="pdc", choices=("pdc", "pdc_i", "lqr_hover", "pid"))
     ap.add_argument("--ops", default="original")
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated seconds per case")
     ap.add_argument("--repeats", type=int, default=3)

@@ -48,9 +48,19 @@ def test_pdc_i_followers_with_the_printed_law_are_refused():
         simulate(sc, "original", closed_loop=_loop("pdc_i"))
 
 
+def _spread_starts():
+    """The x case's followers on the circle at 90°, 190°, 330° (a 140° arc: one pair 30 cm too far)."""
+    sc = load_scenario("x")
+    ang = np.radians([90.0, 190.0, 330.0])
+    return sc.leader_start + np.stack([sc.radius * np.cos(ang), sc.radius * np.sin(ang), np.zeros(3)], axis=1)
+
+
 @needs_numba
-def test_anchored_numba_and_numpy_loops_agree(hover_scenario):
-    sc = hover_scenario(duration=6.0, law="anchored", follower_starts=load_scenario("x").follower_starts + 0.3)
+@pytest.mark.parametrize("law, k_spacing", [("anchored", 0.0), ("anchored", 0.3), ("thesis", 0.3)])
+def test_compiled_and_numpy_loops_agree(hover_scenario, law, k_spacing):
+    """The anchored law and the spacing spring, compiled (``fleet_kernel``) against the numpy loop
+    (``offsets.anchored_slots`` / ``follower_offsets`` with ``potentials.spacing_spring_force``)."""
+    sc = hover_scenario(duration=6.0, law=law, k_spacing=k_spacing, follower_starts=_spread_starts())
     a = simulate(sc, "original", backend="numba")
     b = simulate(sc, "original", backend="numpy")
     np.testing.assert_allclose(a.pos, b.pos, atol=1e-9)
@@ -104,13 +114,14 @@ def test_the_node_class_runs_the_offline_update():
 
 
 @needs_numba
-def test_anchored_law_over_an_ideal_network_is_the_undelayed_flight(hover_scenario):
+@pytest.mark.parametrize("law, k_spacing", [("anchored", 0.0), ("anchored", 0.3), ("thesis", 0.3)])
+def test_over_an_ideal_network_it_is_the_undelayed_flight(hover_scenario, law, k_spacing):
     """Zero delay and loss, every message at the physics rate: the network kernel's anchored law
-    (its slots from each receiver's views) is the fleet kernel's, to rounding (``own − p_0`` there
-    is the slot plus one rounding error)."""
+    (its slots from each receiver's views) and spring are the fleet kernel's, to rounding (``own − p_0``
+    there is the slot plus one rounding error)."""
     from tsquad_formation import delay
     from tsquad_formation.fleet_sim import DT
-    sc = hover_scenario(duration=6.0, law="anchored", follower_starts=load_scenario("x").follower_starts + 0.2)
+    sc = hover_scenario(duration=6.0, law=law, k_spacing=k_spacing, follower_starts=_spread_starts())
     ideal = delay.CommSettings(odom_hz=1 / DT, pose_hz=1 / DT, reference_hz=1 / DT, formation_hz=None,
                                compensation="none")
     a = simulate(sc, "original")

@@ -172,11 +172,13 @@ def test_fleet_kernel_offsets_equal_batched(planar):
         x[0, [6, 8, 10]] = p0
         x[1:, [6, 8, 10]] = P
         pairs = all_pairs(n)
-        force, off = np.zeros((n + 1, 4)), np.zeros((n + 1, 4))
         d = 2 * 1.5 * np.sin(np.pi / n)
-        fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off)
-        batched = follower_offsets(P, p0, pairs, 1.5, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar)
-        np.testing.assert_allclose(off[1:, :3], batched, atol=1e-12)
+        for ks in (0.0, 0.3):               # and the spacing spring, compiled (``fleet_kernel.spring_forces``)
+            force, off = np.zeros((n + 1, 4)), np.zeros((n + 1, 4))
+            fleet_kernel.offsets_kernel(x, pairs, 3, 1.5, d, 1.0, 1.3, 2.0, 0.4, planar, force, off, (ks, 1e9))
+            batched = follower_offsets(P, p0, pairs, 1.5, d, 1.0, 1.3, 2.0, max_step=0.4, planar=planar,
+                                       k_spacing=ks)
+            np.testing.assert_allclose(off[1:, :3], batched, atol=1e-12)
 
 
 # --- the spacing spring (beyond the thesis; docs/formation.md "Spacing spring") ------------------

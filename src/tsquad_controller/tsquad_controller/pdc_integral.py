@@ -190,7 +190,8 @@ class PDCIController(PDCController):
         return u[0] if single else u
 
     def compile_step(self) -> bool:
-        """Build the compiled one-vehicle step (``kernel.OneVehiclePDCI``), as ``PDCController.compile_step``."""
+        """Build the compiled one-vehicle step (``kernel.OneVehiclePDCI``), as ``PDCController.compile_step``;
+        ``control_one`` (inherited) then flies it, advancing q, and the numpy ``control`` until it is built."""
         with self._fast_lock:
             if self._fast is not None:
                 return bool(self._fast) and self._fast != "loading"
@@ -207,16 +208,6 @@ class PDCIController(PDCController):
         self._fast = fast
         self._fast_done.set()
         return bool(fast)
-
-    def control_one(self, x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-        """u (4,) of one vehicle (``control`` on (1, 12) arrays, compiled once built; advances q)."""
-        fast = self._fast
-        if fast is None:
-            self.compile_step()
-            fast = self._fast
-        if fast is False or fast == "loading":
-            return self.control(np.asarray(x, dtype=float)[None, :], np.asarray(x_ref, dtype=float)[None, :])[0]
-        return fast(x, x_ref)
 
     def bumpless_start(self, x: np.ndarray, x_ref: np.ndarray, u_prev: np.ndarray) -> np.ndarray:
         """Set q so that this law's next command equals ``u_prev`` (N, 4), the previous law's last

@@ -138,9 +138,12 @@ if AVAILABLE:
         return True
 
     @_jit
-    def receiver_offset(i, own, lead, nbp, nb_ok, m, R, d, katt, krep, tau, max_step, planar, force, off):
+    def receiver_offset(i, own, lead, nbp, nb_ok, m, R, d, katt, krep, tau, max_step, planar, force, off,
+                        meas, spring):
         """o_i from receiver i's views (``fleet_kernel.offsets_kernel``'s equations and order):
-        own (m,) its pose, lead (12,) the leader, nbp (N, 4) / nb_ok (N,) the neighbours seen."""
+        own (m,) where its law is evaluated (its pose, or its slot), lead (12,) the leader, nbp (N, 4) /
+        nb_ok (N,) the neighbours seen; meas (m,) its pose and spring = (k_spacing, D) for the spacing
+        spring (``fleet_kernel.spring_forces``: the two nearest seen within D of its pose)."""
         N = nbp.shape[0]
         idx = (6, 8, 10, 4)
         r2 = 0.0
@@ -173,6 +176,8 @@ if AVAILABLE:
                     force[i, 0] += krep * d
                 else:
                     force[i, 0] -= krep * d
+        if spring[0] > 0.0:
+            receiver_spring(i, own, meas, nbp, nb_ok, m, d, spring[0], spring[1], force)
         if planar:
             force[i, 2] = -(own[2] - lead[10]) / tau
         s2 = 0.0
@@ -184,6 +189,34 @@ if AVAILABLE:
             scale = max_step / s
         for c in range(m):
             off[i, c] = own[c] - lead[idx[c]] + scale * tau * force[i, c]
+
+    @_jit
+    def receiver_spring(i, own, meas, nbp, nb_ok, m, d, kspring, D, force):
+        """The spacing spring on receiver i from its views (``fleet_kernel.spring_forces``'s rule)."""
+        N = nbp.shape[0]
+        r0, r1, j0, j1 = math.inf, math.inf, -1, -1
+        for j in range(1, N):                      # ascending: a tie keeps the lower number first
+            if j == i or not nb_ok[j]:
+                continue
+            rm2 = 0.0
+            r2 = 0.0
+            for c in range(3):
+                rm2 += (meas[c] - nbp[j, c]) ** 2
+                r2 += (own[c] - nbp[j, c]) ** 2
+            if rm2 > D * D:
+                continue
+            r = math.sqrt(r2)
+            if r < r0:
+                r1, j1 = r0, j0
+                r0, j0 = r, j
+            elif r < r1:
+                r1, j1 = r, j
+        for b in range(2):
+            r, j = (r0, j0) if b == 0 else (r1, j1)
+            if j >= 0 and r > d and r > 1e-9:
+                g = -kspring * (r - d) / r
+                for c in range(m):
+                    force[i, c] += g * (own[c] - nbp[j, c])
 
     @_jit
     def run_comm(x, lref, lacc, k0, k_end, timing, law, links, views, hist, work, rec, consts, status,
@@ -200,7 +233,8 @@ if AVAILABLE:
         off (N, 4), ref (N, 12) — follower rows preset to their hover hold —, dist, lead (12,),
         base (12,), own (4,), nbp (N, 4), nb_ok (N,) bool). Returns the step index reached."""
         dt, spu, rec_every = timing
-        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain = law
+        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain, kspring, D = law
+        spring = (kspring, D)
         periods, arr_step, arr_msg, count, ptr, last = links
         predict, timeout_steps, max_h, live = views
         odom_hist, pose_hist = hist
@@ -210,6 +244,7 @@ if AVAILABLE:
         N = x.shape[0]
         idx = (6, 8, 10, 4)
         slot = np.empty(4)
+        meas = np.empty(4)
         k = k0
         while k < k_end:
             # messages sent at step k: the state they carry
@@ -239,12 +274,13 @@ if AVAILABLE:
                                                       last, pose_hist, nbp[j])
                     for c in range(m):
                         own[c] = pose_hist[so, i, c]
+                        meas[c] = own[c]
                     if gain > 0.0:                 # the anchored law: evaluated at the slot (fleet_kernel)
                         for c in range(m):
                             slot[c] = off[i, c] if live[i] else own[c] - lead[idx[c]]
                             own[c] = lead[idx[c]] + slot[c]
                     receiver_offset(i, own, lead, nbp, nb_ok, m, R, d, katt, krep, tau, max_step, planar,
-                                    force, off)
+                                    force, off, meas, spring)
                     if gain > 0.0:
                         for c in range(m):
                             off[i, c] = slot[c] + gain * (off[i, c] - (own[c] - lead[idx[c]]))

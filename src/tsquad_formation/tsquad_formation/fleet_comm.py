@@ -141,7 +141,8 @@ def kernel_args(cl, sc, comm: CommSettings, x, lref, lacc, n_steps, dt, rec_ever
             np.zeros((N, 4)), np.zeros(N, dtype=bool))
     ff_mode = 0 if sc.feedforward == "state" else 1
     law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-           float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc, rate))
+           float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc, rate), float(sc.k_spacing),
+           float(sc.sensing_range))
     return {"x": x, "lref": lref, "lacc": lacc, "timing": (float(dt), spu, rec_every), "law": law,
             "links": (plan.periods, plan.arr_step, plan.arr_msg, plan.count, ptr, last),
             "views": (comm.compensation == "predict", timeout_steps, float(comm.timeout_s), np.zeros(N, dtype=bool)),

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from tsquad_controller import kernel
 
 AVAILABLE = kernel.AVAILABLE
@@ -33,10 +35,11 @@ if AVAILABLE:
     _inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
     @_jit
-    def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off):
+    def offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off, spring):
         """o_i for every follower (rows 1..n of x); m = 3 (x, y, z) or 4 (+ψ).
 
         planar: the z part of the move is replaced by the way back to the leader's altitude.
+        spring = (k_spacing, D): the spacing spring (``spring_forces``), none when k_spacing = 0.
         """
         N = x.shape[0]
         idx = (6, 8, 10, 4)
@@ -72,6 +75,8 @@ if AVAILABLE:
                 else:
                     force[i, 0] += krep * d
                     force[j, 0] -= krep * d
+        if spring[0] > 0.0:
+            spring_forces(x, pairs, m, d, spring[1], spring[0], off, False, force)
         for i in range(1, N):
             if planar:
                 force[i, 2] = -(x[i, 10] - x[0, 10]) / tau
@@ -86,7 +91,7 @@ if AVAILABLE:
                 off[i, c] = x[i, idx[c]] - x[0, idx[c]] + scale * tau * force[i, c]
 
     @_jit
-    def anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off):
+    def anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off, spring):
         """The anchored law (``offsets.anchored_slots``, docs/formation.md eq. A1–A2) for every follower:
         ``offsets_kernel``'s equations at each slot's position p̂_i = x_0 + off_i against the others'
         measured positions, then off_i ← off_i + γ clip(τ F_i, s_max). off (N, 4) holds the slots."""
@@ -123,18 +128,63 @@ if AVAILABLE:
                         force[i, 0] += krep * d
                     else:
                         force[i, 0] -= krep * d
+        if spring[0] > 0.0:
+            spring_forces(x, pairs, m, d, spring[1], spring[0], off, True, force)
         for i in range(1, N):
             if planar:
                 force[i, 2] = -off[i, 2] / tau
-            s2 = 0.0
+            scale = gain * step_scale(force, i, m, tau, max_step)
             for c in range(m):
-                s2 += (tau * force[i, c]) ** 2
-            s = math.sqrt(s2)
-            scale = 1.0
-            if s > max_step:
-                scale = max_step / s
-            for c in range(m):
-                off[i, c] += gain * scale * tau * force[i, c]
+                off[i, c] += scale * tau * force[i, c]
+
+    @_inline
+    def step_scale(force, i, m, tau, max_step):
+        """The factor ≤ 1 that limits the move τ F_i (m,) to the setpoint step limit s_max."""
+        s2 = 0.0
+        for c in range(m):
+            s2 += (tau * force[i, c]) ** 2
+        s = math.sqrt(s2)
+        return max_step / s if s > max_step else 1.0
+
+    @_jit
+    def spring_forces(x, pairs, m, d, D, kspring, off, anchored, force):
+        """The spacing spring (``potentials.spacing_spring_force``, docs/formation.md) added to force[i]
+        of every follower i: of its partners in ``pairs`` within D of its measured position, the two
+        nearest (3-D distance from where its law is evaluated: its measured position, or its slot
+        x_0 + off_i when ``anchored``; ties: the lower number) that are farther than d each pull
+        −k_spacing (r − d)(p_i − P_j)/r, the partners at their measured positions."""
+        N = x.shape[0]
+        idx = (6, 8, 10, 4)
+        bd = np.full((N, 2), np.inf)
+        bj = np.full((N, 2), -1, dtype=np.int64)
+        for q in range(pairs.shape[0]):
+            for side in range(2):
+                i = pairs[q, side] + 1
+                j = pairs[q, 1 - side] + 1
+                rm2 = 0.0
+                r2 = 0.0
+                for c in range(3):
+                    dm = x[i, idx[c]] - x[j, idx[c]]
+                    rm2 += dm * dm
+                    dc = (x[0, idx[c]] + off[i, c] if anchored else x[i, idx[c]]) - x[j, idx[c]]
+                    r2 += dc * dc
+                if rm2 > D * D:
+                    continue
+                r = math.sqrt(r2)
+                if r < bd[i, 0] or (r == bd[i, 0] and j < bj[i, 0]):
+                    bd[i, 1], bj[i, 1] = bd[i, 0], bj[i, 0]
+                    bd[i, 0], bj[i, 0] = r, j
+                elif r < bd[i, 1] or (r == bd[i, 1] and j < bj[i, 1]):
+                    bd[i, 1], bj[i, 1] = r, j
+        for i in range(1, N):
+            for b in range(2):
+                j = bj[i, b]
+                r = bd[i, b]
+                if j >= 0 and r > d and r > 1e-9:
+                    g = -kspring * (r - d) / r
+                    for c in range(m):
+                        own = x[0, idx[c]] + off[i, c] if anchored else x[i, idx[c]]
+                        force[i, c] += g * (own - x[j, idx[c]])
 
     @_inline
     def offsets_finite(off, m, k, status):
@@ -226,9 +276,10 @@ if AVAILABLE:
 
         lref (K+1, 12): leader reference at every step. The other arguments are tuples:
         ``timing`` = (dt s, steps per offset update, record every k steps);
-        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode, gain) of the offset law
-        (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference; gain γ > 0: the anchored law,
-        ``anchored_kernel``, with ``off`` its slots, set to the followers' positions at k = 0; 0: as printed);
+        ``law`` = (m, R, d, k_att, k_rep, tau, max_step, planar, ff_mode, gain, k_spacing, D) of the offset
+        law (ff_mode 0: eq. 5.3 on the leader's state, 1: on its reference; gain γ > 0: the anchored law,
+        ``anchored_kernel``, with ``off`` its slots, set to the followers' positions at k = 0; 0: as
+        printed; k_spacing > 0: the spacing spring over the partners within the sensing range D);
         ``verlet`` = (pairs (P, 2), anchor (N, 3), skin m); ``work`` = (buf (N, 12),
         force (N, 4), off (N, 4), ref (N, 12), dist (1, 3)) scratch arrays;
         ``rec`` = (rec_pos, rec_vel, rec_yaw, rec_ref) records; ``consts`` = ``ClosedLoop.fleet_consts``
@@ -243,7 +294,8 @@ if AVAILABLE:
         finite; else untouched.
         """
         dt, spu, rec_every = timing
-        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain = law
+        m, R, d, katt, krep, tau, max_step, planar, ff_mode, gain, kspring, D = law
+        spring = (kspring, D)
         pairs, anchor, skin = verlet
         buf, force, off, ref, dist = work
         rec_pos, rec_vel, rec_yaw, rec_ref = rec
@@ -266,9 +318,9 @@ if AVAILABLE:
                         for v in range(1, N):
                             for c in range(m):
                                 off[v, c] = x[v, idx[c]] - x[0, idx[c]]
-                    anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off)
+                    anchored_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, gain, force, off, spring)
                 else:
-                    offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off)
+                    offsets_kernel(x, pairs, m, R, d, katt, krep, tau, max_step, planar, force, off, spring)
                 for v in range(1, N):
                     acc = 0.0
                     for c in range(m):

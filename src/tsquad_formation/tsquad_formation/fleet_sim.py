@@ -96,11 +96,6 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
-    if sc.k_spacing > 0:            # the spacing spring is in the numpy law only (docs/formation.md)
-        if comm is not None:
-            raise ValueError("k_spacing > 0: the delayed network model (comm) runs the compiled law only, "
-                             "which has no spacing spring")
-        backend = "numpy"
     wind_v = None
     if wind is not None and wind.enabled:
         from tsquad_dynamics.wind import wind_velocity, with_drag
@@ -193,7 +188,8 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             need_pairs = False
         k_end = min(n_steps, k + chunk)
         law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-               float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc))
+               float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc), float(sc.k_spacing),
+               float(sc.sensing_range))
         k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
                                  (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), consts,
                                  status, *wind_v)

@@ -96,7 +96,7 @@ def register(subparsers) -> None:
                    help="the anchored law's time constant T_a, s (default: the scenario's anchor_time_s, 1.0)")
     p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
                    help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed, the scenario's "
-                        "default; runs the numpy loop; docs/formation.md)")
+                        "default; docs/formation.md)")
     g = p.add_argument_group("network (docs/delay.md): the formation inputs - leader odometry and reference, "
                              "neighbour poses - per follower and message, at the graph's rates")
     g.add_argument("--comm-delay", type=float, default=0.0, metavar="S", help="one-way delay, s (default 0)")
