@@ -22,11 +22,14 @@ class RunConfig:
 @dataclass(frozen=True)
 class OfflineDefaults:
     """``defaults.*``: what the offline commands fly when not told (``tsquad step|sine|formation``
-    without ``--controller`` / ``--law``, issue 34). ``tsquad compare`` does not read them: it picks the
-    thesis's controller (``pdc``) and offset law (``thesis``) itself."""
+    without ``--controller`` / ``--law`` / ``--spacing-spring`` / ``--delay-compensation``, issue 34; the
+    formation keys only where the scenario file has no value of its own). ``tsquad compare`` does not
+    read them: it picks the thesis's controller (``pdc``) and offset law (``thesis``) itself."""
 
     controller: str = "pdc"
     formation_law: str = "thesis"
+    k_spacing: float = 0.0
+    delay_compensation: str = "none"
 
 
 @dataclass(frozen=True)
@@ -40,7 +43,10 @@ class ExperimentConfig:
 def offline_defaults_from_fields(f) -> OfflineDefaults:
     from .names import OFFLINE_CONTROLLERS
     return OfflineDefaults(controller=f.str("defaults.controller", "pdc", choices=OFFLINE_CONTROLLERS),
-                           formation_law=f.str("defaults.formation_law", "thesis", choices=("thesis", "anchored")))
+                           formation_law=f.str("defaults.formation_law", "thesis", choices=("thesis", "anchored")),
+                           k_spacing=f.float("defaults.k_spacing", 0.0, nonnegative=True),
+                           delay_compensation=f.str("defaults.delay_compensation", "none",
+                                                    choices=("none", "predict")))
 
 
 def load_offline_defaults(path: str | os.PathLike = "experiments") -> OfflineDefaults:

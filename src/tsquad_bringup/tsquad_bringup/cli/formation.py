@@ -19,13 +19,13 @@ def _formation(args: argparse.Namespace) -> int:
             from dataclasses import replace
             wind = replace(wind, correlation=args.wind_correlation)
     try:
-        comm = _comm(args)
-        controller, law = _defaults(args)
+        chosen = _defaults(args)
+        comm = _comm(args, chosen["compensation"])
         m = run_formation(args.scenario, args.ops, args.out, followers=args.followers, radius=args.radius,
                           starts=args.starts,
                           progress=not args.no_progress, plots=not args.no_plots, wind=wind,
-                          controller=controller, comm=comm, k_spacing=args.spacing_spring, law=law,
-                          anchor_time_s=args.anchor_time)
+                          controller=chosen["controller"], comm=comm, k_spacing=chosen["k_spacing"],
+                          law=chosen["law"], anchor_time_s=args.anchor_time)
     except ValueError as exc:   # bad scenario values (ConfigError is one); divergence: tsquad's main
         print(f"tsquad formation: {exc}", file=sys.stderr)
         return 2
@@ -39,31 +39,36 @@ def _formation(args: argparse.Namespace) -> int:
     return 0
 
 
-def _defaults(args) -> tuple[str, str | None]:
-    """(controller, law): ``--controller`` / ``--law``, else config/experiments.yaml ``defaults.*`` — the law
-    default only where the scenario file has no ``law`` of its own (None: the file's)."""
+def _defaults(args) -> dict:
+    """The flight's choices: ``--controller`` / ``--law`` / ``--spacing-spring`` / ``--delay-compensation``,
+    else the scenario file's own ``law`` / ``k_spacing`` (None: keep the file's), else
+    config/experiments.yaml ``defaults.*``."""
     from tsquad_controller.experiment_config import load_offline_defaults
+    from tsquad_msgs_py.params_file import load_fields
     d = load_offline_defaults()
-    if args.law is not None:
-        return args.controller or d.controller, args.law
-    from tsquad_formation.scenario import load_scenario
     try:
-        own = load_scenario(args.scenario).law
-    except ValueError:
-        own = None                      # run_formation reports the bad file
-    return args.controller or d.controller, (None if own is not None else d.formation_law)
+        own = load_fields(args.scenario, "scenarios")
+        has = own.has
+    except (ValueError, OSError):
+        has = bool                      # a bad file: run_formation reports it
+    return {"controller": args.controller or d.controller,
+            "law": args.law if args.law is not None else (None if has("law") else d.formation_law),
+            "k_spacing": args.spacing_spring if args.spacing_spring is not None else
+            (None if has("k_spacing") else d.k_spacing),
+            "compensation": args.delay_compensation or d.delay_compensation}
 
 
-def _comm(args):
+def _comm(args, compensation: str = "none"):
     """The network model of ``--comm-*`` (None when every impairment is 0 and no compensation is
-    asked: the law reads the fleet's state at once, exactly as before)."""
+    asked: the law reads the fleet's state at once, exactly as before); ``compensation`` when
+    ``--delay-compensation`` is not given (``defaults.delay_compensation``)."""
     from tsquad_formation.delay import graph_comm_settings
 
     asked = (args.comm_delay, args.comm_jitter, args.comm_loss)
     if not any(asked) and args.delay_compensation is None and args.input_timeout is None:
         return None
     return graph_comm_settings(args.comm_delay, args.comm_jitter, args.comm_loss,
-                               args.delay_compensation or "none", args.comm_seed, timeout_s=args.input_timeout)
+                               args.delay_compensation or compensation, args.comm_seed, timeout_s=args.input_timeout)
 
 
 def register(subparsers) -> None:
@@ -95,8 +100,8 @@ def register(subparsers) -> None:
     p.add_argument("--anchor-time", type=float, default=None, metavar="S",
                    help="the anchored law's time constant T_a, s (default: the scenario's anchor_time_s, 1.0)")
     p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
-                   help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed, the scenario's "
-                        "default; docs/formation.md)")
+                   help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed; default: the "
+                        "scenario's k_spacing, else config/experiments.yaml defaults.k_spacing; docs/formation.md)")
     g = p.add_argument_group("network (docs/delay.md): the formation inputs - leader odometry and reference, "
                              "neighbour poses - per follower and message, at the graph's rates")
     g.add_argument("--comm-delay", type=float, default=0.0, metavar="S", help="one-way delay, s (default 0)")
@@ -104,7 +109,8 @@ def register(subparsers) -> None:
                    help="delay spread: uniform in delay ± jitter, s (default 0)")
     g.add_argument("--comm-loss", type=float, default=0.0, metavar="P", help="loss probability per message")
     g.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
-                   help="none: the law as printed on the newest inputs; predict: each input moved to now")
+                   help="none: the law as printed on the newest inputs; predict: each input moved to now "
+                   "(default: config/experiments.yaml defaults.delay_compensation)")
     g.add_argument("--comm-seed", type=int, default=0, help="seed of the delays and losses")
     g.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="inputs older than this are not used, s (default: formation_node's odom_timeout_s, "
