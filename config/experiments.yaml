@@ -21,16 +21,15 @@
       duration_s: 30.0
       transient_s: 5.0       # metrics are taken after this
       dt_s: 0.001
-    # What the offline commands fly when not told (issue 34): tsquad step / sine / formation without
-    # --controller; tsquad formation without --law / --spacing-spring on a scenario file that has no
-    # `law` / `k_spacing` of its own, and over a modelled network (--comm-*) without
-    # --delay-compensation. pdc_i: PDC-LQR with integral action (docs/integral.md); anchored: the
-    # offset law evaluated at each follower's own slot, with the spacing spring and prediction
-    # (docs/formation.md "Anchored law", the measurements behind the choice). `tsquad compare` ignores
-    # these and flies the thesis's pdc and its law as printed; `--controller pdc --law thesis
-    # --spacing-spring 0 --delay-compensation none` does the same by hand.
-    defaults:
+    # tsquad formation's choices when neither its command line nor the scenario file says (issue 34):
+    # pdc_i = PDC-LQR with integral action (docs/integral.md); anchored = the offset law evaluated at
+    # each follower's own slot, with the spacing spring, and prediction over a modelled network
+    # (--comm-*); docs/formation.md "Anchored law" has the measurements behind the choice. tsquad compare
+    # ignores these and flies the thesis's pdc and its law as printed; `--controller pdc --law thesis
+    # --spacing-spring 0 --delay-compensation none` does the same by hand. (tsquad step / sine, the
+    # thesis's chapter 4, fly pdc unless --controller says otherwise.)
+    formation:
       controller: pdc_i
-      formation_law: anchored
+      law: anchored
       k_spacing: 0.3
       delay_compensation: predict

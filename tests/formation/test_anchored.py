@@ -142,15 +142,15 @@ def test_a_bad_law_is_refused_naming_the_field(tmp_path, scenario_text):
     assert load_scenario(p).law == "anchored" and load_scenario("x").law is None
 
 
-def test_the_command_flies_the_offline_defaults_unless_told(tmp_path, scenario_text):
-    """``tsquad formation`` with no flag flies config/experiments.yaml ``defaults.*`` (pdc_i, anchored,
+def test_the_command_flies_the_formation_defaults_unless_told(tmp_path, scenario_text):
+    """``tsquad formation`` with no flag flies config/experiments.yaml ``formation.*`` (pdc_i, anchored,
     k_spacing 0.3); a scenario file's own ``law`` / ``k_spacing`` and the flags win; pdc_i with the
     law as printed is refused (exit 2, naming the anchored law)."""
     import json
 
     from tsquad_bringup.cli import main
-    from tsquad_controller.experiment_config import load_offline_defaults
-    d = load_offline_defaults()
+    from tsquad_controller.experiment_config import load_formation_defaults
+    d = load_formation_defaults()
     path = tmp_path / "s.yaml"
     path.write_text(scenario_text)
 
@@ -160,7 +160,7 @@ def test_the_command_flies_the_offline_defaults_unless_told(tmp_path, scenario_t
         return json.loads((tmp_path / name / "metrics.json").read_text())
 
     m = fly("default")
-    assert (m["controller"], m["law"], m["k_spacing"]) == (d.controller, d.formation_law, d.k_spacing)
+    assert (m["controller"], m["law"], m["k_spacing"]) == (d.controller, d.law, d.k_spacing)
     m = fly("thesis", "--controller", "pdc", "--law", "thesis", "--spacing-spring", "0")
     assert "controller" not in m and "law" not in m and m["k_spacing"] == 0.0
     own = tmp_path / "own.yaml"

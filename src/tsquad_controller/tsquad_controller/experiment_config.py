@@ -20,14 +20,15 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
-class OfflineDefaults:
-    """``defaults.*``: what the offline commands fly when not told (``tsquad step|sine|formation``
-    without ``--controller`` / ``--law`` / ``--spacing-spring`` / ``--delay-compensation``, issue 34; the
-    formation keys only where the scenario file has no value of its own). ``tsquad compare`` does not
-    read them: it picks the thesis's controller (``pdc``) and offset law (``thesis``) itself."""
+class FormationDefaults:
+    """``formation.*``: what ``tsquad formation`` flies when neither its command line (``--controller``,
+    ``--law``, ``--spacing-spring``, ``--delay-compensation``) nor the scenario file (``law``,
+    ``k_spacing``) says (issue 34; docs/formation.md "Anchored law" has the measurements behind them).
+    ``tsquad compare`` does not read them: it flies the thesis's controller (``pdc``) and law (``thesis``).
+    Missing keys: the thesis's choices."""
 
     controller: str = "pdc"
-    formation_law: str = "thesis"
+    law: str = "thesis"
     k_spacing: float = 0.0
     delay_compensation: str = "none"
 
@@ -37,21 +38,21 @@ class ExperimentConfig:
     validate: ValidateConfig
     step: RunConfig
     sine: RunConfig
-    defaults: OfflineDefaults = OfflineDefaults()
+    formation: FormationDefaults = FormationDefaults()
 
 
-def offline_defaults_from_fields(f) -> OfflineDefaults:
+def formation_defaults_from_fields(f) -> FormationDefaults:
     from .names import OFFLINE_CONTROLLERS
-    return OfflineDefaults(controller=f.str("defaults.controller", "pdc", choices=OFFLINE_CONTROLLERS),
-                           formation_law=f.str("defaults.formation_law", "thesis", choices=("thesis", "anchored")),
-                           k_spacing=f.float("defaults.k_spacing", 0.0, nonnegative=True),
-                           delay_compensation=f.str("defaults.delay_compensation", "none",
-                                                    choices=("none", "predict")))
+    return FormationDefaults(controller=f.str("formation.controller", "pdc", choices=OFFLINE_CONTROLLERS),
+                             law=f.str("formation.law", "thesis", choices=("thesis", "anchored")),
+                             k_spacing=f.float("formation.k_spacing", 0.0, nonnegative=True),
+                             delay_compensation=f.str("formation.delay_compensation", "none",
+                                                      choices=("none", "predict")))
 
 
-def load_offline_defaults(path: str | os.PathLike = "experiments") -> OfflineDefaults:
-    """``defaults.*`` of ``config/experiments.yaml`` (missing keys: the thesis's choices)."""
-    return offline_defaults_from_fields(load_fields(path))
+def load_formation_defaults(path: str | os.PathLike = "experiments") -> FormationDefaults:
+    """``formation.*`` of ``config/experiments.yaml``."""
+    return formation_defaults_from_fields(load_fields(path))
 
 
 def load_experiment_config(path: str | os.PathLike = "experiments") -> ExperimentConfig:
@@ -84,8 +85,8 @@ def load_experiment_config(path: str | os.PathLike = "experiments") -> Experimen
     )
     if sine.transient_s >= sine.duration_s:
         raise f.error("sine.transient_s", "must be shorter than sine.duration_s")
-    defaults = offline_defaults_from_fields(f)
+    formation = formation_defaults_from_fields(f)
     f.finish()
-    return ExperimentConfig(validate=v, step=step, sine=sine, defaults=defaults)
+    return ExperimentConfig(validate=v, step=step, sine=sine, formation=formation)
 
 

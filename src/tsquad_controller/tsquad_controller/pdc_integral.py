@@ -115,6 +115,7 @@ class PDCIController(PDCController):
         self.state = None
 
     def _states(self, n: int) -> np.ndarray:
+        """The (n, 8) integral states (zeros the first time, or when the number of vehicles changes)."""
         if self.state is None or self.state.shape[0] != n:
             self.state = np.zeros((n, 2 * N_INT))
         return self.state

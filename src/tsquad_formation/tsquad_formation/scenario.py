@@ -58,7 +58,7 @@ class Scenario:
     #: the offset law (docs/formation.md "Anchored law"): ``thesis`` = §5 as printed, ``anchored`` = evaluated
     #: at the follower's own slot and filtered with the time constant ``anchor_time_s`` (s); None (no
     #: ``law`` key in the file): the flight's default — the printed law, unless the offline command's
-    #: default (config/experiments.yaml ``defaults.formation_law``) says otherwise
+    #: default (config/experiments.yaml ``formation.law`` for ``tsquad formation``) says otherwise
     law: str | None = None
     anchor_time_s: float = 1.0
 

@@ -4,7 +4,7 @@ Runs step and sine on both plants with both sets (thesis section 4.4.4) and, whe
 the formation core is installed, the four chapter 5 cases with both sets; writes
 ``compare.md`` and ``compare.json`` (plus each run's own folder of plots and metrics).
 It flies the thesis's controller (``pdc``, eq. 4.5) and offset law (``thesis``) whatever the
-offline defaults (``config/experiments.yaml`` ``defaults.*``) say.
+offline defaults (``config/experiments.yaml`` ``formation.*``) say.
 """
 from __future__ import annotations
 

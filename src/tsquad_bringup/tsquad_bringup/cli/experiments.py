@@ -30,19 +30,11 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
 
 def _controller(p: argparse.ArgumentParser) -> None:
     from tsquad_controller.names import OFFLINE_CONTROLLERS
-    p.add_argument("--controller", choices=OFFLINE_CONTROLLERS, default=None,
+    p.add_argument("--controller", choices=OFFLINE_CONTROLLERS, default="pdc",
                    help="pdc: the thesis's PDC-LQR (eq. 4.5); pdc_i: PDC-LQR with integral action "
                    "(docs/integral.md); lqr_hover: one LQR designed at hover; pid: cascaded "
-                   "position-velocity-attitude-rate PID (docs/robustness.md) (default: config/experiments.yaml "
-                   "defaults.controller)")
-
-
-def default_controller(name) -> str:
-    """``--controller``, or ``defaults.controller`` of config/experiments.yaml when not given."""
-    if name:
-        return name
-    from tsquad_controller.experiment_config import load_offline_defaults
-    return load_offline_defaults().controller
+                   "position-velocity-attitude-rate PID (docs/robustness.md) (default: pdc, the thesis's "
+                   "chapter 4)")
 
 
 def _run(fn):
@@ -77,11 +69,11 @@ def register(sub) -> None:
                    help="target yaw in degrees (default 60)")
     _controller(p)
     p.set_defaults(func=_run(lambda a: _ex().step_experiment(a.ops, a.plant, a.out, a.target, a.yaw_deg,
-                                                          controller=default_controller(a.controller))))
+                                                          controller=a.controller)))
 
     p = sub.add_parser("sine", help="sinusoidal tracking (thesis section 4.4.1 b)",
                        description="Track r(t) = A sin(wt + phi) on x, y, z (config/experiments.yaml).")
     _common(p)
     _controller(p)
     p.set_defaults(func=_run(lambda a: _ex().sine_experiment(a.ops, a.plant, a.out,
-                                                          controller=default_controller(a.controller))))
+                                                          controller=a.controller)))

@@ -42,17 +42,17 @@ def _formation(args: argparse.Namespace) -> int:
 def _defaults(args) -> dict:
     """The flight's choices: ``--controller`` / ``--law`` / ``--spacing-spring`` / ``--delay-compensation``,
     else the scenario file's own ``law`` / ``k_spacing`` (None: keep the file's), else
-    config/experiments.yaml ``defaults.*``."""
-    from tsquad_controller.experiment_config import load_offline_defaults
+    config/experiments.yaml ``formation.*``."""
+    from tsquad_controller.experiment_config import load_formation_defaults
     from tsquad_msgs_py.params_file import load_fields
-    d = load_offline_defaults()
+    d = load_formation_defaults()
     try:
         own = load_fields(args.scenario, "scenarios")
         has = own.has
     except (ValueError, OSError):
         has = bool                      # a bad file: run_formation reports it
     return {"controller": args.controller or d.controller,
-            "law": args.law if args.law is not None else (None if has("law") else d.formation_law),
+            "law": args.law if args.law is not None else (None if has("law") else d.law),
             "k_spacing": args.spacing_spring if args.spacing_spring is not None else
             (None if has("k_spacing") else d.k_spacing),
             "compensation": args.delay_compensation or d.delay_compensation}
@@ -61,7 +61,7 @@ def _defaults(args) -> dict:
 def _comm(args, compensation: str = "none"):
     """The network model of ``--comm-*`` (None when every impairment is 0 and no compensation is
     asked: the law reads the fleet's state at once, exactly as before); ``compensation`` when
-    ``--delay-compensation`` is not given (``defaults.delay_compensation``)."""
+    ``--delay-compensation`` is not given (``formation.delay_compensation``)."""
     from tsquad_formation.delay import graph_comm_settings
 
     asked = (args.comm_delay, args.comm_jitter, args.comm_loss)
@@ -93,15 +93,15 @@ def register(subparsers) -> None:
     p.add_argument("--controller", choices=OFFLINE_CONTROLLERS, default=None,
                    help="control law of every vehicle: pdc (eq. 4.5), pdc_i (with integral action, "
                    "docs/integral.md), baselines (docs/robustness.md) (default: config/experiments.yaml "
-                   "defaults.controller)")
+                   "formation.controller)")
     p.add_argument("--law", choices=LAWS, default=None,
                    help="offset law: thesis (as printed) or anchored (docs/formation.md) (default: the "
-                   "scenario's law, else config/experiments.yaml defaults.formation_law)")
+                   "scenario's law, else config/experiments.yaml formation.law)")
     p.add_argument("--anchor-time", type=float, default=None, metavar="S",
                    help="the anchored law's time constant T_a, s (default: the scenario's anchor_time_s, 1.0)")
     p.add_argument("--spacing-spring", type=float, default=None, metavar="K",
                    help="k_spacing: the spacing spring beyond the thesis (0 = the law as printed; default: the "
-                        "scenario's k_spacing, else config/experiments.yaml defaults.k_spacing; docs/formation.md)")
+                        "scenario's k_spacing, else config/experiments.yaml formation.k_spacing; docs/formation.md)")
     g = p.add_argument_group("network (docs/delay.md): the formation inputs - leader odometry and reference, "
                              "neighbour poses - per follower and message, at the graph's rates")
     g.add_argument("--comm-delay", type=float, default=0.0, metavar="S", help="one-way delay, s (default 0)")
@@ -110,7 +110,7 @@ def register(subparsers) -> None:
     g.add_argument("--comm-loss", type=float, default=0.0, metavar="P", help="loss probability per message")
     g.add_argument("--delay-compensation", choices=("none", "predict"), default=None,
                    help="none: the law as printed on the newest inputs; predict: each input moved to now "
-                   "(default: config/experiments.yaml defaults.delay_compensation)")
+                   "(default: config/experiments.yaml formation.delay_compensation)")
     g.add_argument("--comm-seed", type=int, default=0, help="seed of the delays and losses")
     g.add_argument("--input-timeout", type=float, default=None, metavar="S",
                    help="inputs older than this are not used, s (default: formation_node's odom_timeout_s, "
