@@ -7,7 +7,8 @@ Per vehicle, with e = x − x_ref (yaw wrapped) and the integral states q (4,) o
     [K_i  K_q,i] = LQR(A_aug,i, B_aug,i, diag(Q_state, Q_int), R)                (I3)
     ē = e with its position part scaled to length ≤ p_max                      (I4)
     u = u_ff(x) − Σ_i μ_i(ξ) (K_i ē + K_q,i q)                                  (eq. 4.5 blend)
-    q ← clip(q + Δt · clip((ē_x, ē_y, ē_z, e_ψ), ±q̇_max), ±q_max), not while a rotor saturates  (I5)
+    q ← clip(q + Δt · clip((ē_x, ē_y, ē_z, e_ψ), ±q̇_max), ±q_max)                             (I5)
+        held while a rotor of u saturates or ‖p − p_ref‖ > r_zone (anti-windup)
 
 u_ff, μ_i and the heading frame are eq. 4.5's (``pdc.PDCController``); with the heading frame the
 horizontal integrals (q_x, q_y) are rotated by ψ_i − ψ as the horizontal errors are. "A rotor
