@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from tsquad_controller.controller_params import CONTROLLER_NODE_PARAMS
+from tsquad_controller.integral_config import INTEGRAL_PARAMS
 from tsquad_controller.pdc import CONTROLLER_PARAMS
 from tsquad_dynamics.dynamics_params import DYNAMICS_PARAMS
 from tsquad_dynamics.params import QUAD_PARAMS
@@ -26,7 +27,7 @@ NODES = (
     ("dynamics", "tsquad_dynamics dynamics_node", "one simulated quadrotor (eq. 3.2 or the T-S model)",
      QUAD_PARAMS + DYNAMICS_PARAMS),
     ("controller", "tsquad_controller controller_node", "the PDC–LQR controller of one quadrotor (eq. 4.5)",
-     QUAD_PARAMS + CONTROLLER_PARAMS + CONTROLLER_NODE_PARAMS),
+     QUAD_PARAMS + CONTROLLER_PARAMS + INTEGRAL_PARAMS + CONTROLLER_NODE_PARAMS),
     ("leader", "tsquad_formation leader_node", "the leader's reference from the scenario (§5.4)",
      SCENARIO_PARAMS + LEADER_PARAMS),
     ("formation", "tsquad_formation formation_node", "one follower's reference from the potential field (§5)",

@@ -69,10 +69,22 @@ class ClosedLoop:
         self._last = None
         #: the compiled kernel's constants (``kernel.pack``), None on the numpy path
         self.consts = None
+        #: the law with integral action (``pdc_integral``): its (ic, Kq) of ``kernel.pack_integral``
+        self.integral = None
         if backend == "numba":
             c = controller
             self.consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
                                         c.cfg.heading_frame, self.ground)
+            if getattr(c, "K_int", None) is not None:
+                self.integral = kernel.pack_integral(c)
+
+    def fleet_consts(self, n: int) -> tuple:
+        """The compiled fleet loops' constants for n vehicles: ``consts`` + (ic, Kq, integral states
+        (n, 8)) — the controller's own states with integral action (advanced in place, shared with
+        its numpy path), ``kernel.NO_INTEGRAL`` for eq. 4.5."""
+        if self.integral is None:
+            return self.consts + kernel.NO_INTEGRAL
+        return self.consts + self.integral + (self.controller._states(n),)
 
     def plant_f(self, x: np.ndarray, u: np.ndarray, disturbance: np.ndarray | None = None) -> np.ndarray:
         """ẋ of the simulated plant for commanded input ``u`` (N, 4)."""
@@ -110,7 +122,8 @@ class ClosedLoop:
                 return new
             if out is None:
                 out = np.empty_like(x)
-            kernel.step(x, x_ref, dt, disturbance, self.consts, out)
+            integral = None if self.integral is None else self.integral + (self.controller._states(x.shape[0]),)
+            kernel.step(x, x_ref, dt, disturbance, self.consts, out, integral)
             return out
         u = self.controller.control(x, x_ref)
         if idle is not None:
@@ -144,11 +157,13 @@ class ClosedLoop:
 
     def mujoco_constants(self):
         """``kernel.pack`` of the compiled MuJoCo control step (``mujoco_kernel``), or None where the
-        numpy path flies (no numba, a baseline controller, or ``backend="numpy"`` asked)."""
+        numpy path flies (no numba, a baseline controller, ``pdc_i``, or ``backend="numpy"`` asked)."""
         if getattr(self, "_mj_consts", None) is None:
             from . import mujoco_kernel
             c = self.controller
-            ok = mujoco_kernel.AVAILABLE and isinstance(c, PDCController) and self.backend_mujoco != "numpy"
+            # eq. 4.5 only: pdc_i (integral states) flies MuJoCo on its numpy law
+            ok = mujoco_kernel.AVAILABLE and isinstance(c, PDCController) and getattr(c, "K_int", None) is None \
+                and self.backend_mujoco != "numpy"
             self._mj_consts = kernel.pack(self.p, c.p, c.K, c.ops.centres, c.ops.sigmas, c.cfg.min_cos,
                                           c.cfg.heading_frame) if ok else False
         return self._mj_consts or None
@@ -200,8 +215,8 @@ def make_closed_loop(ops: str = "original", plant: str = "nonlinear", quad: str 
     """Build the closed loop from config files (names in ``config/`` or paths).
 
     ``ops``: ``original`` | ``uniform`` | path to an operating-point file.
-    ``kind``: the controller, ``pdc`` (eq. 4.5), ``lqr_hover`` or ``pid``
-    (``tsquad_controller.baselines``; ``ops`` is then unused).
+    ``kind``: the controller, ``pdc`` (eq. 4.5), ``pdc_i`` (with integral action, ``pdc_integral``),
+    ``lqr_hover`` or ``pid`` (``tsquad_controller.baselines``; ``ops`` is then unused by the baselines).
     ``vehicle``: a vehicle name or file (``tsquad_dynamics.vehicles``; None: ``quad``, the thesis
     vehicle); its parameters are flown and designed for, with R scaled to it (``vehicle_gains``).
     ``ground``: the ground constraint of the nonlinear and T-S plants.

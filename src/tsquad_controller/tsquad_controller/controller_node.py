@@ -49,6 +49,7 @@ from tsquad_msgs_py.wire_bytes import trajectory_reader, trajectory_values
 
 from .baselines import make_controller
 from .controller_params import CONTROLLER_NODE_PARAMS
+from .integral_config import INTEGRAL_PARAMS
 from .logic import ControllerLogic, GainRedesign
 from .pdc import CONTROLLER_PARAMS, ControllerConfig, PDCController, controller_config_from_fields
 
@@ -72,6 +73,7 @@ class ControllerNode(rt.Node):
         cascaded PID) and its logic. The node's values."""
         p = declare_quad_params(self)
         weights = declare_table(self, CONTROLLER_PARAMS)
+        weights.update(declare_table(self, INTEGRAL_PARAMS))
         v = declare_table(self, CONTROLLER_NODE_PARAMS, {"body_frame": body_frame(self, "")})
         watch_parameters(self, validate=self._weights_refused, apply=self._retune)
         cfg = controller_config_from_fields(Fields(weights, f"parameters of {self.get_fully_qualified_name()}"))
@@ -145,7 +147,7 @@ class ControllerNode(rt.Node):
     # --- live retuning: Q and R (the table's in-flight parameters) ------------------------------
     def _weights(self, params) -> ControllerConfig:
         """The ``ControllerConfig`` of the node's ``controller.*`` with ``params`` set; ConfigError."""
-        values = {s.name: self.get_parameter(s.name).value for s in CONTROLLER_PARAMS}
+        values = {s.name: self.get_parameter(s.name).value for s in CONTROLLER_PARAMS + INTEGRAL_PARAMS}
         values.update({p.name: list(p.value) for p in params if p.name in WEIGHTS})
         return controller_config_from_fields(Fields(values, f"parameters of {self.get_fully_qualified_name()}"))
 

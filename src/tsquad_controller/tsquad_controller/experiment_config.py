@@ -10,7 +10,10 @@ from tsquad_msgs_py.params_file import load_fields
 
 from .references import SineReference, StepReference
 
-__all__ = ["RunConfig", "ExperimentConfig", "load_experiment_config"]
+__all__ = [
+    "RunConfig", "ExperimentConfig", "load_experiment_config", "FormationDefaults",
+    "formation_defaults_from_fields", "load_formation_defaults"
+]
 
 
 @dataclass(frozen=True)
@@ -22,10 +25,39 @@ class RunConfig:
 
 
 @dataclass(frozen=True)
+class FormationDefaults:
+    """``formation.*``: what ``tsquad formation`` flies when neither its command line (``--controller``,
+    ``--law``, ``--spacing-spring``, ``--delay-compensation``) nor the scenario file (``law``,
+    ``k_spacing``) says (issue 34; docs/formation.md "Anchored law" has the measurements behind them).
+    ``tsquad compare`` does not read them: it flies the thesis's controller (``pdc``) and law (``thesis``).
+    Missing keys: the thesis's choices."""
+
+    controller: str = "pdc"
+    law: str = "thesis"
+    k_spacing: float = 0.0
+    delay_compensation: str = "none"
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     validate: ValidateConfig
     step: RunConfig
     sine: RunConfig
+    formation: FormationDefaults = FormationDefaults()
+
+
+def formation_defaults_from_fields(f) -> FormationDefaults:
+    from .names import OFFLINE_CONTROLLERS
+    return FormationDefaults(controller=f.str("formation.controller", "pdc", choices=OFFLINE_CONTROLLERS),
+                             law=f.str("formation.law", "thesis", choices=("thesis", "anchored")),
+                             k_spacing=f.float("formation.k_spacing", 0.0, nonnegative=True),
+                             delay_compensation=f.str("formation.delay_compensation", "none",
+                                                      choices=("none", "predict")))
+
+
+def load_formation_defaults(path: str | os.PathLike = "experiments") -> FormationDefaults:
+    """``formation.*`` of ``config/experiments.yaml``."""
+    return formation_defaults_from_fields(load_fields(path))
 
 
 def load_experiment_config(path: str | os.PathLike = "experiments") -> ExperimentConfig:
@@ -58,7 +90,8 @@ def load_experiment_config(path: str | os.PathLike = "experiments") -> Experimen
     )
     if sine.transient_s >= sine.duration_s:
         raise f.error("sine.transient_s", "must be shorter than sine.duration_s")
+    formation = formation_defaults_from_fields(f)
     f.finish()
-    return ExperimentConfig(validate=v, step=step, sine=sine)
+    return ExperimentConfig(validate=v, step=step, sine=sine, formation=formation)
 
 

@@ -17,7 +17,9 @@ from .fleet_sim import SimResult, simulate
 from .formation_metrics import formation_metrics
 from .scenario import THESIS_CASES, Scenario, load_scenario, with_overrides
 
-__all__ = ["OPS_SETS", "TABLE_METRICS", "write_csv", "run_formation", "compare_formation"]
+__all__ = [
+    "OPS_SETS", "TABLE_METRICS", "write_csv", "run_formation", "compare_formation", "with_law"
+]
 
 
 OPS_SETS = ("original", "uniform")
@@ -51,7 +53,7 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
                   followers: int | None = None, radius: float | None = None, progress: bool = True,
                   plots: bool = True, csv: bool = True, wind=None, controller: str = "pdc", comm=None,
                   k_spacing: float | None = None, starts: str = "auto", plant: str = "nonlinear",
-                  vehicle: str | None = None) -> dict:
+                  vehicle: str | None = None, law: str | None = None, anchor_time_s: float | None = None) -> dict:
     """Fly ``scenario`` (name, path or ``Scenario``) with operating points ``ops``.
 
     Writes into ``out_dir``: the plots (``plots.plot_all``), ``trajectories.csv``
@@ -72,6 +74,10 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     is the radius unless ``radius`` is given). ``starts="ground"``: from the ground to the ground
     (``scenario.ground_flight``); the formation metrics are then taken from take-off + 5 s to the start of
     the descent, and metrics.json has the take-off and landing figures (``ground_loop.ground_metrics``).
+    ``law``:
+    the offset law, ``thesis`` or ``anchored`` (docs/formation.md; None: the scenario's ``law``, the
+    printed one when the file has none); ``anchor_time_s``: the anchored law's T_a (None: the scenario's).
+    ``pdc_i`` followers need the anchored law (ValueError otherwise, ``fleet_sim.simulate``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     veh = None
@@ -83,11 +89,12 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     if k_spacing is not None:
         from .logic import reshaped
         sc = reshaped(sc, sc, "k_spacing", k_spacing)
+    sc = with_law(sc, law, anchor_time_s)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cl = None
-    if controller != "pdc" or plant != "nonlinear" or vehicle is not None:   # a baseline (docs/robustness.md),
-        from tsquad_controller.closed_loop import make_closed_loop  # another plant or vehicle
+    if controller != "pdc" or plant != "nonlinear" or vehicle is not None:   # pdc_i (docs/integral.md)
+        from tsquad_controller.closed_loop import make_closed_loop  # or a baseline, another plant or vehicle
         cl = make_closed_loop(ops, plant=plant, kind=controller, vehicle=vehicle)
     result = simulate(sc, ops, progress=progress, wind=wind, closed_loop=cl, comm=comm)
     metrics = {"case": sc.name, "scenario": sc.name, "ops": str(ops), "scenario_file": sc.path,
@@ -106,6 +113,8 @@ def run_formation(scenario: str | os.PathLike | Scenario, ops: str, out_dir: str
     metrics["sensing_range_m"] = sc.sensing_range
     metrics["k_att"], metrics["k_rep"], metrics["tau"] = sc.k_att, sc.k_rep, sc.tau
     metrics["k_spacing"] = sc.k_spacing
+    if sc.law not in (None, "thesis"):
+        metrics["law"], metrics["anchor_time_s"] = sc.law, sc.anchor_time_s
     if plots:
         from .plots import plot_all
 
@@ -135,17 +144,34 @@ def _metrics(sc: Scenario, result: SimResult) -> dict:
     return out
 
 
+def with_law(sc: Scenario, law: str | None = None, anchor_time_s: float | None = None) -> Scenario:
+    """The scenario with another offset law / anchored time constant (None: keep); ConfigError names a bad one."""
+    from dataclasses import replace
+
+    from tsquad_msgs_py.params_file import ConfigError
+
+    from .offsets import LAWS
+    if law is not None and law not in LAWS:
+        raise ConfigError(sc.path, "law", f"must be one of {', '.join(LAWS)}, got {law!r}")
+    if anchor_time_s is not None and not (anchor_time_s > 0 and np.isfinite(anchor_time_s)):
+        raise ConfigError(sc.path, "anchor_time_s", f"must be > 0, got {anchor_time_s!r}")
+    return replace(sc, law=sc.law if law is None else law,
+                   anchor_time_s=sc.anchor_time_s if anchor_time_s is None else float(anchor_time_s))
+
+
 def compare_formation(out_dir: str | os.PathLike, cases=THESIS_CASES, ops_sets=OPS_SETS,
-                      progress: bool = False, plots: bool = True) -> list[dict]:
+                      progress: bool = False, plots: bool = True, controller: str = "pdc",
+                      law: str | None = "thesis") -> list[dict]:
     """The formation table: one row per (case, ops), each with every metric.
 
     Each run goes to ``out_dir/<case>_<ops>/``. Rows: ``{"case"/"scenario", "ops",
-    <TABLE_METRICS>..., ...}`` as returned by ``run_formation``.
+    <TABLE_METRICS>..., ...}`` as returned by ``run_formation``. ``controller`` / ``law``: what every
+    flight flies (``tsquad compare``: the thesis's, pdc and the printed law).
     """
     rows = []
     for case in cases:
         for ops in ops_sets:
             m = run_formation(case, ops, Path(out_dir) / f"{case}_{ops}", progress=progress,
-                              plots=plots)
+                              plots=plots, controller=controller, law=law)
             rows.append(m)
     return rows

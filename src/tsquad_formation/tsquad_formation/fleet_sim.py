@@ -24,6 +24,7 @@ from . import fleet_kernel
 from .divergence import raise_diverged
 from .fleet_steps import law_step, record_step
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
+from .offsets import law_gain
 from .scenario import Scenario, leader_reference
 
 __all__ = ["DT", "SimResult", "initial_state", "simulate"]
@@ -83,10 +84,20 @@ def simulate(sc: Scenario, ops: str = "original", progress: bool = False, closed
     printed): each follower's formation inputs cross a delayed, lossy network at the graph's
     message rates (``fleet_comm``, compiled loop only); ``SimResult.comm`` then holds the
     settings and what crossed it (ages, delivered fraction).
+
+    The offset law is the scenario's ``law`` (``thesis`` as printed, ``anchored``: docs/formation.md);
+    a controller with integral action (``pdc_i``) needs ``anchored`` for a fleet with followers
+    (ValueError). Integral states are reset at the start.
     """
     from tsquad_controller.closed_loop import ClosedLoop, make_closed_loop
 
     cl = closed_loop or make_closed_loop(ops, plant="nonlinear")
+    if getattr(cl.controller, "K_int", None) is not None and sc.n > 0 and sc.law != "anchored":
+        raise ValueError("pdc_i (integral action) followers need law: anchored: the law as printed re-measures "
+                         "each follower's offset from its own position, so its tracking error never vanishes "
+                         "and the integrator winds up (docs/formation.md, 'Anchored law')")
+    if hasattr(cl.controller, "reset"):         # integral states (pdc_i, the PID): a flight starts from zero
+        cl.controller.reset()
     if sc.from_ground:
         cl, backend = _grounded(cl, comm, wind), "numpy"
     backend = _backend(backend, cl, sc, comm)
@@ -135,11 +146,6 @@ def _backend(backend: str, cl, sc: Scenario, comm) -> str:
         backend = "numba" if (fleet_kernel.AVAILABLE and cl.backend == "numba") else "numpy"
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be auto, numba or numpy, got {backend!r}")
-    if sc.k_spacing > 0:            # the spacing spring is in the numpy law only (docs/formation.md)
-        if comm is not None:
-            raise ValueError("k_spacing > 0: the delayed network model (comm) runs the compiled law only, "
-                             "which has no spacing spring")
-        backend = "numpy"
     return backend
 
 
@@ -187,7 +193,7 @@ def _fly(cl, sc: Scenario, backend: str, comm, x, lref, n_steps: int, rec_every:
     if sc.from_ground:
         from .ground_loop import run_ground
         return 0, None, run_ground(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, recs, bar)
-    if cl.plant == "mujoco" and comm is None and wind_v is None and sc.k_spacing == 0 \
+    if cl.plant == "mujoco" and comm is None and wind_v is None \
             and cl.mujoco_constants() is not None:
         from .mujoco_loop import run_mujoco
         run_mujoco(cl, sc, x, lref, n_steps, DT, spu, rec_every, m, recs, bar)
@@ -227,6 +233,7 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
     rebuilds = 0
     need_pairs = not brute
     status = np.full(2, -1, dtype=np.int64)
+    consts = cl.fleet_consts(N)
     while k < n_steps:
         if need_pairs:
             pairs = neighbour_pairs(x[1:, POS], sc.sensing_range + skin, method="kdtree")
@@ -235,9 +242,10 @@ def _run_numba(cl, sc, x, lref, n_steps, spu, rec_every, m, rec_pos, rec_vel, re
             need_pairs = False
         k_end = min(n_steps, k + chunk)
         law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
-               float(sc.max_step), bool(sc.planar), ff_mode)
+               float(sc.max_step), bool(sc.planar), ff_mode, law_gain(sc), float(sc.k_spacing),
+               float(sc.sensing_range))
         k_new = fleet_kernel.run(x, lref, k, k_end, (float(DT), spu, rec_every), law, (pairs, anchor, float(skin)),
-                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), cl.consts,
+                                 (buf, force, off, ref, dist), (rec_pos, rec_vel, rec_yaw, rec_ref), consts,
                                  status, *wind_v)
         if status[0] >= 0:
             raise_diverged(sc, int(status[0]) * DT, x, int(status[1]), off=off[:, :m])

@@ -14,6 +14,7 @@ import numpy as np
 from . import fleet_kernel
 from .divergence import raise_diverged
 from .neighbours import BRUTE_FORCE_MAX, all_pairs, neighbour_pairs
+from .offsets import law_gain
 
 __all__ = [
     "AVAILABLE", "run_mujoco"
@@ -40,6 +41,19 @@ if AVAILABLE:
                 fleet_kernel.follower_row(ref, v, lref_k, off, m)
 
 
+def _offsets(x, pairs, law, gain: float, spring, first: bool, force, off) -> None:
+    """The offset law on the fleet's state, as ``fleet_kernel.run`` applies it: the anchored law
+    (``gain`` > 0; its slots start where the followers are) or the law as printed, with the spring."""
+    if gain > 0.0:
+        if first:
+            m = law[0]
+            idx = (6, 8, 10, 4)[:m]
+            off[1:, :m] = x[1:, idx] - x[0, idx]
+        fleet_kernel.anchored_kernel(x, pairs, *law, gain, force, off, spring)
+    else:
+        fleet_kernel.offsets_kernel(x, pairs, *law, force, off, spring)
+
+
 def run_mujoco(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) -> None:
     """Fly ``x`` (N, 12) in place on ``cl``'s MuJoCo fleet (``ClosedLoop.mujoco_fleet``) for ``n_steps`` of
     ``dt`` s; ``recs`` = (pos, vel, yaw, ref) recordings every ``rec_every`` steps."""
@@ -57,10 +71,11 @@ def run_mujoco(cl, sc, x, lref, n_steps, dt, spu, rec_every, m, recs, bar=None) 
     ff = 0 if sc.feedforward == "state" else 1
     law = (m, float(sc.radius), float(sc.spacing), float(sc.k_att), float(sc.k_rep), float(sc.tau),
            float(sc.max_step), bool(sc.planar))
+    gain, spring = law_gain(sc), (float(sc.k_spacing), float(sc.sensing_range))
     for k in range(n_steps):
         mujoco_jit.fleet_state(fl.qpos, fl.qvel, fl.yaw, x)
         if k % spu == 0:
-            fleet_kernel.offsets_kernel(x, pairs, *law, force, off)
+            _offsets(x, pairs, law, gain, spring, k == 0, force, off)
         references(x, lref[k], off, m, ff, ref)
         if k % rec_every == 0:
             s = k // rec_every

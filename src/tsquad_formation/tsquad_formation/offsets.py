@@ -22,11 +22,14 @@ from tsquad_dynamics.model import DPSI, POS, PSI, VEL
 from .potentials import EPS, attractive_force, repulsive_force, spacing_spring_force
 
 __all__ = [
-    "FEEDFORWARD_MODES", "limit_step", "follower_offset", "follower_forces", "follower_offsets", "follower_references"
+    "FEEDFORWARD_MODES", "limit_step", "follower_offset", "follower_forces", "follower_offsets",
+    "follower_references", "LAWS", "anchor_gain", "law_gain", "anchored_slots"
 ]
 
 
 FEEDFORWARD_MODES = ("state", "reference")
+#: the offset laws: ``thesis`` (the module doc, as printed) and ``anchored`` (``anchored_slots``)
+LAWS = ("thesis", "anchored")
 
 
 def limit_step(step: np.ndarray, max_step: float) -> np.ndarray:
@@ -225,6 +228,112 @@ def follower_offsets(P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: 
     if planar:
         move[:, 2] = -rel[:, 2]
     return rel + limit_step(move, max_step)
+
+
+def anchor_gain(anchor_time_s: float, rate_hz: float) -> float:
+    """γ = 1 − exp(−Δt_f / T_a) of the anchored law's update (docs/formation.md eq. A2), Δt_f = 1/rate_hz.
+
+    Parameters
+    ----------
+    anchor_time_s : float
+        The anchored law's time constant T_a, s (> 0).
+    rate_hz : float
+        The offset law's update rate, Hz (> 0).
+
+    Returns
+    -------
+    float
+        γ in (0, 1), dimensionless: the fraction of the printed law's step a slot moves per update.
+    """
+    return float(-np.expm1(-1.0 / (rate_hz * anchor_time_s)))
+
+
+def law_gain(sc, rate_hz: float | None = None) -> float:
+    """γ of a scenario's anchored law; 0 for the law as printed.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its ``law`` (``thesis`` or ``anchored``), ``anchor_time_s`` (s) and ``formation_rate_hz`` (Hz).
+    rate_hz : float, optional
+        The update rate, Hz (None: the scenario's formation rate).
+
+    Returns
+    -------
+    float
+        ``anchor_gain(sc.anchor_time_s, rate_hz)`` for ``law: anchored``, else 0.
+    """
+    if getattr(sc, "law", "thesis") != "anchored":
+        return 0.0
+    return anchor_gain(sc.anchor_time_s, rate_hz or sc.formation_rate_hz)
+
+
+def anchored_slots(slots: np.ndarray, P: np.ndarray, p_0: np.ndarray, pairs: np.ndarray, radius: float, d: float,
+                   k_att: float, k_rep: float, tau: float, gain: float, max_step: float = np.inf,
+                   planar: bool = False, order=None, extra_force=None, k_spacing: float = 0.0) -> np.ndarray:
+    """The anchored law's update (docs/formation.md "Anchored law", eq. A1–A2): new slots (n, m).
+
+    Each follower i evaluates the law as printed (``follower_offset``) at its slot's position
+    p̂_i = p_0 + s_i instead of its measured position, against the neighbours' measured positions
+    P_j (``pairs`` as in ``follower_offsets``), and moves its slot by the fraction ``gain`` (γ,
+    ``anchor_gain``) of that step: s_i ← s_i + γ clip(τ F(p̂_i), s_max).
+
+    Parameters
+    ----------
+    slots : array_like, shape (n, m)
+        The followers' slots s_i relative to the leader (m; ψ in rad when m = 4).
+    P : array_like, shape (n, m)
+        Follower positions (x, y, z in m; m = 4 adds ψ in rad, eq. 5.13).
+    p_0 : array_like, shape (m,)
+        Leader position, same units.
+    pairs : array_like, shape (M, 2)
+        The sensed follower pairs (``neighbours.neighbour_pairs``).
+    radius : float
+        Desired leader distance R, m.
+    d : float
+        Adjacent spacing (eq. 5.6), m.
+    k_att : float
+        Attraction gain (eq. 5.7).
+    k_rep : float
+        Repulsion gain (eq. 5.8).
+    tau : float
+        Step gain τ (dimensionless: τ F is a move in m).
+    gain : float
+        γ (``anchor_gain``), dimensionless, in (0, 1].
+    max_step : float
+        Longest move of the printed law per update, m.
+    planar : bool
+        Keep the formation in the leader's horizontal plane.
+    order : array_like of int, shape (n,), optional
+        The followers' numbers for the tie-break of coincident vehicles (:func:`follower_forces`).
+    extra_force : array_like, shape (n, m), optional
+        Forces added before the step limit.
+    k_spacing : float
+        Gain of the spacing spring (``potentials.spacing_spring_force``); 0 disables it.
+
+    Returns
+    -------
+    ndarray, shape (n, m)
+        The new slots, same units as ``slots``.
+    """
+    slots = np.asarray(slots, dtype=float)
+    P = np.asarray(P, dtype=float)
+    p_0 = np.asarray(p_0, dtype=float)
+    n = P.shape[0]
+    nbrs: list[list[int]] = [[] for _ in range(n)]
+    for i, j in np.asarray(pairs, dtype=np.int64).reshape(-1, 2):
+        nbrs[i].append(int(j))
+        nbrs[j].append(int(i))
+    key = np.arange(n) if order is None else np.asarray(order)
+    out = np.empty_like(slots)
+    for i in range(n):
+        js = sorted(nbrs[i])
+        own = p_0 + slots[i]
+        o = follower_offset(own, p_0, P[js], radius, d, k_att, k_rep, tau, max_step, planar=planar,
+                            index=int(key[i]), neighbour_indices=key[js],
+                            extra_force=None if extra_force is None else extra_force[i], k_spacing=k_spacing)
+        out[i] = slots[i] + gain * (o - (own - p_0))
+    return out
 
 
 def follower_references(leader_state: np.ndarray, offsets: np.ndarray, mode: str = "state",

@@ -20,7 +20,7 @@ from tsquad_msgs_py.param_table import declare_table
 from tsquad_msgs_py.params_file import ConfigError, load_fields
 
 from .formation_metrics import WINDOW_START_S
-from .offsets import FEEDFORWARD_MODES
+from .offsets import FEEDFORWARD_MODES, LAWS
 from .potentials import formation_spacing
 from .trajectories import GroundToGround, SineTrajectory, WaypointTrajectory
 
@@ -68,6 +68,12 @@ class Scenario:
     #: climb_rate_m_s, height_m (None: the leader's start altitude), descent_rate_m_s, touchdown_m_s, tail_s
     starts: str = "auto"
     ground_settings: dict = field(default_factory=dict)
+    #: the offset law (docs/formation.md "Anchored law"): ``thesis`` = §5 as printed, ``anchored`` = evaluated
+    #: at the follower's own slot and filtered with the time constant ``anchor_time_s`` (s); None (no
+    #: ``law`` key in the file): the flight's default — the printed law, unless the offline command's
+    #: default (config/experiments.yaml ``formation.law`` for ``tsquad formation``) says otherwise
+    law: str | None = None
+    anchor_time_s: float = 1.0
 
     @property
     def n_vehicles(self) -> int:
@@ -101,6 +107,8 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     k_rep = f.float("k_rep", positive=True)
     tau = f.float("tau", positive=True)
     k_spacing = f.float("k_spacing", 0.0, nonnegative=True)
+    law = f.str("law", choices=LAWS) if f.has("law") else None
+    anchor_time_s = f.float("anchor_time_s", 1.0, positive=True)
     max_step = f.float("max_setpoint_step_m", positive=True)
     use_yaw = f.bool("use_yaw_in_potential", False)
     ff = f.str("follower_feedforward", "state", choices=FEEDFORWARD_MODES)
@@ -124,7 +132,7 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
                     k_rep=k_rep, tau=tau, max_step=max_step, use_yaw=use_yaw, feedforward=ff, planar=planar,
                     formation_rate_hz=rate, record_rate_hz=rec, leader_start=start, leader_yaw=yaw,
                     follower_starts=starts, trajectory=traj, duration=duration, seed=seed, k_spacing=k_spacing,
-                    starts=file_starts, ground_settings=ground)
+                    starts=file_starts, ground_settings=ground, law=law, anchor_time_s=anchor_time_s)
 
 
 def _trajectory(f, kind: str, start: np.ndarray, hover: float) -> WaypointTrajectory | SineTrajectory:

@@ -32,10 +32,12 @@ def _common(p: argparse.ArgumentParser, plant: bool = True) -> None:
 
 
 def _controller(p: argparse.ArgumentParser) -> None:
-    from tsquad_controller.names import CONTROLLERS
-    p.add_argument("--controller", choices=CONTROLLERS, default="pdc",
-                   help="pdc: the thesis's PDC-LQR (eq. 4.5); lqr_hover: one LQR designed at hover; "
-                   "pid: cascaded position-velocity-attitude-rate PID (docs/robustness.md) (default: pdc)")
+    from tsquad_controller.names import OFFLINE_CONTROLLERS
+    p.add_argument("--controller", choices=OFFLINE_CONTROLLERS, default="pdc",
+                   help="pdc: the thesis's PDC-LQR (eq. 4.5); pdc_i: PDC-LQR with integral action "
+                   "(docs/integral.md); lqr_hover: one LQR designed at hover; pid: cascaded "
+                   "position-velocity-attitude-rate PID (docs/robustness.md) (default: pdc, the thesis's "
+                   "chapter 4)")
 
 
 def _run(fn):
